@@ -1,0 +1,40 @@
+# auvsim: `make demo` sets everything up and runs the default scenario; `make test` sets up and
+# runs every test; `make bench` prints the performance figures. A second call rebuilds nothing.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BUILD := build
+VPY := $(VENV)/bin/python
+DEMO_SCENARIO ?= scenarios/open_loop_sway.yaml
+
+.PHONY: setup demo test test-cpp test-py bench clean
+
+setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
+	@if [ ! -f $(BUILD)/build.ninja ]; then \
+	  cmake -S . -B $(BUILD) -G Ninja -DLCM_CMAKE_DIR="$$($(VPY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/lib/lcm/cmake"; \
+	fi
+	@cmake --build $(BUILD)
+	@$(VPY) -c 'import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()["purelib"], "auvsim_lcmtypes.pth").write_text(str(pathlib.Path("$(BUILD)/lcmtypes").resolve()) + "\n")'
+
+$(BUILD)/.stamp-sysdeps: scripts/install_system_packages.sh
+	@bash scripts/install_system_packages.sh
+	@mkdir -p $(BUILD) && touch $@
+
+$(VENV)/.stamp-installed: requirements.txt pyproject.toml
+	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	@$(VPY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	@$(VPY) -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e .
+	@touch $@
+
+demo: setup
+	$(VENV)/bin/auvsim run $(DEMO_SCENARIO)
+
+test: setup
+	ctest --test-dir $(BUILD) --output-on-failure
+	$(VENV)/bin/pytest -q tests
+
+bench: setup
+	$(VPY) bench/bench.py
+
+clean:
+	rm -rf $(BUILD) $(VENV)

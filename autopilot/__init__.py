@@ -1,0 +1,1 @@
+"""Autopilot process of auvsim: navigation and references in, thruster commands out."""

@@ -1,0 +1,245 @@
+"""Thrust allocation: demanded body wrench -> thrusts -> normalized commands.
+
+Thrust configuration matrix B (6 x n, rows X Y Z K M N, body FRD, about the CG): column i is
+[d_i; r_i x d_i]. The constrained rows are the controlled DOFs (surge X, sway Y, heave Z, yaw N)
+plus roll K and pitch M wherever some thruster excites them, which are demanded zero (a vertical
+pair gives heave, never pitch). Thrusts are the weighted minimum-norm solution of B T = tau.
+When that violates a thrust limit, saturated thrusters are fixed at their limits and the rest
+re-solved (redistribution, only useful where B has a null space); if the demand still cannot be
+met, the largest fraction s of it that can is delivered, so the achieved wrench stays parallel
+to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
+"""
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+WRENCH_AXES = ("X", "Y", "Z", "K", "M", "N")  # force [N] along x y z, moment [N m] about x y z
+CONTROLLED_AXES = (0, 1, 2, 5)  # surge, sway, heave, yaw as rows of the wrench
+_PASSIVE_AXES = (3, 4)  # roll, pitch: held at zero demand where thrusters excite them
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """One thruster, thruster-model fields resolved. Body FRD frame, origin at the CG."""
+
+    name: str
+    position_body_m: tuple[float, float, float]
+    direction_body: tuple[float, float, float]  # unit vector of positive thrust
+    curve: Literal["linear", "quadratic", "table"]
+    forward_max_n: float  # thrust at command +1 (linear, quadratic)
+    backward_max_n: float  # thrust magnitude at command -1 (linear, quadratic)
+    table_points: tuple[tuple[float, float], ...] = ()  # (c_eff, thrust [N]), table curve only
+    dead_band: float = 0.0  # |c| below it gives no thrust [-]
+    max_thrust_n: float = 0.0  # saturation of |thrust|; 0 = none
+
+    def __post_init__(self) -> None:
+        if len(self.position_body_m) != 3 or len(self.direction_body) != 3:
+            raise ValueError(f"{self.name}: position and direction need 3 components")
+        if abs(math.hypot(*self.direction_body) - 1.0) > 1e-6:
+            raise ValueError(f"{self.name}: direction_body must be a unit vector")
+        if self.curve not in ("linear", "quadratic", "table"):
+            raise ValueError(f"{self.name}: unknown curve {self.curve!r}")
+        if not (self.forward_max_n > 0.0 and self.backward_max_n > 0.0):
+            raise ValueError(f"{self.name}: forward_max_n and backward_max_n must be > 0")
+        if not 0.0 <= self.dead_band < 1.0:
+            raise ValueError(f"{self.name}: dead_band must be in [0, 1)")
+        if self.max_thrust_n < 0.0:
+            raise ValueError(f"{self.name}: max_thrust_n must be >= 0")
+        if self.curve == "table":
+            c, t = self._table
+            if len(c) < 2 or np.any(np.diff(c) <= 0.0) or np.any(np.diff(t) <= 0.0):
+                raise ValueError(f"{self.name}: table_points must be strictly increasing")
+            if not (c[0] <= 0.0 <= c[-1]) or abs(np.interp(0.0, c, t)) > 1e-12:
+                raise ValueError(f"{self.name}: table_points must pass through (0, 0)")
+
+    @classmethod
+    def from_dict(cls, spec: Mapping) -> "Thruster":
+        """From the resolved vehicle-file dict (model fields merged in); unknown keys ignored."""
+        return cls(
+            name=str(spec["name"]),
+            position_body_m=tuple(float(x) for x in spec["position_body_m"]),
+            direction_body=tuple(float(x) for x in spec["direction_body"]),
+            curve=spec["curve"],
+            forward_max_n=float(spec["forward_max_n"]),
+            backward_max_n=float(spec["backward_max_n"]),
+            table_points=tuple((float(c), float(t)) for c, t in spec.get("table_points", ())),
+            dead_band=float(spec.get("dead_band", 0.0)),
+            max_thrust_n=float(spec.get("max_thrust_n", 0.0)),
+        )
+
+    @property
+    def _table(self) -> tuple[np.ndarray, np.ndarray]:
+        points = np.asarray(self.table_points, dtype=float).reshape(-1, 2)
+        return points[:, 0], points[:, 1]
+
+    def _curve_thrust_n(self, c_eff: float) -> float:
+        if self.curve == "table":
+            c, t = self._table
+            return float(np.interp(c_eff, c, t))
+        slope_n = self.forward_max_n if c_eff >= 0.0 else self.backward_max_n
+        return slope_n * (c_eff if self.curve == "linear" else c_eff * abs(c_eff))
+
+    def _curve_command(self, thrust_n: float) -> float:
+        if self.curve == "table":
+            c, t = self._table
+            return float(np.interp(thrust_n, t, c))
+        ratio = thrust_n / (self.forward_max_n if thrust_n >= 0.0 else self.backward_max_n)
+        return ratio if self.curve == "linear" else math.copysign(math.sqrt(abs(ratio)), ratio)
+
+    def thrust_n(self, command: float) -> float:
+        """Static thrust along the direction for a command in [-1, 1] [N]."""
+        command = min(max(command, -1.0), 1.0)
+        if abs(command) < self.dead_band or command == 0.0:
+            return 0.0
+        c_eff = math.copysign((abs(command) - self.dead_band) / (1.0 - self.dead_band), command)
+        thrust_n = self._curve_thrust_n(c_eff)
+        if self.max_thrust_n > 0.0:
+            thrust_n = min(max(thrust_n, -self.max_thrust_n), self.max_thrust_n)
+        return thrust_n
+
+    def command(self, thrust_n: float) -> float:
+        """Inverse of `thrust_n`: the command in [-1, 1] giving this thrust (clamped to limits)."""
+        low_n, high_n = self.thrust_limits_n
+        thrust_n = min(max(thrust_n, low_n), high_n)
+        if thrust_n == 0.0:
+            return 0.0
+        c_eff = min(max(self._curve_command(thrust_n), -1.0), 1.0)
+        return math.copysign(self.dead_band + abs(c_eff) * (1.0 - self.dead_band), c_eff)
+
+    @property
+    def thrust_limits_n(self) -> tuple[float, float]:
+        """(most negative, most positive) deliverable thrust [N]."""
+        return self.thrust_n(-1.0), self.thrust_n(1.0)
+
+
+def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
+    """B (6 x n): wrench [X Y Z K M N] about the CG per newton of each thruster's thrust."""
+    columns = []
+    for thruster in thrusters:
+        d = np.asarray(thruster.direction_body, dtype=float)
+        r = np.asarray(thruster.position_body_m, dtype=float)
+        columns.append(np.concatenate([d, np.cross(r, d)]))
+    return np.column_stack(columns)
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    thrust_n: np.ndarray  # per thruster, in the allocator's order [N]
+    commands: dict[str, float]  # per thruster name, normalized [-1, 1]
+    demanded_wrench: np.ndarray  # [X Y Z K M N] as constrained (roll/pitch zeroed) [N, N m]
+    achieved_wrench: np.ndarray  # B @ thrust_n [N, N m]
+    scale: float  # fraction of the demand delivered: 1 unless saturated [-]
+    saturated: tuple[bool, ...]  # per controlled axis: demand not delivered in full
+
+
+class Allocator:
+    """Weighted pseudo-inverse allocation with redistribution and direction-keeping scaling."""
+
+    def __init__(
+        self,
+        thrusters: Sequence[Thruster],
+        controlled_axes: Sequence[int] = CONTROLLED_AXES,
+        weights: Sequence[float] | None = None,
+        tolerance: float = 1e-9,
+    ) -> None:
+        """weights: per-thruster cost of thrust squared (default 1); tolerance: relative
+        residual [-] below which a wrench counts as delivered."""
+        if not thrusters:
+            raise ValueError("no thrusters to allocate to")
+        self.thrusters = tuple(thrusters)
+        self.controlled_axes = tuple(controlled_axes)
+        self.matrix = configuration_matrix(self.thrusters)
+        scale_n = np.abs(self.matrix).max()
+        excited = [a for a in _PASSIVE_AXES if a not in self.controlled_axes
+                   and np.abs(self.matrix[a]).max() > 1e-12 * scale_n]
+        self.constrained_axes = tuple(sorted(self.controlled_axes + tuple(excited)))
+        self._b = self.matrix[list(self.constrained_axes)]
+        w = np.ones(len(self.thrusters)) if weights is None else np.asarray(weights, float)
+        if w.shape != (len(self.thrusters),) or np.any(w <= 0.0):
+            raise ValueError("weights must be one positive value per thruster")
+        self._inverse_weights = 1.0 / w
+        limits = np.array([t.thrust_limits_n for t in self.thrusters])
+        self._low_n, self._high_n = limits[:, 0], limits[:, 1]
+        self.tolerance = tolerance
+        self.has_null_space = np.linalg.matrix_rank(self._b) < len(self.thrusters)
+
+    def allocate(self, wrench: Sequence[float]) -> AllocationResult:
+        """Thrusts and commands for a demanded wrench [X Y Z K M N] [N, N m]; only the controlled
+        axes are honoured, roll and pitch are demanded zero."""
+        demanded = np.zeros(6)
+        axes = list(self.controlled_axes)
+        demanded[axes] = np.asarray(wrench, dtype=float)[axes]
+        tau = demanded[list(self.constrained_axes)]
+
+        thrust = self._pseudo_inverse(self._b, tau, np.ones(len(self.thrusters), bool))
+        scale = 1.0
+        if not self._feasible(thrust):
+            scale_pinv = self._largest_scale(thrust)
+            thrust, scale = scale_pinv * thrust, scale_pinv
+            if self.has_null_space:
+                thrust, scale = self._redistribute_scaled(tau, thrust, scale_pinv)
+        thrust = np.clip(thrust, self._low_n, self._high_n)
+        achieved = self.matrix @ thrust
+        size = self.tolerance * (1.0 + np.abs(demanded).max())
+        saturated = tuple(bool(abs(achieved[a] - demanded[a]) > size) for a in axes)
+        commands = {t.name: t.command(float(f)) for t, f in zip(self.thrusters, thrust)}
+        return AllocationResult(thrust, commands, demanded, achieved, scale, saturated)
+
+    def _pseudo_inverse(self, b: np.ndarray, tau: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Minimum weighted-norm thrusts of the free thrusters solving b T = tau (least squares
+        where it has no solution); the others zero."""
+        thrust = np.zeros(len(self.thrusters))
+        w_inv = self._inverse_weights[free]
+        b_free = b[:, free]
+        thrust[free] = w_inv * (b_free.T @ (np.linalg.pinv((b_free * w_inv) @ b_free.T) @ tau))
+        return thrust
+
+    def _feasible(self, thrust: np.ndarray) -> bool:
+        margin = self.tolerance * np.maximum(np.abs(self._low_n), self._high_n)
+        return bool(np.all(thrust >= self._low_n - margin) and np.all(thrust <= self._high_n + margin))
+
+    def _largest_scale(self, thrust: np.ndarray) -> float:
+        """Largest s in [0, 1] with s * thrust within the limits (0 is always within them)."""
+        ratios = [high / f if f > 0.0 else low / f
+                  for f, low, high in zip(thrust, self._low_n, self._high_n) if f != 0.0]
+        return min([1.0] + ratios)
+
+    def _redistribute(self, tau: np.ndarray) -> np.ndarray | None:
+        """Fix thrusters that exceed a limit at it and re-solve the rest; None if tau is then
+        still not delivered exactly within the limits."""
+        n = len(self.thrusters)
+        fixed = np.zeros(n, bool)
+        thrust = np.zeros(n)
+        for _ in range(n):
+            residual = tau - self._b[:, fixed] @ thrust[fixed]
+            free_thrust = self._pseudo_inverse(self._b, residual, ~fixed)
+            thrust[~fixed] = free_thrust[~fixed]
+            over = ~fixed & ((thrust > self._high_n) | (thrust < self._low_n))
+            if not over.any():
+                break
+            thrust[over] = np.clip(thrust[over], self._low_n[over], self._high_n[over])
+            fixed |= over
+        delivered = np.linalg.norm(self._b @ thrust - tau) <= self.tolerance * (1.0 + np.abs(tau).max())
+        return thrust if delivered and self._feasible(thrust) else None
+
+    def _redistribute_scaled(
+        self, tau: np.ndarray, thrust_pinv: np.ndarray, scale_pinv: float
+    ) -> tuple[np.ndarray, float]:
+        """Largest fraction of tau (at least scale_pinv) that redistribution delivers, by
+        bisection; returns its thrusts and the fraction."""
+        full = self._redistribute(tau)
+        if full is not None:
+            return full, 1.0
+        low, high, best = scale_pinv, 1.0, thrust_pinv
+        for _ in range(50):
+            middle = 0.5 * (low + high)
+            candidate = self._redistribute(middle * tau)
+            if candidate is None:
+                high = middle
+            else:
+                low, best = middle, candidate
+        return best, low

@@ -1,0 +1,262 @@
+"""Autopilot: one control period of guidance, a PID per DOF and thrust allocation.
+
+Inputs are the newest navigation and reference (plain dataclasses), outputs the per-thruster
+commands in [-1, 1] and the per-DOF status of autopilot_status_t. Navigation older than
+`nav_timeout_s`, or no reference yet, is a fault: every command is zero and the controllers
+restart from the measured state once it clears. Optional computational delay on the navigation
+(thesis table 6.3) and a command period (commands held between updates).
+"""
+
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from enum import IntEnum
+
+from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
+from .guidance import DOF_NAMES, Guidance, GuidanceConfig, Nav, NavValid, Reference
+from .pid import Pid, PidGains
+from .reference_models import ReferenceModelSpec
+
+_TIME_EPSILON_S = 1e-9
+
+
+class Fault(IntEnum):
+    """autopilot_status_t.FAULT_*"""
+
+    NONE = 0
+    STALE_NAV = 1  # navigation older than the limit: commands held at zero
+    NO_REFERENCE = 2
+
+
+@dataclass(frozen=True)
+class DofControl:
+    """Controller and reference model of one DOF."""
+
+    gains: PidGains
+    reference_model: ReferenceModelSpec = field(default_factory=ReferenceModelSpec)
+
+
+@dataclass(frozen=True)
+class NavDelay:
+    """Computational delay of the navigation the controller sees [s] (thesis table 6.3: 1.0 s
+    for surge and sway, 0.5 s for heave and yaw)."""
+
+    horizontal_s: float = 0.0  # north, east, u, v: surge and sway
+    vertical_s: float = 0.0  # depth, down, w: heave
+    heading_s: float = 0.0  # roll, pitch, heading, p, q, r: yaw
+
+    def __post_init__(self) -> None:
+        if min(self.horizontal_s, self.vertical_s, self.heading_s) < 0.0:
+            raise ValueError("navigation delays must be >= 0")
+
+
+@dataclass(frozen=True)
+class AutopilotConfig:
+    surge: DofControl  # surge position [m] (hold pose, track line)
+    sway: DofControl
+    heave: DofControl
+    yaw: DofControl
+    surge_speed: DofControl  # surge speed [m/s] (MODE_SURGE_SPEED)
+    nav_timeout_s: float = 1.0  # navigation older than this is a fault
+    nav_delay: NavDelay = field(default_factory=NavDelay)
+    command_period_s: float = 0.0  # time between command updates; 0 = every step
+
+    def __post_init__(self) -> None:
+        if not self.nav_timeout_s > 0.0 or self.command_period_s < 0.0:
+            raise ValueError("nav_timeout_s must be > 0 and command_period_s >= 0")
+
+
+@dataclass(frozen=True)
+class DofStatus:
+    """One DOF of autopilot_status_t; units m, m/s (surge speed) or rad; demand N or N m."""
+
+    name: str
+    enabled: bool  # the DOF was controlled this period
+    reference: float
+    reference_rate: float
+    measured: float
+    error: float  # reference - measured, body frame (surge, sway), heading wrapped (yaw)
+    demand: float  # PID output [N | N m]
+    saturated: bool  # the allocation could not deliver the demand in full
+
+
+@dataclass(frozen=True)
+class AutopilotOutput:
+    time_s: float  # simulation time of this step [s]
+    commands: dict[str, float]  # per thruster name, normalized [-1, 1]
+    dofs: tuple[DofStatus, ...]  # surge, sway, heave, yaw
+    fault: Fault
+    fault_text: str
+    updated: bool  # False: commands held from the last update (command period)
+    allocation: AllocationResult | None  # None on a fault
+
+
+class NavDelayLine:
+    """Delays the navigation by NavDelay: each group of fields comes from the newest sample at
+    least its delay old (the oldest sample until there is one)."""
+
+    def __init__(self, delay: NavDelay) -> None:
+        self.delay = delay
+        self._samples: deque[Nav] = deque()
+
+    @property
+    def latest(self) -> Nav | None:
+        return self._samples[-1] if self._samples else None
+
+    def push(self, nav: Nav) -> None:
+        """Add a sample; one not newer than the latest is ignored."""
+        if self._samples and nav.time_s <= self._samples[-1].time_s:
+            return
+        self._samples.append(nav)
+        longest_s = max(self.delay.horizontal_s, self.delay.vertical_s, self.delay.heading_s)
+        while len(self._samples) > 1 and self._samples[1].time_s <= nav.time_s - longest_s:
+            self._samples.popleft()
+
+    def clear(self) -> None:
+        self._samples.clear()
+
+    def sample(self, time_s: float) -> Nav | None:
+        """The navigation the controller sees at time_s, None before any sample."""
+        if not self._samples:
+            return None
+        h = self._delayed(time_s - self.delay.horizontal_s)
+        v = self._delayed(time_s - self.delay.vertical_s)
+        a = self._delayed(time_s - self.delay.heading_s)
+        valid = (
+            (h.valid & NavValid.POSITION)
+            | (v.valid & (NavValid.DEPTH | NavValid.ALTITUDE))
+            | (a.valid & (NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY))
+            | (h.valid & v.valid & NavValid.VELOCITY)
+        )
+        return Nav(
+            time_s=min(h.time_s, v.time_s, a.time_s),
+            position_ned_m=(h.position_ned_m[0], h.position_ned_m[1], v.position_ned_m[2]),
+            depth_m=v.depth_m,
+            rpy_rad=a.rpy_rad,
+            velocity_body_m_s=(h.velocity_body_m_s[0], h.velocity_body_m_s[1], v.velocity_body_m_s[2]),
+            angular_velocity_body_rad_s=a.angular_velocity_body_rad_s,
+            valid=NavValid(valid),
+        )
+
+    def _delayed(self, cutoff_s: float) -> Nav:
+        chosen = self._samples[0]
+        for nav in self._samples:
+            if nav.time_s > cutoff_s + _TIME_EPSILON_S:
+                break
+            chosen = nav
+        return chosen
+
+
+class Autopilot:
+    """Call `step` once per control period with the newest navigation and reference (None
+    when nothing new arrived); the last of each is kept."""
+
+    def __init__(self, config: AutopilotConfig, thrusters: Sequence[Mapping | Thruster]) -> None:
+        self.config = config
+        self.allocator = Allocator(
+            [t if isinstance(t, Thruster) else Thruster.from_dict(t) for t in thrusters]
+        )
+        self.guidance = Guidance(GuidanceConfig(
+            surge=config.surge.reference_model,
+            sway=config.sway.reference_model,
+            heave=config.heave.reference_model,
+            yaw=config.yaw.reference_model,
+            surge_speed=config.surge_speed.reference_model,
+        ))
+        self._position_pids = (
+            Pid(config.surge.gains), Pid(config.sway.gains), Pid(config.heave.gains),
+            Pid(config.yaw.gains, angle=True),
+        )
+        self._surge_speed_pid = Pid(config.surge_speed.gains)
+        self._delay_line = NavDelayLine(config.nav_delay)
+        self._reference: Reference | None = None
+        self._engaged: list[Pid | None] = [None] * len(DOF_NAMES)
+        self._last_update_s: float | None = None
+        self._last_output: AutopilotOutput | None = None
+
+    @property
+    def thruster_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.allocator.thrusters)
+
+    def reset(self) -> None:
+        """Restart controllers and references from the measured state at the next update."""
+        self.guidance.reset()
+        for pid in (*self._position_pids, self._surge_speed_pid):
+            pid.reset()
+        self._engaged = [None] * len(DOF_NAMES)
+        self._last_update_s = None
+        self._last_output = None
+
+    def step(self, time_s: float, nav: Nav | None = None, reference: Reference | None = None) -> AutopilotOutput:
+        """One control period at simulation time time_s [s]."""
+        if nav is not None:
+            self._delay_line.push(nav)
+        if reference is not None:
+            self._reference = reference
+
+        fault, fault_text = self._fault(time_s)
+        if fault != Fault.NONE:
+            self.reset()
+            return self._zero_output(time_s, fault, fault_text)
+        if self._last_output is not None and self._last_update_s is not None and (
+            time_s - self._last_update_s < self.config.command_period_s - _TIME_EPSILON_S
+        ):
+            return replace(self._last_output, time_s=time_s, updated=False)
+
+        dt_s = 0.0 if self._last_update_s is None else time_s - self._last_update_s
+        self._last_update_s = time_s
+        delayed_nav = self._delay_line.sample(time_s)
+        assert delayed_nav is not None and self._reference is not None  # excluded by _fault
+        setpoints = self.guidance.update(delayed_nav, self._reference, dt_s)
+
+        demands = [0.0] * len(DOF_NAMES)
+        controllers: list[Pid | None] = [None] * len(DOF_NAMES)
+        for dof, setpoint in enumerate(setpoints.dofs):
+            if not setpoint.active:
+                continue
+            pid = self._surge_speed_pid if dof == 0 and setpoints.surge_is_speed else self._position_pids[dof]
+            if self._engaged[dof] is not pid:
+                pid.reset()
+            controllers[dof] = pid
+            demands[dof] = pid.update(
+                setpoint.error, setpoint.measured, dt_s, setpoint.measured_rate, setpoint.reference_rate
+            )
+        self._engaged = controllers
+
+        wrench = [0.0] * 6
+        for dof, axis in enumerate(CONTROLLED_AXES):
+            wrench[axis] = demands[dof]
+        allocation = self.allocator.allocate(wrench)
+        for dof, axis in enumerate(CONTROLLED_AXES):
+            if controllers[dof] is not None:
+                controllers[dof].track_applied(float(allocation.achieved_wrench[axis]))
+
+        dofs = tuple(
+            DofStatus(
+                name, s.active, s.reference, s.reference_rate, s.measured, s.error,
+                demands[dof], s.active and allocation.saturated[dof],
+            )
+            for dof, (name, s) in enumerate(zip(DOF_NAMES, setpoints.dofs))
+        )
+        self._last_output = AutopilotOutput(
+            time_s, dict(allocation.commands), dofs, Fault.NONE, "", True, allocation
+        )
+        return self._last_output
+
+    def _fault(self, time_s: float) -> tuple[Fault, str]:
+        latest = self._delay_line.latest
+        if latest is None:
+            return Fault.STALE_NAV, "no navigation received"
+        age_s = time_s - latest.time_s
+        if age_s > self.config.nav_timeout_s:
+            return Fault.STALE_NAV, (
+                f"navigation is {age_s:.3f} s old (limit {self.config.nav_timeout_s:.3f} s)"
+            )
+        if self._reference is None:
+            return Fault.NO_REFERENCE, "no reference received"
+        return Fault.NONE, ""
+
+    def _zero_output(self, time_s: float, fault: Fault, fault_text: str) -> AutopilotOutput:
+        idle = tuple(DofStatus(name, False, 0.0, 0.0, 0.0, 0.0, 0.0, False) for name in DOF_NAMES)
+        commands = {name: 0.0 for name in self.thruster_names}
+        return AutopilotOutput(time_s, commands, idle, fault, fault_text, True, None)

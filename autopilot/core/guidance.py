@@ -1,0 +1,385 @@
+"""Guidance: an autopilot reference plus the measured navigation -> per-DOF reference, reference
+rate, measurement, measured rate and error, in the order surge, sway, heave, yaw.
+
+Frames as on the bus: NED world, FRD body, headings from north clockwise [rad]. Surge and sway
+positions are NED positions projected on the measured heading's level axes (x forward, y
+starboard), so their errors are the NED position error rotated into the body frame; heave is
+depth, yaw is heading (error wrapped to the shortest turn). The horizontal reference models run
+in the level axes of the heading target, so a hold-pose step "1 m to starboard" uses the sway
+model. Line tracking moves a target point from the start to the end of the line at the
+commanded speed; the vehicle follows it through the reference models, the cross-track error is
+taken out by sway (heading along the line) or surge (heading held across it).
+"""
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum, IntFlag
+
+import numpy as np
+
+from .angles import wrap_angle
+from .reference_models import ReferenceModel, ReferenceModelSpec
+
+DOF_NAMES = ("surge", "sway", "heave", "yaw")
+_MIN_LINE_LENGTH_M = 1e-6
+
+
+class Mode(IntEnum):
+    """autopilot_reference_t.MODE_*"""
+
+    IDLE = 0  # all thrusters zero
+    HOLD_POSE = 1  # hold pose_ned and heading
+    TRACK_LINE = 2  # follow line_start_ned -> line_end_ned at speed
+    SURGE_SPEED = 3  # hold surge speed, depth pose_ned[2] and heading; sway not controlled
+
+
+class HeadingPolicy(IntEnum):
+    """autopilot_reference_t.HEADING_*"""
+
+    HOLD = 0  # keep the reference heading while tracking the line
+    ALONG_LINE = 1  # point the bow along the line
+
+
+class NavValid(IntFlag):
+    """nav_t.VALID_* bits."""
+
+    POSITION = 1
+    DEPTH = 2
+    ALTITUDE = 4
+    ATTITUDE = 8
+    VELOCITY = 16
+    ANGULAR_VELOCITY = 32
+    ALL = 63
+
+
+@dataclass(frozen=True)
+class Nav:
+    """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
+
+    time_s: float  # simulation time of the measurement [s since the run started]
+    position_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # CG north, east, down
+    depth_m: float = 0.0  # CG depth below the surface, positive down
+    rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # roll, pitch, heading (ZYX Euler)
+    velocity_body_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # u, v, w over ground (DVL)
+    angular_velocity_body_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # p, q, r (gyro)
+    valid: NavValid = NavValid.ALL  # fields whose bit is cleared are not used
+
+
+@dataclass(frozen=True)
+class Reference:
+    """What the autopilot should do (autopilot_reference_t)."""
+
+    mode: Mode = Mode.IDLE
+    pose_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth
+    heading_rad: float = 0.0  # heading to hold, from north clockwise
+    line_start_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    line_end_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    speed_m_s: float = 0.0  # along-track speed (track line) or surge speed (surge speed)
+    heading_policy: HeadingPolicy = HeadingPolicy.HOLD
+    enable_surge: bool = True  # a disabled DOF gets no demand
+    enable_sway: bool = True
+    enable_heave: bool = True
+    enable_yaw: bool = True
+
+    @property
+    def enables(self) -> tuple[bool, bool, bool, bool]:
+        return (self.enable_surge, self.enable_sway, self.enable_heave, self.enable_yaw)
+
+
+def ned_to_level(north: float, east: float, heading_rad: float) -> tuple[float, float]:
+    """A horizontal NED vector in the level axes (forward, starboard) of a heading."""
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    return float(c * north + s * east), float(-s * north + c * east)
+
+
+def level_to_ned(forward: float, starboard: float, heading_rad: float) -> tuple[float, float]:
+    """Inverse of `ned_to_level`."""
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    return float(c * forward - s * starboard), float(s * forward + c * starboard)
+
+
+def body_to_ned(rpy_rad: tuple[float, float, float], vector_body: tuple[float, float, float]) -> np.ndarray:
+    """A body-frame vector in NED, rotated by the ZYX Euler angles (roll, pitch, heading)."""
+    phi, theta, psi = rpy_rad
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    rotation = np.array([
+        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+        [-st, ct * sf, ct * cf],
+    ])
+    return rotation @ np.asarray(vector_body, dtype=float)
+
+
+def heading_rate(rpy_rad: tuple[float, float, float], angular_velocity_body_rad_s: tuple[float, float, float]) -> float:
+    """d(heading)/dt from the body rates: (q sin(roll) + r cos(roll)) / cos(pitch) [rad/s]."""
+    phi, theta, _ = rpy_rad
+    _, q, r = angular_velocity_body_rad_s
+    return (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
+
+
+@dataclass(frozen=True)
+class LinePosition:
+    """A horizontal position relative to a line (start -> end)."""
+
+    length_m: float  # horizontal length of the line
+    path_angle_rad: float  # direction start -> end, from north clockwise (0 for a point)
+    along_track_m: float  # distance along the line from the start to the foot of the position
+    cross_track_m: float  # signed distance from the line, positive to the right of travel
+
+
+def line_position(
+    start_ned_m: tuple[float, ...], end_ned_m: tuple[float, ...], position_ned_m: tuple[float, ...]
+) -> LinePosition:
+    """Where a position lies relative to the horizontal projection of a line."""
+    d_north, d_east = end_ned_m[0] - start_ned_m[0], end_ned_m[1] - start_ned_m[1]
+    length_m = math.hypot(d_north, d_east)
+    path_angle_rad = math.atan2(d_east, d_north) if length_m > _MIN_LINE_LENGTH_M else 0.0
+    along_m, cross_m = ned_to_level(
+        position_ned_m[0] - start_ned_m[0], position_ned_m[1] - start_ned_m[1], path_angle_rad
+    )
+    return LinePosition(length_m, path_angle_rad, along_m, cross_m)
+
+
+@dataclass(frozen=True)
+class DofSetpoint:
+    """One DOF for the controller, units m, m/s (surge speed) or rad."""
+
+    active: bool  # enabled, used by the mode and measurable: gets a demand
+    reference: float  # reference-model output
+    reference_rate: float  # its time derivative
+    measured: float
+    measured_rate: float | None  # None: not measured, the controller differentiates `measured`
+    error: float  # reference - measured (heading: wrapped)
+
+
+@dataclass(frozen=True)
+class GuidanceOutput:
+    dofs: tuple[DofSetpoint, DofSetpoint, DofSetpoint, DofSetpoint]  # surge, sway, heave, yaw
+    surge_is_speed: bool  # surge controls speed [m/s] instead of position [m]
+    line: LinePosition | None  # measured position relative to the tracked line
+    line_progress_m: float | None  # along-track position of the moving target point
+
+
+@dataclass(frozen=True)
+class GuidanceConfig:
+    """Reference model per DOF; surge_speed is used for the surge speed in MODE_SURGE_SPEED."""
+
+    surge: ReferenceModelSpec = ReferenceModelSpec()
+    sway: ReferenceModelSpec = ReferenceModelSpec()
+    heave: ReferenceModelSpec = ReferenceModelSpec()
+    yaw: ReferenceModelSpec = ReferenceModelSpec()
+    surge_speed: ReferenceModelSpec = ReferenceModelSpec()
+
+
+@dataclass(frozen=True)
+class _Measured:
+    north_east_m: tuple[float, float]
+    north_east_rate_m_s: tuple[float, float]
+    depth_m: float
+    depth_rate_m_s: float
+    heading_rad: float
+    heading_rate_rad_s: float
+    surge_speed_m_s: float
+
+
+class Guidance:
+    """Stateful guidance: reference models, line progress, rate fallbacks."""
+
+    def __init__(self, config: GuidanceConfig) -> None:
+        self.config = config
+        self._surge: ReferenceModel = config.surge.build()
+        self._sway: ReferenceModel = config.sway.build()
+        self._heave: ReferenceModel = config.heave.build()
+        self._yaw: ReferenceModel = config.yaw.build(angle=True)
+        self._surge_speed: ReferenceModel = config.surge_speed.build()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget references, line progress and previous measurements: the next update
+        starts every reference from the measured state."""
+        self._reference_ne: np.ndarray | None = None  # horizontal reference, NED [m]
+        self._reference_ne_rate = np.zeros(2)  # [m/s]
+        self._line: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._line_progress_m = 0.0
+        self._previous: Nav | None = None
+        self._engaged: set[ReferenceModel] = set()  # scalar models that were active last period
+
+    def update(self, nav: Nav, reference: Reference, dt_s: float) -> GuidanceOutput:
+        """One control period of length dt_s [s]."""
+        measured = self._measure(nav, dt_s)
+        valid = nav.valid
+        mode = reference.mode
+        enable_surge, enable_sway, enable_heave, enable_yaw = reference.enables
+        positional = mode in (Mode.HOLD_POSE, Mode.TRACK_LINE)
+        horizontal_ok = NavValid.POSITION in valid and NavValid.ATTITUDE in valid
+        surge_position = enable_surge and positional and horizontal_ok
+        surge_speed = enable_surge and mode == Mode.SURGE_SPEED and NavValid.VELOCITY in valid
+        sway = enable_sway and positional and horizontal_ok
+        heave = enable_heave and mode != Mode.IDLE and NavValid.DEPTH in valid
+        yaw = enable_yaw and mode != Mode.IDLE and NavValid.ATTITUDE in valid
+
+        line, target_ne, target_depth_m, target_heading_rad = self._targets(reference, measured, dt_s)
+        surge_dof, sway_dof = self._horizontal(
+            measured, target_ne, target_heading_rad, surge_position, sway, dt_s
+        )
+        if mode == Mode.SURGE_SPEED:
+            surge_dof = self._scalar(
+                self._surge_speed, surge_speed, reference.speed_m_s,
+                measured.surge_speed_m_s, None, dt_s,
+            )
+        else:
+            self._surge_speed.reset(measured.surge_speed_m_s)
+        heave_dof = self._scalar(
+            self._heave, heave, target_depth_m, measured.depth_m, measured.depth_rate_m_s, dt_s
+        )
+        yaw_dof = self._scalar(
+            self._yaw, yaw, target_heading_rad, measured.heading_rad,
+            measured.heading_rate_rad_s, dt_s,
+        )
+        return GuidanceOutput(
+            (surge_dof, sway_dof, heave_dof, yaw_dof),
+            mode == Mode.SURGE_SPEED,
+            line,
+            self._line_progress_m if line is not None else None,
+        )
+
+    def _measure(self, nav: Nav, dt_s: float) -> _Measured:
+        """Measured values and rates; rates the sensors do not give are backward differences."""
+        previous = self._previous if dt_s > 0.0 else None
+        self._previous = nav
+
+        def difference(now: float, before: float) -> float:
+            return (now - before) / dt_s
+
+        north, east, _ = nav.position_ned_m
+        heading_rad = nav.rpy_rad[2]
+        if NavValid.VELOCITY in nav.valid and NavValid.ATTITUDE in nav.valid:
+            velocity_ned = body_to_ned(nav.rpy_rad, nav.velocity_body_m_s)
+            ne_rate = (float(velocity_ned[0]), float(velocity_ned[1]))
+            depth_rate = float(velocity_ned[2])
+        elif previous is not None:
+            ne_rate = (difference(north, previous.position_ned_m[0]),
+                       difference(east, previous.position_ned_m[1]))
+            depth_rate = difference(nav.depth_m, previous.depth_m)
+        else:
+            ne_rate, depth_rate = (0.0, 0.0), 0.0
+        if NavValid.ANGULAR_VELOCITY in nav.valid and NavValid.ATTITUDE in nav.valid:
+            yaw_rate = heading_rate(nav.rpy_rad, nav.angular_velocity_body_rad_s)
+        elif previous is not None:
+            yaw_rate = wrap_angle(heading_rad - previous.rpy_rad[2]) / dt_s
+        else:
+            yaw_rate = 0.0
+        return _Measured(
+            (north, east), ne_rate, nav.depth_m, depth_rate, heading_rad, yaw_rate,
+            nav.velocity_body_m_s[0],
+        )
+
+    def _targets(
+        self, reference: Reference, measured: _Measured, dt_s: float
+    ) -> tuple[LinePosition | None, tuple[float, float], float, float]:
+        """(line position, horizontal target NED, depth target, heading target)."""
+        if reference.mode != Mode.TRACK_LINE:
+            self._line = None
+            pose = reference.pose_ned_m
+            return None, (pose[0], pose[1]), pose[2], reference.heading_rad
+
+        start, end = tuple(reference.line_start_ned_m), tuple(reference.line_end_ned_m)
+        geometry = line_position(start, end, (*measured.north_east_m, 0.0))
+        if self._line != (start, end):  # a new line: start from where the reference is
+            self._line = (start, end)
+            here = measured.north_east_m if self._reference_ne is None else self._reference_ne
+            foot = line_position(start, end, (here[0], here[1], 0.0)).along_track_m
+            self._line_progress_m = min(max(foot, 0.0), geometry.length_m)
+        else:
+            self._line_progress_m = min(
+                self._line_progress_m + max(reference.speed_m_s, 0.0) * max(dt_s, 0.0),
+                geometry.length_m,
+            )
+        if geometry.length_m > _MIN_LINE_LENGTH_M:
+            fraction = self._line_progress_m / geometry.length_m
+            d_north, d_east = level_to_ned(self._line_progress_m, 0.0, geometry.path_angle_rad)
+            target_ne = (start[0] + d_north, start[1] + d_east)
+        else:
+            fraction, target_ne = 1.0, (end[0], end[1])
+        target_depth_m = start[2] + fraction * (end[2] - start[2])
+        along = (reference.heading_policy == HeadingPolicy.ALONG_LINE
+                 and geometry.length_m > _MIN_LINE_LENGTH_M)
+        heading_rad = geometry.path_angle_rad if along else reference.heading_rad
+        return geometry, target_ne, target_depth_m, heading_rad
+
+    def _horizontal(
+        self,
+        measured: _Measured,
+        target_ne: tuple[float, float],
+        frame_heading_rad: float,
+        surge_active: bool,
+        sway_active: bool,
+        dt_s: float,
+    ) -> tuple[DofSetpoint, DofSetpoint]:
+        """Surge and sway: reference models in the level axes of the heading target, results
+        projected on the measured heading."""
+        if self._reference_ne is None:
+            self._reference_ne = np.array(measured.north_east_m, dtype=float)
+            self._reference_ne_rate = np.array(measured.north_east_rate_m_s, dtype=float)
+        frame = frame_heading_rad
+        reference = ned_to_level(*self._reference_ne, frame)
+        reference_rate = ned_to_level(*self._reference_ne_rate, frame)
+        value_meas = ned_to_level(*measured.north_east_m, frame)
+        rate_meas = ned_to_level(*measured.north_east_rate_m_s, frame)
+        target = ned_to_level(*target_ne, frame)
+        new_value, new_rate = [0.0, 0.0], [0.0, 0.0]
+        for axis, (model, active) in enumerate(((self._surge, surge_active), (self._sway, sway_active))):
+            if active:
+                model.reset(reference[axis], reference_rate[axis])
+                state = model.step(target[axis], dt_s)
+            else:
+                state = model.reset(value_meas[axis], rate_meas[axis])
+            new_value[axis], new_rate[axis] = state.value, state.rate
+        self._reference_ne = np.array(level_to_ned(*new_value, frame))
+        self._reference_ne_rate = np.array(level_to_ned(*new_rate, frame))
+
+        heading = measured.heading_rad
+        reference_body = ned_to_level(*self._reference_ne, heading)
+        reference_rate_body = ned_to_level(*self._reference_ne_rate, heading)
+        measured_body = ned_to_level(*measured.north_east_m, heading)
+        measured_rate_body = ned_to_level(*measured.north_east_rate_m_s, heading)
+        dofs = []
+        for axis, active in ((0, surge_active), (1, sway_active)):
+            if active:
+                dofs.append(DofSetpoint(
+                    True, reference_body[axis], reference_rate_body[axis], measured_body[axis],
+                    measured_rate_body[axis], reference_body[axis] - measured_body[axis],
+                ))
+            else:
+                dofs.append(DofSetpoint(
+                    False, measured_body[axis], measured_rate_body[axis], measured_body[axis],
+                    measured_rate_body[axis], 0.0,
+                ))
+        return dofs[0], dofs[1]
+
+    def _scalar(
+        self,
+        model: ReferenceModel,
+        active: bool,
+        target: float,
+        measured: float,
+        measured_rate: float | None,
+        dt_s: float,
+    ) -> DofSetpoint:
+        """Heave, yaw or surge speed: the model follows the target while active, the
+        measurement otherwise (so that it engages without a jump)."""
+        rate = 0.0 if measured_rate is None else measured_rate
+        if not active:
+            self._engaged.discard(model)
+            model.reset(measured, rate)
+            return DofSetpoint(False, model.state.value, model.state.rate, measured, measured_rate, 0.0)
+        if model not in self._engaged:
+            self._engaged.add(model)
+            model.reset(measured, rate)
+        state = model.step(target, dt_s)
+        error = state.value - measured
+        if model.angle:
+            error = wrap_angle(error)
+        return DofSetpoint(True, state.value, state.rate, measured, measured_rate, error)

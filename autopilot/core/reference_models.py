@@ -1,0 +1,164 @@
+"""Reference models that turn a setpoint into a smooth reference and its rate.
+
+Second order (thesis eq. 3.1): x'' = omega_n^2 (r - x) - 2 zeta omega_n x', discretized exactly
+(zero-order hold on the target) unless rate or acceleration limits are set, in which case the
+limited equation is integrated in substeps of at most 0.02 / omega_n. First order (eqs. 6.1-6.3):
+x' = (r - x) / T, exact. Step: x = r. With `angle=True` the value is a heading in (-pi, pi] and
+the target is approached along the shortest turn.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .angles import wrap_angle
+
+
+@dataclass(frozen=True)
+class ReferenceState:
+    value: float  # reference [m, m/s or rad]
+    rate: float  # its time derivative [m/s, m/s^2 or rad/s]
+
+
+class ReferenceModel:
+    """Base: holds the state; subclasses advance it in `_advance`."""
+
+    def __init__(self, angle: bool = False) -> None:
+        self.angle = angle
+        self.state = ReferenceState(0.0, 0.0)
+
+    def reset(self, value: float, rate: float = 0.0) -> ReferenceState:
+        """Start from a value and rate (e.g. the measured ones when a DOF engages)."""
+        self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
+        return self.state
+
+    def step(self, target: float, dt_s: float) -> ReferenceState:
+        """Advance one period towards `target`; dt_s <= 0 leaves the value and rate unchanged."""
+        if self.angle:
+            target = self.state.value + wrap_angle(target - self.state.value)
+        if dt_s > 0.0:
+            value, rate = self._advance(target, dt_s)
+            self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
+        return self.state
+
+    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
+        raise NotImplementedError
+
+
+class StepReference(ReferenceModel):
+    """The reference is the target itself, with zero rate."""
+
+    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
+        return target, 0.0
+
+
+class FirstOrderReference(ReferenceModel):
+    """1 / (T s + 1), thesis eqs. 6.1-6.3 (T = 10, 20, 30 s)."""
+
+    def __init__(self, time_constant_s: float, angle: bool = False) -> None:
+        if not time_constant_s > 0.0:
+            raise ValueError("time_constant_s must be > 0")
+        super().__init__(angle)
+        self.time_constant_s = time_constant_s
+
+    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
+        value = target + (self.state.value - target) * math.exp(-dt_s / self.time_constant_s)
+        return value, (target - value) / self.time_constant_s
+
+
+def _expm_2x2(a: np.ndarray) -> np.ndarray:
+    """exp(a) of a real 2x2 matrix in closed form (Cayley-Hamilton)."""
+    half_trace = 0.5 * (a[0, 0] + a[1, 1])
+    shifted = a - half_trace * np.eye(2)
+    discriminant = -np.linalg.det(shifted)  # eigenvalues of `shifted` are +-sqrt(discriminant)
+    if discriminant > 0.0:
+        d = math.sqrt(discriminant)
+        c, s = math.cosh(d), math.sinh(d) / d
+    elif discriminant < 0.0:
+        d = math.sqrt(-discriminant)
+        c, s = math.cos(d), math.sin(d) / d
+    else:
+        c, s = 1.0, 1.0
+    return math.exp(half_trace) * (c * np.eye(2) + s * shifted)
+
+
+class SecondOrderReference(ReferenceModel):
+    """omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2), thesis eq. 3.1, with optional limits on
+    the rate [unit/s] and the acceleration [unit/s^2]."""
+
+    _MAX_SUBSTEP_RAD = 0.02  # omega_n * substep length when limits are set
+
+    def __init__(
+        self,
+        omega_n_rad_s: float,
+        zeta: float,
+        max_rate: float = math.inf,
+        max_acceleration: float = math.inf,
+        angle: bool = False,
+    ) -> None:
+        if not omega_n_rad_s > 0.0 or not zeta > 0.0:
+            raise ValueError("omega_n_rad_s and zeta must be > 0")
+        if not max_rate > 0.0 or not max_acceleration > 0.0:
+            raise ValueError("max_rate and max_acceleration must be > 0")
+        super().__init__(angle)
+        self.omega_n_rad_s = omega_n_rad_s
+        self.zeta = zeta
+        self.max_rate = max_rate
+        self.max_acceleration = max_acceleration
+        self._system = np.array(
+            [[0.0, 1.0], [-omega_n_rad_s**2, -2.0 * zeta * omega_n_rad_s]]
+        )
+        self._transition_dt_s = math.nan
+        self._transition = np.eye(2)
+
+    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
+        if math.isinf(self.max_rate) and math.isinf(self.max_acceleration):
+            return self._exact(target, dt_s)
+        return self._limited(target, dt_s)
+
+    def _exact(self, target: float, dt_s: float) -> tuple[float, float]:
+        if dt_s != self._transition_dt_s:
+            self._transition = _expm_2x2(self._system * dt_s)
+            self._transition_dt_s = dt_s
+        offset = self._transition @ np.array([self.state.value - target, self.state.rate])
+        return target + float(offset[0]), float(offset[1])
+
+    def _limited(self, target: float, dt_s: float) -> tuple[float, float]:
+        w, z = self.omega_n_rad_s, self.zeta
+        substeps = max(1, math.ceil(dt_s * w / self._MAX_SUBSTEP_RAD))
+        h = dt_s / substeps
+        value = self.state.value
+        rate = min(max(self.state.rate, -self.max_rate), self.max_rate)
+        for _ in range(substeps):
+            acceleration = w * w * (target - value) - 2.0 * z * w * rate
+            acceleration = min(max(acceleration, -self.max_acceleration), self.max_acceleration)
+            new_rate = min(max(rate + h * acceleration, -self.max_rate), self.max_rate)
+            value += 0.5 * h * (rate + new_rate)
+            rate = new_rate
+        return value, rate
+
+
+@dataclass(frozen=True)
+class ReferenceModelSpec:
+    """Which reference model a DOF uses, with its parameters (as a scenario file gives them)."""
+
+    kind: Literal["second_order", "first_order", "step"] = "second_order"
+    omega_n_rad_s: float = 0.5  # second order: natural frequency
+    zeta: float = 1.0  # second order: damping ratio [-]
+    max_rate: float = math.inf  # second order: rate limit [m/s, m/s^2 or rad/s]
+    max_acceleration: float = math.inf  # second order: limit [m/s^2, m/s^3 or rad/s^2]
+    time_constant_s: float = 10.0  # first order: T
+
+    def build(self, angle: bool = False) -> ReferenceModel:
+        """A fresh model of this kind; `angle=True` for headings."""
+        if self.kind == "second_order":
+            return SecondOrderReference(
+                self.omega_n_rad_s, self.zeta, self.max_rate, self.max_acceleration, angle
+            )
+        if self.kind == "first_order":
+            return FirstOrderReference(self.time_constant_s, angle)
+        if self.kind == "step":
+            return StepReference(angle)
+        raise ValueError(f"unknown reference model kind {self.kind!r}")

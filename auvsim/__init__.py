@@ -1,0 +1,1 @@
+"""auvsim: launcher, scenario schema and shared bus helpers of the AUV mission simulator."""

@@ -1,0 +1,179 @@
+"""Shared bus helpers for the Python processes: channel names, the default LCM URL, and
+`LockstepParticipant`, the loop every Python process runs on the plant's clock.
+
+A participant handles each SIM_CLOCK tick once: it runs its tick handler (which publishes the
+process's outputs for that tick), then publishes SIM_ACK. Because a process's messages leave its
+socket in order, its outputs reach everyone before its ack reaches the plant, so the plant's
+next tick comes after them: the run is deterministic. Inputs from other participants carry a
+utime; a handler must use only inputs stamped before the current tick (see `Latched`).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Generic, Optional, TypeVar
+
+import lcm
+
+from auv import heartbeat_t, sim_ack_t, sim_clock_t
+
+DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+
+# Channel names (fixed per type; a run may prefix them all).
+SIM_CLOCK = "SIM_CLOCK"
+SIM_ACK = "SIM_ACK"
+AUV_STATE = "AUV_STATE"
+AUV_NAV = "AUV_NAV"
+AUV_THRUSTER_CMD = "AUV_THRUSTER_CMD"
+AUV_THRUSTER_STATE = "AUV_THRUSTER_STATE"
+AUV_REFERENCE = "AUV_REFERENCE"
+AUV_AUTOPILOT_STATUS = "AUV_AUTOPILOT_STATUS"
+AUV_MISSION_PLAN = "AUV_MISSION_PLAN"
+AUV_MISSION_STATUS = "AUV_MISSION_STATUS"
+AUV_POI_DETECTION = "AUV_POI_DETECTION"
+AUV_HEARTBEAT = "AUV_HEARTBEAT"
+
+T = TypeVar("T")
+
+
+@dataclass
+class BusConfig:
+    """The bus part of every process's config."""
+    lcm_url: str = DEFAULT_LCM_URL
+    channel_prefix: str = ""
+
+    def channel(self, name: str) -> str:
+        return self.channel_prefix + name
+
+
+class Latched(Generic[T]):
+    """Keeps the newest message stamped strictly before the current tick.
+
+    `offer` stores incoming messages; `at(utime)` returns the newest one whose utime is earlier
+    than `utime`, so a value published by another participant during tick k is used from tick
+    k+1 on, whatever the arrival order within tick k.
+    """
+
+    def __init__(self) -> None:
+        self._pending: list[T] = []
+        self._current: Optional[T] = None
+
+    def offer(self, msg: T) -> None:
+        self._pending.append(msg)
+
+    def at(self, utime: int) -> Optional[T]:
+        keep = []
+        for m in self._pending:
+            if m.utime < utime:  # type: ignore[attr-defined]
+                if self._current is None or m.utime >= self._current.utime:  # type: ignore[attr-defined]
+                    self._current = m
+            else:
+                keep.append(m)
+        self._pending = keep
+        return self._current
+
+
+@dataclass
+class Counters:
+    received: int = 0
+    dropped: int = 0   # failed to decode
+    invalid: int = 0   # decoded but rejected by the handler
+
+
+class LockstepParticipant:
+    """Runs a process on the plant's clock, with heartbeats and decode-error counting."""
+
+    def __init__(self, name: str, bus: BusConfig, on_tick: Callable[[sim_clock_t], None],
+                 plant_silence_timeout_s: float = 30.0) -> None:
+        self.name = name
+        self.bus = bus
+        self.lc = lcm.LCM(bus.lcm_url)
+        self.on_tick = on_tick
+        self.plant_silence_timeout_s = plant_silence_timeout_s
+        self.counters = Counters()
+        self.last_seq = -1
+        self.last_utime = -1
+        self.finished = False
+        self.status_text = ""
+        self._stop = False
+        self._last_heartbeat = 0.0
+        self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw)
+
+    def subscribe(self, channel: str, msg_type, handler: Callable) -> None:
+        """Subscribes `handler(msg)` to a prefixed channel; undecodable messages are counted."""
+        def raw(_ch: str, data: bytes) -> None:
+            self.counters.received += 1
+            try:
+                msg = msg_type.decode(data)
+            except Exception:  # noqa: BLE001 - any decode failure is a dropped message
+                self.counters.dropped += 1
+                return
+            handler(msg)
+        self.lc.subscribe(self.bus.channel(channel), raw)
+
+    def publish(self, channel: str, msg) -> None:
+        self.lc.publish(self.bus.channel(channel), msg.encode())
+
+    def _on_clock_raw(self, _ch: str, data: bytes) -> None:
+        try:
+            clock = sim_clock_t.decode(data)
+        except Exception:  # noqa: BLE001
+            self.counters.dropped += 1
+            return
+        self._last_clock_wall = time.monotonic()
+        if clock.seq > self.last_seq:
+            self.last_seq = clock.seq
+            self.last_utime = clock.utime
+            self.on_tick(clock)
+            if clock.final_tick:
+                self.finished = True
+        if clock.mode == sim_clock_t.MODE_LOCKSTEP and clock.seq == self.last_seq:
+            ack = sim_ack_t()
+            ack.utime = clock.utime
+            ack.seq = clock.seq
+            ack.participant = self.name
+            self.publish(SIM_ACK, ack)
+
+    def heartbeat(self, state: int) -> None:
+        hb = heartbeat_t()
+        hb.utime = self.last_utime
+        hb.name = self.name
+        hb.pid = os.getpid()
+        hb.state = state
+        hb.status_text = self.status_text
+        hb.messages_received = self.counters.received
+        hb.messages_dropped = self.counters.dropped
+        hb.messages_invalid = self.counters.invalid
+        self.publish(AUV_HEARTBEAT, hb)
+        self._last_heartbeat = time.monotonic()
+
+    def run(self) -> int:
+        """Handles ticks until the final tick (exit 0), SIGTERM/SIGINT (exit 0), or plant silence (exit 3)."""
+        def stop(_sig, _frm) -> None:
+            self._stop = True
+        signal.signal(signal.SIGTERM, stop)
+        signal.signal(signal.SIGINT, stop)
+        self._last_clock_wall = time.monotonic()
+        self.heartbeat(heartbeat_t.STATE_STARTING)
+        while not self.finished and not self._stop:
+            self.lc.handle_timeout(200)
+            now = time.monotonic()
+            if now - self._last_heartbeat >= 1.0:
+                self.heartbeat(heartbeat_t.STATE_RUNNING)
+            if now - self._last_clock_wall > self.plant_silence_timeout_s:
+                self.status_text = f"no SIM_CLOCK for {self.plant_silence_timeout_s:.0f} s"
+                print(f"{self.name}: {self.status_text}; giving up", file=sys.stderr)
+                self.heartbeat(heartbeat_t.STATE_FAULT)
+                return 3
+        self.heartbeat(heartbeat_t.STATE_DONE)
+        return 0
+
+
+def add_bus_arguments(parser) -> None:
+    """The bus options every process takes."""
+    parser.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL", DEFAULT_LCM_URL),
+                        help="LCM provider URL (default: $LCM_DEFAULT_URL or %(default)s)")
+    parser.add_argument("--channel-prefix", default="", help="prefix of every channel name")

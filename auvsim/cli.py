@@ -1,0 +1,81 @@
+"""The `auvsim` command: run, validate, schema."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from auvsim.schema import ScenarioError, json_schema, load_scenario
+
+
+def _cmd_validate(args) -> int:
+    bad = 0
+    for path in args.scenarios:
+        try:
+            r = load_scenario(path)
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            bad += 1
+            continue
+        print(f"{path}: ok (vehicle {r.vehicle.name}, {len(r.thrusters)} thrusters, {r.scenario.duration_s:g} s)")
+    return 2 if bad else 0
+
+
+def _cmd_run(args) -> int:
+    try:
+        resolved = load_scenario(args.scenario)
+    except ScenarioError as e:
+        print(e, file=sys.stderr)
+        print("auvsim: nothing was started", file=sys.stderr)
+        return 2
+    from auvsim.launcher import Launcher, RunOptions  # imports lcm bindings: only when running
+    result = Launcher(resolved, RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url,
+                                           channel_prefix=args.channel_prefix, wall_timeout_s=args.wall_timeout_s,
+                                           quiet=args.quiet)).run()
+    if args.print_run_dir:
+        print(result.run_dir)
+    return 0 if result.status == "ok" else 1
+
+
+def _cmd_schema(args) -> int:
+    text = json.dumps(json_schema(), indent=2)
+    if args.output:
+        Path(args.output).write_text(text + "\n")
+    else:
+        print(text)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="auvsim", description="AUV mission simulator: launch and check scenarios.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run a scenario into a new run folder",
+                       description="Validate SCENARIO, then run it on an isolated bus into runs/<name>-<timestamp>/: "
+                                   "bus.lcmlog, logs/, metrics.json, summary.png, model.xml. Exit 0 ok, 1 failed, "
+                                   "2 bad input (nothing started).")
+    p.add_argument("scenario")
+    p.add_argument("--runs-dir", default="runs", help="parent folder of run folders (default: %(default)s)")
+    p.add_argument("--lcm-url", default=None,
+                   help="join this existing LCM network instead of an isolated one (real links, lcm-spy)")
+    p.add_argument("--channel-prefix", default="", help="prefix of every channel name")
+    p.add_argument("--wall-timeout-s", type=float, default=3600.0, help="stop the run after this wall time")
+    p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
+    p.add_argument("--print-run-dir", action="store_true", help="print the run folder on stdout at the end")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("validate", help="check scenario files without running anything")
+    p.add_argument("scenarios", nargs="+")
+    p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")
+    p.add_argument("-o", "--output", help="write to this file instead of stdout")
+    p.set_defaults(func=_cmd_schema)
+
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

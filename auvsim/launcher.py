@@ -1,0 +1,318 @@
+"""`auvsim run`: one scenario -> one run folder (SPEC sec. 5).
+
+Order of events: validate (nothing starts on error) -> run folder with the resolved inputs ->
+isolate the bus -> start lcm-logger and wait until it records -> start the lockstep
+participants and wait for their heartbeats -> start the plant -> supervise until the plant
+finishes, a process fails, the wall-time limit or Ctrl-C -> stop everything in order (the logger
+last, so the log is complete and closed) -> metrics.json and the summary plot.
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Optional
+
+import lcm
+import yaml
+
+from auv import heartbeat_t
+from auvsim import bus as busdef
+from auvsim.isolation import isolate
+from auvsim.metrics import compute_metrics
+from auvsim.plots import summary_plot
+from auvsim.schema import ResolvedScenario
+
+REPO = Path(__file__).resolve().parents[1]
+PR_SET_PDEATHSIG = 1
+
+
+def plant_binary() -> Path:
+    return Path(os.environ.get("AUVSIM_PLANT", REPO / "build" / "plant_mujoco" / "plant_mujoco"))
+
+
+def lcm_tool(name: str) -> str:
+    here = Path(sys.executable).parent / name
+    return str(here) if here.exists() else (shutil.which(name) or name)
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: get SIGTERM if the launcher dies, so no process is orphaned."""
+    ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@dataclass
+class Proc:
+    name: str
+    argv: list[str]
+    log_path: Path
+    popen: Optional[subprocess.Popen] = None
+    exit_status: Optional[int] = None
+    participant: bool = False
+
+    def start(self, env: dict) -> None:
+        log = open(self.log_path, "wb")
+        self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                      env=env, start_new_session=True, preexec_fn=_die_with_parent)
+        log.close()
+
+    def poll(self) -> Optional[int]:
+        if self.popen is not None and self.exit_status is None:
+            self.exit_status = self.popen.poll()
+        return self.exit_status
+
+    def stop(self, sig: int = signal.SIGTERM, grace_s: float = 5.0) -> None:
+        if self.popen is None or self.poll() is not None:
+            return
+        self.popen.send_signal(sig)
+        try:
+            self.exit_status = self.popen.wait(grace_s)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.exit_status = self.popen.wait()
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            return "\n".join(self.log_path.read_text(errors="replace").splitlines()[-n:])
+        except OSError:
+            return ""
+
+
+@dataclass
+class RunOptions:
+    runs_dir: Path = Path("runs")
+    lcm_url: Optional[str] = None        # join an existing network instead of isolating
+    channel_prefix: str = ""
+    wall_timeout_s: float = 3600.0
+    quiet: bool = False
+
+
+@dataclass
+class RunResult:
+    run_dir: Path
+    status: str
+    reason: str
+    metrics: dict = field(default_factory=dict)
+
+
+class Launcher:
+    def __init__(self, resolved: ResolvedScenario, options: RunOptions) -> None:
+        self.r = resolved
+        self.s = resolved.scenario
+        self.o = options
+        self.procs: list[Proc] = []
+        self.interrupted = False
+        self.heartbeats: dict[str, heartbeat_t] = {}
+
+    # ------------------------------------------------------------------ run folder
+    def _make_run_dir(self) -> Path:
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        base = self.o.runs_dir / f"{self.s.name}-{stamp}"
+        run_dir, n = base, 1
+        while run_dir.exists():
+            n += 1
+            run_dir = Path(f"{base}-{n}")
+        (run_dir / "logs").mkdir(parents=True)
+        return run_dir
+
+    def _write_inputs(self, run_dir: Path) -> None:
+        resolved = {"scenario": self.s.model_dump(mode="json"),
+                    "vehicle": self.r.vehicle.model_dump(mode="json"),
+                    "thrusters_resolved": [t.model_dump(mode="json") for t in self.r.thrusters],
+                    "source": {"scenario_file": str(self.r.path), "vehicle_file": str(self.r.vehicle_path)}}
+        (run_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+        (run_dir / "plant_config.json").write_text(json.dumps(self.r.plant_config(), indent=2))
+        if self.s.open_loop is not None:
+            ol = {"thrusters": [t.name for t in self.r.thrusters],
+                  "schedule": [st.model_dump(mode="json") for st in self.s.open_loop.schedule],
+                  "stop_commands_after_s": self.s.open_loop.stop_commands_after_s}
+            (run_dir / "open_loop.json").write_text(json.dumps(ol, indent=2))
+
+    # ------------------------------------------------------------------ processes
+    def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
+        bus_args = ["--lcm-url", url, "--channel-prefix", self.o.channel_prefix]
+        logs = run_dir / "logs"
+        logger = Proc("lcm-logger", [lcm_tool("lcm-logger"), f"--lcm-url={url}", "--quiet", "--force",
+                                     str(run_dir / "bus.lcmlog")], logs / "lcm-logger.log")
+        participants: list[Proc] = []
+        if self.s.processes.commander == "open_loop":
+            participants.append(Proc("open_loop", [sys.executable, "-m", "open_loop", "--config",
+                                                   str(run_dir / "open_loop.json"), *bus_args],
+                                     logs / "open_loop.log", participant=True))
+        plant = None
+        if self.s.processes.plant == "internal":
+            lockstep = [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
+            plant = Proc("plant", [str(plant_binary()), "--config", str(run_dir / "plant_config.json"), *bus_args,
+                                   "--participants", ",".join(lockstep), "--write-model", str(run_dir / "model.xml"),
+                                   "--write-coefficients", str(run_dir / "coefficients.json")], logs / "plant.log")
+        return logger, participants, plant
+
+    def _on_heartbeat(self, _ch: str, data: bytes) -> None:
+        try:
+            hb = heartbeat_t.decode(data)
+        except Exception:  # noqa: BLE001
+            return
+        self.heartbeats[hb.name] = hb
+
+    def _wait(self, lc: lcm.LCM, cond, timeout_s: float, what: str, tick=None) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not cond():
+            if self.interrupted:
+                raise _Abort("interrupted by the user (SIGINT)")
+            for p in self.procs:
+                if p.poll() is not None:
+                    raise _Abort(f"{p.name} exited with status {p.exit_status} while waiting for {what}", p)
+            if time.monotonic() > deadline:
+                raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
+            if tick:
+                tick()
+            lc.handle_timeout(20)
+
+    def _progress(self, t_sim: float, wall: float, final: bool = False) -> None:
+        if self.o.quiet:
+            return
+        d = self.s.duration_s
+        rtf = t_sim / wall if wall > 0 else 0.0
+        line = f"  t = {t_sim:8.1f} / {d:.0f} s sim  ({100 * t_sim / d:5.1f} %)  {wall:6.1f} s wall  {rtf:7.1f}x real time"
+        end = "\n" if final or not sys.stderr.isatty() else "\r"
+        print(line, end=end, file=sys.stderr, flush=True)
+
+    # ------------------------------------------------------------------ main
+    def run(self) -> RunResult:
+        run_dir = self._make_run_dir()
+        self._write_inputs(run_dir)
+        if self.o.lcm_url:
+            url, how = self.o.lcm_url, "joined an existing LCM network"
+        else:
+            url, how = isolate(busdef.DEFAULT_LCM_URL)
+        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1")
+        if not self.o.quiet:
+            print(f"auvsim: run {self.s.name} -> {run_dir}\n  bus: {url} ({how})", file=sys.stderr)
+
+        old_int = signal.signal(signal.SIGINT, self._on_sigint)
+        old_term = signal.signal(signal.SIGTERM, self._on_sigint)
+        lc = lcm.LCM(url)
+        lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
+        logger, participants, plant = self._processes(run_dir, url)
+        status, reason, failed = "ok", "", None
+        wall_start = time.monotonic()
+        try:
+            self.procs = [logger]
+            logger.start(env)
+            probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
+            log_file = run_dir / "bus.lcmlog"
+            self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "lcm-logger to record",
+                       tick=lambda: lc.publish(probe, b"probe"))
+            for p in participants:
+                self.procs.append(p)
+                p.start(env)
+            self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
+                       "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
+            if plant is not None:
+                if not plant_binary().exists():
+                    raise _Abort(f"plant binary {plant_binary()} not found: run `make setup` first")
+                self.procs.append(plant)
+                plant.start(env)
+            wall_start = time.monotonic()
+            last_progress = 0.0
+            while True:
+                if self.interrupted:
+                    raise _Abort("interrupted by the user (SIGINT)")
+                lc.handle_timeout(100)
+                now = time.monotonic()
+                if plant is not None and plant.poll() is not None:
+                    if plant.exit_status != 0:
+                        raise _Abort(f"plant exited with status {plant.exit_status}", plant)
+                    break
+                for p in participants:
+                    if p.poll() is not None and p.exit_status != 0:
+                        raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+                if logger.poll() is not None:
+                    raise _Abort(f"lcm-logger exited with status {logger.exit_status}", logger)
+                if now - wall_start > self.o.wall_timeout_s:
+                    raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
+                if now - last_progress >= 1.0 and "plant" in self.heartbeats:
+                    self._progress(max(self.heartbeats["plant"].utime, 0) * 1e-6, now - wall_start)
+                    last_progress = now
+            # The plant finished: participants end on the final tick by themselves.
+            deadline = time.monotonic() + 10.0
+            while any(p.poll() is None for p in participants) and time.monotonic() < deadline:
+                time.sleep(0.02)
+            for p in participants:
+                if p.poll() is None:
+                    p.stop()
+                    raise _Abort(f"{p.name} did not exit after the final tick", p)
+                if p.exit_status != 0:
+                    raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+        except _Abort as e:
+            status, reason, failed = "failed", e.reason, e.proc
+        finally:
+            wall_time = time.monotonic() - wall_start
+            for p in reversed(self.procs):
+                if p is not logger:
+                    p.stop(signal.SIGTERM)
+            logger.stop(signal.SIGINT)
+            signal.signal(signal.SIGINT, old_int)
+            signal.signal(signal.SIGTERM, old_term)
+
+        if failed is not None and not self.o.quiet:
+            print(f"\nauvsim: {reason}\n--- last lines of {failed.log_path} ---\n{failed.tail()}\n---", file=sys.stderr)
+        metrics = self._finish(run_dir, status, reason, wall_time)
+        return RunResult(run_dir, status, reason, metrics)
+
+    def _on_sigint(self, _sig, _frm) -> None:
+        self.interrupted = True
+
+    def _finish(self, run_dir: Path, status: str, reason: str, wall_time: float) -> dict:
+        log = run_dir / "bus.lcmlog"
+        m: dict = {}
+        if log.exists():
+            try:
+                m = compute_metrics(log, self.o.channel_prefix)
+            except Exception as e:  # noqa: BLE001 - a broken log must not hide the run's status
+                m = {"log_error": str(e)}
+        sim_time = m.get("sim_time_s", 0.0)
+        metrics = {
+            "status": status,
+            "reason": reason or ("completed" if status == "ok" else ""),
+            "scenario": self.s.name,
+            "scenario_file": str(self.r.path),
+            "seed": self.s.seed,
+            "sim_time_s": sim_time,
+            "wall_time_s": wall_time,
+            "realtime_factor": sim_time / wall_time if wall_time > 0 else 0.0,
+            "processes": {p.name: {"exit_status": p.exit_status, "pid": p.popen.pid if p.popen else None}
+                          for p in self.procs},
+            **{k: v for k, v in m.items() if k != "sim_time_s"},
+        }
+        (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        if log.exists():
+            try:
+                summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}",
+                             self.o.channel_prefix)
+            except Exception as e:  # noqa: BLE001
+                print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
+        if not self.o.quiet:
+            self._progress(sim_time, wall_time, final=True)
+            e = metrics.get("energy_J", {}).get("total", 0.0)
+            print(f"auvsim: {status}{': ' + reason if reason else ''}\n"
+                  f"  simulated {sim_time:.1f} s in {wall_time:.1f} s wall ({metrics['realtime_factor']:.0f}x real time), "
+                  f"thruster energy {e:.1f} J\n"
+                  f"  run folder: {run_dir}\n  log: {log}\n  metrics: {run_dir / 'metrics.json'}\n"
+                  f"  plot: {run_dir / 'summary.png'}", file=sys.stderr)
+        return metrics
+
+
+class _Abort(Exception):
+    def __init__(self, reason: str, proc: Optional[Proc] = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.proc = proc

@@ -1,0 +1,460 @@
+"""Scenario and vehicle file schema (pydantic): units in field names, SI inside, frames NED/FRD.
+
+Every model forbids unknown keys. `load_scenario` reads a scenario file, the vehicle file it
+names and the overrides it gives, and returns a validated `ResolvedScenario`, or raises
+`ScenarioError` naming the file, the field path and what was expected.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal, Optional
+
+import yaml
+from pydantic import (BaseModel, ConfigDict, Field, NonNegativeFloat, NonNegativeInt, PositiveFloat,
+                      ValidationError, field_validator, model_validator)
+
+Vec3 = tuple[float, float, float]
+DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ----------------------------------------------------------------------------------- vehicle
+
+class Hull(Strict):
+    length_m: PositiveFloat = Field(description="hull length L [m]")
+    diameter_m: PositiveFloat = Field(description="hull diameter D [m]")
+
+    @model_validator(mode="after")
+    def _torpedo(self) -> "Hull":
+        if self.length_m <= self.diameter_m:
+            raise ValueError("length_m must be greater than diameter_m (a torpedo hull)")
+        return self
+
+
+class Inertia(Strict):
+    roll: PositiveFloat = Field(description="I_x about the CG [kg m^2]")
+    pitch: PositiveFloat = Field(description="I_y about the CG [kg m^2]")
+    yaw: PositiveFloat = Field(description="I_z about the CG [kg m^2]")
+
+
+class PerDof(Strict):
+    surge: NonNegativeFloat = 0.0
+    sway: NonNegativeFloat = 0.0
+    heave: NonNegativeFloat = 0.0
+    roll: NonNegativeFloat = 0.0
+    pitch: NonNegativeFloat = 0.0
+    yaw: NonNegativeFloat = 0.0
+
+
+class AddedMass(Strict):
+    method: Literal["table", "ellipse", "strip"] = Field(
+        description="table: the values below; ellipse: prolate spheroid (Fossen); strip: 2D strip theory")
+    coriolis: bool = Field(False, description="apply the added-mass Coriolis (Munk) terms C_A(nu_r)")
+    table: Optional[PerDof] = Field(None, description="magnitudes of -X_udot ... [kg, kg m^2] (method: table)")
+
+    @model_validator(mode="after")
+    def _table_given(self) -> "AddedMass":
+        if self.method == "table" and self.table is None:
+            raise ValueError("method 'table' needs a 'table' of added-mass magnitudes")
+        return self
+
+
+class DampingDof(Strict):
+    linear: NonNegativeFloat = Field(0.0, description="linear damping [kg/s, or kg m^2/s for rotations]")
+    quadratic: Optional[NonNegativeFloat] = Field(None, description="quadratic damping [kg/m, or kg m^2]")
+    drag_coefficient: Optional[NonNegativeFloat] = Field(
+        None, description="C_D; the plant computes 0.5 rho A C_D (eq. 2.29) instead of 'quadratic'")
+    tuner: NonNegativeFloat = Field(1.0, description="quadratic tuner multiplier (thesis sec. 3.4.4) [-]")
+
+    @model_validator(mode="after")
+    def _one_quadratic(self) -> "DampingDof":
+        if self.quadratic is not None and self.drag_coefficient is not None:
+            raise ValueError("give either 'quadratic' or 'drag_coefficient', not both")
+        return self
+
+
+class Damping(Strict):
+    surge: DampingDof
+    sway: DampingDof
+    heave: DampingDof
+    roll: DampingDof
+    pitch: DampingDof
+    yaw: DampingDof
+
+
+class Lag(Strict):
+    type: Literal["none", "first_order", "second_order"]
+    time_constant_s: Optional[PositiveFloat] = None
+    omega_n_rad_s: Optional[PositiveFloat] = None
+    zeta: Optional[PositiveFloat] = None
+
+    @model_validator(mode="after")
+    def _params(self) -> "Lag":
+        if self.type == "first_order" and self.time_constant_s is None:
+            raise ValueError("first_order lag needs time_constant_s")
+        if self.type == "second_order" and (self.omega_n_rad_s is None or self.zeta is None):
+            raise ValueError("second_order lag needs omega_n_rad_s and zeta")
+        return self
+
+
+class ThrusterFields(Strict):
+    """Fields of a thruster model; a thruster site may override any of them."""
+    curve: Optional[Literal["linear", "quadratic", "table"]] = None
+    forward_max_n: Optional[PositiveFloat] = Field(None, description="thrust at command +1 [N]")
+    backward_max_n: Optional[PositiveFloat] = Field(None, description="thrust magnitude at command -1 [N]")
+    table_points: Optional[list[tuple[float, float]]] = Field(None, description="[command, thrust N] pairs")
+    dead_band: Optional[Annotated[float, Field(ge=0.0, lt=1.0)]] = None
+    max_thrust_n: Optional[NonNegativeFloat] = None
+    lag: Optional[Lag] = None
+    rated_thrust_n: Optional[PositiveFloat] = None
+    rated_power_w: Optional[NonNegativeFloat] = None
+    max_rpm: Optional[NonNegativeFloat] = None
+
+
+class ThrusterSite(ThrusterFields):
+    model: Optional[str] = Field(None, description="name of an entry of thruster_models")
+    position_body_m: Vec3 = Field(description="thruster site relative to the CG, body FRD [m]")
+    direction_body: Vec3 = Field(description="unit vector of positive thrust, body FRD")
+
+    @field_validator("direction_body")
+    @classmethod
+    def _unit(cls, v: Vec3) -> Vec3:
+        n = math.sqrt(sum(c * c for c in v))
+        if abs(n - 1.0) > 1e-6:
+            raise ValueError(f"must be a unit vector (its norm is {n:.6g})")
+        return v
+
+
+class Thruster(Strict):
+    """A thruster with its model merged in: what the plant and the autopilot read."""
+    name: str
+    position_body_m: Vec3
+    direction_body: Vec3
+    curve: Literal["linear", "quadratic", "table"]
+    forward_max_n: Optional[PositiveFloat] = None
+    backward_max_n: Optional[PositiveFloat] = None
+    table_points: Optional[list[tuple[float, float]]] = None
+    dead_band: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0
+    max_thrust_n: NonNegativeFloat = 0.0
+    lag: Lag = Lag(type="none")
+    rated_thrust_n: PositiveFloat
+    rated_power_w: NonNegativeFloat = 0.0
+    max_rpm: NonNegativeFloat = 0.0
+
+    @model_validator(mode="after")
+    def _curve_params(self) -> "Thruster":
+        if self.curve == "table":
+            pts = self.table_points or []
+            if len(pts) < 2:
+                raise ValueError("curve 'table' needs table_points with at least 2 [command, thrust_N] pairs")
+            cs = [p[0] for p in pts]
+            ts = [p[1] for p in pts]
+            if any(b <= a for a, b in zip(cs, cs[1:])) or any(b <= a for a, b in zip(ts, ts[1:])):
+                raise ValueError("table_points must increase strictly in command and thrust")
+            if (0.0, 0.0) not in [(float(c), float(t)) for c, t in pts] or cs[0] < -1 or cs[-1] > 1:
+                raise ValueError("table_points must lie in command [-1, 1] and pass through (0, 0)")
+        elif self.forward_max_n is None or self.backward_max_n is None:
+            raise ValueError(f"curve '{self.curve}' needs forward_max_n and backward_max_n")
+        return self
+
+    def as_plant_dict(self) -> dict:
+        return self.model_dump(mode="json")
+
+
+class Vehicle(Strict):
+    name: str
+    description: str = ""
+    hull: Hull
+    mass_kg: PositiveFloat
+    inertia_kgm2: Inertia
+    centre_of_buoyancy_body_m: Vec3 = Field(description="CB relative to CG, body FRD [m] (negative z: above)")
+    net_buoyancy_n: float = Field(description="B - W when fully submerged [N]; > 0 floats")
+    added_mass: AddedMass
+    damping: Damping
+    thruster_models: dict[str, ThrusterFields] = {}
+    thrusters: dict[str, ThrusterSite]
+
+    @model_validator(mode="after")
+    def _models_exist(self) -> "Vehicle":
+        for name, site in self.thrusters.items():
+            if site.model is not None and site.model not in self.thruster_models:
+                raise ValueError(f"thrusters.{name}.model: '{site.model}' is not in thruster_models "
+                                 f"({', '.join(self.thruster_models) or 'none defined'})")
+        if not self.thrusters:
+            raise ValueError("thrusters: at least one thruster is needed")
+        return self
+
+    def resolved_thrusters(self) -> list[Thruster]:
+        out = []
+        for name, site in self.thrusters.items():
+            merged: dict = {}
+            if site.model is not None:
+                merged.update(self.thruster_models[site.model].model_dump(exclude_none=True))
+            merged.update(site.model_dump(exclude_none=True, exclude={"model"}))
+            try:
+                out.append(Thruster(name=name, **merged))
+            except ValidationError as e:
+                raise _PathError(f"thrusters.{name}", e) from None
+        return out
+
+
+# ---------------------------------------------------------------------------------- scenario
+
+class VehicleRef(Strict):
+    file: str = Field(description="vehicle file, relative to the scenario file")
+    overrides: dict = Field({}, description="values merged over the vehicle file (same structure)")
+
+
+class Environment(Strict):
+    water_density_kg_m3: PositiveFloat = 1000.0
+    gravity_m_s2: PositiveFloat = 9.81
+    current_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
+    seabed_depth_m: PositiveFloat = 50.0
+
+
+class InitialState(Strict):
+    position_ned_m: Vec3 = (0.0, 0.0, 0.0)
+    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    velocity_body_m_s: Vec3 = (0.0, 0.0, 0.0)
+    angular_velocity_body_rad_s: Vec3 = (0.0, 0.0, 0.0)
+
+
+class _Sensor(Strict):
+    sample_period_s: NonNegativeFloat = Field(0.0, description="zero-order hold period [s]; 0 = every physics step")
+    delay_s: NonNegativeFloat = Field(0.0, description="transport delay [s]")
+
+
+class LinearSensor(_Sensor):
+    resolution_m: NonNegativeFloat = 0.0
+    noise_std_m: NonNegativeFloat = 0.0
+
+    def si(self) -> dict:
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
+                    resolution=self.resolution_m, noise_std=self.noise_std_m)
+
+
+class AngleSensor(_Sensor):
+    resolution_deg: NonNegativeFloat = 0.0
+    noise_std_deg: NonNegativeFloat = 0.0
+
+    def si(self) -> dict:
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
+                    resolution=math.radians(self.resolution_deg), noise_std=math.radians(self.noise_std_deg))
+
+
+class VelocitySensor(_Sensor):
+    resolution_m_s: NonNegativeFloat = 0.0
+    noise_std_m_s: NonNegativeFloat = 0.0
+
+    def si(self) -> dict:
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
+                    resolution=self.resolution_m_s, noise_std=self.noise_std_m_s)
+
+
+class RateSensor(_Sensor):
+    resolution_deg_s: NonNegativeFloat = 0.0
+    noise_std_deg_s: NonNegativeFloat = 0.0
+
+    def si(self) -> dict:
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
+                    resolution=math.radians(self.resolution_deg_s), noise_std=math.radians(self.noise_std_deg_s))
+
+
+class Sensors(Strict):
+    """Ideal by default; thesis table 6.3: 0.1 m, 0.6 deg, 250 ms delay, 0.01 s rate."""
+    position: LinearSensor = LinearSensor()
+    depth: LinearSensor = LinearSensor()
+    altitude: LinearSensor = LinearSensor()
+    attitude: AngleSensor = AngleSensor()
+    heading: AngleSensor = AngleSensor()
+    velocity: VelocitySensor = VelocitySensor()
+    angular_velocity: RateSensor = RateSensor()
+
+
+class Clock(Strict):
+    mode: Literal["lockstep", "realtime"] = "lockstep"
+    control_period_s: PositiveFloat = 0.01
+    physics_timestep_s: PositiveFloat = 0.005
+    integrator: Literal["RK4", "Euler"] = "RK4"
+    realtime_factor: PositiveFloat = Field(1.0, description="real-time mode: simulated seconds per wall second")
+    ack_timeout_s: PositiveFloat = Field(10.0, description="wall time a lockstep participant may take per tick")
+
+    @model_validator(mode="after")
+    def _multiple(self) -> "Clock":
+        n = self.control_period_s / self.physics_timestep_s
+        if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6:
+            raise ValueError("control_period_s must be a whole multiple of physics_timestep_s")
+        return self
+
+
+class Processes(Strict):
+    plant: Literal["internal", "external"] = "internal"
+    commander: Literal["open_loop", "none", "external"] = Field(
+        "open_loop", description="what sends AUV_THRUSTER_CMD")
+
+
+class OpenLoopStep(Strict):
+    t_s: NonNegativeFloat = Field(description="time from which these commands hold [s]")
+    commands: dict[str, Annotated[float, Field(ge=-1.0, le=1.0)]] = Field(
+        description="thruster name -> normalized command [-1, 1]; unnamed thrusters keep their value")
+
+
+class OpenLoop(Strict):
+    schedule: list[OpenLoopStep] = Field(min_length=1)
+    stop_commands_after_s: Optional[PositiveFloat] = Field(
+        None, description="fault injection: stop publishing commands after this time (watchdog tests)")
+
+    @model_validator(mode="after")
+    def _increasing(self) -> "OpenLoop":
+        ts = [s.t_s for s in self.schedule]
+        if any(b <= a for a, b in zip(ts, ts[1:])):
+            raise ValueError("schedule times t_s must increase strictly")
+        return self
+
+
+class Scenario(Strict):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    seed: NonNegativeInt = 0
+    duration_s: PositiveFloat
+    vehicle: VehicleRef
+    environment: Environment = Environment()
+    initial_state: InitialState = InitialState()
+    sensors: Sensors = Sensors()
+    clock: Clock = Clock()
+    watchdog_timeout_s: PositiveFloat = Field(0.5, description="stale commands -> thrusters zero [s]")
+    processes: Processes = Processes()
+    open_loop: Optional[OpenLoop] = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Scenario":
+        if self.processes.commander == "open_loop" and self.open_loop is None:
+            raise ValueError("processes.commander is 'open_loop' but there is no 'open_loop' section")
+        if self.initial_state.position_ned_m[2] >= self.environment.seabed_depth_m:
+            raise ValueError("initial_state.position_ned_m: the start depth must be above the seabed "
+                             f"({self.environment.seabed_depth_m} m)")
+        return self
+
+
+# ------------------------------------------------------------------------------- resolution
+
+class ScenarioError(Exception):
+    """Bad input: the message names the file, the field path and what was expected."""
+
+
+class _PathError(Exception):
+    def __init__(self, prefix: str, error: ValidationError):
+        super().__init__(prefix)
+        self.prefix = prefix
+        self.error = error
+
+
+def _format(file: Path, error: ValidationError, prefix: str = "") -> str:
+    lines = []
+    for e in error.errors():
+        loc = ".".join(str(p) for p in e["loc"] if p not in ("function-after",))
+        path = ".".join(p for p in (prefix, loc) if p) or "(top level)"
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key (not in the schema; check the spelling)"
+        elif e["type"] == "missing":
+            msg = "missing required field"
+        lines.append(f"{file}: field '{path}': {msg}" + (f" (got {e['input']!r})" if e["type"] not in (
+            "missing", "extra_forbidden") and not isinstance(e.get("input"), dict) else ""))
+    return "\n".join(lines)
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: expected a mapping of fields at the top level")
+    return data
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+class ResolvedScenario(BaseModel):
+    model_config = ConfigDict(arbitrary_types_allowed=True, frozen=True)
+    path: Path
+    scenario: Scenario
+    vehicle_path: Path
+    vehicle: Vehicle
+    thrusters: list[Thruster]
+
+    def plant_config(self) -> dict:
+        """The resolved plant config (JSON) the plant reads: SI units, thruster models merged."""
+        s, v = self.scenario, self.vehicle
+        vehicle = v.model_dump(mode="json", exclude={"thruster_models", "thrusters", "description"})
+        vehicle["thrusters"] = [t.as_plant_dict() for t in self.thrusters]
+        return {
+            "vehicle": vehicle,
+            "environment": s.environment.model_dump(mode="json"),
+            "initial_state": {
+                "position_ned_m": list(s.initial_state.position_ned_m),
+                "rpy_rad": [math.radians(a) for a in s.initial_state.rpy_deg],
+                "velocity_body_m_s": list(s.initial_state.velocity_body_m_s),
+                "angular_velocity_body_rad_s": list(s.initial_state.angular_velocity_body_rad_s),
+            },
+            "sensors": {name: getattr(s.sensors, name).si() for name in Sensors.model_fields},
+            "physics": {"timestep_s": s.clock.physics_timestep_s, "integrator": s.clock.integrator},
+            "clock": {"mode": s.clock.mode, "control_period_s": s.clock.control_period_s,
+                      "realtime_factor": s.clock.realtime_factor, "ack_timeout_s": s.clock.ack_timeout_s},
+            "duration_s": s.duration_s,
+            "watchdog_timeout_s": s.watchdog_timeout_s,
+            "seed": s.seed,
+        }
+
+
+def load_scenario(path: str | Path) -> ResolvedScenario:
+    """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
+    path = Path(path)
+    raw = _read_yaml(path)
+    try:
+        scenario = Scenario.model_validate(raw)
+    except ValidationError as e:
+        raise ScenarioError(_format(path, e)) from None
+
+    vehicle_path = (path.parent / scenario.vehicle.file)
+    if not vehicle_path.is_file():
+        raise ScenarioError(f"{path}: field 'vehicle.file': no vehicle file at '{scenario.vehicle.file}' "
+                            f"(relative to the scenario file)")
+    vraw = deep_merge(_read_yaml(vehicle_path), scenario.vehicle.overrides)
+    where = f"{vehicle_path} (with vehicle.overrides of {path})" if scenario.vehicle.overrides else str(vehicle_path)
+    try:
+        vehicle = Vehicle.model_validate(vraw)
+        thrusters = vehicle.resolved_thrusters()
+    except ValidationError as e:
+        raise ScenarioError(_format(Path(where), e)) from None
+    except _PathError as e:
+        raise ScenarioError(_format(Path(where), e.error, e.prefix)) from None
+
+    names = {t.name for t in thrusters}
+    if scenario.open_loop is not None:
+        for i, step in enumerate(scenario.open_loop.schedule):
+            for n in step.commands:
+                if n not in names:
+                    raise ScenarioError(f"{path}: field 'open_loop.schedule.{i}.commands.{n}': unknown thruster; "
+                                        f"expected one of {', '.join(sorted(names))}")
+    return ResolvedScenario(path=path, scenario=scenario, vehicle_path=vehicle_path, vehicle=vehicle,
+                            thrusters=thrusters)
+
+
+def json_schema() -> dict:
+    """JSON Schema of scenario files, for editors."""
+    return Scenario.model_json_schema()

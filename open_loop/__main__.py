@@ -1,0 +1,48 @@
+"""open_loop: thin main. Reads its config (written by `auvsim run`), then replays the schedule."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from auv import thruster_command_t, sim_clock_t
+from auvsim.bus import AUV_THRUSTER_CMD, BusConfig, LockstepParticipant, add_bus_arguments
+from open_loop.schedule import CommandSchedule, ScheduleStep
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m open_loop",
+        description="Open-loop commander: publishes AUV_THRUSTER_CMD from a schedule, one per SIM_CLOCK tick, "
+                    "and acks each tick on SIM_ACK.")
+    parser.add_argument("--config", required=True,
+                        help="JSON with 'thrusters' (names), 'schedule' ([{t_s, commands}]) and optional "
+                             "'stop_commands_after_s'; `auvsim run` writes it as open_loop.json")
+    parser.add_argument("--name", default="open_loop", help="participant name on SIM_ACK")
+    add_bus_arguments(parser)
+    args = parser.parse_args(argv)
+
+    with open(args.config) as f:
+        cfg = json.load(f)
+    schedule = CommandSchedule(cfg["thrusters"], [ScheduleStep(s["t_s"], s["commands"]) for s in cfg["schedule"]],
+                               cfg.get("stop_commands_after_s"))
+    bus = BusConfig(args.lcm_url, args.channel_prefix)
+
+    def on_tick(clock: sim_clock_t) -> None:
+        commands = schedule.commands_at(clock.utime * 1e-6)
+        if commands is None:
+            return
+        msg = thruster_command_t()
+        msg.utime = clock.utime
+        msg.seq = clock.seq
+        msg.num_thrusters = len(schedule.names)
+        msg.names = schedule.names
+        msg.command = commands
+        node.publish(AUV_THRUSTER_CMD, msg)
+
+    node = LockstepParticipant(args.name, bus, on_tick)
+    return node.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

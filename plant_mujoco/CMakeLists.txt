@@ -1,0 +1,41 @@
+# plant_mujoco: the MuJoCo 2.2 hull process.
+#   core/   pure hydrodynamics, thrusters, sensors (Eigen only)       -> auvsim_core
+#   hull/   vehicle config, MJCF generation, MuJoCo stepping with added mass (no LCM) -> auvsim_hull
+#   node/   LCM wiring, lockstep / real-time clock, watchdog          -> plant_mujoco (with main.cpp)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(mujoco 2.2.2 EXACT REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(GTest REQUIRED)
+
+add_library(auvsim_core STATIC
+  src/core/added_mass.cpp
+  src/core/hydrodynamics.cpp
+  src/core/thruster.cpp
+  src/core/sensor.cpp)
+target_include_directories(auvsim_core PUBLIC src)
+target_link_libraries(auvsim_core PUBLIC Eigen3::Eigen)
+target_compile_options(auvsim_core PRIVATE -Wall -Wextra)
+
+add_library(auvsim_hull STATIC
+  src/hull/vehicle_config.cpp
+  src/hull/mjcf.cpp
+  src/hull/hull_sim.cpp)
+target_include_directories(auvsim_hull PUBLIC src)
+target_link_libraries(auvsim_hull PUBLIC auvsim_core mujoco::mujoco nlohmann_json::nlohmann_json)
+target_compile_options(auvsim_hull PRIVATE -Wall -Wextra)
+
+add_executable(plant_mujoco
+  src/node/plant_node.cpp
+  src/main.cpp)
+lcm_target_link_libraries(plant_mujoco auvsim_hull auv_lcmtypes lcm)
+target_compile_options(plant_mujoco PRIVATE -Wall -Wextra)
+
+add_executable(plant_core_tests
+  tests/added_mass_test.cpp
+  tests/hydrodynamics_test.cpp
+  tests/thruster_test.cpp
+  tests/sensor_test.cpp
+  tests/hull_sim_test.cpp)
+target_link_libraries(plant_core_tests PRIVATE auvsim_hull GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(plant_core_tests DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,58 @@
+// Hydrodynamic loads in the body frame (FRD, origin at CG), pure functions of the state.
+// Equation of motion (Fossen, thesis eq. 2.1 with current):
+//   (M_RB + M_A) nu' + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
+// with nu_r = nu - nu_current. These functions return the loads as they appear on the
+// right-hand side (forces ON the body), so e.g. dampingLoad() returns -D(nu_r) nu_r.
+#pragma once
+
+#include "core/units.hpp"
+
+namespace auvsim {
+
+struct DampingCoefficients {
+  // Magnitudes per DOF [surge, sway, heave, roll, pitch, yaw].
+  Vec6 linear = Vec6::Zero();     // X_u, Y_v, Z_w [kg/s]; K_p, M_q, N_r [kg m^2/s]
+  Vec6 quadratic = Vec6::Zero();  // X_u|u|, Y_v|v|, Z_w|w| [kg/m]; K_p|p|, M_q|q|, N_r|r| [kg m^2]
+  Vec6 tuner = Vec6::Ones();      // thesis sec. 3.4.4 "quadratic tuner" multiplier [-]
+};
+
+// Quadratic drag magnitude for one DOF from a drag coefficient (thesis eq. 2.29, sec. 2.3.4),
+// hull as a cylinder of length L and diameter D, r = D/2:
+//   surge:        0.5 rho (pi r^2) C_D            [kg/m]   (frontal area)
+//   sway, heave:  0.5 rho (L D) C_D               [kg/m]   (lateral area)
+//   pitch, yaw:   rho C_D D L^4 / 128             [kg m^2] (two half-cylinders in cross-flow, each
+//                 with area L D / 2 and its force at L/4 from the CG: 2 * 0.5 rho C_D (L D/2) (L/4)^3)
+//   roll:         0 (no cross-flow area)
+double quadraticDragFromCd(Dof dof, double drag_coefficient, double length_m, double diameter_m,
+                           double rho_kg_m3);
+
+// -D(nu_r) nu_r with D = diag(linear) + diag(tuner .* quadratic .* |nu_r|) (thesis eq. 2.22):
+// per DOF  -(linear_i + tuner_i quadratic_i |nu_r,i|) nu_r,i.  Always opposes the motion.
+Vec6 dampingLoad(const DampingCoefficients& c, const Vec6& nu_r);
+
+// Added-mass Coriolis-centripetal matrix C_A(nu_r) for a diagonal M_A (Fossen 2011 eq. 6.43,
+// thesis eqs. 2.6-2.7). With a1 = M_A,lin nu_r,lin and a2 = M_A,ang nu_r,ang:
+//   C_A = [ 0         -skew(a1) ;
+//          -skew(a1)  -skew(a2) ]
+// It is skew-symmetric for every nu_r, so nu_r^T C_A nu_r = 0 (it does no work).
+// `added_mass` holds the diagonal magnitudes (see added_mass.hpp).
+Mat6 addedMassCoriolisMatrix(const Vec6& added_mass, const Vec6& nu_r);
+
+// -C_A(nu_r) nu_r: the Munk moment and its force counterpart, as a load on the body.
+Vec6 addedMassCoriolisLoad(const Vec6& added_mass, const Vec6& nu_r);
+
+// Fraction of the hull volume below the surface, the hull taken as a horizontal circular
+// cylinder of diameter `diameter_m` whose axis is at depth `depth_axis_m` (positive down, 0 at
+// the surface): 0 when depth_axis_m <= -D/2, 1 when depth_axis_m >= D/2, otherwise the area
+// fraction of the circular segment below the waterline, (theta - sin theta) / (2 pi) with
+// theta = 2 acos(1 - 2 h / D) and h = depth_axis_m + D/2 the submerged height.
+double submergedFraction(double depth_axis_m, double diameter_m);
+
+// Buoyancy load on the body (force and moment about CG, body frame). The buoyant force
+// fraction * buoyancy_n acts straight up (-z of NED) at the centre of buoyancy `r_cb_body_m`
+// (relative to CG, body frame). `R_ned_body` rotates body vectors into NED.
+// Weight is not included: MuJoCo applies it at the CG.
+Vec6 buoyancyLoad(const Mat3& R_ned_body, const Vec3& r_cb_body_m, double buoyancy_n,
+                  double fraction);
+
+}  // namespace auvsim

@@ -1,0 +1,263 @@
+// HullSim: MuJoCo stepping with added mass in the mass matrix and our hydrodynamic loads.
+#include "hull/hull_sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include "core/hydrodynamics.hpp"
+#include "hull/mjcf.hpp"
+
+namespace auvsim {
+namespace {
+
+// mjcb_passive is global; our state is keyed by mjData*. The previous callback is kept and
+// called for every mjData that is not ours, and restored when the last HullSim goes away if
+// the installed callback is still ours.
+std::mutex g_mutex;
+std::map<const mjData*, HullSim*> g_sims;
+mjfGeneric g_previous_passive = nullptr;
+
+void passiveCallback(const mjModel* m, mjData* d) {
+  auto it = g_sims.find(d);
+  if (it != g_sims.end()) {
+    it->second->passive();
+  } else if (g_previous_passive) {
+    g_previous_passive(m, d);
+  }
+}
+
+void registerSim(const mjData* d, HullSim* sim) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_sims.empty()) {
+    g_previous_passive = mjcb_passive;
+    mjcb_passive = passiveCallback;
+  }
+  g_sims[d] = sim;
+}
+
+void unregisterSim(const mjData* d) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_sims.erase(d);
+  if (g_sims.empty() && mjcb_passive == passiveCallback) {
+    mjcb_passive = g_previous_passive;
+    g_previous_passive = nullptr;
+  }
+}
+
+mjModel* loadFromString(const std::string& xml) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "hull.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
+    throw std::runtime_error("MuJoCo VFS: cannot create the model file");
+  }
+  const int idx = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (!m) throw std::runtime_error(std::string("MuJoCo rejected the generated model: ") + error);
+  return m;
+}
+
+}  // namespace
+
+HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
+    : cfg_(cfg), hydro_(hydrodynamics), mjcf_(hullMjcf(cfg)), rng_(cfg.seed) {
+  model_ = loadFromString(mjcf_);
+  if (model_->nv != 6) throw std::runtime_error("hull model must have exactly one free joint");
+  // MuJoCo marks DOFs whose body inertial frame coincides with the body frame as "simple" and
+  // then ignores off-diagonal mass-matrix entries in mj_factorM / mj_solveLD / mj_mulM. The
+  // rotated added-mass block has off-diagonal entries, so clear the flag (PHYSICS.md).
+  for (int i = 0; i < model_->nv; ++i) model_->dof_simplenum[i] = 0;
+  data_ = mj_makeData(model_);
+  // Initial velocity: linear DOFs are world-frame, angular DOFs body-frame.
+  const Mat3 R = rotationNedBody();
+  const Vec3 v_world = R * cfg.initial.velocity_body_m_s;
+  for (int i = 0; i < 3; ++i) {
+    data_->qvel[i] = v_world[i];
+    data_->qvel[3 + i] = cfg.initial.angular_velocity_body_rad_s[i];
+  }
+  for (const auto& spec : cfg.vehicle.thrusters) thrusters_.emplace_back(spec);
+  buoyancy_full_n_ = fullBuoyancyN(cfg);
+  const SensorsParams& s = cfg.sensors;
+  sensors_.reset(new Channels{SensorChannel(s.position), SensorChannel(s.position), SensorChannel(s.depth),
+                              SensorChannel(s.altitude), SensorChannel(s.attitude), SensorChannel(s.attitude),
+                              SensorChannel(s.heading), SensorChannel(s.velocity), SensorChannel(s.velocity),
+                              SensorChannel(s.velocity), SensorChannel(s.angular_velocity),
+                              SensorChannel(s.angular_velocity), SensorChannel(s.angular_velocity)});
+  if (hydro_) registerSim(data_, this);
+  mj_forward(model_, data_);
+  sampleSensors();
+}
+
+HullSim::~HullSim() {
+  if (hydro_) unregisterSim(data_);
+  mj_deleteData(data_);
+  mj_deleteModel(model_);
+}
+
+void HullSim::setThrusterCommands(const std::vector<double>& commands) {
+  if (commands.size() != thrusters_.size()) throw std::invalid_argument("one command per thruster expected");
+  for (std::size_t i = 0; i < thrusters_.size(); ++i) thrusters_[i].setCommand(commands[i]);
+}
+
+void HullSim::step() {
+  for (auto& t : thrusters_) t.step(model_->opt.timestep);
+  mj_step(model_, data_);
+  sampleSensors();
+}
+
+Vec3 HullSim::positionNed() const { return Vec3(data_->qpos[0], data_->qpos[1], data_->qpos[2]); }
+
+Eigen::Quaterniond HullSim::quatNedBody() const {
+  return Eigen::Quaterniond(data_->qpos[3], data_->qpos[4], data_->qpos[5], data_->qpos[6]).normalized();
+}
+
+Mat3 HullSim::rotationNedBody() const { return quatNedBody().toRotationMatrix(); }
+
+Vec3 HullSim::rpy() const {
+  const Mat3 R = rotationNedBody();
+  const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  return Vec3(std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0)));
+}
+
+Vec6 HullSim::nuBody() const {
+  const Mat3 R = rotationNedBody();
+  Vec6 nu;
+  nu.head<3>() = R.transpose() * Vec3(data_->qvel[0], data_->qvel[1], data_->qvel[2]);
+  nu.tail<3>() = Vec3(data_->qvel[3], data_->qvel[4], data_->qvel[5]);
+  return nu;
+}
+
+Vec6 HullSim::nuWaterBody() const {
+  Vec6 nu = nuBody();
+  nu.head<3>() -= rotationNedBody().transpose() * cfg_.environment.current_ned_m_s;
+  return nu;
+}
+
+Vec6 HullSim::nuDotBody() const {
+  // qacc: world-frame linear acceleration, body-frame angular acceleration. For the body-frame
+  // velocity nu1 = R^T v: d(nu1)/dt = R^T a_world - omega x nu1.
+  const Mat3 R = rotationNedBody();
+  const Vec6 nu = nuBody();
+  const Vec3 omega = nu.tail<3>();
+  Vec6 nudot;
+  nudot.head<3>() = R.transpose() * Vec3(data_->qacc[0], data_->qacc[1], data_->qacc[2]) - omega.cross(nu.head<3>());
+  nudot.tail<3>() = Vec3(data_->qacc[3], data_->qacc[4], data_->qacc[5]);
+  return nudot;
+}
+
+double HullSim::submergedFraction() const {
+  return auvsim::submergedFraction(data_->qpos[2], cfg_.vehicle.diameter_m);
+}
+
+double HullSim::kineticEnergy() const {
+  Vec6 m_total;
+  const VehicleParams& v = cfg_.vehicle;
+  m_total << v.mass_kg, v.mass_kg, v.mass_kg, v.inertia_kgm2.x(), v.inertia_kgm2.y(), v.inertia_kgm2.z();
+  const Vec6 nu = nuBody();
+  // Rigid body over ground, added mass relative to the water.
+  const Vec6 nu_r = nuWaterBody();
+  double e = 0.0;
+  for (int i = 0; i < 6; ++i) e += 0.5 * (m_total[i] * nu[i] * nu[i] + v.added_mass[i] * nu_r[i] * nu_r[i]);
+  return e;
+}
+
+Mat6 HullSim::addedMassJointSpace() const {
+  const Mat3 R = rotationNedBody();
+  const Vec6& ma = cfg_.vehicle.added_mass;
+  Mat6 block = Mat6::Zero();
+  block.topLeftCorner<3, 3>() = R * ma.head<3>().asDiagonal() * R.transpose();
+  block.bottomRightCorner<3, 3>() = ma.tail<3>().asDiagonal();
+  return block;
+}
+
+void HullSim::passive() {
+  const mjModel* m = model_;
+  mjData* d = data_;
+  // 1. Added mass into qM (lower triangle, per DOF row along the parent chain:
+  //    qM[dof_Madr[i] + k] = M(i, j_k), j_0 = i, j_{k+1} = parent(j_k)), then refactor.
+  //    If the passive stage ran without a fresh mass matrix, qM still holds our sum: skip.
+  const bool already_added =
+      !qm_after_add_.empty() && std::equal(qm_after_add_.begin(), qm_after_add_.end(), d->qM);
+  if (!already_added) {
+    const Mat6 block = addedMassJointSpace();
+    for (int i = 0; i < m->nv; ++i) {
+      int j = i;
+      for (int adr = m->dof_Madr[i]; j >= 0; ++adr, j = m->dof_parentid[j]) d->qM[adr] += block(i, j);
+    }
+    mj_factorM(m, d);
+    qm_after_add_.assign(d->qM, d->qM + m->nM);
+  }
+
+  // 2. Loads in the body frame (forces on the body, about CG).
+  const Mat3 R = rotationNedBody();
+  const Vec6 nu_r = nuWaterBody();
+  const Vec3 omega = nu_r.tail<3>();
+  const Vec6& ma = cfg_.vehicle.added_mass;
+  Vec6 load = dampingLoad(cfg_.vehicle.damping, nu_r);
+  if (cfg_.vehicle.added_mass_coriolis) load += addedMassCoriolisLoad(ma, nu_r);
+  load += buoyancyLoad(R, cfg_.vehicle.r_cb_body_m, buoyancy_full_n_, submergedFraction());
+  for (const auto& t : thrusters_) {
+    const Vec3 f = t.spec().direction_body * t.thrust();
+    load.head<3>() += f;
+    load.tail<3>() += t.spec().position_body_m.cross(f);
+  }
+  // 3. The linear DOFs are world-frame, so qM's R M_A R^T v_world' misses the rotation of the
+  //    body-frame added momentum: add R M_A,lin (omega x nu_r,lin) (PHYSICS.md). This is needed
+  //    whether or not the C_A (Munk) terms are on.
+  const Vec3 frame_term = ma.head<3>().asDiagonal() * omega.cross(Vec3(nu_r.head<3>()));
+  const Vec3 f_world = R * (load.head<3>() + frame_term);
+  for (int i = 0; i < 3; ++i) {
+    d->qfrc_passive[i] += f_world[i];
+    d->qfrc_passive[3 + i] += load[3 + i];
+  }
+}
+
+void HullSim::sampleSensors() {
+  const double t = data_->time;
+  const Vec3 p = positionNed();
+  const Vec3 a = rpy();
+  const Vec6 nu = nuBody();
+  Channels& s = *sensors_;
+  s.north.offer(t, p.x(), rng_);
+  s.east.offer(t, p.y(), rng_);
+  s.depth.offer(t, p.z(), rng_);
+  s.altitude.offer(t, cfg_.environment.seabed_depth_m - p.z(), rng_);
+  s.roll.offer(t, a.x(), rng_);
+  s.pitch.offer(t, a.y(), rng_);
+  s.heading.offer(t, a.z(), rng_);
+  s.u.offer(t, nu[0], rng_);
+  s.v.offer(t, nu[1], rng_);
+  s.w.offer(t, nu[2], rng_);
+  s.p.offer(t, nu[3], rng_);
+  s.q.offer(t, nu[4], rng_);
+  s.r.offer(t, nu[5], rng_);
+}
+
+NavMeasurement HullSim::measure() const {
+  const double t = data_->time;
+  const Channels& s = *sensors_;
+  NavMeasurement n;
+  // Bits as in nav_t.lcm.
+  if (s.north.valid(t) && s.east.valid(t)) n.valid_mask |= 1;
+  if (s.depth.valid(t)) n.valid_mask |= 2;
+  if (s.altitude.valid(t)) n.valid_mask |= 4;
+  if (s.roll.valid(t) && s.pitch.valid(t) && s.heading.valid(t)) n.valid_mask |= 8;
+  if (s.u.valid(t) && s.v.valid(t) && s.w.valid(t)) n.valid_mask |= 16;
+  if (s.p.valid(t) && s.q.valid(t) && s.r.valid(t)) n.valid_mask |= 32;
+  n.depth_m = s.depth.read(t);
+  n.position_ned_m = Vec3(s.north.read(t), s.east.read(t), n.depth_m);
+  n.altitude_m = s.altitude.read(t);
+  n.rpy_rad = Vec3(s.roll.read(t), s.pitch.read(t), s.heading.read(t));
+  n.velocity_body_m_s = Vec3(s.u.read(t), s.v.read(t), s.w.read(t));
+  n.angular_velocity_body_rad_s = Vec3(s.p.read(t), s.q.read(t), s.r.read(t));
+  return n;
+}
+
+}  // namespace auvsim

@@ -1,0 +1,90 @@
+// The hull in MuJoCo 2.2 with our hydrodynamics (no LCM): rigid-body dynamics and gravity are
+// MuJoCo's; added mass goes into the joint-space inertia matrix inside mjcb_passive so the
+// solve is implicit; damping, buoyancy at CB, the added-mass frame terms and thrust go into
+// qfrc_passive (PHYSICS.md). One HullSim owns one mjModel / mjData.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+#include <Eigen/Geometry>
+
+#include "core/sensor.hpp"
+#include "core/thruster.hpp"
+#include "hull/vehicle_config.hpp"
+
+namespace auvsim {
+
+// What the sensors report (see nav_t.lcm for the meaning of each field).
+struct NavMeasurement {
+  int valid_mask = 0;  // nav_t VALID_* bits
+  Vec3 position_ned_m = Vec3::Zero();
+  double depth_m = 0.0;
+  double altitude_m = 0.0;
+  Vec3 rpy_rad = Vec3::Zero();
+  Vec3 velocity_body_m_s = Vec3::Zero();
+  Vec3 angular_velocity_body_rad_s = Vec3::Zero();
+};
+
+class HullSim {
+ public:
+  // hydrodynamics = false gives the bare MuJoCo model (same MJCF, no callback): for benchmarks.
+  explicit HullSim(const PlantConfig& cfg, bool hydrodynamics = true);
+  ~HullSim();
+  HullSim(const HullSim&) = delete;
+  HullSim& operator=(const HullSim&) = delete;
+
+  // Normalized commands, one per thruster in vehicle order (clamped to [-1, 1]).
+  void setThrusterCommands(const std::vector<double>& commands);
+  // One physics step: thruster lags, MuJoCo step, sensor sampling.
+  void step();
+
+  double time() const { return data_->time; }
+  const std::string& mjcf() const { return mjcf_; }
+  const PlantConfig& config() const { return cfg_; }
+  const mjModel* model() const { return model_; }
+  mjData* data() { return data_; }
+  const std::vector<Thruster>& thrusters() const { return thrusters_; }
+
+  // Ground truth.
+  Vec3 positionNed() const;
+  Eigen::Quaterniond quatNedBody() const;
+  Mat3 rotationNedBody() const;
+  Vec3 rpy() const;                      // ZYX roll, pitch, yaw [rad]
+  Vec6 nuBody() const;                   // [u v w p q r] over ground, body frame
+  Vec6 nuWaterBody() const;              // relative to the water
+  Vec6 nuDotBody() const;                // time derivative of nuBody at the last step
+  double submergedFraction() const;
+  // 0.5 nu_r^T (M_RB + M_A) nu_r with the rigid-body and added inertia of the config [J].
+  double kineticEnergy() const;
+
+  NavMeasurement measure() const;
+
+  // Added-mass block in the free joint's coordinates (world-frame linear, body-frame angular).
+  Mat6 addedMassJointSpace() const;
+
+  // Runs inside mjcb_passive (public so the C callback can reach it).
+  void passive();
+
+ private:
+  void sampleSensors();
+
+  PlantConfig cfg_;
+  bool hydro_;
+  std::string mjcf_;
+  mjModel* model_ = nullptr;
+  mjData* data_ = nullptr;
+  std::vector<Thruster> thrusters_;
+  double buoyancy_full_n_ = 0.0;
+  std::vector<mjtNum> qm_after_add_;     // guard against adding M_A twice to one mass matrix
+  std::mt19937_64 rng_;
+  struct Channels {
+    SensorChannel north, east, depth, altitude, roll, pitch, heading, u, v, w, p, q, r;
+  };
+  std::unique_ptr<Channels> sensors_;
+};
+
+}  // namespace auvsim

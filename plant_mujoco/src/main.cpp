@@ -1,0 +1,134 @@
+// plant_mujoco: the hull process. Thin main: arguments -> config -> node (or benchmark).
+#include <csignal>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hull/hull_sim.hpp"
+#include "node/plant_node.hpp"
+
+namespace {
+
+const char* kUsage = R"(plant_mujoco: MuJoCo 2.2 AUV hull with added mass, damping, buoyancy and thrusters.
+
+usage: plant_mujoco --config PLANT_CONFIG.json [options]
+       plant_mujoco --config PLANT_CONFIG.json --bench [STEPS]
+
+The config is the resolved plant config that `auvsim run` writes into the run folder
+(plant_config.json): vehicle, environment, initial state, sensors, clock, duration, seed.
+
+options:
+  --lcm-url URL            LCM provider URL (default: LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+  --channel-prefix P       prefix for every channel name (default: none)
+  --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits (default: none)
+  --write-model FILE       write the generated MJCF to FILE
+  --write-coefficients F   write the resolved coefficients (JSON) to F
+  --bench [STEPS]          print microseconds per physics step, bare MuJoCo vs with hydrodynamics,
+                           on the same model (default 200000 steps); no LCM
+  --help                   this text
+
+publishes: AUV_STATE, AUV_NAV, AUV_THRUSTER_STATE, SIM_CLOCK, AUV_HEARTBEAT
+subscribes: AUV_THRUSTER_CMD, SIM_ACK
+exit status: 0 done, 2 bad config or arguments, 3 a lockstep participant did not answer, 4 bus error
+)";
+
+std::vector<std::string> splitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+double benchMicrosecondsPerStep(const auvsim::PlantConfig& cfg, bool hydro, long steps) {
+  auvsim::HullSim sim(cfg, hydro);
+  std::vector<double> commands(cfg.vehicle.thrusters.size(), 0.3);
+  sim.setThrusterCommands(commands);
+  for (long i = 0; i < steps / 10; ++i) sim.step();  // warm-up
+  const double t0 = auvsim::wallSeconds();
+  for (long i = 0; i < steps; ++i) sim.step();
+  return (auvsim::wallSeconds() - t0) / steps * 1e6;
+}
+
+void onSignal(int) { auvsim::PlantNode::requestStop(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path, model_out, coeff_out;
+  auvsim::NodeOptions options;
+  long bench_steps = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= argc) {
+        std::cerr << "plant_mujoco: " << name << " needs a value\n" << kUsage;
+        std::exit(auvsim::kExitBadConfig);
+      }
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a == "--config") {
+      config_path = value("--config");
+    } else if (a == "--lcm-url") {
+      options.lcm_url = value("--lcm-url");
+    } else if (a == "--channel-prefix") {
+      options.channel_prefix = value("--channel-prefix");
+    } else if (a == "--participants") {
+      options.participants = splitCommas(value("--participants"));
+    } else if (a == "--write-model") {
+      model_out = value("--write-model");
+    } else if (a == "--write-coefficients") {
+      coeff_out = value("--write-coefficients");
+    } else if (a == "--bench") {
+      bench_steps = 200000;
+      if (i + 1 < argc && argv[i + 1][0] != '-') bench_steps = std::stol(argv[++i]);
+    } else {
+      std::cerr << "plant_mujoco: unknown argument '" << a << "'\n" << kUsage;
+      return auvsim::kExitBadConfig;
+    }
+  }
+  if (config_path.empty()) {
+    std::cerr << "plant_mujoco: --config is required\n" << kUsage;
+    return auvsim::kExitBadConfig;
+  }
+  auvsim::PlantConfig cfg;
+  try {
+    cfg = auvsim::loadPlantConfig(config_path);
+    if (!model_out.empty()) {
+      auvsim::HullSim probe(cfg, false);
+      std::ofstream(model_out) << probe.mjcf();
+    }
+    if (!coeff_out.empty()) std::ofstream(coeff_out) << auvsim::coefficientsJson(cfg).dump(2) << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "plant_mujoco: " << e.what() << "\n";
+    return auvsim::kExitBadConfig;
+  }
+
+  if (bench_steps > 0) {
+    const double bare = benchMicrosecondsPerStep(cfg, false, bench_steps);
+    const double hydro = benchMicrosecondsPerStep(cfg, true, bench_steps);
+    std::cout << "integrator " << cfg.integrator << ", timestep " << cfg.timestep_s << " s, " << bench_steps
+              << " steps\n"
+              << "bare_mujoco_us_per_step " << bare << "\n"
+              << "with_hydrodynamics_us_per_step " << hydro << "\n"
+              << "ratio " << hydro / bare << "\n";
+    return 0;
+  }
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  try {
+    auvsim::PlantNode node(cfg, options);
+    return node.run();
+  } catch (const std::exception& e) {
+    std::cerr << "plant_mujoco: " << e.what() << "\n";
+    return auvsim::kExitBusError;
+  }
+}

@@ -1,0 +1,241 @@
+// PlantNode: LCM wiring, clock and watchdog around HullSim.
+#include "node/plant_node.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "auv/heartbeat_t.hpp"
+#include "auv/nav_t.hpp"
+#include "auv/sim_clock_t.hpp"
+#include "auv/thruster_state_t.hpp"
+#include "auv/vehicle_state_t.hpp"
+
+namespace auvsim {
+
+volatile std::sig_atomic_t PlantNode::stop_requested_ = 0;
+
+double wallSeconds() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
+    : cfg_(cfg), options_(std::move(options)), lcm_(options_.lcm_url), sim_(cfg) {
+  if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + options_.lcm_url + "'");
+  steps_per_tick_ = static_cast<int>(std::lround(cfg.clock.control_period_s / cfg.timestep_s));
+  for (std::size_t i = 0; i < cfg.vehicle.thrusters.size(); ++i) thruster_index_[cfg.vehicle.thrusters[i].name] = i;
+  commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
+  participant_set_.insert(options_.participants.begin(), options_.participants.end());
+  lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommand, this);
+  lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAck, this);
+}
+
+int64_t PlantNode::utime() const { return static_cast<int64_t>(std::llround(sim_.time() * 1e6)); }
+
+void PlantNode::onCommand(const lcm::ReceiveBuffer*, const std::string&, const auv::thruster_command_t* msg) {
+  ++messages_received_;
+  // Validate the whole message first: it is applied entirely or not at all.
+  bool valid = msg->num_thrusters >= 0 && static_cast<std::size_t>(msg->num_thrusters) == msg->names.size() &&
+               msg->names.size() == msg->command.size();
+  std::vector<std::pair<int, double>> updates;
+  bool clamped = false;
+  for (std::size_t i = 0; valid && i < msg->names.size(); ++i) {
+    const auto it = thruster_index_.find(msg->names[i]);
+    const double c = msg->command[i];
+    if (it == thruster_index_.end() || !std::isfinite(c)) {
+      valid = false;
+      break;
+    }
+    if (c > 1.0 || c < -1.0) clamped = true;
+    updates.emplace_back(it->second, std::clamp(c, -1.0, 1.0));
+  }
+  if (!valid) {
+    ++commands_invalid_;
+    return;
+  }
+  if (clamped) ++commands_clamped_;
+  ++commands_accepted_;
+  for (const auto& [idx, c] : updates) commanded_[idx] = c;
+  last_command_time_s_ = sim_.time();
+}
+
+void PlantNode::onAck(const lcm::ReceiveBuffer*, const std::string&, const auv::sim_ack_t* msg) {
+  ++messages_received_;
+  if (msg->seq == seq_ && participant_set_.count(msg->participant)) acked_.insert(msg->participant);
+}
+
+void PlantNode::applyCommandsAndWatchdog() {
+  const bool stale = last_command_time_s_ < 0.0 || sim_.time() - last_command_time_s_ > cfg_.watchdog_timeout_s + 1e-9;
+  if (stale && !watchdog_tripped_ && last_command_time_s_ >= 0.0) {
+    std::cerr << "plant: watchdog: no valid thruster command for " << cfg_.watchdog_timeout_s
+              << " s at t = " << sim_.time() << " s; thrusters held at zero\n";
+  }
+  watchdog_tripped_ = stale;
+  if (stale) {
+    sim_.setThrusterCommands(std::vector<double>(commanded_.size(), 0.0));
+  } else {
+    sim_.setThrusterCommands(commanded_);
+  }
+}
+
+void PlantNode::publishTick(bool final_tick) {
+  const int64_t t_us = utime();
+  const Vec3 p = sim_.positionNed();
+  const Eigen::Quaterniond q = sim_.quatNedBody();
+  const Vec3 a = sim_.rpy();
+  const Vec6 nu = sim_.nuBody();
+  const Vec6 nudot = sim_.nuDotBody();
+  const Vec6 nur = sim_.nuWaterBody();
+
+  auv::vehicle_state_t s{};
+  s.utime = t_us;
+  for (int i = 0; i < 3; ++i) {
+    s.position_ned[i] = p[i];
+    s.rpy[i] = a[i];
+    s.velocity_body[i] = nu[i];
+    s.angular_velocity_body[i] = nu[3 + i];
+    s.acceleration_body[i] = nudot[i];
+    s.angular_acceleration_body[i] = nudot[3 + i];
+    s.velocity_water_body[i] = nur[i];
+  }
+  s.quat_wxyz_ned_body[0] = q.w();
+  s.quat_wxyz_ned_body[1] = q.x();
+  s.quat_wxyz_ned_body[2] = q.y();
+  s.quat_wxyz_ned_body[3] = q.z();
+  s.submerged_fraction = sim_.submergedFraction();
+  lcm_.publish(ch("AUV_STATE"), &s);
+
+  const NavMeasurement m = sim_.measure();
+  auv::nav_t n{};
+  n.utime = t_us;
+  n.valid = m.valid_mask;
+  n.depth = m.depth_m;
+  n.altitude = m.altitude_m;
+  for (int i = 0; i < 3; ++i) {
+    n.position_ned[i] = m.position_ned_m[i];
+    n.rpy[i] = m.rpy_rad[i];
+    n.velocity_body[i] = m.velocity_body_m_s[i];
+    n.angular_velocity_body[i] = m.angular_velocity_body_rad_s[i];
+  }
+  lcm_.publish(ch("AUV_NAV"), &n);
+
+  auv::thruster_state_t ts{};
+  ts.utime = t_us;
+  ts.num_thrusters = static_cast<int32_t>(sim_.thrusters().size());
+  ts.energy_total = 0.0;
+  for (const auto& t : sim_.thrusters()) {
+    ts.names.push_back(t.spec().name);
+    ts.command_applied.push_back(t.command());
+    ts.thrust.push_back(t.thrust());
+    ts.shaft_speed.push_back(t.shaftSpeedRpm());
+    ts.power.push_back(t.power());
+    ts.energy.push_back(t.energy());
+    ts.energy_total += t.energy();
+  }
+  ts.watchdog_tripped = watchdog_tripped_;
+  ts.last_command_utime = last_command_time_s_ < 0 ? -1 : static_cast<int64_t>(std::llround(last_command_time_s_ * 1e6));
+  ts.commands_accepted = commands_accepted_;
+  ts.commands_invalid = commands_invalid_;
+  ts.commands_clamped = commands_clamped_;
+  lcm_.publish(ch("AUV_THRUSTER_STATE"), &ts);
+
+  auv::sim_clock_t c{};
+  c.utime = t_us;
+  c.seq = seq_;
+  c.control_period_us = static_cast<int64_t>(std::llround(cfg_.clock.control_period_s * 1e6));
+  c.mode = cfg_.clock.lockstep ? auv::sim_clock_t::MODE_LOCKSTEP : auv::sim_clock_t::MODE_REALTIME;
+  c.realtime_factor = cfg_.clock.lockstep ? 0.0 : cfg_.clock.realtime_factor;
+  c.final_tick = final_tick;
+  lcm_.publish(ch("SIM_CLOCK"), &c);
+}
+
+void PlantNode::publishHeartbeat(int8_t state, const std::string& text) {
+  auv::heartbeat_t h{};
+  h.utime = utime();
+  h.name = "plant";
+  h.pid = static_cast<int32_t>(getpid());
+  h.state = state;
+  h.status_text = text;
+  h.messages_received = messages_received_;
+  h.messages_dropped = 0;
+  h.messages_invalid = commands_invalid_;
+  lcm_.publish(ch("AUV_HEARTBEAT"), &h);
+  last_heartbeat_wall_s_ = wallSeconds();
+}
+
+void PlantNode::maybeHeartbeat() {
+  if (wallSeconds() - last_heartbeat_wall_s_ >= 1.0) {
+    publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, watchdog_tripped_ ? "watchdog tripped" : "");
+  }
+}
+
+bool PlantNode::waitForAcks() {
+  const double deadline = wallSeconds() + cfg_.clock.ack_timeout_s;
+  while (acked_.size() < participant_set_.size()) {
+    if (stop_requested_) return true;
+    const double remaining = deadline - wallSeconds();
+    if (remaining <= 0.0) {
+      missing_text_.clear();
+      for (const auto& p : options_.participants) {
+        if (!acked_.count(p)) missing_text_ += (missing_text_.empty() ? "" : ", ") + p;
+      }
+      return false;
+    }
+    const int wait_ms = static_cast<int>(std::min(remaining, 0.5) * 1000.0) + 1;
+    if (lcm_.handleTimeout(wait_ms) < 0) return false;
+    maybeHeartbeat();
+  }
+  return true;
+}
+
+void PlantNode::paceToWallClock() {
+  const double target = wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor;
+  for (;;) {
+    const double remaining = target - wallSeconds();
+    if (remaining <= 0.0 || stop_requested_) return;
+    lcm_.handleTimeout(std::max(1, static_cast<int>(remaining * 1000.0)));
+    maybeHeartbeat();
+  }
+}
+
+int PlantNode::run() {
+  const int64_t total_ticks = static_cast<int64_t>(std::llround(cfg_.duration_s / cfg_.clock.control_period_s));
+  wall_start_s_ = wallSeconds();
+  publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, "starting");
+  for (seq_ = 0;; ++seq_) {
+    const bool final_tick = seq_ >= total_ticks || stop_requested_;
+    acked_.clear();
+    publishTick(final_tick);
+    if (cfg_.clock.lockstep) {
+      if (!waitForAcks()) {
+        const std::string text = "lockstep participant(s) " + missing_text_ + " did not answer tick " +
+                                 std::to_string(seq_) + " within " + std::to_string(cfg_.clock.ack_timeout_s) + " s";
+        std::cerr << "plant: " << text << "\n";
+        publishHeartbeat(auv::heartbeat_t::STATE_FAULT, text);
+        return kExitParticipantTimeout;
+      }
+    } else {
+      // Real time: take whatever has arrived, without waiting.
+      while (lcm_.handleTimeout(0) > 0) {
+      }
+    }
+    if (final_tick) break;
+    applyCommandsAndWatchdog();
+    for (int i = 0; i < steps_per_tick_; ++i) sim_.step();
+    if (!cfg_.clock.lockstep) paceToWallClock();
+    maybeHeartbeat();
+  }
+  const double wall = wallSeconds() - wall_start_s_;
+  std::cerr << "plant: done at t = " << sim_.time() << " s after " << wall << " s wall ("
+            << (wall > 0 ? sim_.time() / wall : 0.0) << "x real time), " << commands_accepted_
+            << " commands accepted, " << commands_invalid_ << " invalid, " << commands_clamped_ << " clamped\n";
+  publishHeartbeat(auv::heartbeat_t::STATE_DONE, stop_requested_ ? "stopped" : "duration reached");
+  return kExitOk;
+}
+
+}  // namespace auvsim

@@ -1,0 +1,73 @@
+// The plant on the bus: owns the LCM subscriptions and publications, the clock (lockstep or
+// real time), the command watchdog and the validation of incoming commands. The physics lives
+// in HullSim; this file adds no physics.
+#pragma once
+
+#include <csignal>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "auv/sim_ack_t.hpp"
+#include "auv/thruster_command_t.hpp"
+#include "hull/hull_sim.hpp"
+
+namespace auvsim {
+
+struct NodeOptions {
+  std::string lcm_url;                    // empty: LCM's default (LCM_DEFAULT_URL)
+  std::string channel_prefix;             // prepended to every channel name
+  std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
+};
+
+// Exit codes of the plant process.
+enum ExitCode : int { kExitOk = 0, kExitBadConfig = 2, kExitParticipantTimeout = 3, kExitBusError = 4 };
+
+class PlantNode {
+ public:
+  PlantNode(const PlantConfig& cfg, NodeOptions options);
+  // Runs until the configured duration, a stop request or a fault; returns an ExitCode.
+  int run();
+  // Async-signal-safe stop request (SIGINT / SIGTERM).
+  static void requestStop() { stop_requested_ = 1; }
+
+ private:
+  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const auv::thruster_command_t* msg);
+  void onAck(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const auv::sim_ack_t* msg);
+  void publishTick(bool final_tick);
+  void publishHeartbeat(int8_t state, const std::string& text);
+  void maybeHeartbeat();
+  void applyCommandsAndWatchdog();
+  bool waitForAcks();  // lockstep: false on timeout (a fault)
+  void paceToWallClock();
+  std::string ch(const std::string& name) const { return options_.channel_prefix + name; }
+  int64_t utime() const;
+
+  PlantConfig cfg_;
+  NodeOptions options_;
+  lcm::LCM lcm_;
+  HullSim sim_;
+  int steps_per_tick_;
+  int64_t seq_ = 0;
+  std::map<std::string, int> thruster_index_;
+  std::vector<double> commanded_;         // latest valid command per thruster
+  double last_command_time_s_ = -1.0;     // simulation time of the last valid command
+  bool watchdog_tripped_ = false;
+  int64_t commands_accepted_ = 0, commands_invalid_ = 0, commands_clamped_ = 0;
+  int64_t messages_received_ = 0;
+  std::set<std::string> participant_set_;
+  std::set<std::string> acked_;           // participants that acked seq_
+  std::string missing_text_;
+  double wall_start_s_ = 0.0;
+  double last_heartbeat_wall_s_ = -1e9;
+  static volatile std::sig_atomic_t stop_requested_;
+};
+
+double wallSeconds();
+
+}  // namespace auvsim

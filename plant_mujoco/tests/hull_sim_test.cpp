@@ -1,0 +1,123 @@
+// HullSim against MuJoCo's own matrices and closed forms: the added-mass block in qM, the
+// guard against adding it twice, energy conservation without damping, and the sway response
+// of a yawed hull (the two failure modes PHYSICS.md measured: dropped off-diagonal terms and
+// the missing rotating-frame term).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "hull/hull_sim.hpp"
+
+namespace auvsim {
+namespace {
+
+// Gavia as tested (thesis ch. 5): 63 kg, 2.3 m x 0.2 m, added mass table values.
+PlantConfig gaviaConfig() {
+  PlantConfig c;
+  VehicleParams& v = c.vehicle;
+  v.name = "test_hull";
+  v.length_m = 2.3;
+  v.diameter_m = 0.2;
+  v.mass_kg = 63.0;
+  v.inertia_kgm2 = Vec3(0.315, 28.5, 28.5);
+  v.r_cb_body_m = Vec3::Zero();
+  v.net_buoyancy_n = 0.0;
+  v.added_mass_method = "table";
+  v.added_mass << 0.05, 59.6, 59.6, 0.0, 13.3, 13.3;
+  v.damping.linear.setZero();
+  v.damping.quadratic.setZero();
+  v.damping.tuner.setZero();
+  ThrusterSpec sway;
+  sway.name = "sway";
+  sway.direction_body = Vec3::UnitY();
+  sway.curve = ThrustCurve::kLinear;
+  sway.forward_max_n = 20.0;
+  sway.backward_max_n = 20.0;
+  sway.rated_thrust_n = 20.0;
+  v.thrusters = {sway};
+  c.initial.position_ned_m = Vec3(0, 0, 5);
+  c.timestep_s = 0.005;
+  c.integrator = "RK4";
+  return c;
+}
+
+Mat6 fullM(HullSim& sim) {
+  std::vector<mjtNum> dense(36);
+  mj_fullM(sim.model(), dense.data(), sim.data()->qM);
+  Mat6 M;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) M(i, j) = dense[6 * i + j];
+  return M;
+}
+
+Mat6 rigidBodyJointSpace(const PlantConfig& c) {
+  Vec6 d;
+  d << c.vehicle.mass_kg, c.vehicle.mass_kg, c.vehicle.mass_kg, c.vehicle.inertia_kgm2;
+  return d.asDiagonal();
+}
+
+TEST(HullSim, MassMatrixHoldsRotatedAddedMass) {
+  PlantConfig c = gaviaConfig();
+  c.initial.rpy_rad = Vec3(0.2, -0.3, 0.9);
+  HullSim sim(c);
+  mj_forward(sim.model(), sim.data());
+  const Mat6 expected = rigidBodyJointSpace(c) + sim.addedMassJointSpace();
+  // The rotated block has off-diagonal terms of order 60 kg * sin: they must be there.
+  EXPECT_GT(std::abs(expected(0, 1)), 10.0);
+  EXPECT_LT((fullM(sim) - expected).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(HullSim, AddedMassNotAddedTwiceWithoutFreshMassMatrix) {
+  PlantConfig c = gaviaConfig();
+  c.initial.rpy_rad = Vec3(0.0, 0.0, 0.7);
+  HullSim sim(c);
+  mj_forward(sim.model(), sim.data());
+  // Velocity stage again without recomputing M: the passive callback runs on the summed qM.
+  mj_forwardSkip(sim.model(), sim.data(), mjSTAGE_POS, 0);
+  const Mat6 expected = rigidBodyJointSpace(c) + sim.addedMassJointSpace();
+  EXPECT_LT((fullM(sim) - expected).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// With no damping, no restoring moment and no thrust, 0.5 nu^T (M_RB + M_A) nu is conserved
+// (C_RB and C_A do no work). PHYSICS.md measured ~1e-7 drift over 20 s with RK4.
+void expectEnergyConserved(bool coriolis) {
+  PlantConfig c = gaviaConfig();
+  c.vehicle.added_mass_coriolis = coriolis;
+  c.initial.velocity_body_m_s = Vec3(0.5, 0.3, -0.2);
+  c.initial.angular_velocity_body_rad_s = Vec3(0.4, 0.2, -0.3);
+  HullSim sim(c);
+  const double e0 = sim.kineticEnergy();
+  double worst = 0.0;
+  for (int i = 0; i < 4000; ++i) {  // 20 s
+    sim.step();
+    worst = std::max(worst, std::abs(sim.kineticEnergy() - e0) / e0);
+  }
+  EXPECT_LT(worst, 1e-6) << "coriolis=" << coriolis;
+}
+
+TEST(HullSim, KineticEnergyConservedWithoutDamping) { expectEnergyConserved(false); }
+TEST(HullSim, KineticEnergyConservedWithoutDampingWithMunkTerms) { expectEnergyConserved(true); }
+
+// Constant sway force F with linear damping Y_v on a hull yawed 30 deg:
+// v(t) = F / Y_v (1 - exp(-Y_v t / (m + Y_vdot'))) in the body frame, whatever the heading.
+TEST(HullSim, SwayStepOnYawedHullMatchesClosedForm) {
+  PlantConfig c = gaviaConfig();
+  c.initial.rpy_rad = Vec3(0.0, 0.0, kPi / 6);
+  c.vehicle.damping.linear[kSway] = 12.0;
+  HullSim sim(c);
+  sim.setThrusterCommands({0.5});  // 10 N, no lag
+  const double F = 10.0, Yv = 12.0, M = 63.0 + 59.6;
+  for (int i = 1; i <= 4000; ++i) {
+    sim.step();
+    if (i % 400 == 0) {
+      const double t = sim.time();
+      const double v_expected = F / Yv * (1.0 - std::exp(-Yv * t / M));
+      EXPECT_NEAR(sim.nuBody()[kSway], v_expected, 1e-4 * F / Yv) << "t=" << t;
+      EXPECT_NEAR(sim.nuBody()[kSurge], 0.0, 1e-9);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace auvsim

@@ -1,0 +1,130 @@
+"""Reference models against their closed-form step responses (thesis eq. 3.1, eqs. 6.1-6.3)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.core.angles import wrap_angle
+from autopilot.core.reference_models import (
+    FirstOrderReference,
+    ReferenceModelSpec,
+    SecondOrderReference,
+    StepReference,
+)
+
+
+def second_order_unit_step(omega_n: float, zeta: float, t: float) -> tuple[float, float]:
+    """Closed-form unit-step response of omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2) from
+    rest: (value, rate)."""
+    if zeta < 1.0:
+        omega_d = omega_n * math.sqrt(1.0 - zeta**2)
+        decay = math.exp(-zeta * omega_n * t)
+        value = 1.0 - decay * (math.cos(omega_d * t) + zeta / math.sqrt(1.0 - zeta**2) * math.sin(omega_d * t))
+        return value, omega_n / math.sqrt(1.0 - zeta**2) * decay * math.sin(omega_d * t)
+    if zeta == 1.0:
+        decay = math.exp(-omega_n * t)
+        return 1.0 - (1.0 + omega_n * t) * decay, omega_n**2 * t * decay
+    root = math.sqrt(zeta**2 - 1.0)
+    s1, s2 = -omega_n * (zeta - root), -omega_n * (zeta + root)
+    value = 1.0 + (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s1 - s2)
+    return value, s1 * s2 * (math.exp(s1 * t) - math.exp(s2 * t)) / (s1 - s2)
+
+
+@pytest.mark.parametrize("zeta", [0.4, 0.7, 1.0, 1.5])
+def test_second_order_step_follows_the_closed_form(zeta):
+    """Exact discretization: samples equal the continuous response (tolerance 1e-3 asked, the
+    discretization error is rounding only, so 1e-9 holds)."""
+    omega_n, dt_s, amplitude = 0.8, 0.05, 2.0
+    model = SecondOrderReference(omega_n, zeta)
+    for k in range(1, 400):
+        state = model.step(amplitude, dt_s)
+        value, rate = second_order_unit_step(omega_n, zeta, k * dt_s)
+        assert state.value == pytest.approx(amplitude * value, abs=1e-9)
+        assert state.rate == pytest.approx(amplitude * rate, abs=1e-9)
+
+
+def test_second_order_samples_do_not_depend_on_the_control_period():
+    coarse = SecondOrderReference(0.5, 0.9)
+    fine = SecondOrderReference(0.5, 0.9)
+    for _ in range(20):
+        coarse_state = coarse.step(1.0, 1.0)
+        for _ in range(100):
+            fine_state = fine.step(1.0, 0.01)
+        assert coarse_state.value == pytest.approx(fine_state.value, abs=1e-9)
+        assert coarse_state.rate == pytest.approx(fine_state.rate, abs=1e-9)
+
+
+def test_second_order_limits_bound_rate_and_acceleration_and_still_converge():
+    """A 10 m step with |rate| <= 0.3 m/s and |acceleration| <= 0.05 m/s^2: the limits hold at
+    every sample (acceleration from the rate's change per period) and the model settles."""
+    dt_s = 0.1
+    model = SecondOrderReference(0.5, 1.0, max_rate=0.3, max_acceleration=0.05)
+    previous_rate, peak_rate = 0.0, 0.0
+    for _ in range(1500):
+        state = model.step(10.0, dt_s)
+        assert abs(state.rate) <= 0.3 + 1e-12
+        assert abs(state.rate - previous_rate) / dt_s <= 0.05 + 1e-9
+        previous_rate, peak_rate = state.rate, max(peak_rate, abs(state.rate))
+    assert peak_rate == pytest.approx(0.3, abs=1e-12)  # the rate limit was reached
+    assert state.value == pytest.approx(10.0, abs=1e-3)
+    assert abs(state.rate) < 1e-3
+
+
+def test_second_order_with_inactive_limits_matches_the_closed_form():
+    """Limits far above what the response reaches: the substepped integration (substep
+    <= 0.02 / omega_n) agrees with the closed form within 1e-3 of the step."""
+    omega_n, zeta, dt_s = 0.6, 0.8, 0.1
+    model = SecondOrderReference(omega_n, zeta, max_rate=100.0, max_acceleration=100.0)
+    for k in range(1, 300):
+        state = model.step(1.0, dt_s)
+        assert state.value == pytest.approx(second_order_unit_step(omega_n, zeta, k * dt_s)[0], abs=1e-3)
+
+
+@pytest.mark.parametrize("time_constant_s", [10.0, 20.0, 30.0])  # eqs. 6.1, 6.2, 6.3
+def test_first_order_reaches_63_percent_at_one_time_constant(time_constant_s):
+    dt_s, target = 0.01, 2.0  # case study 4: final reference 2 m
+    model = FirstOrderReference(time_constant_s)
+    for _ in range(round(time_constant_s / dt_s)):
+        state = model.step(target, dt_s)
+    assert state.value == pytest.approx(target * (1.0 - math.exp(-1.0)), abs=1e-9)
+    assert state.rate == pytest.approx(target * math.exp(-1.0) / time_constant_s, abs=1e-9)
+
+
+def test_step_reference_jumps_with_zero_rate():
+    model = StepReference()
+    state = model.step(3.5, 0.1)
+    assert (state.value, state.rate) == (3.5, 0.0)
+
+
+def test_zero_period_leaves_the_state_unchanged():
+    model = SecondOrderReference(1.0, 1.0)
+    model.reset(1.0, 0.5)
+    state = model.step(7.0, 0.0)
+    assert (state.value, state.rate) == (1.0, 0.5)
+
+
+@pytest.mark.parametrize("spec", [
+    ReferenceModelSpec("second_order", omega_n_rad_s=0.5, zeta=1.0),
+    ReferenceModelSpec("first_order", time_constant_s=5.0),
+])
+def test_heading_reference_takes_the_shortest_turn_across_north_south(spec):
+    """From 170 deg to -170 deg is 20 deg through 180 deg: the reference never goes below
+    170 deg in magnitude, ends at -170 deg and stays in (-pi, pi]."""
+    model = spec.build(angle=True)
+    model.reset(math.radians(170.0))
+    for _ in range(3000):
+        state = model.step(math.radians(-170.0), 0.05)
+        assert -math.pi < state.value <= math.pi
+        assert abs(state.value) >= math.radians(170.0) - 1e-9
+        assert state.rate >= -1e-12  # clockwise (increasing heading) only, no overshoot for zeta=1
+    assert wrap_angle(state.value - math.radians(-170.0)) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_wrap_angle_range():
+    angles = np.linspace(-20.0, 20.0, 4001)
+    wrapped = np.array([wrap_angle(a) for a in angles])
+    assert np.all(wrapped > -math.pi) and np.all(wrapped <= math.pi)
+    assert np.allclose(np.cos(wrapped), np.cos(angles), atol=1e-12)
+    assert np.allclose(np.sin(wrapped), np.sin(angles), atol=1e-12)
+    assert wrap_angle(-math.pi) == math.pi
