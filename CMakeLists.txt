@@ -28,3 +28,4 @@ add_custom_target(auv_lcmtypes_python ALL DEPENDS ${AUV_LCM_PY_SOURCES})
 
 enable_testing()
 add_subdirectory(plant_mujoco)
+add_subdirectory(bus_logger)

@@ -13,14 +13,16 @@ import os
 import signal
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Generic, Optional, TypeVar
 
 import lcm
 
 from auv import heartbeat_t, sim_ack_t, sim_clock_t
 
-DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+# TTL 0: nothing leaves the host. A 4 MiB receive buffer absorbs bursts outside lockstep (the
+# kernel caps it at net.core.rmem_max).
+DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 
 # Channel names (fixed per type; a run may prefix them all).
 SIM_CLOCK = "SIM_CLOCK"

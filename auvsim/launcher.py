@@ -1,7 +1,7 @@
 """`auvsim run`: one scenario -> one run folder (SPEC sec. 5).
 
 Order of events: validate (nothing starts on error) -> run folder with the resolved inputs ->
-isolate the bus -> start lcm-logger and wait until it records -> start the lockstep
+isolate the bus -> start the bus logger and wait until it records -> start the lockstep
 participants and wait for their heartbeats -> start the plant -> supervise until the plant
 finishes, a process fails, the wall-time limit or Ctrl-C -> stop everything in order (the logger
 last, so the log is complete and closed) -> metrics.json and the summary plot.
@@ -11,7 +11,6 @@ from __future__ import annotations
 import ctypes
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -39,9 +38,8 @@ def plant_binary() -> Path:
     return Path(os.environ.get("AUVSIM_PLANT", REPO / "build" / "plant_mujoco" / "plant_mujoco"))
 
 
-def lcm_tool(name: str) -> str:
-    here = Path(sys.executable).parent / name
-    return str(here) if here.exists() else (shutil.which(name) or name)
+def bus_logger_binary() -> Path:
+    return Path(os.environ.get("AUVSIM_BUS_LOGGER", REPO / "build" / "bus_logger" / "bus_logger"))
 
 
 def _die_with_parent() -> None:
@@ -59,10 +57,13 @@ class Proc:
     participant: bool = False
 
     def start(self, env: dict) -> None:
-        log = open(self.log_path, "wb")
-        self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                      env=env, start_new_session=True, preexec_fn=_die_with_parent)
-        log.close()
+        with open(self.log_path, "wb") as log:
+            try:
+                self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT,
+                                              stdin=subprocess.DEVNULL, env=env, start_new_session=True,
+                                              preexec_fn=_die_with_parent)
+            except OSError as e:
+                raise _Abort(f"cannot start {self.name} ({self.argv[0]}): {e.strerror}; run `make setup` first")
 
     def poll(self) -> Optional[int]:
         if self.popen is not None and self.exit_status is None:
@@ -140,8 +141,8 @@ class Launcher:
     def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
         bus_args = ["--lcm-url", url, "--channel-prefix", self.o.channel_prefix]
         logs = run_dir / "logs"
-        logger = Proc("lcm-logger", [lcm_tool("lcm-logger"), f"--lcm-url={url}", "--quiet", "--force",
-                                     str(run_dir / "bus.lcmlog")], logs / "lcm-logger.log")
+        logger = Proc("logger", [str(bus_logger_binary()), "--output", str(run_dir / "bus.lcmlog"), *bus_args],
+                      logs / "logger.log", participant=True)
         participants: list[Proc] = []
         if self.s.processes.commander == "open_loop":
             participants.append(Proc("open_loop", [sys.executable, "-m", "open_loop", "--config",
@@ -149,7 +150,7 @@ class Launcher:
                                      logs / "open_loop.log", participant=True))
         plant = None
         if self.s.processes.plant == "internal":
-            lockstep = [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
+            lockstep = [logger.name] + [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
             plant = Proc("plant", [str(plant_binary()), "--config", str(run_dir / "plant_config.json"), *bus_args,
                                    "--participants", ",".join(lockstep), "--write-model", str(run_dir / "model.xml"),
                                    "--write-coefficients", str(run_dir / "coefficients.json")], logs / "plant.log")
@@ -209,7 +210,7 @@ class Launcher:
             logger.start(env)
             probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
             log_file = run_dir / "bus.lcmlog"
-            self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "lcm-logger to record",
+            self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "the bus logger to record",
                        tick=lambda: lc.publish(probe, b"probe"))
             for p in participants:
                 self.procs.append(p)
@@ -217,30 +218,38 @@ class Launcher:
             self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
                        "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
             if plant is not None:
-                if not plant_binary().exists():
-                    raise _Abort(f"plant binary {plant_binary()} not found: run `make setup` first")
                 self.procs.append(plant)
                 plant.start(env)
+            # Stop listening: a socket on the bus costs every process a wake-up per message.
+            lc = None
             wall_start = time.monotonic()
             last_progress = 0.0
             while True:
                 if self.interrupted:
                     raise _Abort("interrupted by the user (SIGINT)")
-                lc.handle_timeout(100)
+                if plant is not None:
+                    try:
+                        plant.popen.wait(timeout=0.2)
+                    except subprocess.TimeoutExpired:
+                        pass
+                    if plant.poll() is not None:
+                        if plant.exit_status != 0:
+                            raise _Abort(f"plant exited with status {plant.exit_status}", plant)
+                        break
+                else:
+                    time.sleep(0.2)
                 now = time.monotonic()
-                if plant is not None and plant.poll() is not None:
-                    if plant.exit_status != 0:
-                        raise _Abort(f"plant exited with status {plant.exit_status}", plant)
-                    break
                 for p in participants:
                     if p.poll() is not None and p.exit_status != 0:
                         raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
                 if logger.poll() is not None:
-                    raise _Abort(f"lcm-logger exited with status {logger.exit_status}", logger)
+                    raise _Abort(f"logger exited with status {logger.exit_status}", logger)
                 if now - wall_start > self.o.wall_timeout_s:
                     raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
-                if now - last_progress >= 1.0 and "plant" in self.heartbeats:
-                    self._progress(max(self.heartbeats["plant"].utime, 0) * 1e-6, now - wall_start)
+                if now - last_progress >= 1.0 and plant is not None:
+                    t_sim = _last_progress(plant.log_path)
+                    if t_sim is not None:
+                        self._progress(t_sim, now - wall_start)
                     last_progress = now
             # The plant finished: participants end on the final tick by themselves.
             deadline = time.monotonic() + 10.0
@@ -309,6 +318,24 @@ class Launcher:
                   f"  run folder: {run_dir}\n  log: {log}\n  metrics: {run_dir / 'metrics.json'}\n"
                   f"  plot: {run_dir / 'summary.png'}", file=sys.stderr)
         return metrics
+
+
+def _last_progress(log_path: Path) -> Optional[float]:
+    """Simulation time of the plant's last 'progress' line in its log."""
+    try:
+        with open(log_path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 2048))
+            tail = f.read().decode(errors="replace")
+    except OSError:
+        return None
+    for line in reversed(tail.splitlines()):
+        if line.startswith("plant: progress t = "):
+            try:
+                return float(line.split("=")[1].split()[0])
+            except (IndexError, ValueError):
+                return None
+    return None
 
 
 class _Abort(Exception):

@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-WRENCH_AXES = ("X", "Y", "Z", "K", "M", "N")  # force [N] along x y z, moment [N m] about x y z
+# A wrench is [X Y Z K M N]: force [N] along body x y z, moment [N m] about body x y z.
 CONTROLLED_AXES = (0, 1, 2, 5)  # surge, sway, heave, yaw as rows of the wrench
 _PASSIVE_AXES = (3, 4)  # roll, pitch: held at zero demand where thrusters excite them
 
@@ -175,7 +175,7 @@ class Allocator:
         demanded[axes] = np.asarray(wrench, dtype=float)[axes]
         tau = demanded[list(self.constrained_axes)]
 
-        thrust = self._pseudo_inverse(self._b, tau, np.ones(len(self.thrusters), bool))
+        thrust = self._pseudo_inverse(tau, np.ones(len(self.thrusters), bool))
         scale = 1.0
         if not self._feasible(thrust):
             scale_pinv = self._largest_scale(thrust)
@@ -189,18 +189,19 @@ class Allocator:
         commands = {t.name: t.command(float(f)) for t, f in zip(self.thrusters, thrust)}
         return AllocationResult(thrust, commands, demanded, achieved, scale, saturated)
 
-    def _pseudo_inverse(self, b: np.ndarray, tau: np.ndarray, free: np.ndarray) -> np.ndarray:
-        """Minimum weighted-norm thrusts of the free thrusters solving b T = tau (least squares
-        where it has no solution); the others zero."""
+    def _pseudo_inverse(self, tau: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Minimum weighted-norm thrusts of the free thrusters solving B T = tau on the
+        constrained axes (least squares where it has no solution); the others zero."""
         thrust = np.zeros(len(self.thrusters))
         w_inv = self._inverse_weights[free]
-        b_free = b[:, free]
+        b_free = self._b[:, free]
         thrust[free] = w_inv * (b_free.T @ (np.linalg.pinv((b_free * w_inv) @ b_free.T) @ tau))
         return thrust
 
     def _feasible(self, thrust: np.ndarray) -> bool:
         margin = self.tolerance * np.maximum(np.abs(self._low_n), self._high_n)
-        return bool(np.all(thrust >= self._low_n - margin) and np.all(thrust <= self._high_n + margin))
+        return bool(np.all(thrust >= self._low_n - margin)
+                    and np.all(thrust <= self._high_n + margin))
 
     def _largest_scale(self, thrust: np.ndarray) -> float:
         """Largest s in [0, 1] with s * thrust within the limits (0 is always within them)."""
@@ -216,25 +217,26 @@ class Allocator:
         thrust = np.zeros(n)
         for _ in range(n):
             residual = tau - self._b[:, fixed] @ thrust[fixed]
-            free_thrust = self._pseudo_inverse(self._b, residual, ~fixed)
+            free_thrust = self._pseudo_inverse(residual, ~fixed)
             thrust[~fixed] = free_thrust[~fixed]
             over = ~fixed & ((thrust > self._high_n) | (thrust < self._low_n))
             if not over.any():
                 break
             thrust[over] = np.clip(thrust[over], self._low_n[over], self._high_n[over])
             fixed |= over
-        delivered = np.linalg.norm(self._b @ thrust - tau) <= self.tolerance * (1.0 + np.abs(tau).max())
+        residual = np.linalg.norm(self._b @ thrust - tau)
+        delivered = residual <= self.tolerance * (1.0 + np.abs(tau).max())
         return thrust if delivered and self._feasible(thrust) else None
 
     def _redistribute_scaled(
-        self, tau: np.ndarray, thrust_pinv: np.ndarray, scale_pinv: float
+        self, tau: np.ndarray, scaled_thrust: np.ndarray, scale_pinv: float
     ) -> tuple[np.ndarray, float]:
-        """Largest fraction of tau (at least scale_pinv) that redistribution delivers, by
-        bisection; returns its thrusts and the fraction."""
+        """Largest fraction of tau that redistribution delivers, by bisection from the plain
+        pseudo-inverse's fraction scale_pinv (whose thrusts are scaled_thrust)."""
         full = self._redistribute(tau)
         if full is not None:
             return full, 1.0
-        low, high, best = scale_pinv, 1.0, thrust_pinv
+        low, high, best = scale_pinv, 1.0, scaled_thrust
         for _ in range(50):
             middle = 0.5 * (low + high)
             candidate = self._redistribute(middle * tau)

@@ -9,7 +9,7 @@ restart from the measured state once it clears. Optional computational delay on 
 
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from enum import IntEnum
 
 from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
@@ -33,7 +33,7 @@ class DofControl:
     """Controller and reference model of one DOF."""
 
     gains: PidGains
-    reference_model: ReferenceModelSpec = field(default_factory=ReferenceModelSpec)
+    reference_model: ReferenceModelSpec = ReferenceModelSpec()
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ class AutopilotConfig:
     yaw: DofControl
     surge_speed: DofControl  # surge speed [m/s] (MODE_SURGE_SPEED)
     nav_timeout_s: float = 1.0  # navigation older than this is a fault
-    nav_delay: NavDelay = field(default_factory=NavDelay)
+    nav_delay: NavDelay = NavDelay()
     command_period_s: float = 0.0  # time between command updates; 0 = every step
 
     def __post_init__(self) -> None:
@@ -112,9 +112,6 @@ class NavDelayLine:
         while len(self._samples) > 1 and self._samples[1].time_s <= nav.time_s - longest_s:
             self._samples.popleft()
 
-    def clear(self) -> None:
-        self._samples.clear()
-
     def sample(self, time_s: float) -> Nav | None:
         """The navigation the controller sees at time_s, None before any sample."""
         if not self._samples:
@@ -133,7 +130,9 @@ class NavDelayLine:
             position_ned_m=(h.position_ned_m[0], h.position_ned_m[1], v.position_ned_m[2]),
             depth_m=v.depth_m,
             rpy_rad=a.rpy_rad,
-            velocity_body_m_s=(h.velocity_body_m_s[0], h.velocity_body_m_s[1], v.velocity_body_m_s[2]),
+            velocity_body_m_s=(
+                h.velocity_body_m_s[0], h.velocity_body_m_s[1], v.velocity_body_m_s[2]
+            ),
             angular_velocity_body_rad_s=a.angular_velocity_body_rad_s,
             valid=NavValid(valid),
         )
@@ -187,7 +186,9 @@ class Autopilot:
         self._last_update_s = None
         self._last_output = None
 
-    def step(self, time_s: float, nav: Nav | None = None, reference: Reference | None = None) -> AutopilotOutput:
+    def step(
+        self, time_s: float, nav: Nav | None = None, reference: Reference | None = None
+    ) -> AutopilotOutput:
         """One control period at simulation time time_s [s]."""
         if nav is not None:
             self._delay_line.push(nav)
@@ -214,12 +215,14 @@ class Autopilot:
         for dof, setpoint in enumerate(setpoints.dofs):
             if not setpoint.active:
                 continue
-            pid = self._surge_speed_pid if dof == 0 and setpoints.surge_is_speed else self._position_pids[dof]
+            speed = dof == 0 and setpoints.surge_is_speed
+            pid = self._surge_speed_pid if speed else self._position_pids[dof]
             if self._engaged[dof] is not pid:
                 pid.reset()
             controllers[dof] = pid
             demands[dof] = pid.update(
-                setpoint.error, setpoint.measured, dt_s, setpoint.measured_rate, setpoint.reference_rate
+                setpoint.error, setpoint.measured, dt_s,
+                setpoint.measured_rate, setpoint.reference_rate,
             )
         self._engaged = controllers
 

@@ -21,6 +21,7 @@ from .angles import wrap_angle
 from .reference_models import ReferenceModel, ReferenceModelSpec
 
 DOF_NAMES = ("surge", "sway", "heave", "yaw")
+Vector3 = tuple[float, float, float]
 _MIN_LINE_LENGTH_M = 1e-6
 
 
@@ -57,12 +58,15 @@ class Nav:
     """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
 
     time_s: float  # simulation time of the measurement [s since the run started]
-    position_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # CG north, east, down
+    position_ned_m: Vector3 = (0.0, 0.0, 0.0)  # CG north, east, down
     depth_m: float = 0.0  # CG depth below the surface, positive down
-    rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # roll, pitch, heading (ZYX Euler)
-    velocity_body_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # u, v, w over ground (DVL)
-    angular_velocity_body_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # p, q, r (gyro)
+    rpy_rad: Vector3 = (0.0, 0.0, 0.0)  # roll, pitch, heading (ZYX Euler)
+    velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0)  # u, v, w over ground (DVL)
+    angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0)  # p, q, r (gyro)
     valid: NavValid = NavValid.ALL  # fields whose bit is cleared are not used
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "valid", NavValid(self.valid))  # accepts nav_t's int bit set
 
 
 @dataclass(frozen=True)
@@ -70,16 +74,20 @@ class Reference:
     """What the autopilot should do (autopilot_reference_t)."""
 
     mode: Mode = Mode.IDLE
-    pose_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth
+    pose_ned_m: Vector3 = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth
     heading_rad: float = 0.0  # heading to hold, from north clockwise
-    line_start_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    line_end_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    line_start_ned_m: Vector3 = (0.0, 0.0, 0.0)
+    line_end_ned_m: Vector3 = (0.0, 0.0, 0.0)
     speed_m_s: float = 0.0  # along-track speed (track line) or surge speed (surge speed)
     heading_policy: HeadingPolicy = HeadingPolicy.HOLD
     enable_surge: bool = True  # a disabled DOF gets no demand
     enable_sway: bool = True
     enable_heave: bool = True
     enable_yaw: bool = True
+
+    def __post_init__(self) -> None:  # accepts the message's integers; unknown values raise
+        object.__setattr__(self, "mode", Mode(self.mode))
+        object.__setattr__(self, "heading_policy", HeadingPolicy(self.heading_policy))
 
     @property
     def enables(self) -> tuple[bool, bool, bool, bool]:
@@ -98,7 +106,7 @@ def level_to_ned(forward: float, starboard: float, heading_rad: float) -> tuple[
     return float(c * forward - s * starboard), float(s * forward + c * starboard)
 
 
-def body_to_ned(rpy_rad: tuple[float, float, float], vector_body: tuple[float, float, float]) -> np.ndarray:
+def body_to_ned(rpy_rad: Vector3, vector_body: Vector3) -> np.ndarray:
     """A body-frame vector in NED, rotated by the ZYX Euler angles (roll, pitch, heading)."""
     phi, theta, psi = rpy_rad
     cf, sf = math.cos(phi), math.sin(phi)
@@ -112,7 +120,7 @@ def body_to_ned(rpy_rad: tuple[float, float, float], vector_body: tuple[float, f
     return rotation @ np.asarray(vector_body, dtype=float)
 
 
-def heading_rate(rpy_rad: tuple[float, float, float], angular_velocity_body_rad_s: tuple[float, float, float]) -> float:
+def heading_rate(rpy_rad: Vector3, angular_velocity_body_rad_s: Vector3) -> float:
     """d(heading)/dt from the body rates: (q sin(roll) + r cos(roll)) / cos(pitch) [rad/s]."""
     phi, theta, _ = rpy_rad
     _, q, r = angular_velocity_body_rad_s
@@ -130,7 +138,7 @@ class LinePosition:
 
 
 def line_position(
-    start_ned_m: tuple[float, ...], end_ned_m: tuple[float, ...], position_ned_m: tuple[float, ...]
+    start_ned_m: Vector3, end_ned_m: Vector3, position_ned_m: Vector3
 ) -> LinePosition:
     """Where a position lies relative to the horizontal projection of a line."""
     d_north, d_east = end_ned_m[0] - start_ned_m[0], end_ned_m[1] - start_ned_m[1]
@@ -201,7 +209,7 @@ class Guidance:
         starts every reference from the measured state."""
         self._reference_ne: np.ndarray | None = None  # horizontal reference, NED [m]
         self._reference_ne_rate = np.zeros(2)  # [m/s]
-        self._line: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._line: tuple[Vector3, Vector3] | None = None
         self._line_progress_m = 0.0
         self._previous: Nav | None = None
         self._engaged: set[ReferenceModel] = set()  # scalar models that were active last period
@@ -220,7 +228,9 @@ class Guidance:
         heave = enable_heave and mode != Mode.IDLE and NavValid.DEPTH in valid
         yaw = enable_yaw and mode != Mode.IDLE and NavValid.ATTITUDE in valid
 
-        line, target_ne, target_depth_m, target_heading_rad = self._targets(reference, measured, dt_s)
+        line, target_ne, target_depth_m, target_heading_rad = self._targets(
+            reference, measured, dt_s
+        )
         surge_dof, sway_dof = self._horizontal(
             measured, target_ne, target_heading_rad, surge_position, sway, dt_s
         )
@@ -330,7 +340,8 @@ class Guidance:
         rate_meas = ned_to_level(*measured.north_east_rate_m_s, frame)
         target = ned_to_level(*target_ne, frame)
         new_value, new_rate = [0.0, 0.0], [0.0, 0.0]
-        for axis, (model, active) in enumerate(((self._surge, surge_active), (self._sway, sway_active))):
+        axes = ((self._surge, surge_active), (self._sway, sway_active))
+        for axis, (model, active) in enumerate(axes):
             if active:
                 model.reset(reference[axis], reference_rate[axis])
                 state = model.step(target[axis], dt_s)
@@ -374,7 +385,8 @@ class Guidance:
         if not active:
             self._engaged.discard(model)
             model.reset(measured, rate)
-            return DofSetpoint(False, model.state.value, model.state.rate, measured, measured_rate, 0.0)
+            state = model.state
+            return DofSetpoint(False, state.value, state.rate, measured, measured_rate, 0.0)
         if model not in self._engaged:
             self._engaged.add(model)
             model.reset(measured, rate)

@@ -36,17 +36,6 @@ class PidGains:
             raise ValueError("output_min must be below output_max")
 
 
-@dataclass(frozen=True)
-class PidTerms:
-    """The parts of the last output [N | N m]."""
-
-    proportional: float
-    integral: float
-    derivative: float
-    output: float  # after the output limits
-    limited: bool  # the output limits were active
-
-
 class Pid:
     """PID of one DOF; `angle=True` wraps differences of the measurement (headings)."""
 
@@ -62,7 +51,6 @@ class Pid:
         self._previous_measured: float | None = None
         self._last_increment = 0.0
         self._last_output = 0.0
-        self.last_terms = PidTerms(0.0, 0.0, 0.0, 0.0, False)
 
     def update(
         self,
@@ -88,7 +76,6 @@ class Pid:
         self.integral = min(max(self.integral + increment, g.output_min), g.output_max)
         self._last_increment = self.integral - before
         self._last_output = output
-        self.last_terms = PidTerms(proportional, before, derivative, output, unlimited != output)
         return output
 
     def track_applied(self, applied: float, tolerance: float = 1e-9) -> None:

@@ -1,10 +1,11 @@
 """Reference models that turn a setpoint into a smooth reference and its rate.
 
 Second order (thesis eq. 3.1): x'' = omega_n^2 (r - x) - 2 zeta omega_n x', discretized exactly
-(zero-order hold on the target) unless rate or acceleration limits are set, in which case the
-limited equation is integrated in substeps of at most 0.02 / omega_n. First order (eqs. 6.1-6.3):
-x' = (r - x) / T, exact. Step: x = r. With `angle=True` the value is a heading in (-pi, pi] and
-the target is approached along the shortest turn.
+(zero-order hold on the target); with rate or acceleration limits it advances in substeps of at
+most 0.02 / omega_n, each exact while within the limits and at the limiting acceleration or
+rate otherwise. First order (eqs. 6.1-6.3): x' = (r - x) / T, exact. Step: x = r. With
+`angle=True` the value is a heading in (-pi, pi] and the target is approached along the
+shortest turn.
 """
 
 import math
@@ -35,12 +36,12 @@ class ReferenceModel:
         return self.state
 
     def step(self, target: float, dt_s: float) -> ReferenceState:
-        """Advance one period towards `target`; dt_s <= 0 leaves the value and rate unchanged."""
+        """Advance one period towards `target`; dt_s = 0 (or less) keeps the value of the
+        smooth models (a step jumps at once)."""
         if self.angle:
             target = self.state.value + wrap_angle(target - self.state.value)
-        if dt_s > 0.0:
-            value, rate = self._advance(target, dt_s)
-            self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
+        value, rate = self._advance(target, max(dt_s, 0.0))
+        self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
         return self.state
 
     def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
@@ -114,30 +115,34 @@ class SecondOrderReference(ReferenceModel):
         self._transition = np.eye(2)
 
     def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
+        value, rate = self.state.value, self.state.rate
         if math.isinf(self.max_rate) and math.isinf(self.max_acceleration):
-            return self._exact(target, dt_s)
-        return self._limited(target, dt_s)
-
-    def _exact(self, target: float, dt_s: float) -> tuple[float, float]:
-        if dt_s != self._transition_dt_s:
-            self._transition = _expm_2x2(self._system * dt_s)
-            self._transition_dt_s = dt_s
-        offset = self._transition @ np.array([self.state.value - target, self.state.rate])
-        return target + float(offset[0]), float(offset[1])
-
-    def _limited(self, target: float, dt_s: float) -> tuple[float, float]:
+            return self._exact(target, value, rate, dt_s)
         w, z = self.omega_n_rad_s, self.zeta
         substeps = max(1, math.ceil(dt_s * w / self._MAX_SUBSTEP_RAD))
         h = dt_s / substeps
-        value = self.state.value
-        rate = min(max(self.state.rate, -self.max_rate), self.max_rate)
+        rate = min(max(rate, -self.max_rate), self.max_rate)
         for _ in range(substeps):
+            exact_value, exact_rate = self._exact(target, value, rate, h)
+            within = (abs(exact_rate) <= self.max_rate
+                      and abs(exact_rate - rate) <= self.max_acceleration * h)
+            if within:
+                value, rate = exact_value, exact_rate
+                continue
             acceleration = w * w * (target - value) - 2.0 * z * w * rate
             acceleration = min(max(acceleration, -self.max_acceleration), self.max_acceleration)
             new_rate = min(max(rate + h * acceleration, -self.max_rate), self.max_rate)
-            value += 0.5 * h * (rate + new_rate)
+            value += 0.5 * h * (rate + new_rate)  # exact for constant acceleration or rate
             rate = new_rate
         return value, rate
+
+    def _exact(self, target: float, value: float, rate: float, dt_s: float) -> tuple[float, float]:
+        """The unlimited model over dt_s with the target held (zero-order hold)."""
+        if dt_s != self._transition_dt_s:
+            self._transition = _expm_2x2(self._system * dt_s)
+            self._transition_dt_s = dt_s
+        offset = self._transition @ np.array([value - target, rate])
+        return target + float(offset[0]), float(offset[1])
 
 
 @dataclass(frozen=True)

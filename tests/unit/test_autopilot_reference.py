@@ -20,7 +20,8 @@ def second_order_unit_step(omega_n: float, zeta: float, t: float) -> tuple[float
     if zeta < 1.0:
         omega_d = omega_n * math.sqrt(1.0 - zeta**2)
         decay = math.exp(-zeta * omega_n * t)
-        value = 1.0 - decay * (math.cos(omega_d * t) + zeta / math.sqrt(1.0 - zeta**2) * math.sin(omega_d * t))
+        ratio = zeta / math.sqrt(1.0 - zeta**2)
+        value = 1.0 - decay * (math.cos(omega_d * t) + ratio * math.sin(omega_d * t))
         return value, omega_n / math.sqrt(1.0 - zeta**2) * decay * math.sin(omega_d * t)
     if zeta == 1.0:
         decay = math.exp(-omega_n * t)
@@ -71,14 +72,27 @@ def test_second_order_limits_bound_rate_and_acceleration_and_still_converge():
     assert abs(state.rate) < 1e-3
 
 
-def test_second_order_with_inactive_limits_matches_the_closed_form():
-    """Limits far above what the response reaches: the substepped integration (substep
-    <= 0.02 / omega_n) agrees with the closed form within 1e-3 of the step."""
+def test_second_order_with_limits_that_never_bind_matches_the_closed_form():
+    """Limits far above what the response reaches: every substep is the exact one, so the
+    samples equal the closed form to rounding (1e-9)."""
     omega_n, zeta, dt_s = 0.6, 0.8, 0.1
     model = SecondOrderReference(omega_n, zeta, max_rate=100.0, max_acceleration=100.0)
     for k in range(1, 300):
         state = model.step(1.0, dt_s)
-        assert state.value == pytest.approx(second_order_unit_step(omega_n, zeta, k * dt_s)[0], abs=1e-3)
+        value, rate = second_order_unit_step(omega_n, zeta, k * dt_s)
+        assert state.value == pytest.approx(value, abs=1e-9)
+        assert state.rate == pytest.approx(rate, abs=1e-9)
+
+
+def test_second_order_rate_limited_cruise_is_a_ramp_at_the_rate_limit():
+    """Once at the rate limit with the target far away, the reference moves exactly
+    max_rate * dt per period."""
+    model = SecondOrderReference(1.0, 1.0, max_rate=0.2)
+    model.reset(0.0, 0.2)
+    for k in range(1, 11):
+        state = model.step(100.0, 0.1)
+        assert state.value == pytest.approx(0.2 * 0.1 * k, abs=1e-12)
+        assert state.rate == 0.2
 
 
 @pytest.mark.parametrize("time_constant_s", [10.0, 20.0, 30.0])  # eqs. 6.1, 6.2, 6.3
@@ -97,11 +111,19 @@ def test_step_reference_jumps_with_zero_rate():
     assert (state.value, state.rate) == (3.5, 0.0)
 
 
-def test_zero_period_leaves_the_state_unchanged():
-    model = SecondOrderReference(1.0, 1.0)
-    model.reset(1.0, 0.5)
-    state = model.step(7.0, 0.0)
-    assert (state.value, state.rate) == (1.0, 0.5)
+def test_zero_period_keeps_the_value_of_smooth_models():
+    """dt = 0 (the first period after engaging): second order keeps value and rate, first order
+    keeps its value with rate (r - x) / T, a step jumps to the target."""
+    second = SecondOrderReference(1.0, 1.0)
+    second.reset(1.0, 0.5)
+    second.step(7.0, 0.0)
+    assert second.state.value == pytest.approx(1.0, abs=1e-15)
+    assert second.state.rate == pytest.approx(0.5, abs=1e-15)
+    first = FirstOrderReference(4.0)
+    first.reset(1.0)
+    state = first.step(7.0, 0.0)
+    assert (state.value, state.rate) == (1.0, pytest.approx(1.5, abs=1e-15))
+    assert StepReference().step(7.0, 0.0).value == 7.0
 
 
 @pytest.mark.parametrize("spec", [

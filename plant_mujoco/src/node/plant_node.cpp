@@ -171,6 +171,8 @@ void PlantNode::publishHeartbeat(int8_t state, const std::string& text) {
 void PlantNode::maybeHeartbeat() {
   if (wallSeconds() - last_heartbeat_wall_s_ >= 1.0) {
     publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, watchdog_tripped_ ? "watchdog tripped" : "");
+    // One progress line per wall second: the launcher shows it without listening to the bus.
+    std::cerr << "plant: progress t = " << sim_.time() << " s\n" << std::flush;
   }
 }
 

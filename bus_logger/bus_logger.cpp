@@ -1,0 +1,123 @@
+// bus_logger: records every message on the bus into an LCM event log (lcm-logger format,
+// replayable with lcm-logplayer), as a lockstep participant. It answers SIM_CLOCK tick k only
+// after writing everything it received before that tick, so in lockstep the plant cannot
+// outrun it and no message is dropped (lcm-logger, which cannot answer, drops under load).
+// On SIGINT/SIGTERM it drains its socket, then closes the file.
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "auv/sim_ack_t.hpp"
+#include "auv/sim_clock_t.hpp"
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
+
+const char* kUsage = R"(bus_logger: lockstep LCM event logger.
+
+usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAME]
+
+Writes every message on the LCM network to FILE (lcm-logger format). Acks each lockstep
+SIM_CLOCK tick on SIM_ACK as participant NAME (default: logger) after writing what came before it.
+Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
+)";
+
+class BusLogger {
+ public:
+  BusLogger(const std::string& url, std::string prefix, std::string name, lcm::LogFile* log)
+      : lcm_(url), prefix_(std::move(prefix)), name_(std::move(name)), log_(log) {
+    lcm_.subscribe(".*", &BusLogger::onMessage, this);
+  }
+  bool good() { return lcm_.good(); }
+
+  int run() {
+    using clock = std::chrono::steady_clock;
+    auto last_flush = clock::now();
+    while (!g_stop) {
+      if (lcm_.handleTimeout(100) < 0) return 4;
+      if (write_failed_) return 4;
+      if (clock::now() - last_flush > std::chrono::milliseconds(100)) {  // a crash loses at most 0.1 s
+        std::fflush(log_->getFilePtr());
+        last_flush = clock::now();
+      }
+    }
+    while (lcm_.handleTimeout(0) > 0) {  // drain what is already queued
+    }
+    return write_failed_ ? 4 : 0;
+  }
+
+ private:
+  void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    lcm::LogEvent ev;
+    ev.eventnum = 0;  // assigned by the log
+    ev.timestamp = rbuf->recv_utime;
+    ev.channel = channel;
+    ev.datalen = static_cast<int32_t>(rbuf->data_size);
+    ev.data = rbuf->data;
+    if (log_->writeEvent(&ev) != 0) write_failed_ = true;
+    if (channel == prefix_ + "SIM_CLOCK") {
+      auv::sim_clock_t clock;
+      if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) return;
+      if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
+      auv::sim_ack_t ack;
+      ack.utime = clock.utime;
+      ack.seq = clock.seq;
+      ack.participant = name_;
+      lcm_.publish(prefix_ + "SIM_ACK", &ack);
+    }
+  }
+
+  lcm::LCM lcm_;
+  std::string prefix_;
+  std::string name_;
+  lcm::LogFile* log_;
+  bool write_failed_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string output, url, prefix, name = "logger";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      std::cerr << "bus_logger: " << a << " needs a value\n" << kUsage;
+      return 2;
+    }
+    if (a == "--output") output = argv[++i];
+    else if (a == "--lcm-url") url = argv[++i];
+    else if (a == "--channel-prefix") prefix = argv[++i];
+    else if (a == "--name") name = argv[++i];
+    else {
+      std::cerr << "bus_logger: unknown argument '" << a << "'\n" << kUsage;
+      return 2;
+    }
+  }
+  if (output.empty()) {
+    std::cerr << "bus_logger: --output is required\n" << kUsage;
+    return 2;
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  lcm::LogFile log(output, "w");
+  if (!log.good()) {
+    std::cerr << "bus_logger: cannot write " << output << "\n";
+    return 4;
+  }
+  BusLogger logger(url, prefix, name, &log);
+  if (!logger.good()) {
+    std::cerr << "bus_logger: LCM could not start on '" << url << "'\n";
+    return 4;
+  }
+  return logger.run();  // the log file is closed by its destructor
+}
