@@ -136,6 +136,13 @@ class Launcher:
                   "schedule": [st.model_dump(mode="json") for st in self.s.open_loop.schedule],
                   "stop_commands_after_s": self.s.open_loop.stop_commands_after_s}
             (run_dir / "open_loop.json").write_text(json.dumps(ol, indent=2))
+        if self.s.autopilot is not None:
+            ap = {"thrusters": [t.model_dump(mode="json") for t in self.r.thrusters],
+                  "autopilot": self.s.autopilot.model_dump(mode="json")}
+            (run_dir / "autopilot.json").write_text(json.dumps(ap, indent=2))
+        if self.s.references is not None:
+            refs = [r.model_dump(mode="json") for r in self.s.references]
+            (run_dir / "references.json").write_text(json.dumps(refs, indent=2))
 
     # ------------------------------------------------------------------ processes
     def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
@@ -148,6 +155,14 @@ class Launcher:
             participants.append(Proc("open_loop", [sys.executable, "-m", "open_loop", "--config",
                                                    str(run_dir / "open_loop.json"), *bus_args],
                                      logs / "open_loop.log", participant=True))
+        if self.s.processes.references == "scripted":
+            participants.append(Proc("references", [sys.executable, "-m", "open_loop.references", "--config",
+                                                    str(run_dir / "references.json"), *bus_args],
+                                     logs / "references.log", participant=True))
+        if self.s.processes.commander == "autopilot":
+            participants.append(Proc("autopilot", [sys.executable, "-m", "autopilot", "--config",
+                                                   str(run_dir / "autopilot.json"), *bus_args],
+                                     logs / "autopilot.log", participant=True))
         plant = None
         if self.s.processes.plant == "internal":
             lockstep = [logger.name] + [p.name for p in participants] if self.s.clock.mode == "lockstep" else []

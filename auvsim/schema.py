@@ -293,8 +293,74 @@ class Clock(Strict):
 
 class Processes(Strict):
     plant: Literal["internal", "external"] = "internal"
-    commander: Literal["open_loop", "none", "external"] = Field(
+    commander: Literal["open_loop", "autopilot", "none", "external"] = Field(
         "open_loop", description="what sends AUV_THRUSTER_CMD")
+    references: Literal["scripted", "none", "external"] = Field(
+        "none", description="what sends AUV_REFERENCE: the scenario's 'references' schedule, nothing, or a process "
+                            "of your own")
+
+
+class ReferenceModelConfig(Strict):
+    kind: Literal["second_order", "first_order", "step"] = Field(
+        "step", description="second_order: eq. 3.1; first_order: 1/(T s + 1) (eqs. 6.1-6.3); step")
+    omega_n_rad_s: PositiveFloat = 0.5
+    zeta: PositiveFloat = 1.0
+    max_rate: Optional[PositiveFloat] = Field(None, description="second order: rate limit [m/s or rad/s]")
+    max_acceleration: Optional[PositiveFloat] = Field(None, description="second order: [m/s^2 or rad/s^2]")
+    time_constant_s: PositiveFloat = 10.0
+
+
+class DofGains(Strict):
+    """PID of one DOF. Units: position DOFs kp [N/m], ki [N/(m s)], kd [N s/m]; yaw kp [N m/rad],
+    ki [N m/(rad s)], kd [N m s/rad]; surge_speed kp [N/(m/s)], ki [N/m], kd [N s^2/m]."""
+    kp: NonNegativeFloat = 0.0
+    ki: NonNegativeFloat = 0.0
+    kd: NonNegativeFloat = 0.0
+    derivative_filter_s: NonNegativeFloat = Field(0.0, description="low-pass time constant on the measured rate [s]")
+    max_demand: Optional[PositiveFloat] = Field(None, description="limit of |demand| [N or N m]; none: thrusters' limit")
+    reference: ReferenceModelConfig = ReferenceModelConfig()
+
+
+class ComputationalDelay(Strict):
+    """Delay of the navigation the autopilot works on (thesis table 6.3: 1.0 s surge/sway, 0.5 s heave/yaw)."""
+    horizontal_s: NonNegativeFloat = 0.0
+    vertical_s: NonNegativeFloat = 0.0
+    heading_s: NonNegativeFloat = 0.0
+
+
+class AutopilotDofs(Strict):
+    surge: DofGains = DofGains()
+    sway: DofGains = DofGains()
+    heave: DofGains = DofGains()
+    yaw: DofGains = DofGains()
+    surge_speed: DofGains = DofGains()
+
+
+class Autopilot(Strict):
+    dofs: AutopilotDofs = AutopilotDofs()
+    nav_timeout_s: PositiveFloat = Field(1.0, description="navigation older than this: zero commands and a fault")
+    command_period_s: NonNegativeFloat = Field(0.0, description="time between command updates; 0 = every tick")
+    computational_delay: ComputationalDelay = ComputationalDelay()
+
+
+class DofEnables(Strict):
+    surge: bool = True
+    sway: bool = True
+    heave: bool = True
+    yaw: bool = True
+
+
+class ReferenceStep(Strict):
+    """One entry of a scripted reference schedule (autopilot_reference_t), from t_s on."""
+    t_s: NonNegativeFloat
+    mode: Literal["idle", "hold_pose", "track_line", "surge_speed"]
+    pose_ned_m: Vec3 = Field((0.0, 0.0, 0.0), description="hold_pose: north, east, depth; surge_speed: [2] depth")
+    heading_deg: float = 0.0
+    line_start_ned_m: Vec3 = (0.0, 0.0, 0.0)
+    line_end_ned_m: Vec3 = (0.0, 0.0, 0.0)
+    speed_m_s: float = 0.0
+    heading_policy: Literal["hold", "along_line"] = "hold"
+    enable: DofEnables = DofEnables()
 
 
 class OpenLoopStep(Strict):
@@ -329,11 +395,21 @@ class Scenario(Strict):
     watchdog_timeout_s: PositiveFloat = Field(0.5, description="stale commands -> thrusters zero [s]")
     processes: Processes = Processes()
     open_loop: Optional[OpenLoop] = None
+    autopilot: Optional[Autopilot] = None
+    references: Optional[list[ReferenceStep]] = Field(None, min_length=1)
 
     @model_validator(mode="after")
     def _consistent(self) -> "Scenario":
         if self.processes.commander == "open_loop" and self.open_loop is None:
             raise ValueError("processes.commander is 'open_loop' but there is no 'open_loop' section")
+        if self.processes.commander == "autopilot" and self.autopilot is None:
+            raise ValueError("processes.commander is 'autopilot' but there is no 'autopilot' section")
+        if self.processes.references == "scripted" and self.references is None:
+            raise ValueError("processes.references is 'scripted' but there is no 'references' schedule")
+        if self.references is not None:
+            ts = [r.t_s for r in self.references]
+            if any(b <= a for a, b in zip(ts, ts[1:])):
+                raise ValueError("references: times t_s must increase strictly")
         if self.initial_state.position_ned_m[2] >= self.environment.seabed_depth_m:
             raise ValueError("initial_state.position_ned_m: the start depth must be above the seabed "
                              f"({self.environment.seabed_depth_m} m)")

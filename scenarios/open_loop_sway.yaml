@@ -18,7 +18,7 @@ sensors:                 # thesis table 6.3
   heading: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
 clock:
   mode: lockstep
-  control_period_s: 0.01
+  control_period_s: 0.1    # commands change only at whole seconds; physics and sensors run faster
   physics_timestep_s: 0.005
 processes:
   commander: open_loop

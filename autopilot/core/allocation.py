@@ -10,6 +10,7 @@ met, the largest fraction s of it that can is delivered, so the achieved wrench 
 to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
 """
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -58,15 +59,18 @@ class Thruster:
 
     @classmethod
     def from_dict(cls, spec: Mapping) -> "Thruster":
-        """From the resolved vehicle-file dict (model fields merged in); unknown keys ignored."""
+        """From the resolved vehicle-file dict (model fields merged in); unknown keys ignored,
+        None means absent. A table curve's forward/backward maxima are its end points."""
+        spec = {k: v for k, v in spec.items() if v is not None}
+        table = tuple((float(c), float(t)) for c, t in spec.get("table_points", ()))
         return cls(
             name=str(spec["name"]),
             position_body_m=tuple(float(x) for x in spec["position_body_m"]),
             direction_body=tuple(float(x) for x in spec["direction_body"]),
             curve=spec["curve"],
-            forward_max_n=float(spec["forward_max_n"]),
-            backward_max_n=float(spec["backward_max_n"]),
-            table_points=tuple((float(c), float(t)) for c, t in spec.get("table_points", ())),
+            forward_max_n=float(spec["forward_max_n"] if "forward_max_n" in spec else table[-1][1]),
+            backward_max_n=float(spec["backward_max_n"] if "backward_max_n" in spec else -table[0][1]),
+            table_points=table,
             dead_band=float(spec.get("dead_band", 0.0)),
             max_thrust_n=float(spec.get("max_thrust_n", 0.0)),
         )
@@ -110,7 +114,7 @@ class Thruster:
         c_eff = min(max(self._curve_command(thrust_n), -1.0), 1.0)
         return math.copysign(self.dead_band + abs(c_eff) * (1.0 - self.dead_band), c_eff)
 
-    @property
+    @functools.cached_property
     def thrust_limits_n(self) -> tuple[float, float]:
         """(most negative, most positive) deliverable thrust [N]."""
         return self.thrust_n(-1.0), self.thrust_n(1.0)
@@ -166,6 +170,8 @@ class Allocator:
         self._low_n, self._high_n = limits[:, 0], limits[:, 1]
         self.tolerance = tolerance
         self.has_null_space = np.linalg.matrix_rank(self._b) < len(self.thrusters)
+        self._all_free = np.ones(len(self.thrusters), bool)
+        self._pinv_all = self._pseudo_inverse_matrix(self._all_free)  # the common, unsaturated case
 
     def allocate(self, wrench: Sequence[float]) -> AllocationResult:
         """Thrusts and commands for a demanded wrench [X Y Z K M N] [N, N m]; only the controlled
@@ -175,7 +181,7 @@ class Allocator:
         demanded[axes] = np.asarray(wrench, dtype=float)[axes]
         tau = demanded[list(self.constrained_axes)]
 
-        thrust = self._pseudo_inverse(tau, np.ones(len(self.thrusters), bool))
+        thrust = self._pseudo_inverse(tau, self._all_free)
         scale = 1.0
         if not self._feasible(thrust):
             scale_pinv = self._largest_scale(thrust)
@@ -189,13 +195,19 @@ class Allocator:
         commands = {t.name: t.command(float(f)) for t, f in zip(self.thrusters, thrust)}
         return AllocationResult(thrust, commands, demanded, achieved, scale, saturated)
 
+    def _pseudo_inverse_matrix(self, free: np.ndarray) -> np.ndarray:
+        """W^-1 B^T (B W^-1 B^T)^+ for the free thrusters' columns of B."""
+        w_inv = self._inverse_weights[free]
+        b_free = self._b[:, free]
+        return w_inv[:, None] * (b_free.T @ np.linalg.pinv((b_free * w_inv) @ b_free.T))
+
     def _pseudo_inverse(self, tau: np.ndarray, free: np.ndarray) -> np.ndarray:
         """Minimum weighted-norm thrusts of the free thrusters solving B T = tau on the
         constrained axes (least squares where it has no solution); the others zero."""
+        if free.all():
+            return self._pinv_all @ tau
         thrust = np.zeros(len(self.thrusters))
-        w_inv = self._inverse_weights[free]
-        b_free = self._b[:, free]
-        thrust[free] = w_inv * (b_free.T @ (np.linalg.pinv((b_free * w_inv) @ b_free.T) @ tau))
+        thrust[free] = self._pseudo_inverse_matrix(free) @ tau
         return thrust
 
     def _feasible(self, thrust: np.ndarray) -> bool:

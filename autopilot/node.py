@@ -1,0 +1,90 @@
+"""The autopilot on the bus: AUV_NAV + AUV_REFERENCE in, AUV_THRUSTER_CMD + AUV_AUTOPILOT_STATUS
+out, once per SIM_CLOCK tick. Uses measured navigation only, never AUV_STATE."""
+from __future__ import annotations
+
+import math
+
+from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
+from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
+                        LockstepParticipant)
+from autopilot.core.autopilot import Autopilot, AutopilotOutput
+from autopilot.core.guidance import Nav, Reference
+
+
+def _finite(values) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def nav_from_msg(m: nav_t) -> Nav | None:
+    values = [*m.position_ned, m.depth, *m.rpy, *m.velocity_body, *m.angular_velocity_body]
+    if not _finite(values):
+        return None
+    return Nav(time_s=m.utime * 1e-6, position_ned_m=tuple(m.position_ned), depth_m=m.depth, rpy_rad=tuple(m.rpy),
+               velocity_body_m_s=tuple(m.velocity_body), angular_velocity_body_rad_s=tuple(m.angular_velocity_body),
+               valid=m.valid & 63)
+
+
+def reference_from_msg(m: autopilot_reference_t) -> Reference | None:
+    values = [*m.pose_ned, m.heading, *m.line_start_ned, *m.line_end_ned, m.speed]
+    if not _finite(values):
+        return None
+    try:
+        return Reference(mode=m.mode, pose_ned_m=tuple(m.pose_ned), heading_rad=m.heading,
+                         line_start_ned_m=tuple(m.line_start_ned), line_end_ned_m=tuple(m.line_end_ned),
+                         speed_m_s=m.speed, heading_policy=m.heading_policy, enable_surge=m.enable_surge,
+                         enable_sway=m.enable_sway, enable_heave=m.enable_heave, enable_yaw=m.enable_yaw)
+    except ValueError:
+        return None
+
+
+def status_msg(utime: int, out: AutopilotOutput) -> autopilot_status_t:
+    s = autopilot_status_t()
+    s.utime = utime
+    s.num_dofs = len(out.dofs)
+    s.dof_names = [d.name for d in out.dofs]
+    s.enabled = [d.enabled for d in out.dofs]
+    s.reference = [d.reference for d in out.dofs]
+    s.reference_rate = [d.reference_rate for d in out.dofs]
+    s.measured = [d.measured for d in out.dofs]
+    s.error = [d.error for d in out.dofs]
+    s.demand = [d.demand for d in out.dofs]
+    s.saturated = [d.saturated for d in out.dofs]
+    s.fault = int(out.fault)
+    s.fault_text = out.fault_text
+    return s
+
+
+class AutopilotNode:
+    def __init__(self, name: str, bus: BusConfig, autopilot: Autopilot) -> None:
+        self.autopilot = autopilot
+        self.participant = LockstepParticipant(name, bus, self.on_tick)
+        self.nav: Nav | None = None        # the plant publishes AUV_NAV before SIM_CLOCK: newest is this tick's
+        self.references: Latched = Latched()  # another participant's: use only those from earlier ticks
+        self.participant.subscribe(AUV_NAV, nav_t, self.on_nav)
+        self.participant.subscribe(AUV_REFERENCE, autopilot_reference_t, self.references.offer)
+
+    def on_nav(self, m: nav_t) -> None:
+        nav = nav_from_msg(m)
+        if nav is None:
+            self.participant.counters.invalid += 1
+            return
+        self.nav = nav
+
+    def on_tick(self, clock: sim_clock_t) -> None:
+        ref_msg = self.references.at(clock.utime)
+        reference = reference_from_msg(ref_msg) if ref_msg is not None else None
+        if ref_msg is not None and reference is None:
+            self.participant.counters.invalid += 1
+        out = self.autopilot.step(clock.utime * 1e-6, self.nav, reference)
+        self.nav = None
+        cmd = thruster_command_t()
+        cmd.utime = clock.utime
+        cmd.seq = clock.seq
+        cmd.names = list(out.commands)
+        cmd.command = [out.commands[n] for n in cmd.names]
+        cmd.num_thrusters = len(cmd.names)
+        self.participant.publish(AUV_THRUSTER_CMD, cmd)
+        self.participant.publish(AUV_AUTOPILOT_STATUS, status_msg(clock.utime, out))
+
+    def run(self) -> int:
+        return self.participant.run()

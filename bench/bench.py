@@ -1,0 +1,105 @@
+"""Benchmarks (issue targets), printed as figures. Run with `make bench`.
+
+1. Plant step cost: bare MuJoCo step vs the step with our hydrodynamics, same model, RK4 and Euler.
+2. Open-loop scenario of 600 s through the launcher in lockstep: wall time, real-time factor,
+   at the scenario's 10 Hz control and at 100 Hz.
+3. The plant's peak resident memory over a 600 s lockstep run.
+4. The lockstep floor: a round trip C++ plant -> Python participant -> plant per tick, and
+   plant + autopilot at 100 Hz control for 120 s.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+AUVSIM = [sys.executable, "-m", "auvsim.cli"]
+PLANT = REPO / "build" / "plant_mujoco" / "plant_mujoco"
+
+
+def run_scenario(path: Path, runs: Path) -> dict:
+    out = subprocess.run([*AUVSIM, "run", str(path), "--runs-dir", str(runs), "--quiet", "--print-run-dir"],
+                         capture_output=True, text=True, timeout=1800)
+    if out.returncode != 0:
+        raise SystemExit(f"run of {path} failed:\n{out.stderr}")
+    run_dir = Path(out.stdout.strip().splitlines()[-1])
+    return json.loads((run_dir / "metrics.json").read_text()) | {"run_dir": str(run_dir)}
+
+
+def variant(src: Path, tmp: Path, name: str, changes: dict) -> Path:
+    data = yaml.safe_load(src.read_text())
+    data["vehicle"]["file"] = str((src.parent / data["vehicle"]["file"]).resolve())
+    for dotted, value in changes.items():
+        node = data
+        *head, last = dotted.split(".")
+        for k in head:
+            node = node.setdefault(k, {})
+        node[last] = value
+    data["name"] = name
+    out = tmp / f"{name}.yaml"
+    out.write_text(yaml.safe_dump(data))
+    return out
+
+
+def main() -> int:
+    tmp = Path(tempfile.mkdtemp(prefix="auvsim-bench-"))
+    runs = tmp / "runs"
+    print("== 1. plant step cost (same model; best of 5 runs of 200000 steps) ==")
+    surge = REPO / "scenarios" / "open_loop_surge.yaml"
+    base = run_scenario(variant(surge, tmp, "bench_model", {"duration_s": 1.0}), runs)
+    cfg = json.loads((Path(base["run_dir"]) / "plant_config.json").read_text())
+    for integrator in ("RK4", "Euler"):
+        cfg["physics"]["integrator"] = integrator
+        p = tmp / f"plant_{integrator}.json"
+        p.write_text(json.dumps(cfg))
+        bare, hydro = [], []
+        for _ in range(5):
+            text = subprocess.run([str(PLANT), "--config", str(p), "--bench", "200000"], capture_output=True,
+                                  text=True, check=True).stdout
+            vals = dict(line.split()[:2] for line in text.splitlines()[1:])
+            bare.append(float(vals["bare_mujoco_us_per_step"]))
+            hydro.append(float(vals["with_hydrodynamics_us_per_step"]))
+        print(f"  {integrator:5s}: bare {min(bare):.2f} us/step, with hydrodynamics {min(hydro):.2f} us/step, "
+              f"ratio {min(hydro) / min(bare):.3f} (target <= 1.60)")
+
+    print("== 2. open-loop 600 s scenario through the launcher, lockstep ==")
+    for hz, period in ((10, 0.1), (100, 0.01)):
+        m = run_scenario(variant(surge, tmp, f"bench_open_loop_{hz}hz", {"clock.control_period_s": period}), runs)
+        print(f"  {hz:3d} Hz control: {m['sim_time_s']:.0f} s simulated in {m['wall_time_s']:.2f} s wall, "
+              f"{m['realtime_factor']:.0f}x real time, {m['ticks']} ticks (target >= 200x)")
+
+    print("== 3. plant resident memory, 600 s lockstep run without participants ==")
+    cfg["physics"]["integrator"] = "RK4"
+    cfg["duration_s"] = 600.0
+    p = tmp / "plant_mem.json"
+    p.write_text(json.dumps(cfg))
+    # A fresh interpreter whose only child is the plant, so RUSAGE_CHILDREN is the plant's alone.
+    probe = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, stderr=subprocess.DEVNULL); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    shell = f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec {PLANT} --config {p}"
+    out = subprocess.run([sys.executable, "-c", probe, "unshare", "-n", "sh", "-c", shell], capture_output=True,
+                         text=True, check=True).stdout
+    rss_mb = int(out.split()[-1]) / 1024.0
+    print(f"  peak resident set of the plant: {rss_mb:.1f} MB (target < 50 MB)")
+
+    print("== 4. lockstep with a Python participant ==")
+    m = run_scenario(variant(surge, tmp, "bench_floor_100hz", {"clock.control_period_s": 0.01, "duration_s": 60.0,
+                                                              "open_loop.schedule": [{"t_s": 0, "commands": {}}]}),
+                     runs)
+    print(f"  plant + logger + one Python participant doing nothing but ack: "
+          f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time at 100 Hz")
+    cs1 = REPO / "scenarios" / "cs1_sway_100mm.yaml"
+    m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz", {"duration_s": 120.0}), runs)
+    print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
+          f"{m['realtime_factor']:.0f}x real time (target >= 100x)")
+    print(f"(run folders under {runs})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Scripted references: publishes the scenario's `references` schedule on AUV_REFERENCE as a
+lockstep participant: the entry holding at each tick, whenever it changes and once per
+simulated second (for processes that join late).
+Stands in for the mission planner in control scenarios (thesis sec. 4.3.2, chapter 6)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from auv import autopilot_reference_t, sim_clock_t
+from auvsim.bus import AUV_REFERENCE, BusConfig, LockstepParticipant, add_bus_arguments
+from auvsim.schema import ReferenceStep
+
+MODES = {"idle": autopilot_reference_t.MODE_IDLE, "hold_pose": autopilot_reference_t.MODE_HOLD_POSE,
+         "track_line": autopilot_reference_t.MODE_TRACK_LINE, "surge_speed": autopilot_reference_t.MODE_SURGE_SPEED}
+POLICIES = {"hold": autopilot_reference_t.HEADING_HOLD, "along_line": autopilot_reference_t.HEADING_ALONG_LINE}
+
+
+def reference_msg(step: ReferenceStep, utime: int) -> autopilot_reference_t:
+    m = autopilot_reference_t()
+    m.utime = utime
+    m.mode = MODES[step.mode]
+    m.pose_ned = list(step.pose_ned_m)
+    m.heading = math.radians(step.heading_deg)
+    m.line_start_ned = list(step.line_start_ned_m)
+    m.line_end_ned = list(step.line_end_ned_m)
+    m.speed = step.speed_m_s
+    m.heading_policy = POLICIES[step.heading_policy]
+    m.enable_surge, m.enable_sway = step.enable.surge, step.enable.sway
+    m.enable_heave, m.enable_yaw = step.enable.heave, step.enable.yaw
+    return m
+
+
+def step_at(steps: list[ReferenceStep], t_s: float) -> ReferenceStep | None:
+    current = None
+    for s in steps:
+        if t_s + 1e-9 >= s.t_s:
+            current = s
+    return current
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m open_loop.references",
+                                     description="Publishes a scripted reference schedule on AUV_REFERENCE.")
+    parser.add_argument("--config", required=True, help="JSON list of reference steps (references.json)")
+    parser.add_argument("--name", default="references", help="participant name on SIM_ACK")
+    add_bus_arguments(parser)
+    args = parser.parse_args(argv)
+    with open(args.config) as f:
+        steps = [ReferenceStep.model_validate(s) for s in json.load(f)]
+
+    last = {"step": None, "utime": -10**12}
+
+    def on_tick(clock: sim_clock_t) -> None:
+        step = step_at(steps, clock.utime * 1e-6)
+        if step is not None and (step is not last["step"] or clock.utime - last["utime"] >= 1_000_000):
+            node.publish(AUV_REFERENCE, reference_msg(step, clock.utime))
+            last["step"], last["utime"] = step, clock.utime
+
+    node = LockstepParticipant(args.name, BusConfig(args.lcm_url, args.channel_prefix), on_tick)
+    return node.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
