@@ -160,8 +160,18 @@ class LockstepParticipant:
         signal.signal(signal.SIGINT, stop)
         self._last_clock_wall = time.monotonic()
         self.heartbeat(heartbeat_t.STATE_STARTING)
+        failures = 0
         while not self.finished and not self._stop:
-            self.lc.handle_timeout(200)
+            try:
+                self.lc.handle_timeout(200)
+                failures = 0
+            except OSError:
+                # A signal during the wait makes LCM's select fail (EINTR): the loop condition then
+                # sees _stop. Only an error that persists without a stop request is a real one.
+                failures += 1
+                if failures > 3:
+                    raise
+                continue
             now = time.monotonic()
             if now - self._last_heartbeat >= 1.0:
                 self.heartbeat(heartbeat_t.STATE_RUNNING)

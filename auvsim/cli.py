@@ -1,4 +1,4 @@
-"""The `auvsim` command: run, validate, schema."""
+"""The `auvsim` command: run, sweep, validate, schema."""
 from __future__ import annotations
 
 import argparse
@@ -38,6 +38,21 @@ def _cmd_run(args) -> int:
     return 0 if result.status == "ok" else 1
 
 
+def _cmd_sweep(args) -> int:
+    from auvsim.sweep import parse_set, run_sweep
+    try:
+        sets = [parse_set(s) for s in args.set]
+    except ValueError as e:
+        print(f"auvsim sweep: {e}", file=sys.stderr)
+        return 2
+    try:
+        load_scenario(args.scenario)
+    except ScenarioError as e:
+        print(e, file=sys.stderr)
+        return 2
+    return run_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet)
+
+
 def _cmd_schema(args) -> int:
     text = json.dumps(json_schema(), indent=2)
     if args.output:
@@ -64,6 +79,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
     p.add_argument("--print-run-dir", action="store_true", help="print the run folder on stdout at the end")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("sweep", help="run a scenario over a grid of parameter values",
+                       description="Run SCENARIO once per combination of the --set values; print a table and write "
+                                   "sweep.csv / sweep.json next to the run folders. Example: auvsim sweep "
+                                   "scenarios/cs1_sway_100mm.yaml --set sensors.position.delay_s=0.25,0.5,1.0")
+    p.add_argument("scenario")
+    p.add_argument("--set", action="append", required=True, metavar="PATH=V1,V2,...",
+                   help="dotted field path of the scenario file and its values (repeatable: grid)")
+    p.add_argument("--runs-dir", default="runs", help="parent folder (default: %(default)s)")
+    p.add_argument("--quiet", action="store_true", help="no per-run progress")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("validate", help="check scenario files without running anything")
     p.add_argument("scenarios", nargs="+")

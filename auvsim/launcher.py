@@ -117,11 +117,16 @@ class Launcher:
     def _make_run_dir(self) -> Path:
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
         base = self.o.runs_dir / f"{self.s.name}-{stamp}"
+        self.o.runs_dir.mkdir(parents=True, exist_ok=True)
         run_dir, n = base, 1
-        while run_dir.exists():
-            n += 1
-            run_dir = Path(f"{base}-{n}")
-        (run_dir / "logs").mkdir(parents=True)
+        while True:  # mkdir claims the name atomically: parallel runs of one scenario never share a folder
+            try:
+                run_dir.mkdir()
+                break
+            except FileExistsError:
+                n += 1
+                run_dir = Path(f"{base}-{n}")
+        (run_dir / "logs").mkdir()
         return run_dir
 
     def _write_inputs(self, run_dir: Path) -> None:
@@ -190,7 +195,10 @@ class Launcher:
                 raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
             if tick:
                 tick()
-            lc.handle_timeout(20)
+            try:
+                lc.handle_timeout(20)
+            except OSError:  # a signal interrupted the wait (EINTR): the loop checks it; the deadline bounds it
+                continue
 
     def _progress(self, t_sim: float, wall: float, final: bool = False) -> None:
         if self.o.quiet:

@@ -1,5 +1,6 @@
 """Summary plot of a run in the thesis's multi-plot style (fig. 3.19): position or heading per
-DOF (with the reference where an autopilot published one), thrust, power, energy."""
+DOF (truth, measured, and the autopilot's reference where there is one), body velocities,
+thrust and power per thruster."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,6 +13,19 @@ import numpy as np  # noqa: E402
 
 from auvsim.logs import read_log  # noqa: E402
 
+# nav_t validity bits of the plotted fields
+_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE = 1, 2, 8
+
+
+def _status_reference(status: list, dof: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(time, reference) of one DOF of the autopilot status while it was enabled."""
+    if not status or dof not in status[-1].dof_names:
+        return None
+    i = list(status[-1].dof_names).index(dof)
+    t = np.array([m.utime for m in status]) * 1e-6
+    ref = np.array([m.reference[i] if m.enabled[i] else np.nan for m in status])
+    return (t, ref) if np.isfinite(ref).any() else None
+
 
 def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str = "") -> bool:
     """Writes the PNG; returns False when the log holds no vehicle state to plot."""
@@ -21,51 +35,56 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
         return False
     t = np.array([s.utime for s in states]) * 1e-6
     pos = np.array([s.position_ned for s in states])
-    rpy = np.array([s.rpy for s in states])
+    heading_deg = np.degrees(np.array([s.rpy[2] for s in states]))
     vel = np.array([s.velocity_body for s in states])
+    rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in states]))
     nav = msgs.get("AUV_NAV", [])
     thr = msgs.get("AUV_THRUSTER_STATE", [])
     status = msgs.get("AUV_AUTOPILOT_STATUS", [])
 
-    fig, axes = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
+    fig, axes = plt.subplots(4, 2, figsize=(13, 12), sharex=True)
     fig.suptitle(title)
-    panels = [("North [m]", pos[:, 0], 0), ("East [m]", pos[:, 1], 1), ("Depth [m]", pos[:, 2], 2),
-              ("Heading [deg]", np.degrees(rpy[:, 2]), 5)]
-    for ax, (label, y, idx) in zip([axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]], panels):
-        ax.plot(t, y, label="truth", color="C0")
+    tn = np.array([n.utime for n in nav]) * 1e-6
+    panels = [
+        (axes[0, 0], "North [m]", pos[:, 0], lambda n: n.position_ned[0], _VALID_POSITION, None),
+        (axes[0, 1], "East [m]", pos[:, 1], lambda n: n.position_ned[1], _VALID_POSITION, None),
+        (axes[1, 0], "Depth [m]", pos[:, 2], lambda n: n.depth, _VALID_DEPTH, "heave"),
+        (axes[1, 1], "Heading [deg]", heading_deg, lambda n: np.degrees(n.rpy[2]), _VALID_ATTITUDE, "yaw"),
+    ]
+    for ax, label, truth, measured, bit, dof in panels:
+        ax.plot(t, truth, label="truth", color="C0")
         if nav:
-            tn = np.array([n.utime for n in nav]) * 1e-6
-            if idx < 3:
-                yn = np.array([n.position_ned[idx] for n in nav])
-            else:
-                yn = np.degrees(np.array([n.rpy[2] for n in nav]))
-            ax.plot(tn, yn, label="measured", color="C1", lw=0.8, alpha=0.8)
+            ax.plot(tn, [measured(n) if n.valid & bit else np.nan for n in nav], label="measured", color="C1",
+                    lw=0.8, alpha=0.8)
+        ref = _status_reference(status, dof) if dof else None
+        if ref is not None:
+            ax.plot(ref[0], np.degrees(ref[1]) if dof == "yaw" else ref[1], "--", color="C3", label="reference")
         ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
-    if status:
-        ts = np.array([m.utime for m in status]) * 1e-6
-        ref = np.array([m.reference for m in status])
-        names = list(status[-1].dof_names)
-        if "yaw" in names:
-            axes[1, 1].plot(ts, np.degrees(ref[:, names.index("yaw")]), "--", color="C3", label="reference")
-            axes[1, 1].legend(loc="best", fontsize=8)
+    for i, name in enumerate(("u (surge)", "v (sway)", "w (heave)")):
+        axes[2, 0].plot(t, vel[:, i], label=name)
+    axes[2, 0].set_ylabel("Body velocity [m/s]")
+    axes[2, 0].legend(loc="best", fontsize=8)
+    axes[2, 1].plot(t, rate_deg, color="C4", label="r (yaw rate)")
+    axes[2, 1].set_ylabel("Yaw rate [deg/s]")
+    axes[2, 1].legend(loc="best", fontsize=8)
     if thr:
         tt = np.array([m.utime for m in thr]) * 1e-6
         thrust = np.array([m.thrust for m in thr])
         power = np.array([m.power for m in thr])
         for i, name in enumerate(thr[-1].names):
-            axes[2, 0].plot(tt, thrust[:, i], label=name)
-            axes[2, 1].plot(tt, power[:, i], label=name)
-        axes[2, 0].set_ylabel("Thrust [N]")
-        axes[2, 1].set_ylabel("Electrical power [W]")
-        axes[2, 1].set_title(f"energy {thr[-1].energy_total:.1f} J", fontsize=9)
-        for ax in axes[2]:
-            ax.legend(loc="best", fontsize=8)
-            ax.grid(True, alpha=0.3)
-    speed = np.linalg.norm(vel, axis=1)
-    axes[1, 0].set_title(f"max speed {speed.max():.2f} m/s", fontsize=9)
-    for ax in axes[2]:
+            if np.any(thrust[:, i] != 0.0):
+                axes[3, 0].plot(tt, thrust[:, i], label=name)
+                axes[3, 1].plot(tt, power[:, i], label=name)
+        axes[3, 1].set_title(f"thruster energy {thr[-1].energy_total:.1f} J", fontsize=9)
+        for ax in axes[3]:
+            if ax.lines:
+                ax.legend(loc="best", fontsize=8)
+    axes[3, 0].set_ylabel("Thrust [N]")
+    axes[3, 1].set_ylabel("Electrical power [W]")
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    for ax in axes[3]:
         ax.set_xlabel("Simulation time [s]")
     fig.tight_layout()
     fig.savefig(out_png, dpi=90)

@@ -31,14 +31,35 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   for (std::size_t i = 0; i < cfg.vehicle.thrusters.size(); ++i) thruster_index_[cfg.vehicle.thrusters[i].name] = i;
   commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
   participant_set_.insert(options_.participants.begin(), options_.participants.end());
-  lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommand, this);
-  lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAck, this);
+  lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this);
+  lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this);
 }
 
 int64_t PlantNode::utime() const { return static_cast<int64_t>(std::llround(sim_.time() * 1e6)); }
 
-void PlantNode::onCommand(const lcm::ReceiveBuffer*, const std::string&, const auv::thruster_command_t* msg) {
+void PlantNode::onCommandRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   ++messages_received_;
+  auv::thruster_command_t msg;
+  if (msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++messages_dropped_;
+    ++commands_invalid_;
+    return;
+  }
+  onCommand(msg);
+}
+
+void PlantNode::onAckRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  ++messages_received_;
+  auv::sim_ack_t msg;
+  if (msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++messages_dropped_;
+    return;
+  }
+  onAck(msg);
+}
+
+void PlantNode::onCommand(const auv::thruster_command_t& m) {
+  const auv::thruster_command_t* msg = &m;
   // Validate the whole message first: it is applied entirely or not at all.
   bool valid = msg->num_thrusters >= 0 && static_cast<std::size_t>(msg->num_thrusters) == msg->names.size() &&
                msg->names.size() == msg->command.size();
@@ -64,9 +85,8 @@ void PlantNode::onCommand(const lcm::ReceiveBuffer*, const std::string&, const a
   last_command_time_s_ = sim_.time();
 }
 
-void PlantNode::onAck(const lcm::ReceiveBuffer*, const std::string&, const auv::sim_ack_t* msg) {
-  ++messages_received_;
-  if (msg->seq == seq_ && participant_set_.count(msg->participant)) acked_.insert(msg->participant);
+void PlantNode::onAck(const auv::sim_ack_t& msg) {
+  if (msg.seq == seq_ && participant_set_.count(msg.participant)) acked_.insert(msg.participant);
 }
 
 void PlantNode::applyCommandsAndWatchdog() {
@@ -144,8 +164,12 @@ void PlantNode::publishTick(bool final_tick) {
   ts.commands_clamped = commands_clamped_;
   lcm_.publish(ch("AUV_THRUSTER_STATE"), &ts);
 
+  publishClock(final_tick);
+}
+
+void PlantNode::publishClock(bool final_tick) {
   auv::sim_clock_t c{};
-  c.utime = t_us;
+  c.utime = utime();
   c.seq = seq_;
   c.control_period_us = static_cast<int64_t>(std::llround(cfg_.clock.control_period_s * 1e6));
   c.mode = cfg_.clock.lockstep ? auv::sim_clock_t::MODE_LOCKSTEP : auv::sim_clock_t::MODE_REALTIME;
@@ -162,7 +186,7 @@ void PlantNode::publishHeartbeat(int8_t state, const std::string& text) {
   h.state = state;
   h.status_text = text;
   h.messages_received = messages_received_;
-  h.messages_dropped = 0;
+  h.messages_dropped = messages_dropped_;
   h.messages_invalid = commands_invalid_;
   lcm_.publish(ch("AUV_HEARTBEAT"), &h);
   last_heartbeat_wall_s_ = wallSeconds();
@@ -177,18 +201,25 @@ void PlantNode::maybeHeartbeat() {
 }
 
 bool PlantNode::waitForAcks() {
-  const double deadline = wallSeconds() + cfg_.clock.ack_timeout_s;
+  const double start = wallSeconds();
+  const double deadline = start + cfg_.clock.ack_timeout_s;
+  double last_clock = start;
   while (acked_.size() < participant_set_.size()) {
     if (stop_requested_) return true;
-    const double remaining = deadline - wallSeconds();
-    if (remaining <= 0.0) {
+    const double now = wallSeconds();
+    if (now >= deadline) {
       missing_text_.clear();
       for (const auto& p : options_.participants) {
         if (!acked_.count(p)) missing_text_ += (missing_text_.empty() ? "" : ", ") + p;
       }
       return false;
     }
-    const int wait_ms = static_cast<int>(std::min(remaining, 0.5) * 1000.0) + 1;
+    // A participant that missed this tick's clock (UDP gives no guarantee) gets it again.
+    if (now - last_clock >= 1.0) {
+      publishClock(current_final_tick_);
+      last_clock = now;
+    }
+    const int wait_ms = static_cast<int>(std::min(deadline - now, 0.5) * 1000.0) + 1;
     if (lcm_.handleTimeout(wait_ms) < 0) return false;
     maybeHeartbeat();
   }
@@ -212,6 +243,7 @@ int PlantNode::run() {
   for (seq_ = 0;; ++seq_) {
     const bool final_tick = seq_ >= total_ticks || stop_requested_;
     acked_.clear();
+    current_final_tick_ = final_tick;
     publishTick(final_tick);
     if (cfg_.clock.lockstep) {
       if (!waitForAcks()) {

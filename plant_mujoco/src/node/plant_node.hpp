@@ -37,9 +37,13 @@ class PlantNode {
   static void requestStop() { stop_requested_ = 1; }
 
  private:
-  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const auv::thruster_command_t* msg);
-  void onAck(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const auv::sim_ack_t* msg);
+  // Raw handlers: a message that fails to decode is counted (messages_dropped), never applied.
+  void onCommandRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onAckRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onCommand(const auv::thruster_command_t& msg);
+  void onAck(const auv::sim_ack_t& msg);
   void publishTick(bool final_tick);
+  void publishClock(bool final_tick);
   void publishHeartbeat(int8_t state, const std::string& text);
   void maybeHeartbeat();
   void applyCommandsAndWatchdog();
@@ -54,12 +58,14 @@ class PlantNode {
   HullSim sim_;
   int steps_per_tick_;
   int64_t seq_ = 0;
+  bool current_final_tick_ = false;
   std::map<std::string, int> thruster_index_;
   std::vector<double> commanded_;         // latest valid command per thruster
   double last_command_time_s_ = -1.0;     // simulation time of the last valid command
   bool watchdog_tripped_ = false;
   int64_t commands_accepted_ = 0, commands_invalid_ = 0, commands_clamped_ = 0;
   int64_t messages_received_ = 0;
+  int64_t messages_dropped_ = 0;
   std::set<std::string> participant_set_;
   std::set<std::string> acked_;           // participants that acked seq_
   std::string missing_text_;
