@@ -288,6 +288,13 @@ class Launcher:
             status, reason, failed = "failed", e.reason, e.proc
         finally:
             wall_time = time.monotonic() - wall_start
+            # The plant first: on SIGTERM it publishes a final tick, on which the participants end
+            # by themselves; whoever is still there after a grace period is stopped; the logger last.
+            if plant is not None:
+                plant.stop(signal.SIGTERM)
+            grace_end = time.monotonic() + 3.0
+            while any(p.poll() is None for p in participants) and time.monotonic() < grace_end:
+                time.sleep(0.02)
             for p in reversed(self.procs):
                 if p is not logger:
                     p.stop(signal.SIGTERM)

@@ -40,7 +40,8 @@ class BusLogger {
     using clock = std::chrono::steady_clock;
     auto last_flush = clock::now();
     while (!g_stop) {
-      if (lcm_.handleTimeout(100) < 0) return 4;
+      // A stop signal interrupts the wait (-1): that is the normal way out, then drain.
+      if (lcm_.handleTimeout(100) < 0 && !g_stop) return 4;
       if (write_failed_) return 4;
       if (clock::now() - last_flush > std::chrono::milliseconds(100)) {  // a crash loses at most 0.1 s
         std::fflush(log_->getFilePtr());

@@ -220,7 +220,10 @@ bool PlantNode::waitForAcks() {
       last_clock = now;
     }
     const int wait_ms = static_cast<int>(std::min(deadline - now, 0.5) * 1000.0) + 1;
-    if (lcm_.handleTimeout(wait_ms) < 0) return false;
+    if (lcm_.handleTimeout(wait_ms) < 0) {
+      if (stop_requested_) return true;  // the signal interrupted the wait: stop normally
+      return false;
+    }
     maybeHeartbeat();
   }
   return true;

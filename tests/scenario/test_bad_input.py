@@ -1,0 +1,114 @@
+"""Bad scenario files are rejected before anything starts: exit status 2, the file and the field
+path on stderr, no run folder."""
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from auvsim.schema import ScenarioError, load_scenario
+from conftest import VEHICLE_FILE, auvsim_command, scenario
+
+
+def good() -> dict:
+    return scenario("bad_input", 1.0, commands={"sway_fore": 0.5, "sway_aft": 0.5})
+
+
+def _unknown_key(s):
+    s["clock"]["control_perod_s"] = 0.05
+
+
+def _missing_duration(s):
+    del s["duration_s"]
+
+
+def _negative_mass(s):
+    s["vehicle"]["overrides"]["mass_kg"] = -63.0
+
+
+def _zero_duration(s):
+    s["duration_s"] = 0
+
+
+def _negative_duration(s):
+    s["duration_s"] = -5.0
+
+
+def _unknown_thruster(s):
+    s["open_loop"]["schedule"][0]["commands"]["bow_thruster"] = 0.5
+
+
+def _period_not_a_multiple(s):
+    s["clock"]["control_period_s"] = 0.0125  # physics_timestep_s is 0.005
+
+
+def _wrong_type_nested(s):
+    s["initial_state"]["position_ned_m"] = [0.0, 0.0, "deep"]
+
+
+def _wrong_type(s):
+    s["duration_s"] = "ten seconds"
+
+
+def _command_out_of_range(s):
+    s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = 1.5
+
+
+# (mutation, field path stderr must name, whether the vehicle file is named too)
+CASES = {
+    "unknown_key": (_unknown_key, "clock.control_perod_s", False),
+    "missing_required_field": (_missing_duration, "duration_s", False),
+    "negative_mass_in_overrides": (_negative_mass, "mass_kg", True),
+    "zero_duration": (_zero_duration, "duration_s", False),
+    "negative_duration": (_negative_duration, "duration_s", False),
+    "unknown_thruster_in_schedule": (_unknown_thruster, "open_loop.schedule.0.commands.bow_thruster", False),
+    "period_not_multiple_of_timestep": (_period_not_a_multiple, "clock", False),
+    "wrong_type_nested": (_wrong_type_nested, "initial_state.position_ned_m.2", False),
+    "wrong_type": (_wrong_type, "duration_s", False),
+    "command_out_of_range": (_command_out_of_range, "open_loop.schedule.0.commands.sway_fore", False),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
+    mutate, field_path, names_vehicle = CASES[case]
+    spec = good()
+    mutate(spec)
+    path = runner.write(spec, f"{case}.yaml")
+    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+
+    assert p.returncode == 2, p.stderr
+    assert str(path) in p.stderr
+    assert f"field '{field_path}'" in p.stderr, p.stderr
+    if names_vehicle:
+        assert str(VEHICLE_FILE) in p.stderr
+    if case == "period_not_multiple_of_timestep":
+        assert "control_period_s" in p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+    assert p.stdout == ""
+
+
+def test_the_good_scenario_of_these_cases_validates(runner):
+    """The cases above differ from a valid scenario by one change only."""
+    p = subprocess.run([*auvsim_command(), "validate", str(runner.write(good()))], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr
+
+
+@pytest.mark.parametrize("command", [1.5, -1.5, 1.0000001])
+def test_schema_rejects_out_of_range_schedule_commands(runner, command):
+    """Open-loop commands live in [-1, 1]: anything outside is a schema error naming the field."""
+    spec = good()
+    spec["open_loop"]["schedule"][0]["commands"]["sway_aft"] = command
+    path = runner.write(spec)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    assert str(path) in str(e.value)
+    assert "field 'open_loop.schedule.0.commands.sway_aft'" in str(e.value)
+
+
+@pytest.mark.parametrize("command", [1.0, -1.0, 0.0])
+def test_schema_accepts_schedule_commands_at_the_limits(runner, command):
+    spec = good()
+    spec["open_loop"]["schedule"][0]["commands"]["sway_aft"] = command
+    assert load_scenario(runner.write(spec)).scenario.open_loop.schedule[0].commands["sway_aft"] == command

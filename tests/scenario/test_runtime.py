@@ -1,0 +1,174 @@
+"""Runs as a whole: determinism, the plant's watchdog, log completeness, no process left behind
+after a run or after Ctrl-C."""
+from __future__ import annotations
+
+import math
+import signal
+
+import lcm
+import numpy as np
+import pytest
+
+from conftest import PROGRAMS, KnownVehicle, ScenarioRunner, process_left, scenario
+
+SWAY_PAIR = {"sway_fore": 0.5, "sway_aft": 0.5}
+
+
+# ----------------------------------------------------------------------------- determinism
+
+NOISY_SENSORS = {  # noise and quantization on every measured quantity
+    "position": {"sample_period_s": 0.05, "delay_s": 0.1, "resolution_m": 0.01, "noise_std_m": 0.05},
+    "depth": {"resolution_m": 0.01, "noise_std_m": 0.02},
+    "altitude": {"resolution_m": 0.01, "noise_std_m": 0.02},
+    "attitude": {"resolution_deg": 0.1, "noise_std_deg": 0.2},
+    "heading": {"resolution_deg": 0.6, "noise_std_deg": 0.5},
+    "velocity": {"resolution_m_s": 0.001, "noise_std_m_s": 0.01},
+    "angular_velocity": {"resolution_deg_s": 0.01, "noise_std_deg_s": 0.05},
+}
+
+
+def test_same_seed_gives_bit_identical_logs_and_another_seed_other_measurements(runner):
+    """Two runs of one scenario and seed, side by side (so under load), give byte-identical
+    AUV_STATE and AUV_NAV streams; another seed changes AUV_NAV but not the ground truth (open
+    loop: the noise never reaches the physics). Also checks that noise and quantization are on."""
+    def spec(seed: int) -> dict:
+        return scenario("determinism", 5.0, commands={**SWAY_PAIR, "stern": 0.3}, seed=seed, sensors=NOISY_SENSORS)
+
+    paths = [runner.write(spec(7), "seed7_a.yaml"), runner.write(spec(7), "seed7_b.yaml"),
+             runner.write(spec(8), "seed8.yaml")]
+    a, b, c = runner.run_files(paths)
+
+    assert len(a.raw("AUV_STATE")) == len(a.raw("AUV_NAV")) == 101
+    assert a.raw("AUV_STATE") == b.raw("AUV_STATE")
+    assert a.raw("AUV_NAV") == b.raw("AUV_NAV")
+    nav_a, nav_c = a.raw("AUV_NAV"), c.raw("AUV_NAV")
+    assert len(nav_a) == len(nav_c)
+    assert sum(x != y for x, y in zip(nav_a, nav_c)) > 0.9 * len(nav_a)
+    assert a.raw("AUV_STATE") == c.raw("AUV_STATE")
+
+    # The sensor model is really on: the true depth is constant (neutral, no heave thrust), the
+    # measured one is quantized to 1 cm and scattered with std 0.02 m (+ quantization, 20 %).
+    truth = {s.utime: s.position_ned[2] for s in a.states}
+    assert max(truth.values()) - min(truth.values()) < 1e-9
+    depth = np.array([n.depth for n in a.log["AUV_NAV"]])
+    assert np.allclose(depth / 0.01, np.round(depth / 0.01), atol=1e-6)
+    err = depth - truth[0]
+    assert np.std(err) == pytest.approx(math.hypot(0.02, 0.01 / math.sqrt(12)), rel=0.2)
+
+
+# ----------------------------------------------------------------------------- watchdog
+
+def test_watchdog_zeroes_thrust_when_commands_stop(runner):
+    """The commander stops publishing after stop_commands_after_s; once watchdog_timeout_s has
+    passed without a command the plant holds every thruster at zero and says so. Before that:
+    not tripped, thrust = slope * c exactly (no lag). Allowance: one control period to notice
+    plus one to publish."""
+    stop_s, timeout_s, dt = 2.0, 0.5, 0.05
+    vehicle = KnownVehicle()
+    spec = scenario("watchdog", 4.0, vehicle, commands=SWAY_PAIR, control_period_s=dt, watchdog_timeout_s=timeout_s)
+    spec["open_loop"]["stop_commands_after_s"] = stop_s
+    run = runner.run(spec)
+
+    states = run.log["AUV_THRUSTER_STATE"]
+    assert len(states) == round(4.0 / dt) + 1
+    index = {n: i for i, n in enumerate(states[0].names)}
+    commanded = vehicle.tunnel_slope_n * SWAY_PAIR["sway_fore"]
+    before = [s for s in states if dt - 1e-9 <= s.utime * 1e-6 < stop_s + timeout_s - 1e-9]
+    after = [s for s in states if s.utime * 1e-6 >= stop_s + timeout_s + 2 * dt - 1e-9]
+    assert len(before) > 0.5 * (stop_s + timeout_s) / dt and len(after) > 0.5 / dt
+    for s in before:
+        assert not s.watchdog_tripped, f"tripped at t = {s.utime * 1e-6} s"
+        for name in SWAY_PAIR:
+            assert s.thrust[index[name]] == pytest.approx(commanded, rel=1e-12)
+    for s in after:
+        assert s.watchdog_tripped, f"not tripped at t = {s.utime * 1e-6} s"
+        assert all(t == 0.0 for t in s.thrust) and all(c == 0.0 for c in s.command_applied)
+    # The last command accepted is the commander's last one, just before stop_commands_after_s.
+    assert stop_s - dt - 1e-9 <= states[-1].last_command_utime * 1e-6 < stop_s
+
+
+# ----------------------------------------------------------------------------- a finished run
+
+FINISHED_DURATION_S, FINISHED_PERIOD_S = 3.0, 0.01
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """One short open-loop run at 100 Hz control, shared by the tests of a finished run."""
+    runner = ScenarioRunner(tmp_path_factory.mktemp("finished"))
+    return runner.run(scenario("finished", FINISHED_DURATION_S, commands=SWAY_PAIR,
+                               control_period_s=FINISHED_PERIOD_S))
+
+
+def test_log_holds_every_tick(finished_run):
+    """duration / control period + 1 AUV_STATE messages (tick 0 and the final tick included),
+    utime steps exactly one control period; the other per-tick channels match."""
+    n = round(FINISHED_DURATION_S / FINISHED_PERIOD_S) + 1
+    period_us = round(FINISHED_PERIOD_S * 1e6)
+    utimes = [s.utime for s in finished_run.states]
+    assert len(utimes) == n
+    assert utimes[0] == 0 and all(b - a == period_us for a, b in zip(utimes, utimes[1:]))
+    for channel in ("AUV_NAV", "AUV_THRUSTER_STATE", "SIM_CLOCK"):
+        assert [m.utime for m in finished_run.log[channel]] == utimes, channel
+    clock = finished_run.log["SIM_CLOCK"]
+    assert [c.seq for c in clock] == list(range(n)) and clock[-1].final_tick
+
+
+def test_no_process_left_after_a_run(finished_run):
+    """metrics.json names every child with its pid; after the launcher exits none is alive."""
+    pids = finished_run.child_pids()
+    assert set(pids) == {"logger", "open_loop", "plant"}
+    left = {name: process_left(pid, PROGRAMS[name]) for name, pid in pids.items()}
+    assert not any(left.values()), left
+
+
+def test_every_process_exits_with_status_0_after_a_run(finished_run):
+    """A run that finished: the launcher says ok and each child ended with exit status 0."""
+    assert finished_run.metrics["status"] == "ok"
+    statuses = {name: p["exit_status"] for name, p in finished_run.metrics["processes"].items()}
+    assert statuses == {name: 0 for name in statuses}
+
+
+# ----------------------------------------------------------------------------- Ctrl-C
+
+@pytest.fixture(scope="module")
+def interrupted_run(tmp_path_factory):
+    """A long run (30 min of simulated time, far beyond the wait) stopped with SIGINT once the
+    plant reports progress."""
+    runner = ScenarioRunner(tmp_path_factory.mktemp("interrupted"))
+    return runner.interrupt(scenario("interrupted", 1800.0, commands=SWAY_PAIR, control_period_s=0.01))
+
+
+def test_ctrl_c_stops_the_run_and_leaves_a_readable_log(interrupted_run):
+    """SIGINT to the launcher: it exits non-zero within 20 s, metrics.json says failed because
+    of the interruption, no child is left, and bus.lcmlog reads to its end with AUV_STATE in it."""
+    run, took_s = interrupted_run
+    assert run.returncode != 0
+    assert took_s < 20.0
+    assert run.metrics["status"] == "failed"
+    assert "interrupt" in run.metrics["reason"].lower()
+    pids = run.child_pids()
+    assert set(pids) == {"logger", "open_loop", "plant"}
+    left = {name: process_left(pid, PROGRAMS[name]) for name, pid in pids.items()}
+    assert not any(left.values()), left
+    events = 0
+    log = lcm.EventLog(str(run.log_path), "r")
+    for _ in log:  # raises on a truncated or corrupt event
+        events += 1
+    log.close()
+    states = run.states
+    assert events > 0 and len(states) > 10
+    utimes = [s.utime for s in states]
+    assert all(b - a == 10_000 for a, b in zip(utimes, utimes[1:])), "a tick is missing from the log"
+
+
+def test_ctrl_c_ends_the_plant_and_the_logger_cleanly(interrupted_run):
+    """After SIGINT the plant publishes its final tick and exits 0 (stopped on request, not a
+    fault), and the logger drains its socket and closes the log with exit 0 (not 4, I/O error):
+    the log ends with the final tick. The commander may end by the launcher's SIGTERM."""
+    run, _ = interrupted_run
+    statuses = {name: p["exit_status"] for name, p in run.metrics["processes"].items()}
+    assert statuses["plant"] == 0 and statuses["logger"] == 0, statuses
+    assert statuses["open_loop"] in (0, -signal.SIGTERM), statuses
+    clock = run.log["SIM_CLOCK"]
+    assert clock and clock[-1].final_tick
