@@ -194,3 +194,24 @@ def bisect(f, lo: float, hi: float, tol: float = 1e-13) -> float:
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+def test_constant_current_carries_the_hull(runner):
+    """A hull at rest in a constant current of c = 0.2 m/s north, surge damping linear only:
+    with a constant current nu_r' = nu', so (m + X_udot') u' = -X_u (u - c) and
+    u(t) = c (1 - exp(-X_u t / (m + X_udot'))) over ground. Tolerance 0.5 % of c; the velocity
+    relative to the water is u - c; no sway or heave appears."""
+    current = 0.2
+    vehicle = KnownVehicle(linear_damping=with_dof(KnownVehicle.linear_damping, surge=20.0))
+    x_u, mass = vehicle.linear_damping[SURGE], vehicle.total(SURGE)
+    tau = mass / x_u                                   # 3.5 s
+    spec = scenario("current_drift", round(3 * tau, 1), vehicle)
+    spec["environment"]["current_ned_m_s"] = [current, 0.0, 0.0]
+    run = runner.run(spec)
+    times = [0.5, 1.0, 2.0, 4.0, 8.0]
+    for t, s in zip(times, at_times(run.states, times)):
+        expected = current * (1.0 - math.exp(-t / tau))
+        assert s.velocity_body[SURGE] == pytest.approx(expected, abs=REL * current), f"u at t = {t} s"
+        assert s.velocity_water_body[SURGE] == pytest.approx(expected - current, abs=REL * current)
+    for s in run.states:
+        assert abs(s.velocity_body[SWAY]) < 1e-6 and abs(s.velocity_body[HEAVE]) < 1e-6

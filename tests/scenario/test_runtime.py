@@ -172,3 +172,18 @@ def test_ctrl_c_ends_the_plant_and_the_logger_cleanly(interrupted_run):
     assert statuses["open_loop"] in (0, -signal.SIGTERM), statuses
     clock = run.log["SIM_CLOCK"]
     assert clock and clock[-1].final_tick
+
+
+def test_realtime_mode_is_paced_by_the_wall_clock(runner):
+    """Real-time mode at factor 5: every tick is there and the clock says REALTIME, and the run
+    cannot be faster than the pacing allows (wall >= sim / 5; a lower bound only, so machine load
+    cannot make it fail)."""
+    duration_s, factor = 2.0, 5.0
+    spec = scenario("realtime_pacing", duration_s, commands={"stern": 0.2}, control_period_s=0.05)
+    spec["clock"].update({"mode": "realtime", "realtime_factor": factor})
+    run = runner.run(spec)
+    assert run.returncode == 0
+    clocks = run.log["SIM_CLOCK"]
+    assert [c.seq for c in clocks] == list(range(round(duration_s / 0.05) + 1))
+    assert all(c.mode == 1 and c.realtime_factor == factor for c in clocks)  # sim_clock_t.MODE_REALTIME
+    assert run.metrics["wall_time_s"] >= duration_s / factor
