@@ -1,4 +1,4 @@
-"""The `auvsim` command: run, sweep, validate, schema."""
+"""The `auvsim` command: run, sweep, replay, validate, schema."""
 from __future__ import annotations
 
 import argparse
@@ -32,7 +32,9 @@ def _cmd_run(args) -> int:
     from auvsim.launcher import Launcher, RunOptions  # imports lcm bindings: only when running
     result = Launcher(resolved, RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url,
                                            channel_prefix=args.channel_prefix, wall_timeout_s=args.wall_timeout_s,
-                                           quiet=args.quiet)).run()
+                                           quiet=args.quiet,
+                                           recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
+                                           spawn_viewer=args.spawn_viewer)).run()
     if args.print_run_dir:
         print(result.run_dir)
     return 0 if result.status == "ok" else 1
@@ -51,6 +53,12 @@ def _cmd_sweep(args) -> int:
         print(e, file=sys.stderr)
         return 2
     return run_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet)
+
+
+def _cmd_replay(args) -> int:
+    from viz.replay import main as replay_main
+    argv = [args.source, "--channel-prefix", args.channel_prefix] + (["--out", args.out] if args.out else [])
+    return replay_main(argv)
 
 
 def _cmd_schema(args) -> int:
@@ -78,6 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--wall-timeout-s", type=float, default=3600.0, help="stop the run after this wall time")
     p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
     p.add_argument("--print-run-dir", action="store_true", help="print the run folder on stdout at the end")
+    p.add_argument("--recorder", choices=("live", "after", "none"), default=None,
+                   help="Rerun recording.rrd: 'after' (default: built from the bus log when the run ends, costs the "
+                        "run nothing), 'live' (the recorder runs on the bus as a lockstep participant; default with "
+                        "--spawn-viewer), 'none'. Both give the same entity layout")
+    p.add_argument("--spawn-viewer", action="store_true",
+                   help="watch while it runs: live recorder streaming to a Rerun viewer it spawns on 127.0.0.1")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("sweep", help="run a scenario over a grid of parameter values",
@@ -90,6 +104,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs-dir", default="runs", help="parent folder (default: %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no per-run progress")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("replay", help="build a Rerun recording from a run folder or any LCM event log",
+                       description="Build recording.rrd (same layout as a live recording) from a run folder's "
+                                   "bus.lcmlog, or from a log recorded off a real vehicle link (only the channels "
+                                   "present are drawn). Open it with .venv/bin/rerun FILE.")
+    p.add_argument("source", help="run folder or event log")
+    p.add_argument("--out", help="output .rrd (default: recording.rrd beside the log)")
+    p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")
+    p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("validate", help="check scenario files without running anything")
     p.add_argument("scenarios", nargs="+")

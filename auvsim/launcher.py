@@ -94,6 +94,8 @@ class RunOptions:
     channel_prefix: str = ""
     wall_timeout_s: float = 3600.0
     quiet: bool = False
+    recorder: str = "after"    # after: recording built from the log; live: recorder is a lockstep participant; none
+    spawn_viewer: bool = False  # live recorder also streams to a Rerun viewer it spawns (127.0.0.1)
 
 
 @dataclass
@@ -168,6 +170,10 @@ class Launcher:
             participants.append(Proc("autopilot", [sys.executable, "-m", "autopilot", "--config",
                                                    str(run_dir / "autopilot.json"), *bus_args],
                                      logs / "autopilot.log", participant=True))
+        if self.o.recorder == "live":
+            participants.append(Proc("recorder", [sys.executable, "-m", "viz", "--run-dir", str(run_dir), *bus_args,
+                                                  *(["--spawn"] if self.o.spawn_viewer else [])],
+                                     logs / "recorder.log", participant=True))
         plant = None
         if self.s.processes.plant == "internal":
             lockstep = [logger.name] + [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
@@ -339,6 +345,14 @@ class Launcher:
                              self.o.channel_prefix)
             except Exception as e:  # noqa: BLE001
                 print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
+        rrd = run_dir / "recording.rrd"
+        if log.exists() and self.o.recorder != "none" and not rrd.exists():
+            # Recording after the run (or the live recorder did not get to write one): same layout.
+            try:
+                from viz.replay import build_recording
+                build_recording(run_dir, rrd, channel_prefix=self.o.channel_prefix)
+            except Exception as e:  # noqa: BLE001
+                print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
         if not self.o.quiet:
             self._progress(sim_time, wall_time, final=True)
             e = metrics.get("energy_J", {}).get("total", 0.0)
@@ -346,7 +360,8 @@ class Launcher:
                   f"  simulated {sim_time:.1f} s in {wall_time:.1f} s wall ({metrics['realtime_factor']:.0f}x real time), "
                   f"thruster energy {e:.1f} J\n"
                   f"  run folder: {run_dir}\n  log: {log}\n  metrics: {run_dir / 'metrics.json'}\n"
-                  f"  plot: {run_dir / 'summary.png'}", file=sys.stderr)
+                  f"  plot: {run_dir / 'summary.png'}\n  recording: {rrd} (open with: .venv/bin/rerun {rrd})",
+                  file=sys.stderr)
         return metrics
 
 

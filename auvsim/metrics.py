@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from auvsim.logs import read_log
+from auvsim.step_response import step_metrics
 
 DOFS = ("surge", "sway", "heave", "yaw")
 
@@ -51,4 +52,28 @@ def compute_metrics(log_path: Path, channel_prefix: str = "") -> dict:
                 tracking[name] = {"rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.max(np.abs(e))),
                                   "unit": "rad" if name == "yaw" else "m"}
     out["tracking"] = tracking
+    out["step_response"] = _step_responses(status)
+    return out
+
+
+def _step_responses(status: list) -> dict:
+    """Per enabled DOF: the measured value's step response against the last reference
+    (auvsim.step_response); yaw unwrapped along the reference, in rad."""
+    out = {}
+    if not status:
+        return out
+    t = np.array([m.utime * 1e-6 for m in status])
+    enabled = np.array([m.enabled for m in status], dtype=bool)
+    ref, meas = np.array([m.reference for m in status]), np.array([m.measured for m in status])
+    for i, name in enumerate(status[-1].dof_names):
+        on = enabled[:, i]
+        if on.sum() < 2:
+            continue
+        r, y = ref[on, i], meas[on, i]
+        if name == "yaw":  # continuous heading: the reference unwrapped, measured within pi of it
+            r = np.unwrap(r)
+            y = r - _wrap(r - y)
+        if abs(r[-1] - y[0]) < 1e-9:
+            continue  # no step to speak of
+        out[name] = {**step_metrics(t[on], y, float(r[-1])), "unit": "rad" if name == "yaw" else "m"}
     return out

@@ -1,0 +1,39 @@
+# Case study 1 (thesis sec. 6.1, fig. 6.2): the 95 kg, 3.5 m vehicle moves 1 m in sway with
+# 50 mm TSL tunnel thrusters (test Case 1, table 6.1), P control only; compare cs1_sway_100mm.yaml.
+# Gain conversion: the thesis's PID outputs servo degrees (90 deg = full thrust of one thruster,
+# sec. 3.4.2) per metre of error, P = 70 for the 50 mm pair. With two 12 N thrusters sharing
+# sway: kp = 70 deg/m * 2 * 12 N / 90 deg = 18.67 N/m.
+# Every tunnel thruster is switched to the 50 mm model (tables 6.1/6.2 differ only in the
+# thruster size). Sensors as cs1_sway_100mm.yaml (table 6.3 resolution, delay and rate).
+name: cs1_sway_50mm
+description: Case study 1, sway 1 m, 50 mm TSL thrusters, P = 70 (18.67 N/m)
+seed: 1
+duration_s: 60
+vehicle:
+  file: ../vehicles/case_study.yaml
+  overrides:
+    thrusters:
+      sway_fore: {model: tsl_50mm}
+      sway_aft: {model: tsl_50mm}
+      heave_fore: {model: tsl_50mm}
+      heave_aft: {model: tsl_50mm}
+environment:
+  seabed_depth_m: 20.0
+initial_state:
+  position_ned_m: [0.0, 0.0, 2.0]
+sensors:                 # thesis table 6.3
+  position: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
+  depth: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
+  heading: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
+clock:
+  control_period_s: 0.01   # table 6.3 rate
+  physics_timestep_s: 0.005
+processes:
+  commander: autopilot
+  references: scripted
+autopilot:
+  dofs:
+    sway: {kp: 18.67}
+references:
+  - {t_s: 0, mode: hold_pose, pose_ned_m: [0.0, 1.0, 2.0], heading_deg: 0,
+     enable: {surge: false, sway: true, heave: false, yaw: false}}

@@ -1,0 +1,293 @@
+"""The recorder (viz/): what a short case-study run's .rrd holds, read back with Rerun's own
+reader; the live recorder and the replay of the log agree; a log with only AUV_NAV and
+AUV_THRUSTER_STATE (a real vehicle link) still replays; planner channels become plan geometry and
+text entries; the live node end to end over LCM, as its own process."""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import lcm
+import numpy as np
+import pytest
+
+from viz_fixtures import SHORT_DURATION_S, blueprint_entities, read_rrd, run_short_case_study
+
+from auv import mission_plan_t, mission_status_t, poi_detection_t, sim_ack_t
+from auvsim.bus import BusConfig
+from auvsim.logs import iter_events, read_log
+from viz.node import RecorderNode
+from viz.recording import (TRAJECTORY_ENTITIES, Recorder, VehicleInfo, make_blueprint, open_stream,
+                           quat_xyzw_from_rpy)
+from viz.replay import build_recording
+
+HERE = Path(__file__).resolve().parent
+CONTROL_PERIOD_S = 0.01     # cs1_sway_100mm
+SEABED_DEPTH_M = 20.0       # cs1_sway_100mm environment
+HULL_LENGTH_M, HULL_DIAMETER_M = 3.5, 0.2   # vehicles/case_study.yaml
+TRAIL_STEP_M = 0.01         # Recorder default
+F32 = 1e-5                  # float32 storage of positions, quaternions and arrows [m or 1]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    return run_short_case_study(tmp_path_factory.mktemp("viz_run"))
+
+
+@pytest.fixture(scope="module")
+def log(run_dir) -> dict[str, list]:
+    return read_log(run_dir / "bus.lcmlog")
+
+
+@pytest.fixture(scope="module")
+def replayed(run_dir, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("viz_replay") / "replay.rrd"
+    build_recording(run_dir, out)
+    return out
+
+
+def trail_rows(points: list[tuple]) -> int:
+    """Segments of a path drawn with a new vertex whenever the point moved >= TRAIL_STEP_M."""
+    n, last = 0, None
+    for p in points:
+        if last is None:
+            last = p
+        elif math.dist(p, last) >= TRAIL_STEP_M:
+            n, last = n + 1, p
+    return n
+
+
+def ns(utimes) -> list[int]:
+    return [u * 1000 for u in utimes]
+
+
+def test_replayed_recording_holds_the_run(run_dir, log, replayed):
+    ticks = len(log["SIM_CLOCK"])
+    assert ticks == round(SHORT_DURATION_S / CONTROL_PERIOD_S) + 1
+    e = read_rrd(replayed)
+    states, navs, thr, status = log["AUV_STATE"], log["AUV_NAV"], log["AUV_THRUSTER_STATE"], log["AUV_AUTOPILOT_STATUS"]
+    assert len(states) == len(thr) == len(status) == len(log["AUV_THRUSTER_CMD"]) == ticks
+
+    # One row per tick, stamped with the message's utime on sim_time, for every per-tick entity.
+    per_tick = ["/auv/body", "/auv/body/thrusters", "/plots/position/north/truth", "/plots/position/east/truth",
+                "/plots/position/depth/truth", "/plots/heading/truth", "/plots/velocity/truth",
+                "/plots/thrusters/thrust", "/plots/thrusters/power", "/plots/thrusters/energy",
+                "/plots/thrusters/command/applied", "/plots/thrusters/command/sent", "/plots/autopilot/demand"]
+    for path in per_tick:
+        assert e[path].rows == ticks, path
+    assert e["/auv/body"].times_ns == ns(s.utime for s in states)
+    assert e["/plots/thrusters/thrust"].times_ns == ns(m.utime for m in thr)
+
+    # Measured navigation: one row per message whose validity bit is set (the first 0.25 s are delayed away).
+    valid_pos = [n for n in navs if n.valid & 1]
+    assert 0 < len(valid_pos) < ticks
+    assert e["/plots/position/east/nav"].rows == len(valid_pos)
+    assert e["/plots/heading/nav"].rows == sum(1 for n in navs if n.valid & 8)
+    # Autopilot per DOF while enabled: only sway is in this scenario.
+    sway_on = [s for s in status if s.enabled[list(s.dof_names).index("sway")]]
+    assert 0 < len(sway_on) <= ticks
+    for part in ("reference", "measured", "error"):
+        assert e[f"/plots/autopilot/sway/{part}"].rows == len(sway_on)
+    assert not any(p.startswith("/plots/autopilot/surge") for p in e)
+
+    # Paths: one segment per >= 1 cm of motion of the true CG and of the navigation estimate.
+    assert e["/auv/state/trajectory"].rows == trail_rows([tuple(s.position_ned) for s in states])
+    nav_points = [tuple(n.position_ned) for n in navs if n.valid & 1 and n.valid & 2]
+    assert e["/auv/nav/trajectory"].rows == trail_rows(nav_points)
+    assert e["/auv/state/trajectory"].rows > 10   # the vehicle sways about 1 m
+
+    # The pose is the truth: translation and quaternion (x, y, z, w) of the last AUV_STATE.
+    body = e["/auv/body"]
+    last = states[-1]
+    assert np.allclose(body.columns["Transform3D:translation"][-1], last.position_ned, atol=F32)
+    w, x, y, z = last.quat_wxyz_ned_body
+    assert np.allclose(body.columns["Transform3D:quaternion"][-1], [x, y, z, w], atol=F32)
+    assert e["/plots/position/east/truth"].columns["Scalars:scalars"][-1] == [last.position_ned[1]]
+
+    # Static world: NED view coordinates, seabed at the scenario's depth, hull of the vehicle's size.
+    assert "ViewCoordinates:xyz" in e["/"].static
+    assert e["/world/seabed"].static["Boxes3D:centers"][0][2] == SEABED_DEPTH_M
+    assert np.allclose(e["/auv/body/hull"].static["Ellipsoids3D:half_sizes"][0],
+                       [HULL_LENGTH_M / 2, HULL_DIAMETER_M / 2, HULL_DIAMETER_M / 2])
+
+    # Thrust arrows at the thruster sites: sway_fore at (0.5, 0, 0) pushing along +y, T * scale long.
+    vehicle = VehicleInfo.from_run_dir(run_dir)
+    arrows = e["/auv/body/thrusters"]
+    names = [t.name for t in vehicle.thrusters]
+    assert arrows.static["Arrows3D:labels"] == names
+    k = names.index("sway_fore")
+    assert np.allclose(arrows.static["Arrows3D:origins"][k], [0.5, 0.0, 0.0])
+    i = list(thr[-1].names).index("sway_fore")
+    expected = thr[-1].thrust[i] * vehicle.arrow_scale_m_per_n()
+    assert abs(expected) > 0.01
+    assert np.allclose(arrows.columns["Arrows3D:vectors"][-1][k], [0.0, expected, 0.0], atol=F32)
+
+    # The reference (hold pose 0, 1, 2) is drawn, and the blueprint came with the recording,
+    # its trajectories shown from the start of the run up to the cursor.
+    assert np.allclose(e["/auv/reference/pose"].columns["Points3D:positions"][-1][0], [0.0, 1.0, 2.0])
+    bp = blueprint_entities(replayed)
+    for t in TRAJECTORY_ENTITIES:
+        assert any(p.endswith("/overrides" + t + "/visualizers") for p in bp), t
+    # No mission channels in this run: no mission entities.
+    assert not any(p.startswith("/mission") for p in e)
+
+
+def feed_live_node(log_path: Path, vehicle: VehicleInfo, out: Path) -> tuple[RecorderNode, list[int]]:
+    """The live node on an in-process LCM (memq): every event of the log published in order and
+    handled at once, as the node would hear the bus; returns the node and the seqs it acked."""
+    rec = open_stream(out, blueprint=make_blueprint())
+    node = RecorderNode(Recorder(rec, vehicle, flush_period_s=None), BusConfig("memq://"), "recorder")
+    lc = node.participant.lc
+    acks: list[int] = []
+    lc.subscribe("SIM_ACK", lambda _c, d: acks.append(sim_ack_t.decode(d).seq))
+    for ch, data in iter_events(log_path):
+        if ch in ("SIM_ACK", "AUV_HEARTBEAT"):
+            continue
+        lc.publish(ch, data)
+        while lc.handle_timeout(0) > 0:
+            pass
+    node.close()
+    return node, acks
+
+
+def test_live_recording_agrees_with_replay(run_dir, log, replayed, tmp_path):
+    live_rrd = tmp_path / "live.rrd"
+    node, acks = feed_live_node(run_dir / "bus.lcmlog", VehicleInfo.from_run_dir(run_dir), live_rrd)
+    ticks = len(log["SIM_CLOCK"])
+    assert acks == list(range(ticks))           # one ack per tick, in order
+    assert node.ticks == ticks and node.errors == 0
+    live, rep = read_rrd(live_rrd), read_rrd(replayed)
+    assert sorted(live) == sorted(rep)
+    for path in rep:
+        assert live[path].rows == rep[path].rows, path
+        assert live[path].times_ns == rep[path].times_ns, path
+        assert live[path].static.keys() == rep[path].static.keys(), path
+    for path in ("/auv/body", "/plots/position/east/truth", "/auv/body/thrusters"):
+        assert live[path].columns == rep[path].columns, path
+
+
+def write_log(path: Path, events: list[tuple[str, bytes]]) -> None:
+    out = lcm.EventLog(str(path), "w", overwrite=True)
+    for i, (ch, data) in enumerate(events):
+        out.write_event(i, ch, data)
+    out.close()
+
+
+def test_nav_and_thruster_state_only_log_replays(run_dir, log, tmp_path):
+    """A real vehicle link's log: no truth, no clock, no autopilot, no scenario beside it.
+    The pose comes from AUV_NAV (position and ZYX attitude), thrusters are plotted."""
+    link_log = tmp_path / "link.lcmlog"
+    write_log(link_log, [(ch, d) for ch, d in iter_events(run_dir / "bus.lcmlog")
+                         if ch in ("AUV_NAV", "AUV_THRUSTER_STATE")])
+    out = tmp_path / "link.rrd"
+    result = build_recording(link_log, out)
+    assert set(result.messages) == {"AUV_NAV", "AUV_THRUSTER_STATE"}
+    e = read_rrd(out)
+    navs, thr = log["AUV_NAV"], log["AUV_THRUSTER_STATE"]
+    posed = [n for n in navs if n.valid & 1 and n.valid & 2]
+    assert e["/auv/body"].rows == len(posed)
+    assert e["/auv/body"].times_ns == ns(n.utime for n in posed)
+    last = posed[-1]
+    assert np.allclose(e["/auv/body"].columns["Transform3D:translation"][-1], last.position_ned, atol=F32)
+    assert np.allclose(e["/auv/body"].columns["Transform3D:quaternion"][-1], quat_xyzw_from_rpy(*last.rpy), atol=F32)
+    assert e["/auv/nav/trajectory"].rows == trail_rows([tuple(n.position_ned) for n in posed])
+    assert e["/plots/thrusters/thrust"].rows == len(thr)
+    assert e["/plots/position/east/nav"].rows == sum(1 for n in navs if n.valid & 1)
+    # Nothing that would need the absent channels or the vehicle file.
+    assert e.get("/auv/state/trajectory") is None or e["/auv/state/trajectory"].rows == 0
+    for absent in ("/plots/position/east/truth", "/plots/autopilot/demand", "/plots/thrusters/command/sent"):
+        assert absent not in e or e[absent].rows == 0, absent
+    assert "/auv/body/thrusters" not in e          # thruster sites unknown without the scenario
+    # The seabed comes from the measured altitude: depth + altitude = 20 m here.
+    assert e["/world/seabed"].static["Boxes3D:centers"][0][2] == pytest.approx(SEABED_DEPTH_M, abs=0.11)
+
+
+def test_quaternion_from_rpy_rotates_body_into_ned():
+    """Heading 90 deg: the bow (body x) points east; pitch up 90 deg: the bow points up (-z)."""
+    def rotate(q, v):
+        x, y, z, w = q
+        u = np.array([x, y, z])
+        return 2 * np.dot(u, v) * u + (w * w - np.dot(u, u)) * np.asarray(v) + 2 * w * np.cross(u, v)
+    assert np.allclose(rotate(quat_xyzw_from_rpy(0, 0, math.pi / 2), [1, 0, 0]), [0, 1, 0], atol=1e-12)
+    assert np.allclose(rotate(quat_xyzw_from_rpy(0, math.pi / 2, 0), [1, 0, 0]), [0, 0, -1], atol=1e-12)
+    assert np.allclose(rotate(quat_xyzw_from_rpy(math.pi / 2, 0, 0), [0, 1, 0]), [0, 0, 1], atol=1e-12)
+
+
+def test_live_node_end_to_end(run_dir, replayed, tmp_path):
+    """`python -m viz` as a separate process on a private network namespace, the run's log
+    played to it in lockstep: it acks every tick, exits 0 after the final one, and its
+    recording.rrd agrees with the replay (same entities, rows and times)."""
+    node_dir = tmp_path / "run"
+    node_dir.mkdir()
+    shutil.copy(run_dir / "scenario.resolved.yaml", node_dir)
+    out, result = node_dir / "recording.rrd", tmp_path / "probe.json"
+    subprocess.run([sys.executable, str(HERE / "node_probe.py"), str(run_dir / "bus.lcmlog"), str(node_dir),
+                    str(out), str(result)], check=True, timeout=300)
+    r = json.loads(result.read_text())
+    if "skipped" in r:
+        pytest.skip(r["skipped"])
+    assert r["error"] == "" and r["exit_status"] == 0, r
+    assert r["acks"] == r["ticks_played"] == round(SHORT_DURATION_S / CONTROL_PERIOD_S) + 1
+    live, rep = read_rrd(out), read_rrd(replayed)
+    assert sorted(live) == sorted(rep)
+    for path in rep:
+        assert (live[path].rows, live[path].times_ns) == (rep[path].rows, rep[path].times_ns), path
+
+
+def test_mission_channels_become_static_plan_and_text_entries(tmp_path):
+    """Synthetic planner traffic: the plan's legs and POI rectangles are static geometry, coverage
+    a time series, and phase changes, 10 % coverage steps, detections and the end text entries."""
+    plan = mission_plan_t()
+    plan.utime = 0
+    plan.waypoints_ned = [[0.0, 0.0, 5.0], [10.0, 0.0, 5.0], [10.0, 4.0, 5.0]]
+    plan.num_waypoints = 3
+    plan.leg_poi = [-1, -1, 7]
+    plan.poi_id, plan.num_pois = [7], 1
+    plan.poi_center_ned = [[10.0, 2.0, 20.0]]
+    plan.poi_length, plan.poi_width, plan.poi_heading = [4.0], [2.0], [math.pi / 2]
+
+    def status(utime: int, phase: int, coverage: float, done: bool = False) -> mission_status_t:
+        s = mission_status_t()
+        s.utime, s.phase, s.current_poi, s.current_leg = utime, phase, 7 if phase == 4 else -1, 1
+        s.poi_id, s.num_pois, s.poi_coverage, s.poi_energy, s.poi_failed = [7], 1, [coverage], [0.0], [False]
+        s.done, s.failed, s.reason = done, False, "all POIs mapped" if done else ""
+        return s
+
+    detection = poi_detection_t()
+    detection.utime, detection.poi_id, detection.position_ned = 2_000_000, 7, [10.1, 2.1, 20.0]
+    out = tmp_path / "mission.rrd"
+    vehicle = VehicleInfo(seabed_depth_m=20.0, known=True)
+    r = Recorder(open_stream(out, blueprint=make_blueprint()), vehicle)
+    r.on_message("AUV_MISSION_PLAN", plan)
+    # dive, survey, mapping with coverage 0 -> 0.25 -> 1.0, done
+    timeline = [(1_000_000, 1, 0.0), (1_500_000, 2, 0.0), (2_500_000, 4, 0.05), (3_000_000, 4, 0.25),
+                (3_500_000, 4, 1.0)]
+    for utime, phase, cov in timeline:
+        r.on_message("AUV_MISSION_STATUS", status(utime, phase, cov))
+        if utime == 1_500_000:
+            r.on_message("AUV_POI_DETECTION", detection)
+    r.on_message("AUV_MISSION_STATUS", status(4_000_000, 6, 1.0, done=True))
+    r.close()
+
+    e = read_rrd(out)
+    pois = e["/mission/plan/pois"].static
+    assert pois["Boxes3D:centers"] == [[10.0, 2.0, 20.0]]
+    assert np.allclose(pois["Boxes3D:half_sizes"][0][:2], [2.0, 1.0])
+    # heading 90 deg: the rectangle's long side (local x) points east
+    assert np.allclose(pois["Boxes3D:quaternions"][0], [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)], atol=F32)
+    assert pois["Boxes3D:labels"] == ["POI 7"]
+    assert len(e["/mission/plan/legs"].static["LineStrips3D:strips"]) == 2
+    assert e["/plots/mission/coverage"].rows == len(timeline) + 1
+    texts = [t[0] for t in e["/mission/status"].columns["TextLog:text"]]
+    assert texts == ["phase DIVE (POI -1, leg 1)", "phase SURVEY (POI -1, leg 1)", "phase MAPPING (POI 7, leg 1)",
+                     "current POI 7", "POI 7 coverage 25 %", "POI 7 coverage 100 %", "phase DONE (POI -1, leg 1)",
+                     "mission done: all POIs mapped"]
+    assert e["/mission/detections"].columns["Points3D:positions"][-1] == [[np.float32(10.1), np.float32(2.1), 20.0]]
+    assert e["/mission/plan"].rows == 1
+    # The seabed plane was re-laid to cover the plan (at the scenario's depth).
+    seabed = e["/world/seabed"].static
+    assert seabed["Boxes3D:centers"][0] == [5.0, 2.0, 20.0]

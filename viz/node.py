@@ -1,0 +1,137 @@
+"""The live recorder on the bus: a lockstep participant ("recorder") that hands every message of
+the recorded channels to a `Recorder`, writes the run's `.rrd` and optionally streams to a viewer.
+
+Buffered rows are sent once per `flush_period_s` of simulation time, and only after this tick's
+SIM_ACK has gone out (the send happens when the next message arrives), so the plant does not
+wait for it. After the final tick the node keeps listening until the bus has been quiet for
+`drain_quiet_s` (the other participants' outputs for the final tick come after the clock), then
+closes the file. SIGTERM/SIGINT close it too.
+"""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+from auv import sim_clock_t
+from auvsim.bus import BusConfig, LockstepParticipant
+from auvsim.logs import CHANNEL_TYPES
+from viz import _analytics
+from viz.recording import RECORDED_CHANNELS, Recorder
+
+LOOPBACK = "127.0.0.1"
+
+
+class RecorderNode:
+    def __init__(self, recorder: Recorder, bus: BusConfig, name: str = "recorder", *, flush_period_s: float = 1.0,
+                 drain_quiet_s: float = 0.2, drain_max_s: float = 2.0) -> None:
+        self.recorder = recorder
+        self.participant = LockstepParticipant(name, bus, self.on_tick)
+        self.flush_period_us = int(round(flush_period_s * 1e6))
+        self.drain_quiet_s = drain_quiet_s
+        self.drain_max_s = drain_max_s
+        self.ticks = 0
+        self.busy_s = 0.0          # wall time spent in the recorder (handlers, flushes, close)
+        self.errors = 0
+        self._flush_due = False
+        self._last_flush_utime: Optional[int] = None
+        for ch in RECORDED_CHANNELS:
+            self.participant.subscribe(ch, CHANNEL_TYPES[ch], self._handler(ch))
+
+    def _handler(self, channel: str):
+        def handle(msg) -> None:
+            t0 = time.perf_counter()
+            try:
+                if self._flush_due:
+                    self._flush_due = False
+                    self.recorder.flush()
+                self.recorder.on_message(channel, msg)
+            except Exception as e:  # noqa: BLE001 - a message we cannot record must not stop the run
+                self.errors += 1
+                self.participant.counters.invalid += 1
+                if self.errors <= 5:
+                    print(f"recorder: cannot record {channel}: {e!r}", file=sys.stderr)
+            self.busy_s += time.perf_counter() - t0
+        return handle
+
+    def on_tick(self, clock: sim_clock_t) -> None:
+        self.ticks += 1
+        if self._last_flush_utime is None:
+            self._last_flush_utime = clock.utime
+        elif clock.utime - self._last_flush_utime >= self.flush_period_us:
+            self._flush_due = True
+            self._last_flush_utime = clock.utime
+
+    def drain(self) -> None:
+        """Handles messages until the bus has been quiet for drain_quiet_s (at most drain_max_s)."""
+        lc, counters = self.participant.lc, self.participant.counters
+        start = last = time.monotonic()
+        seen = counters.received
+        while True:
+            now = time.monotonic()
+            if now - last >= self.drain_quiet_s or now - start >= self.drain_max_s:
+                return
+            try:
+                lc.handle_timeout(20)
+            except OSError:
+                return
+            if counters.received != seen:
+                seen, last = counters.received, time.monotonic()
+
+    def close(self) -> None:
+        t0 = time.perf_counter()
+        self.recorder.close()
+        self.busy_s += time.perf_counter() - t0
+
+    def run(self) -> int:
+        rc = 1
+        try:
+            rc = self.participant.run()
+            if self.participant.finished:
+                self.drain()
+        finally:
+            self.close()
+        per_tick = 1e6 * self.busy_s / self.ticks if self.ticks else 0.0
+        print(f"recorder: {self.ticks} ticks, {sum(self.recorder.messages.values())} messages recorded, "
+              f"{per_tick:.0f} us recorder time per tick (flushes and close included), {self.errors} errors",
+              file=sys.stderr)
+        return rc
+
+
+def spawn_viewer(port: int, log_path: Optional[Path] = None, timeout_s: float = 10.0) -> str:
+    """Starts a native Rerun viewer listening on 127.0.0.1:port (detached: it outlives the run) and
+    waits until it listens and stays up; returns the URL an SDK streams to. RuntimeError if it
+    cannot start (no display, port taken, ...)."""
+    exe = _analytics.rerun_cli()
+    if exe is None:
+        raise RuntimeError("the rerun viewer binary (package rerun_cli of rerun-sdk) is not installed")
+    out = open(log_path, "ab") if log_path is not None else subprocess.DEVNULL
+    try:
+        proc = subprocess.Popen([str(exe), "--bind", LOOPBACK, "--port", str(port), "--expect-data-soon"],
+                                stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True, env=dict(os.environ))
+    finally:
+        if log_path is not None:
+            out.close()
+    where = f" (see {log_path})" if log_path is not None else ""
+    deadline = time.monotonic() + timeout_s
+    while not _listening(port):
+        if proc.poll() is not None:
+            raise RuntimeError(f"the viewer exited with status {proc.returncode}{where}")
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"the viewer did not listen on {LOOPBACK}:{port} within {timeout_s:.0f} s{where}")
+        time.sleep(0.05)
+    time.sleep(0.5)  # a viewer without a display binds its port, then exits
+    if proc.poll() is not None:
+        raise RuntimeError(f"the viewer exited with status {proc.returncode}{where}")
+    return f"rerun+http://{LOOPBACK}:{port}/proxy"
+
+
+def _listening(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.2)
+        return s.connect_ex((LOOPBACK, port)) == 0
