@@ -114,6 +114,8 @@ class Launcher:
         self.procs: list[Proc] = []
         self.interrupted = False
         self.heartbeats: dict[str, heartbeat_t] = {}
+        self.done_file: Optional[Path] = None  # the planner writes it when the mission has ended
+        self.mission_end: Optional[dict] = None
 
     # ------------------------------------------------------------------ run folder
     def _make_run_dir(self) -> Path:
@@ -150,6 +152,8 @@ class Launcher:
         if self.s.references is not None:
             refs = [r.model_dump(mode="json") for r in self.s.references]
             (run_dir / "references.json").write_text(json.dumps(refs, indent=2))
+        if self.s.mission is not None:
+            (run_dir / "mission.json").write_text(json.dumps(self._mission_json(), indent=2))
 
     # ------------------------------------------------------------------ processes
     def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
@@ -166,6 +170,11 @@ class Launcher:
             participants.append(Proc("references", [sys.executable, "-m", "open_loop.references", "--config",
                                                     str(run_dir / "references.json"), *bus_args],
                                      logs / "references.log", participant=True))
+        if self.s.processes.references == "planner":
+            self.done_file = run_dir / "mission_done.json"
+            participants.append(Proc("planner", [sys.executable, "-m", "mission_planner", "--config",
+                                                 str(run_dir / "mission.json"), "--done-file", str(self.done_file),
+                                                 *bus_args], logs / "planner.log", participant=True))
         if self.s.processes.commander == "autopilot":
             participants.append(Proc("autopilot", [sys.executable, "-m", "autopilot", "--config",
                                                    str(run_dir / "autopilot.json"), *bus_args],
@@ -179,7 +188,8 @@ class Launcher:
             lockstep = [logger.name] + [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
             plant = Proc("plant", [str(plant_binary()), "--config", str(run_dir / "plant_config.json"), *bus_args,
                                    "--participants", ",".join(lockstep), "--write-model", str(run_dir / "model.xml"),
-                                   "--write-coefficients", str(run_dir / "coefficients.json")], logs / "plant.log")
+                                   "--write-coefficients", str(run_dir / "coefficients.json"),
+                                   "--write-timing", str(run_dir / "timing.json")], logs / "plant.log")
         return logger, participants, plant
 
     def _on_heartbeat(self, _ch: str, data: bytes) -> None:
@@ -258,7 +268,7 @@ class Launcher:
                     raise _Abort("interrupted by the user (SIGINT)")
                 if plant is not None:
                     try:
-                        plant.popen.wait(timeout=0.2)
+                        plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
                     except subprocess.TimeoutExpired:
                         pass
                     if plant.poll() is not None:
@@ -267,6 +277,7 @@ class Launcher:
                         break
                 else:
                     time.sleep(0.2)
+                self._mission_end_seen(plant)
                 now = time.monotonic()
                 for p in participants:
                     if p.poll() is not None and p.exit_status != 0:
@@ -290,6 +301,8 @@ class Launcher:
                     raise _Abort(f"{p.name} did not exit after the final tick", p)
                 if p.exit_status != 0:
                     raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+            if self.done_file is not None:
+                status, reason = self._mission_outcome()
         except _Abort as e:
             status, reason, failed = "failed", e.reason, e.proc
         finally:
@@ -311,17 +324,61 @@ class Launcher:
         if failed is not None and not self.o.quiet:
             print(f"\nauvsim: {reason}\n--- last lines of {failed.log_path} ---\n{failed.tail()}\n---", file=sys.stderr)
         metrics = self._finish(run_dir, status, reason, wall_time)
-        return RunResult(run_dir, status, reason, metrics)
+        return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
 
     def _on_sigint(self, _sig, _frm) -> None:
         self.interrupted = True
+
+    # ------------------------------------------------------------------ missions
+    def _mission_json(self) -> dict:
+        """mission.json: what the planner (mission_planner.config.from_json) and the metrics read."""
+        return {"mission": self.s.mission.model_dump(mode="json"),
+                "seabed_depth_m": self.s.environment.seabed_depth_m, "seed": self.s.seed}
+
+    def _mission_end_seen(self, plant: Optional[Proc]) -> bool:
+        """Whether the planner has written its done file; the first time, stop the plant (SIGTERM:
+        it publishes a final tick, on which every participant ends). The file appears whole (the
+        planner renames it into place) after the planner published its final status."""
+        if self.done_file is None:
+            return False
+        if self.mission_end is None:
+            try:
+                self.mission_end = json.loads(self.done_file.read_text())
+            except (OSError, ValueError):
+                return False
+            if plant is not None and plant.poll() is None:
+                plant.popen.send_signal(signal.SIGTERM)
+        return True
+
+    def _mission_outcome(self) -> tuple[str, str]:
+        if not self._mission_end_seen(None):
+            return "failed", f"the mission did not end within duration_s = {self.s.duration_s:g} s"
+        end = self.mission_end
+        if end.get("failed"):
+            return "failed", f"mission failed: {end.get('reason', '')}"
+        return "ok", f"mission done: {end.get('reason', '')}"
+
+    def _judge(self, metrics: dict) -> tuple[str, str]:
+        """Planner timing into metrics; an ok run that misses the scenario's success criteria fails."""
+        if self.mission_end is not None and isinstance(metrics.get("mission"), dict):
+            for key in ("max_step_ms", "max_planning_step_ms"):
+                if key in self.mission_end:
+                    metrics["mission"][f"planner_{key}"] = self.mission_end[key]
+        if metrics["status"] == "ok" and self.s.success is not None:
+            from auvsim.mission_metrics import unmet_criteria
+            unmet = unmet_criteria(metrics, self.s.success)
+            if unmet:
+                metrics["status"] = "failed"
+                metrics["reason"] = "success criteria not met: " + "; ".join(unmet)
+        return metrics["status"], metrics["reason"]
 
     def _finish(self, run_dir: Path, status: str, reason: str, wall_time: float) -> dict:
         log = run_dir / "bus.lcmlog"
         m: dict = {}
         if log.exists():
             try:
-                m = compute_metrics(log, self.o.channel_prefix)
+                m = compute_metrics(log, self.o.channel_prefix,
+                                    mission=self._mission_json() if self.s.mission is not None else None)
             except Exception as e:  # noqa: BLE001 - a broken log must not hide the run's status
                 m = {"log_error": str(e)}
         sim_time = m.get("sim_time_s", 0.0)
@@ -338,6 +395,13 @@ class Launcher:
                           for p in self.procs},
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
+        timing = run_dir / "timing.json"
+        if timing.exists():
+            try:
+                metrics["clock_timing"] = json.loads(timing.read_text())
+            except ValueError:
+                pass
+        status, reason = self._judge(metrics)
         (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
         if log.exists():
             try:

@@ -25,6 +25,7 @@ options:
   --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits (default: none)
   --write-model FILE       write the generated MJCF to FILE
   --write-coefficients F   write the resolved coefficients (JSON) to F
+  --write-timing FILE      at exit, write clock timing (real-time mode: period jitter p50/p99/max, missed ticks)
   --bench [STEPS]          print microseconds per physics step, bare MuJoCo vs with hydrodynamics,
                            on the same model (default 200000 steps); no LCM
   --help                   this text
@@ -59,7 +60,7 @@ void onSignal(int) { auvsim::PlantNode::requestStop(); }
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, model_out, coeff_out;
+  std::string config_path, model_out, coeff_out, timing_out;
   auvsim::NodeOptions options;
   long bench_steps = 0;
   for (int i = 1; i < argc; ++i) {
@@ -86,6 +87,8 @@ int main(int argc, char** argv) {
       model_out = value("--write-model");
     } else if (a == "--write-coefficients") {
       coeff_out = value("--write-coefficients");
+    } else if (a == "--write-timing") {
+      timing_out = value("--write-timing");
     } else if (a == "--bench") {
       bench_steps = 200000;
       if (i + 1 < argc && argv[i + 1][0] != '-') bench_steps = std::stol(argv[++i]);
@@ -126,7 +129,9 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   try {
     auvsim::PlantNode node(cfg, options);
-    return node.run();
+    const int rc = node.run();
+    if (!timing_out.empty()) std::ofstream(timing_out) << node.timingJson().dump(2) << "\n";
+    return rc;
   } catch (const std::exception& e) {
     std::cerr << "plant_mujoco: " << e.what() << "\n";
     return auvsim::kExitBusError;

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -234,9 +235,44 @@ void PlantNode::paceToWallClock() {
   for (;;) {
     const double remaining = target - wallSeconds();
     if (remaining <= 0.0 || stop_requested_) return;
-    lcm_.handleTimeout(std::max(1, static_cast<int>(remaining * 1000.0)));
-    maybeHeartbeat();
+    if (remaining > 0.002) {
+      // Serve the bus until about 1 ms before the tick (handleTimeout has millisecond resolution) ...
+      lcm_.handleTimeout(static_cast<int>((remaining - 0.001) * 1000.0));
+      maybeHeartbeat();
+    } else {
+      // ... then sleep to the exact instant.
+      std::this_thread::sleep_for(std::chrono::duration<double>(remaining));
+      return;
+    }
   }
+}
+
+void PlantNode::recordTickWallTime() {
+  const double now = wallSeconds();
+  if (last_tick_wall_s_ > 0.0) {
+    const double expected = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
+    period_deviation_s_.push_back(now - last_tick_wall_s_ - expected);
+  }
+  last_tick_wall_s_ = now;
+}
+
+nlohmann::json PlantNode::timingJson() const {
+  nlohmann::json j;
+  j["mode"] = cfg_.clock.lockstep ? "lockstep" : "realtime";
+  if (cfg_.clock.lockstep || period_deviation_s_.empty()) return j;
+  std::vector<double> dev;
+  for (double d : period_deviation_s_) dev.push_back(std::abs(d));
+  std::sort(dev.begin(), dev.end());
+  auto pct = [&](double q) { return dev[std::min(dev.size() - 1, static_cast<std::size_t>(q * (dev.size() - 1) + 0.5))]; };
+  const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
+  long missed = 0;
+  for (double d : period_deviation_s_) missed += d > period ? 1 : 0;  // a tick later than a whole period
+  j["realtime_factor"] = cfg_.clock.realtime_factor;
+  j["wall_period_ms"] = period * 1e3;
+  j["periods"] = dev.size();
+  j["period_deviation_ms"] = {{"p50", pct(0.50) * 1e3}, {"p99", pct(0.99) * 1e3}, {"max", dev.back() * 1e3}};
+  j["missed_ticks"] = missed;
+  return j;
 }
 
 int PlantNode::run() {
@@ -247,6 +283,7 @@ int PlantNode::run() {
     const bool final_tick = seq_ >= total_ticks || stop_requested_;
     acked_.clear();
     current_final_tick_ = final_tick;
+    if (!cfg_.clock.lockstep) recordTickWallTime();
     publishTick(final_tick);
     if (cfg_.clock.lockstep) {
       if (!waitForAcks()) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
 
 #include "auv/sim_ack_t.hpp"
 #include "auv/thruster_command_t.hpp"
@@ -35,6 +36,9 @@ class PlantNode {
   int run();
   // Async-signal-safe stop request (SIGINT / SIGTERM).
   static void requestStop() { stop_requested_ = 1; }
+  // Real-time mode: deviation of the wall-clock period between ticks (p50, p99, max) and ticks
+  // later than a whole period; in lockstep only the mode.
+  nlohmann::json timingJson() const;
 
  private:
   // Raw handlers: a message that fails to decode is counted (messages_dropped), never applied.
@@ -49,6 +53,7 @@ class PlantNode {
   void applyCommandsAndWatchdog();
   bool waitForAcks();  // lockstep: false on timeout (a fault)
   void paceToWallClock();
+  void recordTickWallTime();
   std::string ch(const std::string& name) const { return options_.channel_prefix + name; }
   int64_t utime() const;
 
@@ -71,6 +76,8 @@ class PlantNode {
   std::string missing_text_;
   double wall_start_s_ = 0.0;
   double last_heartbeat_wall_s_ = -1e9;
+  double last_tick_wall_s_ = -1.0;
+  std::vector<double> period_deviation_s_;
   static volatile std::sig_atomic_t stop_requested_;
 };
 
