@@ -1,0 +1,77 @@
+"""nav_udp: thin main of the navigation UDP bridge (the thesis's "Gavia link", Helgason 2012
+sec. 4.2.2: the vehicle's depth, heading and position sent to the autopilot).
+
+    python -m links.nav_udp [--listen 127.0.0.1:9870]
+
+Receives one navigation datagram per UDP packet and publishes it as auv.nav_t on AUV_NAV, with
+a validity bit set only for the fields present; AUV_HEARTBEAT (name --name) once a second with
+received / dropped (malformed) / invalid (NaN/Inf, out of range, old time) counters.
+
+Datagram format (ASCII, one line, optional trailing LF; full description in links.nav_datagram
+and links/README.md):
+
+    NAV,<t_s>,<north_m>,<east_m>,<depth_m>,<heading_deg>,<altitude_m>,<u_m_s>,<v_m_s>,<w_m_s>,<roll_deg>,<pitch_deg>,<p_deg_s>,<q_deg_s>,<r_deg_s>
+
+Only t_s is required; empty fields are absent and trailing ones may be left out. Groups go
+together: north+east, u+v+w, roll+pitch (needs heading), p+q+r. Angles in degrees (heading
+wrapped to (-180, 180]), converted to radians on the bus. Example (depth and heading only):
+
+    NAV,12.5,,,2.0,87.5
+
+utime = round(t_s * 1e6): t_s is the link's own time in seconds since it started (the bus's
+simulation-time semantics), strictly increasing; an older or repeated time is dropped.
+Binds 127.0.0.1 by default; give --listen 0.0.0.0:9870 to hear another host.
+Exit status: 0 after SIGINT/SIGTERM, 2 bad arguments, 4 the address cannot be bound.
+"""
+from __future__ import annotations
+
+import argparse
+import socket
+import sys
+
+from auvsim.bus import BusConfig, add_bus_arguments
+
+DEFAULT_LISTEN = "127.0.0.1:9870"
+
+
+def parse_listen(text: str) -> tuple[int, tuple[str, int]]:
+    """'HOST:PORT' or '[V6HOST]:PORT' -> (address family, (host, port))."""
+    host, sep, port_s = text.rpartition(":")
+    if not sep or not host or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    if host.startswith("[") and host.endswith("]"):
+        return socket.AF_INET6, (host[1:-1], int(port_s))
+    return socket.AF_INET, (host, int(port_s))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    doc = __doc__ or ""
+    parser = argparse.ArgumentParser(
+        prog="python -m links.nav_udp",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Navigation UDP bridge: UDP navigation datagrams -> auv.nav_t on AUV_NAV.",
+        epilog=doc[doc.index("Datagram format"):])
+    parser.add_argument("--listen", type=parse_listen, default=parse_listen(DEFAULT_LISTEN), metavar="HOST:PORT",
+                        help=f"UDP address to receive on (default {DEFAULT_LISTEN}: this host only)")
+    parser.add_argument("--name", default="nav_udp", help="process name on AUV_HEARTBEAT")
+    add_bus_arguments(parser)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    family, address = args.listen
+    label = f"{address[0]}:{address[1]}" if family == socket.AF_INET else f"[{address[0]}]:{address[1]}"
+    sock = socket.socket(family, socket.SOCK_DGRAM)
+    try:
+        sock.bind(address)
+    except OSError as e:
+        print(f"{args.name}: cannot bind UDP {label}: {e}", file=sys.stderr)
+        sock.close()
+        return 4
+    from links.nav_udp.node import NavUdpNode
+    return NavUdpNode(args.name, BusConfig(args.lcm_url, args.channel_prefix), sock, label).run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Thruster serial bridge (`python -m links.thruster_serial`); see __main__ for the line format."""

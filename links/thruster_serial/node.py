@@ -1,0 +1,138 @@
+"""The thruster serial bridge on the bus: AUV_THRUSTER_CMD in, servo lines out on a serial port,
+AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep participant)."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+import time
+from typing import Protocol
+
+import lcm
+
+from auv import heartbeat_t, thruster_command_t
+from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig
+from links.servo import ServoBridgeCore, Verdict
+
+HEARTBEAT_PERIOD_S = 1.0
+MAX_WAIT_S = 0.1  # longest LCM wait, so signals and deadlines are seen promptly
+
+
+class Port(Protocol):
+    def write(self, data: bytes) -> int | None: ...
+    def close(self) -> None: ...
+
+
+class ThrusterSerialNode:
+    def __init__(self, name: str, bus: BusConfig, core: ServoBridgeCore, port: Port, port_label: str) -> None:
+        self.name = name
+        self.bus = bus
+        self.core = core
+        self.port = port
+        self.port_label = port_label
+        self.lc = lcm.LCM(bus.lcm_url)
+        self.received = 0
+        self.dropped = 0      # failed to decode
+        self.write_errors = 0
+        self.status_text = ""
+        self._stop = False
+        self._last_heartbeat = -math.inf
+        self.lc.subscribe(bus.channel(AUV_THRUSTER_CMD), self._on_command)
+
+    # -- bus
+    def _on_command(self, _ch: str, data: bytes) -> None:
+        self.received += 1
+        try:
+            msg = thruster_command_t.decode(data)
+        except Exception:  # noqa: BLE001 - any decode failure is a dropped message
+            self.dropped += 1
+            return
+        verdict = self.core.offer(list(msg.names), list(msg.command), msg.utime)
+        if verdict is not Verdict.ACCEPTED and self.core.counters.invalid <= 10:
+            print(f"{self.name}: command dropped ({verdict.value}): names={list(msg.names)} "
+                  f"commands={list(msg.command)}", file=sys.stderr)
+
+    def heartbeat(self, state: int) -> None:
+        c = self.core.counters
+        hb = heartbeat_t()
+        hb.utime = self.core.last_utime
+        hb.name = self.name
+        hb.pid = os.getpid()
+        hb.state = state
+        hb.status_text = (self.status_text or ("stale: all stop" if self.core.stale else "commanding")) + (
+            f"; port={self.port_label} lines={c.lines} accepted={c.accepted} clamped={c.clamped} "
+            f"all_stops={c.all_stops} stale_events={c.stale_events} write_errors={self.write_errors}")
+        hb.messages_received = self.received
+        hb.messages_dropped = self.dropped
+        hb.messages_invalid = c.invalid
+        self.lc.publish(self.bus.channel(AUV_HEARTBEAT), hb.encode())
+        self._last_heartbeat = time.monotonic()
+
+    # -- serial
+    def _write(self, line: str) -> None:
+        try:
+            self.port.write(line.encode("ascii"))
+        except Exception:
+            self.write_errors += 1
+            raise
+
+    def _sleep(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while not self._stop and time.monotonic() < end:
+            time.sleep(min(0.05, max(0.0, end - time.monotonic())))
+
+    def run(self, open_delay_s: float = 0.0) -> int:
+        """Until SIGTERM/SIGINT (exit 0) or a serial write error (exit 4); all-stop on the way out."""
+        def stop(_sig, _frm) -> None:
+            self._stop = True
+        signal.signal(signal.SIGTERM, stop)
+        signal.signal(signal.SIGINT, stop)
+        self.heartbeat(heartbeat_t.STATE_STARTING)
+        rc = 0
+        try:
+            self._sleep(open_delay_s)
+            self._write(self.core.start())
+            self.heartbeat(heartbeat_t.STATE_RUNNING)
+            was_stale = True
+            failures = 0
+            while not self._stop:
+                wait_s = min(MAX_WAIT_S, self.core.seconds_to_next_event(),
+                             max(0.0, self._last_heartbeat + HEARTBEAT_PERIOD_S - time.monotonic()))
+                try:
+                    self.lc.handle_timeout(max(1, int(math.ceil(wait_s * 1000.0))))
+                    failures = 0
+                except OSError:
+                    # A signal during the wait makes LCM's select fail (EINTR); the loop then sees _stop.
+                    failures += 1
+                    if failures > 3:
+                        raise
+                    continue
+                for line in self.core.poll():
+                    self._write(line)
+                if self.core.stale != was_stale:
+                    was_stale = self.core.stale
+                    if was_stale:
+                        print(f"{self.name}: no valid command for {self.core.stale_s:g} s: all stop",
+                              file=sys.stderr)
+                    self.heartbeat(heartbeat_t.STATE_RUNNING)
+                elif time.monotonic() - self._last_heartbeat >= HEARTBEAT_PERIOD_S:
+                    self.heartbeat(heartbeat_t.STATE_RUNNING)
+        except Exception as e:  # noqa: BLE001 - a dead port is a fault, reported on the bus
+            self.status_text = f"serial port {self.port_label}: {type(e).__name__}: {e}"
+            print(f"{self.name}: {self.status_text}", file=sys.stderr)
+            rc = 4
+        finally:
+            try:
+                self._write(self.core.stop())
+            except Exception as e:  # noqa: BLE001
+                if rc == 0:
+                    self.status_text = f"all-stop on exit failed: {type(e).__name__}: {e}"
+                    print(f"{self.name}: {self.status_text}", file=sys.stderr)
+                    rc = 4
+            try:
+                self.port.close()
+            except Exception:  # noqa: BLE001
+                pass
+            self.heartbeat(heartbeat_t.STATE_FAULT if rc else heartbeat_t.STATE_DONE)
+        return rc

@@ -1,0 +1,128 @@
+"""Pure core of the navigation UDP bridge (links.nav_datagram): parse, format, nav_t fields."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from auv import nav_t
+from links import nav_datagram as nd
+from links.nav_datagram import (DatagramError, NavBridgeCore, NavDatagram, Rejection, format_datagram,
+                                parse_datagram, to_nav_fields, wrap_angle)
+
+FULL = "NAV,12.5,3.2,-1.05,2.0,87.5,8.1,0.12,-0.02,0.0,1.5,-2.0,0.1,-0.3,4.5\n"
+
+
+def test_validity_bits_are_nav_t_constants():
+    for name in ("POSITION", "DEPTH", "ALTITUDE", "ATTITUDE", "VELOCITY", "ANGULAR_VELOCITY"):
+        assert getattr(nd, "VALID_" + name) == getattr(nav_t, "VALID_" + name)
+
+
+def test_parse_full():
+    d = parse_datagram(FULL.encode())
+    assert d == NavDatagram(12.5, 3.2, -1.05, 2.0, 87.5, 8.1, 0.12, -0.02, 0.0, 1.5, -2.0, 0.1, -0.3, 4.5)
+    f = to_nav_fields(d)
+    assert f.utime == 12_500_000
+    assert f.valid == 63
+    assert f.position_ned == (3.2, -1.05, 2.0) and f.depth == 2.0 and f.altitude == 8.1
+    assert f.rpy == pytest.approx((math.radians(1.5), math.radians(-2.0), math.radians(87.5)))
+    assert f.velocity_body == (0.12, -0.02, 0.0)
+    assert f.angular_velocity_body == pytest.approx((math.radians(0.1), math.radians(-0.3), math.radians(4.5)))
+
+
+@pytest.mark.parametrize("text, valid", [
+    ("NAV,1", 0),
+    ("NAV,1,,,2.0,87.5", nav_t.VALID_DEPTH | nav_t.VALID_ATTITUDE),   # the thesis's Gavia link
+    ("NAV,1,3,4", nav_t.VALID_POSITION),
+    ("NAV,1,,,,,5", nav_t.VALID_ALTITUDE),
+    ("NAV,1,,,,,,1,2,3", nav_t.VALID_VELOCITY),
+    ("NAV,1,,,,10,,,,,1,2", nav_t.VALID_ATTITUDE),
+    ("NAV,1,,,,,,,,,,,1,2,3", nav_t.VALID_ANGULAR_VELOCITY),
+    ("NAV,1,,,,,,,,,,,,,", 0),
+    (" NAV , 1 , 3 , 4 \r\n", nav_t.VALID_POSITION),
+])
+def test_validity_only_for_fields_present(text, valid):
+    f = to_nav_fields(parse_datagram(text))
+    assert f.valid == valid
+    if not valid & nav_t.VALID_POSITION:
+        assert f.position_ned[:2] == (0.0, 0.0)
+    if not valid & nav_t.VALID_ATTITUDE:
+        assert f.rpy == (0.0, 0.0, 0.0)
+
+
+def test_heading_only_leaves_roll_pitch_zero_and_wraps():
+    f = to_nav_fields(parse_datagram("NAV,1,,,,270"))
+    assert f.rpy[:2] == (0.0, 0.0)
+    assert f.rpy[2] == pytest.approx(-math.pi / 2)
+    assert to_nav_fields(parse_datagram("NAV,1,,,,180")).rpy[2] == math.pi
+    assert to_nav_fields(parse_datagram("NAV,1,,,,-180")).rpy[2] == math.pi
+    assert to_nav_fields(parse_datagram("NAV,1,,,,-540.5")).rpy[2] == pytest.approx(math.radians(179.5))
+
+
+def test_wrap_angle_range():
+    for k in range(-2000, 2001):
+        a = wrap_angle(k * 0.01)
+        assert -math.pi < a <= math.pi
+        assert math.isclose(math.cos(a), math.cos(k * 0.01), abs_tol=1e-9)
+
+
+def test_utime_rounds_to_microseconds():
+    assert to_nav_fields(parse_datagram("NAV,0.0000015")).utime == 2
+    assert to_nav_fields(parse_datagram("NAV,1e-6")).utime == 1
+    assert to_nav_fields(parse_datagram("NAV,3600")).utime == 3_600_000_000
+
+
+@pytest.mark.parametrize("d", [
+    NavDatagram(0.0),
+    NavDatagram(1.25, depth_m=3.0, heading_deg=-45.0),
+    NavDatagram(0.1 + 0.2, north_m=1 / 3, east_m=-2 / 7, altitude_m=1e-7),
+    parse_datagram(FULL),
+    NavDatagram(5.0, u_m_s=0.1, v_m_s=0.2, w_m_s=0.3, p_deg_s=1.0, q_deg_s=2.0, r_deg_s=3.0),
+])
+def test_format_parse_round_trip(d):
+    text = format_datagram(d)
+    assert text.startswith("NAV,") and text.endswith("\n") and not text.endswith(",\n")
+    assert parse_datagram(text) == d
+    assert parse_datagram(text.encode("ascii")) == d
+
+
+def test_format_examples():
+    assert format_datagram(NavDatagram(12.5, depth_m=2.0, heading_deg=87.5)) == "NAV,12.5,,,2.0,87.5\n"
+    assert format_datagram(NavDatagram(1.0)) == "NAV,1.0\n"
+
+
+@pytest.mark.parametrize("data", [
+    b"", b"garbage", b"NAV", b"NAV,", b"nav,1", b"NAV;1;2", b"NAV,abc", b"NAV,1,2", b"NAV,1,,3",
+    b"NAV,1,1,2,3,4,5,6,7", b"NAV,1,,,,,,1", b"NAV,1,,,,,,,,,,,,1,2", b"NAV,1,,,,,,,,,1,2",  # roll/pitch w/o heading
+    b"NAV,1,,,,10,,,,,1", b"NAV,1,2,3,4,5,6,7,8,9,10,11,12,13,14,15", b"NAV,1\nNAV,2", b"NAV,1,\xff",
+    b"NAV,1,0x10,1", b"NAV,1,1 2,3", b"X" * 2000, "NAV,1,é,2",
+])
+def test_malformed(data):
+    with pytest.raises(DatagramError) as e:
+        parse_datagram(data)
+    assert e.value.kind is Rejection.MALFORMED
+
+
+@pytest.mark.parametrize("data", [
+    b"NAV,nan", b"NAV,inf", b"NAV,-1", b"NAV,1,nan,2", b"NAV,1,,,inf", b"NAV,1,,,,-inf", b"NAV,1,,,,,-0.1",
+    b"NAV,1,,,,10,,,,,181,0", b"NAV,1,,,,10,,,,,0,90.5", b"NAV,1,,,,,,101,0,0", b"NAV,1,,,,,,,,,,,0,0,5000",
+    b"NAV,1,1e8,0", b"NAV,1e13",
+])
+def test_invalid(data):
+    with pytest.raises(DatagramError) as e:
+        parse_datagram(data)
+    assert e.value.kind is Rejection.INVALID
+
+
+def test_bridge_core_counts_and_orders():
+    core = NavBridgeCore()
+    assert core.offer(b"NAV,1,0,0") is not None
+    assert core.offer(b"NAV,1,0,0") is None        # duplicate time
+    assert core.offer(b"NAV,0.5,0,0") is None      # reordered
+    assert core.offer(b"bogus") is None
+    assert core.offer(b"NAV,2,nan,0") is None
+    f = core.offer(b"NAV,2,,,1")
+    assert f is not None and f.utime == 2_000_000 and f.valid == nav_t.VALID_DEPTH
+    c = core.counters
+    assert (c.received, c.accepted, c.malformed, c.invalid, c.out_of_order) == (6, 2, 1, 3, 2)
+    assert core.last_utime == 2_000_000
