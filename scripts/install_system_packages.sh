@@ -3,7 +3,8 @@
 # otherwise it prints the exact command to run and fails.
 set -euo pipefail
 packages=(build-essential cmake ninja-build pkg-config libmujoco-dev libqhull-dev libeigen3-dev
-          nlohmann-json3-dev libgtest-dev iproute2 util-linux python3-venv)
+          nlohmann-json3-dev libgtest-dev iproute2 util-linux python3-venv
+          mesa-vulkan-drivers)  # software Vulkan: the headless Rerun render test and docs/make_screenshot.sh
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
