@@ -185,7 +185,10 @@ class Launcher:
                                      logs / "recorder.log", participant=True))
         plant = None
         if self.s.processes.plant == "internal":
-            lockstep = [logger.name] + [p.name for p in participants] if self.s.clock.mode == "lockstep" else []
+            # External lockstep participants (an autopilot or planner of your own) ack under their role name.
+            external = [n for n in self.s.processes.external_roles() if n != "plant"]
+            lockstep = ([logger.name] + [p.name for p in participants] + external
+                        if self.s.clock.mode == "lockstep" else [])
             plant = Proc("plant", [str(plant_binary()), "--config", str(run_dir / "plant_config.json"), *bus_args,
                                    "--participants", ",".join(lockstep), "--write-model", str(run_dir / "model.xml"),
                                    "--write-coefficients", str(run_dir / "coefficients.json"),
@@ -215,6 +218,38 @@ class Launcher:
                 lc.handle_timeout(20)
             except OSError:  # a signal interrupted the wait (EINTR): the loop checks it; the deadline bounds it
                 continue
+
+    def _supervise_external_plant(self, lc: lcm.LCM, logger: Proc, participants: list[Proc]) -> None:
+        """The plant is someone else's: follow its heartbeats until our participants have ended on
+        its final tick (or it says it is done), fail if it goes silent or one of ours fails."""
+        silence_s = self.s.processes.external_timeout_s
+        wall_start = time.monotonic()
+        last_beat, last_utime, last_progress = time.monotonic(), None, 0.0
+        done_since = None
+        while True:
+            if self.interrupted:
+                raise _Abort("interrupted by the user (SIGINT)")
+            lc.handle_timeout(100)
+            now = time.monotonic()
+            hb = self.heartbeats.get("plant")
+            if hb is not None and (hb.utime, hb.state, hb.messages_received) != last_utime:
+                last_utime, last_beat = (hb.utime, hb.state, hb.messages_received), now
+            if now - last_beat > silence_s:
+                raise _Abort(f"the external plant sent no heartbeat for {silence_s:.0f} s")
+            for p in [logger, *participants]:
+                if p.poll() is not None and p.exit_status != 0:
+                    raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+            if participants and all(p.poll() is not None for p in participants):
+                return  # they end on the external plant's final tick
+            if hb is not None and hb.state == heartbeat_t.STATE_DONE:
+                done_since = done_since or now
+                if now - done_since > 5.0:
+                    return
+            if now - wall_start > self.o.wall_timeout_s:
+                raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
+            if now - last_progress >= 1.0 and hb is not None:
+                self._progress(max(hb.utime, 0) * 1e-6, now - wall_start)
+                last_progress = now
 
     def _progress(self, t_sim: float, wall: float, final: bool = False) -> None:
         if self.o.quiet:
@@ -256,14 +291,24 @@ class Launcher:
                 p.start(env)
             self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
                        "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
+            external = self.s.processes.external_roles()
+            if external:
+                if not self.o.quiet:
+                    print(f"  waiting for the external {', '.join(external)} (AUV_HEARTBEAT with that name)",
+                          file=sys.stderr)
+                self._wait(lc, lambda: all(n in self.heartbeats for n in external),
+                           self.s.processes.external_timeout_s,
+                           "the heartbeat of the external " + ", ".join(external) + " (see README: external roles)")
             if plant is not None:
                 self.procs.append(plant)
                 plant.start(env)
+            wall_start = time.monotonic()
+            if plant is None:
+                self._supervise_external_plant(lc, logger, participants)
             # Stop listening: a socket on the bus costs every process a wake-up per message.
             lc = None
-            wall_start = time.monotonic()
             last_progress = 0.0
-            while True:
+            while plant is not None:
                 if self.interrupted:
                     raise _Abort("interrupted by the user (SIGINT)")
                 if plant is not None:
@@ -275,8 +320,6 @@ class Launcher:
                         if plant.exit_status != 0:
                             raise _Abort(f"plant exited with status {plant.exit_status}", plant)
                         break
-                else:
-                    time.sleep(0.2)
                 self._mission_end_seen(plant)
                 now = time.monotonic()
                 for p in participants:

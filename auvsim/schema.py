@@ -298,6 +298,19 @@ class Processes(Strict):
     references: Literal["scripted", "none", "external", "planner"] = Field(
         "none", description="what sends AUV_REFERENCE: the scenario's 'references' schedule, nothing, or a process "
                             "of your own; planner: the mission planner flies the 'mission' section")
+    external_timeout_s: PositiveFloat = Field(
+        30.0, description="wall time to wait for an external role's first heartbeat, and the longest silence "
+                          "allowed after it (an external plant)")
+
+    def external_roles(self) -> list[str]:
+        """Names an external process must use in its AUV_HEARTBEAT (and SIM_ACK, in lockstep)."""
+        return ([EXTERNAL_ROLE_NAMES["plant"]] if self.plant == "external" else []) + \
+            ([EXTERNAL_ROLE_NAMES["commander"]] if self.commander == "external" else []) + \
+            ([EXTERNAL_ROLE_NAMES["references"]] if self.references == "external" else [])
+
+
+# The participant / heartbeat name of a role played by a process of your own.
+EXTERNAL_ROLE_NAMES = {"plant": "plant", "commander": "autopilot", "references": "planner"}
 
 
 class ReferenceModelConfig(Strict):

@@ -1,0 +1,121 @@
+"""An external plant written only from the README and the message types: a decoupled 4-DOF
+Gavia model (thesis ch. 5 coefficients) that publishes SIM_CLOCK (lockstep), AUV_NAV and
+AUV_HEARTBEAT as "plant", and applies AUV_THRUSTER_CMD. It runs `auvsim run --lcm-url URL`
+(the scenario's plant is `external`) next to itself on a private network namespace, and writes
+the launcher's exit status and the run folder as JSON.
+
+usage: python external_plant_probe.py SCENARIO RUNS_DIR OUT_JSON PARTICIPANT[,PARTICIPANT...]
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import lcm
+
+from auv import heartbeat_t, nav_t, sim_ack_t, sim_clock_t, thruster_command_t
+from auvsim.bus import DEFAULT_LCM_URL
+from auvsim.isolation import isolate
+
+DT_S = 0.05                        # control period of the external plant
+M_SWAY, M_YAW = 63.0 + 59.6, 28.5 + 13.3   # m + Y_vdot', I_z + N_rdot' (tables 5.5, 5.7)
+Y_V, N_R = 12.0, 12.0              # linear damping (tables 5.5, 5.7)
+FWD_N, BWD_N, LEVER_M = 22.0, 13.0, 0.6   # Seabotix pair as in vehicles/gavia_tested.yaml
+
+
+def thrust(c: float) -> float:
+    return FWD_N * c if c >= 0 else BWD_N * c
+
+
+def main() -> int:
+    scenario, runs_dir, out_json, participants = sys.argv[1], sys.argv[2], Path(sys.argv[3]), sys.argv[4].split(",")
+    url, how = isolate(DEFAULT_LCM_URL)
+    if "namespace" not in how:
+        raise SystemExit(f"cannot isolate the bus here: {how}")
+    lc = lcm.LCM(url)
+    commands: dict[str, float] = {}
+    acks: set[str] = set()
+    seq = 0
+
+    def on_cmd(_c, data):
+        m = thruster_command_t.decode(data)
+        commands.update(zip(m.names, m.command))
+
+    def on_ack(_c, data):
+        a = sim_ack_t.decode(data)
+        if a.seq == seq:
+            acks.add(a.participant)
+
+    alive: set[str] = set()
+
+    def on_heartbeat(_c, data):
+        alive.add(heartbeat_t.decode(data).name)
+
+    lc.subscribe("AUV_THRUSTER_CMD", on_cmd)
+    lc.subscribe("SIM_ACK", on_ack)
+    lc.subscribe("AUV_HEARTBEAT", on_heartbeat)
+
+    def heartbeat(state: int, utime: int) -> None:
+        hb = heartbeat_t()
+        hb.utime, hb.name, hb.pid, hb.state, hb.status_text = utime, "plant", os.getpid(), state, "probe"
+        hb.messages_received = hb.messages_dropped = hb.messages_invalid = 0
+        lc.publish("AUV_HEARTBEAT", hb.encode())
+
+    launcher = subprocess.Popen([sys.executable, "-m", "auvsim.cli", "run", scenario, "--runs-dir", runs_dir,
+                                 "--lcm-url", url, "--quiet", "--print-run-dir"], stdout=subprocess.PIPE, text=True)
+    # Announce ourselves and start once every participant has sent its heartbeat (README: the
+    # launcher waits for ours before it carries on; the bus logger announces itself too).
+    deadline = time.monotonic() + 120.0
+    last_beat = 0.0
+    while not set(participants) - {"logger"} <= alive and time.monotonic() < deadline:
+        if time.monotonic() - last_beat > 0.5:
+            heartbeat(heartbeat_t.STATE_STARTING, -1)
+            last_beat = time.monotonic()
+        lc.handle_timeout(50)
+    east_m, v_m_s, psi_rad, r_rad_s = 0.0, 0.0, 0.0, 0.0
+    ticks = round(30.0 / DT_S)
+    for seq in range(ticks + 1):
+        clock = sim_clock_t()
+        clock.utime, clock.seq, clock.control_period_us = round(seq * DT_S * 1e6), seq, round(DT_S * 1e6)
+        clock.mode, clock.realtime_factor, clock.final_tick = sim_clock_t.MODE_LOCKSTEP, 0.0, seq == ticks
+        nav = nav_t()
+        nav.utime, nav.valid = clock.utime, 63
+        nav.position_ned, nav.depth, nav.altitude = [0.0, east_m, 2.0], 2.0, 18.0
+        nav.rpy, nav.velocity_body, nav.angular_velocity_body = [0.0, 0.0, psi_rad], [0.0, v_m_s, 0.0], [0.0, 0.0, r_rad_s]
+        acks.clear()
+        lc.publish("AUV_NAV", nav.encode())
+        lc.publish("SIM_CLOCK", clock.encode())
+        resent = time.monotonic()
+        while not set(participants) <= acks:
+            if time.monotonic() > deadline or launcher.poll() is not None:
+                launcher.kill()
+                out_json.write_text(json.dumps({"error": f"no acks at tick {seq}: {sorted(acks)}"}))
+                return 1
+            if time.monotonic() - last_beat > 0.5:
+                heartbeat(heartbeat_t.STATE_RUNNING, clock.utime)
+                last_beat = time.monotonic()
+            if time.monotonic() - resent > 0.5:  # participants still starting: tell them again
+                lc.publish("SIM_CLOCK", clock.encode())
+                resent = time.monotonic()
+            lc.handle_timeout(20)
+        fore, aft = thrust(commands.get("sway_fore", 0.0)), thrust(commands.get("sway_aft", 0.0))
+        for _ in range(10):  # 10 substeps per control period, explicit Euler
+            h = DT_S / 10
+            v_m_s += h * (fore + aft - Y_V * v_m_s) / M_SWAY
+            r_rad_s += h * (LEVER_M * (fore - aft) - N_R * r_rad_s) / M_YAW
+            east_m += h * v_m_s * math.cos(psi_rad)
+            psi_rad += h * r_rad_s
+    heartbeat(heartbeat_t.STATE_DONE, round(ticks * DT_S * 1e6))
+    out, _ = launcher.communicate(timeout=60)
+    out_json.write_text(json.dumps({"launcher_exit": launcher.returncode, "run_dir": out.strip().splitlines()[-1],
+                                    "final_east_m": east_m, "final_heading_rad": psi_rad}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

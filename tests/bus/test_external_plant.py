@@ -1,0 +1,46 @@
+"""A plant of our own, written from the README and the types, replaces the simulator
+(`processes.plant: external`): the launcher starts the rest, waits for its heartbeat, and the
+autopilot holds station 1 m east on its navigation (external_plant_probe.py)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+from auvsim.logs import read_log
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+TARGET_EAST_M = 1.0
+
+
+def test_external_plant_station_keeping(tmp_path):
+    scenario = tmp_path / "external_plant.yaml"
+    scenario.write_text(yaml.safe_dump({
+        "name": "external_plant", "duration_s": 30.0, "seed": 0,
+        "vehicle": {"file": str(REPO / "vehicles" / "gavia_tested.yaml")},
+        "clock": {"control_period_s": 0.05},
+        "processes": {"plant": "external", "commander": "autopilot", "references": "scripted",
+                      "external_timeout_s": 20.0},
+        # kp = P 40 deg/m * 2 * 22 N / 90 deg (table 4.4), kd from D 20; yaw from table 4.5, P 2, D 0.4.
+        "autopilot": {"dofs": {"sway": {"kp": 19.56, "kd": 9.78}, "yaw": {"kp": 33.61, "kd": 6.72}}},
+        "references": [{"t_s": 0, "mode": "hold_pose", "pose_ned_m": [0.0, TARGET_EAST_M, 2.0], "heading_deg": 0,
+                        "enable": {"surge": False, "sway": True, "heave": False, "yaw": True}}],
+    }))
+    out = tmp_path / "probe.json"
+    subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario), str(tmp_path / "runs"),
+                    str(out), "logger,references,autopilot"], check=True, timeout=180)
+    r = json.loads(out.read_text())
+    assert "error" not in r, r
+    assert r["launcher_exit"] == 0
+    metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
+    assert metrics["status"] == "ok", metrics["reason"]
+    # Station kept: within 0.1 m of the target after 30 s (the closed-loop Gavia sway settles in
+    # about 27 s with thesis sensors; this plant has ideal navigation), heading held within 1 deg.
+    assert abs(r["final_east_m"] - TARGET_EAST_M) < 0.1
+    assert abs(r["final_heading_rad"]) < 0.0175
+    log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV"])
+    assert len(log["AUV_THRUSTER_CMD"]) == len(log["AUV_NAV"]) == round(30.0 / 0.05) + 1
