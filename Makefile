@@ -7,7 +7,7 @@ BUILD := build
 VPY := $(VENV)/bin/python
 DEMO_SCENARIO ?= scenarios/open_loop_sway.yaml
 
-.PHONY: setup demo test test-cpp test-py bench clean
+.PHONY: setup demo test bench bench-realtime clean
 
 setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
@@ -35,6 +35,9 @@ test: setup
 
 bench: setup
 	$(VPY) bench/bench.py
+
+bench-realtime: setup
+	$(VPY) bench/realtime_jitter.py
 
 clean:
 	rm -rf $(BUILD) $(VENV)

@@ -311,15 +311,14 @@ class Launcher:
             while plant is not None:
                 if self.interrupted:
                     raise _Abort("interrupted by the user (SIGINT)")
-                if plant is not None:
-                    try:
-                        plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
-                    except subprocess.TimeoutExpired:
-                        pass
-                    if plant.poll() is not None:
-                        if plant.exit_status != 0:
-                            raise _Abort(f"plant exited with status {plant.exit_status}", plant)
-                        break
+                try:
+                    plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
+                except subprocess.TimeoutExpired:
+                    pass
+                if plant.poll() is not None:
+                    if plant.exit_status != 0:
+                        raise _Abort(f"plant exited with status {plant.exit_status}", plant)
+                    break
                 self._mission_end_seen(plant)
                 now = time.monotonic()
                 for p in participants:
@@ -329,7 +328,7 @@ class Launcher:
                     raise _Abort(f"logger exited with status {logger.exit_status}", logger)
                 if now - wall_start > self.o.wall_timeout_s:
                     raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
-                if now - last_progress >= 1.0 and plant is not None:
+                if now - last_progress >= 1.0:
                     t_sim = _last_progress(plant.log_path)
                     if t_sim is not None:
                         self._progress(t_sim, now - wall_start)
