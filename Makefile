@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV := .venv
 BUILD := build
 VPY := $(VENV)/bin/python
-DEMO_SCENARIO ?= scenarios/open_loop_sway.yaml
+DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
 .PHONY: setup demo test bench bench-realtime clean
 

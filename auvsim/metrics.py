@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from auvsim.logs import read_log
+from auvsim.mission_metrics import mission_metrics
 from auvsim.step_response import step_metrics
 
 DOFS = ("surge", "sway", "heave", "yaw")
@@ -16,9 +17,12 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def compute_metrics(log_path: Path, channel_prefix: str = "") -> dict:
-    """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent."""
-    msgs = read_log(log_path, ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK"],
+def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None) -> dict:
+    """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
+    With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
+    is mission.json, for the camera model of the true-trajectory coverage)."""
+    msgs = read_log(log_path, ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
+                               "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"],
                     channel_prefix)
     states = msgs.get("AUV_STATE", [])
     thr = msgs.get("AUV_THRUSTER_STATE", [])
@@ -53,6 +57,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "") -> dict:
                                   "unit": "rad" if name == "yaw" else "m"}
     out["tracking"] = tracking
     out["step_response"] = _step_responses(status)
+    out.update(mission_metrics(msgs, mission))
     return out
 
 
