@@ -128,6 +128,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   try {
+    if (!cfg.clock.lockstep) auvsim::requestRealtimeScheduling();
     auvsim::PlantNode node(cfg, options);
     const int rc = node.run();
     if (!timing_out.empty()) std::ofstream(timing_out) << node.timingJson().dump(2) << "\n";

@@ -8,7 +8,6 @@ import json
 import math
 import os
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
@@ -19,25 +18,13 @@ import numpy as np
 import yaml
 
 from auvsim.logs import read_log
+from conftest import auvsim_command, shipped
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "scenarios"
 RUN_TIMEOUT_S = 240.0  # wall-time limit of one `auvsim run` (several run at once on 2 cores)
 CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS"]
 
 
-def auvsim_command() -> list[str]:
-    """The `auvsim` entry point of the interpreter running the tests (the project's venv)."""
-    script = Path(sys.executable).parent / "auvsim"
-    return [str(script)] if script.exists() else [sys.executable, "-m", "auvsim.cli"]
-
-
-def shipped(name: str) -> dict:
-    """A shipped scenario (scenarios/<name>.yaml) as a mapping, its vehicle path made absolute."""
-    path = SCENARIOS / f"{name}.yaml"
-    spec = yaml.safe_load(path.read_text())
-    spec["vehicle"]["file"] = str((path.parent / spec["vehicle"]["file"]).resolve())
-    return spec
 
 
 def variant(base: str, name: str, *, duration_s: Optional[float] = None,

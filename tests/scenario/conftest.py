@@ -29,6 +29,14 @@ G_M_S2 = 9.81
 RUN_TIMEOUT_S = 120.0  # wall-time limit of one `auvsim run` subprocess
 
 
+def shipped(name: str) -> dict:
+    """A shipped scenario (scenarios/<name>.yaml) as a mapping, its vehicle path made absolute."""
+    path = REPO / "scenarios" / f"{name}.yaml"
+    spec = yaml.safe_load(path.read_text())
+    spec["vehicle"]["file"] = str((path.parent / spec["vehicle"]["file"]).resolve())
+    return spec
+
+
 def auvsim_command() -> list[str]:
     """The `auvsim` entry point of the interpreter running the tests (the project's venv)."""
     script = Path(sys.executable).parent / "auvsim"

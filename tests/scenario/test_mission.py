@@ -32,7 +32,6 @@ import copy
 import json
 import math
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
@@ -44,6 +43,7 @@ import pytest
 import yaml
 
 from auvsim.logs import read_log
+from conftest import auvsim_command, shipped
 from auvsim.schema import ScenarioError, load_scenario
 from mission_planner.core import CoverageGrid, Rectangle
 
@@ -54,16 +54,6 @@ PHASE_MAPPING, PHASE_DONE, PHASE_FAILED = 4, 6, 7
 CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"]
 
 
-def auvsim_command() -> list[str]:
-    script = Path(sys.executable).parent / "auvsim"
-    return [str(script)] if script.exists() else [sys.executable, "-m", "auvsim.cli"]
-
-
-def shipped(name: str) -> dict:
-    path = SCENARIOS / f"{name}.yaml"
-    spec = yaml.safe_load(path.read_text())
-    spec["vehicle"]["file"] = str((path.parent / spec["vehicle"]["file"]).resolve())
-    return spec
 
 
 @dataclass

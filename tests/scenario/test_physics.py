@@ -4,7 +4,6 @@ test writes into its scenario, never from program output."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest

@@ -1,6 +1,8 @@
 // PlantNode: LCM wiring, clock and watchdog around HullSim.
 #include "node/plant_node.hpp"
 
+#include <sched.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -273,6 +275,21 @@ nlohmann::json PlantNode::timingJson() const {
   j["period_deviation_ms"] = {{"p50", pct(0.50) * 1e3}, {"p99", pct(0.99) * 1e3}, {"max", dev.back() * 1e3}};
   j["missed_ticks"] = missed;
   return j;
+}
+
+// Real-time mode: ask for a real-time scheduling class and locked memory, as a hardware-in-the-
+// loop simulator would, so other work on the machine cannot delay a tick. Without the privilege
+// the plant says so and runs at normal priority. Called before LCM starts its receive thread,
+// which inherits the class.
+void requestRealtimeScheduling() {
+  sched_param param{};
+  param.sched_priority = 20;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+    std::cerr << "plant: real-time mode without SCHED_FIFO (not permitted): ticks may jitter under load\n";
+  }
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    std::cerr << "plant: real-time mode without locked memory (not permitted)\n";
+  }
 }
 
 int PlantNode::run() {

@@ -83,4 +83,8 @@ class PlantNode {
 
 double wallSeconds();
 
+// Real-time mode: SCHED_FIFO and locked memory when permitted (a note on stderr otherwise).
+// Call before the PlantNode is built so that LCM's receive thread inherits the class.
+void requestRealtimeScheduling();
+
 }  // namespace auvsim
