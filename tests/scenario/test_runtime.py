@@ -187,3 +187,18 @@ def test_realtime_mode_is_paced_by_the_wall_clock(runner):
     assert [c.seq for c in clocks] == list(range(round(duration_s / 0.05) + 1))
     assert all(c.mode == 1 and c.realtime_factor == factor for c in clocks)  # sim_clock_t.MODE_REALTIME
     assert run.metrics["wall_time_s"] >= duration_s / factor
+
+
+def test_summary_plot_is_written_and_not_blank(runner):
+    """Every run leaves summary.png (thesis fig. 3.19 style): a real PNG with drawn content, not a
+    blank canvas (many distinct colours, and a spread of pixel values)."""
+    import matplotlib.image as mpimg
+
+    run = runner.run(scenario("summary_plot", 2.0, commands={"sway_fore": 0.5, "sway_aft": 0.5}))
+    png = run.run_dir / "summary.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = mpimg.imread(png)
+    assert image.shape[0] > 500 and image.shape[1] > 500
+    pixels = image[..., :3].reshape(-1, 3)
+    assert len(np.unique(np.round(pixels * 255).astype(int), axis=0)) > 50
+    assert pixels.std() > 0.05
