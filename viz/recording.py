@@ -17,6 +17,7 @@ it on the `sim_time` timeline (the message's `utime`). Entity paths mirror the c
     /auv/autopilot                      text: autopilot faults (AUV_AUTOPILOT_STATUS)
     /mission/plan, .../legs, .../waypoints, .../pois   plan (AUV_MISSION_PLAN): static geometry, text
     /mission/status                     text: phase, POI, coverage steps, done / failed (AUV_MISSION_STATUS)
+    /mission/camera/footprint           camera footprints on the seabed while mapping (true pose)
     /mission/detections                 detected POIs so far + text (AUV_POI_DETECTION)
     /plots/position/{north,east,depth}/{truth,nav}, /plots/heading/{truth,nav}, /plots/altitude/nav
     /plots/velocity/{truth,nav}         u, v, w, |V|
@@ -63,6 +64,11 @@ RECORDED_CHANNELS = ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_THRUSTER
                      "AUV_AUTOPILOT_STATUS", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION")
 
 TRAJECTORY_ENTITIES = ("/auv/state/trajectory", "/auv/nav/trajectory")
+# Camera footprints on the seabed while mapping (true pose): together they show the area seen.
+FOOTPRINT_ENTITY = "/mission/camera/footprint"
+FOOTPRINT_STEP_M = 0.25           # a new footprint after this much travel ...
+FOOTPRINT_STEP_RAD = math.radians(10.0)   # ... or this much turn
+PHASE_MAPPING = 4                 # mission_status_t.PHASE_MAPPING
 
 # nav_t validity bits
 VALID_POSITION, VALID_DEPTH, VALID_ALTITUDE, VALID_ATTITUDE, VALID_VELOCITY = 1, 2, 4, 8, 16
@@ -97,6 +103,8 @@ class VehicleInfo:
     seabed_depth_m: Optional[float] = None
     initial_position_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     known: bool = False  # False: defaults, the run folder said nothing
+    camera_fov_deg: Optional[tuple[float, float]] = None  # mission camera (along, across track)
+    camera_max_altitude_m: float = math.inf  # images from higher up do not count (as the planner's coverage)
 
     @staticmethod
     def from_resolved(resolved: dict) -> "VehicleInfo":
@@ -119,7 +127,10 @@ class VehicleInfo:
                             for t in thrusters if isinstance(t, dict) and "name" in t),
             seabed_depth_m=float(env["seabed_depth_m"]) if env.get("seabed_depth_m") is not None else None,
             initial_position_ned_m=tuple(map(float, init.get("position_ned_m", (0.0, 0.0, 0.0)))),
-            known=True)
+            known=True,
+            camera_fov_deg=_camera_fov((scenario.get("mission") or {}).get("camera")),
+            camera_max_altitude_m=_camera_max_altitude((scenario.get("mission") or {}).get("camera"),
+                                                       env.get("seabed_depth_m")))
 
     @staticmethod
     def from_run_dir(run_dir: Path) -> "VehicleInfo":
@@ -229,8 +240,9 @@ def make_blueprint(channels: Optional[Iterable[str]] = None) -> rrb.Blueprint:
                                         end=rrb.TimeRangeBoundary.cursor_relative())
     view3d = rrb.Spatial3DView(name="3D (NED: x north, y east, z down)", origin="/",
                                contents=["+ /auv/**", "+ /mission/**", "+ /world/**"],
-                               overrides={e: [rr.LineStrips3D.from_fields().visualizer(), trail_range]
-                                          for e in TRAJECTORY_ENTITIES})
+                               overrides={**{e: [rr.LineStrips3D.from_fields().visualizer(), trail_range]
+                                             for e in TRAJECTORY_ENTITIES},
+                                          FOOTPRINT_ENTITY: [trail_range]})
     events = rrb.TextLogView(name="Events", origin="/", contents=["+ /auv/**", "+ /mission/**"])
 
     def ts(origin: str, name: str) -> rrb.TimeSeriesView:
@@ -276,6 +288,25 @@ def open_stream(out_rrd: Optional[Path] = None, *, sinks: Sequence[object] = (),
 
 # ----------------------------------------------------------------------------- recorder
 
+def _camera_fov(camera: Optional[dict]) -> Optional[tuple[float, float]]:
+    if not isinstance(camera, dict) or "fov_along_deg" not in camera or "fov_across_deg" not in camera:
+        return None
+    return float(camera["fov_along_deg"]), float(camera["fov_across_deg"])
+
+
+def _camera_max_altitude(camera: Optional[dict], seabed_depth_m: Optional[float]) -> float:
+    """The schema's rule: max_altitude_m, else 1.25 x the mapping altitude."""
+    if not isinstance(camera, dict):
+        return math.inf
+    if camera.get("max_altitude_m") is not None:
+        return float(camera["max_altitude_m"])
+    if camera.get("altitude_m") is not None:
+        return 1.25 * float(camera["altitude_m"])
+    if camera.get("depth_m") is not None and seabed_depth_m is not None:
+        return 1.25 * (float(seabed_depth_m) - float(camera["depth_m"]))
+    return math.inf
+
+
 @dataclass
 class _MissionState:
     phase: Optional[int] = None
@@ -319,6 +350,7 @@ class Recorder:
         self._mission = _MissionState()
         self._detections: list[tuple[int, tuple]] = []
         self._seabed_logged = False
+        self._last_footprint: Optional[tuple[float, float, float]] = None
         self._handlers = {
             "AUV_STATE": self._on_state, "AUV_NAV": self._on_nav, "AUV_THRUSTER_STATE": self._on_thruster_state,
             "AUV_THRUSTER_CMD": self._on_thruster_cmd, "AUV_REFERENCE": self._on_reference,
@@ -436,6 +468,8 @@ class Recorder:
         if self.pose_source != "nav" and _finite(q):
             self._pose_row(utime, p, (q[1], q[2], q[3], q[0]))
         self._trails["/auv/state/trajectory"].add(utime, p)
+        if self._mission.phase == PHASE_MAPPING:
+            self._footprint(utime, p, m.rpy[2])
         row = self._row
         row("/plots/position/north/truth", utime, (p[0],))
         row("/plots/position/east/truth", utime, (p[1],))
@@ -588,6 +622,26 @@ class Recorder:
             self._log_seabed(depth, (lo + hi) / 2, max(half, 25.0))
         self._text("/mission/plan", utime, f"plan: {len(wps)} waypoints, {m.num_pois} POIs "
                                            f"({', '.join(str(i) for i in m.poi_id) or 'none'})")
+
+    def _footprint(self, utime: int, p: tuple, yaw: float) -> None:
+        """The downward camera's footprint on the seabed: 2 h tan(fov / 2) along and across the
+        heading, h the true altitude; one every FOOTPRINT_STEP_M of travel or FOOTPRINT_STEP_RAD."""
+        fov, seabed = self.vehicle.camera_fov_deg, self.vehicle.seabed_depth_m
+        altitude = seabed - p[2] if seabed is not None else None
+        if fov is None or altitude is None or not 0.0 < altitude <= self.vehicle.camera_max_altitude_m:
+            return
+        last = self._last_footprint
+        if last is not None and math.hypot(p[0] - last[0], p[1] - last[1]) < FOOTPRINT_STEP_M and \
+                abs(math.remainder(yaw - last[2], 2 * math.pi)) < FOOTPRINT_STEP_RAD:
+            return
+        self._last_footprint = (p[0], p[1], yaw)
+        along = altitude * math.tan(math.radians(fov[0]) / 2.0)
+        across = altitude * math.tan(math.radians(fov[1]) / 2.0)
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
+        self.rec.log(FOOTPRINT_ENTITY, rr.Boxes3D(
+            centers=[[p[0], p[1], seabed - 0.02]], half_sizes=[[along, across, 0.0]],
+            quaternions=[rr.Quaternion(xyzw=[0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)])],
+            colors=[(80, 220, 120, 60)], fill_mode="solid"))
 
     def _on_mission_status(self, utime: int, m) -> None:
         st = self._mission

@@ -291,3 +291,49 @@ def test_mission_channels_become_static_plan_and_text_entries(tmp_path):
     # The seabed plane was re-laid to cover the plan (at the scenario's depth).
     seabed = e["/world/seabed"].static
     assert seabed["Boxes3D:centers"][0] == [5.0, 2.0, 20.0]
+
+
+def test_camera_footprints_are_drawn_on_the_seabed_while_mapping(tmp_path):
+    """While the mission is MAPPING, the camera footprint at the true pose is drawn on the seabed:
+    half sizes h tan(fov / 2) along and across the heading, h the true altitude; none before
+    mapping, none from above the planner's camera altitude limit, one per 0.25 m of travel."""
+    from auv import vehicle_state_t
+
+    fov_along, fov_across, seabed = 50.0, 65.0, 8.0
+    vehicle = VehicleInfo(seabed_depth_m=seabed, known=True, camera_fov_deg=(fov_along, fov_across),
+                          camera_max_altitude_m=1.25 * 2.5)
+
+    def state(utime: int, north: float, depth: float, yaw: float):
+        s = vehicle_state_t()
+        s.utime, s.position_ned, s.rpy = utime, [north, 0.0, depth], [0.0, 0.0, yaw]
+        s.quat_wxyz_ned_body = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+        s.velocity_body = s.angular_velocity_body = s.acceleration_body = [0.0, 0.0, 0.0]
+        s.angular_acceleration_body = s.velocity_water_body = [0.0, 0.0, 0.0]
+        s.submerged_fraction = 1.0
+        return s
+
+    def status(utime: int, phase: int):
+        s = mission_status_t()
+        s.utime, s.phase, s.current_poi, s.current_leg = utime, phase, 0, 0
+        s.poi_id, s.num_pois, s.poi_coverage, s.poi_energy, s.poi_failed = [0], 1, [0.0], [0.0], [False]
+        s.done = s.failed = False
+        s.reason = ""
+        return s
+
+    out = tmp_path / "footprint.rrd"
+    r = Recorder(open_stream(out, blueprint=make_blueprint()), vehicle)
+    r.on_message("AUV_STATE", state(0, 0.0, 5.5, 0.0))            # transit: no footprint
+    r.on_message("AUV_MISSION_STATUS", status(0, 4))               # mapping from now on
+    r.on_message("AUV_STATE", state(100_000, 0.0, 2.0, 0.0))       # 6 m up: above the limit
+    for k in range(11):                                            # 0.1 m steps at 2.5 m altitude
+        r.on_message("AUV_STATE", state(200_000 + 100_000 * k, 0.1 * k, 5.5, 0.3))
+    r.close()
+
+    fp = read_rrd(out)["/mission/camera/footprint"]
+    assert fp.rows == 4  # at 0.0, 0.3, 0.6, 0.9 m (each >= 0.25 m from the last)
+    half = fp.columns["Boxes3D:half_sizes"][0][0]
+    assert half[0] == pytest.approx(2.5 * math.tan(math.radians(fov_along / 2)), rel=1e-6)
+    assert half[1] == pytest.approx(2.5 * math.tan(math.radians(fov_across / 2)), rel=1e-6)
+    assert fp.columns["Boxes3D:centers"][0][0][2] == pytest.approx(seabed - 0.02, abs=1e-5)
+    q = fp.columns["Boxes3D:quaternions"][0][0]
+    assert np.allclose(q, [0.0, 0.0, math.sin(0.15), math.cos(0.15)], atol=1e-6)
