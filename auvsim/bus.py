@@ -78,6 +78,15 @@ class Latched(Generic[T]):
         return self._current
 
 
+def heartbeat_msg(name: str, utime: int, state: int, status_text: str, received: int, dropped: int,
+                  invalid: int) -> heartbeat_t:
+    """An AUV_HEARTBEAT of this process (pid filled in)."""
+    hb = heartbeat_t()
+    hb.utime, hb.name, hb.pid, hb.state, hb.status_text = utime, name, os.getpid(), state, status_text
+    hb.messages_received, hb.messages_dropped, hb.messages_invalid = received, dropped, invalid
+    return hb
+
+
 @dataclass
 class Counters:
     received: int = 0
@@ -140,16 +149,9 @@ class LockstepParticipant:
             self.publish(SIM_ACK, ack)
 
     def heartbeat(self, state: int) -> None:
-        hb = heartbeat_t()
-        hb.utime = self.last_utime
-        hb.name = self.name
-        hb.pid = os.getpid()
-        hb.state = state
-        hb.status_text = self.status_text
-        hb.messages_received = self.counters.received
-        hb.messages_dropped = self.counters.dropped
-        hb.messages_invalid = self.counters.invalid
-        self.publish(AUV_HEARTBEAT, hb)
+        c = self.counters
+        self.publish(AUV_HEARTBEAT, heartbeat_msg(self.name, self.last_utime, state, self.status_text, c.received,
+                                                  c.dropped, c.invalid))
         self._last_heartbeat = time.monotonic()
 
     def run(self) -> int:

@@ -3,7 +3,6 @@ AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep
 from __future__ import annotations
 
 import math
-import os
 import select
 import signal
 import socket
@@ -13,7 +12,7 @@ import time
 import lcm
 
 from auv import heartbeat_t, nav_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_NAV, BusConfig
+from auvsim.bus import AUV_HEARTBEAT, AUV_NAV, BusConfig, heartbeat_msg
 from links.nav_datagram import NavBridgeCore, NavFields
 
 HEARTBEAT_PERIOD_S = 1.0
@@ -49,17 +48,10 @@ class NavUdpNode:
 
     def heartbeat(self, state: int) -> None:
         c = self.core.counters
-        hb = heartbeat_t()
-        hb.utime = self.core.last_utime
-        hb.name = self.name
-        hb.pid = os.getpid()
-        hb.state = state
         last = f"; last rejection: {self.core.last_error}" if self.core.last_error else ""
-        hb.status_text = (f"listening on {self.listen_label}; accepted={c.accepted} malformed={c.malformed} "
-                          f"invalid={c.invalid} out_of_order={c.out_of_order}{last}")
-        hb.messages_received = c.received
-        hb.messages_dropped = c.malformed
-        hb.messages_invalid = c.invalid
+        text = (f"listening on {self.listen_label}; accepted={c.accepted} malformed={c.malformed} "
+                f"invalid={c.invalid} out_of_order={c.out_of_order}{last}")
+        hb = heartbeat_msg(self.name, self.core.last_utime, state, text, c.received, c.malformed, c.invalid)
         self.lc.publish(self.bus.channel(AUV_HEARTBEAT), hb.encode())
         self._last_heartbeat = time.monotonic()
 

@@ -3,7 +3,6 @@ AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep
 from __future__ import annotations
 
 import math
-import os
 import signal
 import sys
 import time
@@ -12,7 +11,7 @@ from typing import Protocol
 import lcm
 
 from auv import heartbeat_t, thruster_command_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig
+from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig, heartbeat_msg
 from links.servo import ServoBridgeCore, Verdict
 
 HEARTBEAT_PERIOD_S = 1.0
@@ -55,17 +54,10 @@ class ThrusterSerialNode:
 
     def heartbeat(self, state: int) -> None:
         c = self.core.counters
-        hb = heartbeat_t()
-        hb.utime = self.core.last_utime
-        hb.name = self.name
-        hb.pid = os.getpid()
-        hb.state = state
-        hb.status_text = (self.status_text or ("stale: all stop" if self.core.stale else "commanding")) + (
+        text = (self.status_text or ("stale: all stop" if self.core.stale else "commanding")) + (
             f"; port={self.port_label} lines={c.lines} accepted={c.accepted} clamped={c.clamped} "
             f"all_stops={c.all_stops} stale_events={c.stale_events} write_errors={self.write_errors}")
-        hb.messages_received = self.received
-        hb.messages_dropped = self.dropped
-        hb.messages_invalid = c.invalid
+        hb = heartbeat_msg(self.name, self.core.last_utime, state, text, self.received, self.dropped, c.invalid)
         self.lc.publish(self.bus.channel(AUV_HEARTBEAT), hb.encode())
         self._last_heartbeat = time.monotonic()
 
