@@ -78,6 +78,29 @@ class Latched(Generic[T]):
         return self._current
 
 
+class InterruptedWait:
+    """`lc.handle_timeout` that survives signals: a signal during the wait makes LCM's select fail
+    (EINTR, raised as OSError) and the caller's loop then sees its stop flag. Only an error that
+    repeats more than `max_failures` times in a row without a stop is re-raised."""
+
+    def __init__(self, lc: "lcm.LCM", max_failures: int = 3) -> None:
+        self.lc = lc
+        self.max_failures = max_failures
+        self._failures = 0
+
+    def handle(self, timeout_ms: int) -> bool:
+        """True when the wait ended normally, False when a signal interrupted it."""
+        try:
+            self.lc.handle_timeout(timeout_ms)
+        except OSError:
+            self._failures += 1
+            if self._failures > self.max_failures:
+                raise
+            return False
+        self._failures = 0
+        return True
+
+
 def heartbeat_msg(name: str, utime: int, state: int, status_text: str, received: int, dropped: int,
                   invalid: int) -> heartbeat_t:
     """An AUV_HEARTBEAT of this process (pid filled in)."""
@@ -162,17 +185,9 @@ class LockstepParticipant:
         signal.signal(signal.SIGINT, stop)
         self._last_clock_wall = time.monotonic()
         self.heartbeat(heartbeat_t.STATE_STARTING)
-        failures = 0
+        wait = InterruptedWait(self.lc)
         while not self.finished and not self._stop:
-            try:
-                self.lc.handle_timeout(200)
-                failures = 0
-            except OSError:
-                # A signal during the wait makes LCM's select fail (EINTR): the loop condition then
-                # sees _stop. Only an error that persists without a stop request is a real one.
-                failures += 1
-                if failures > 3:
-                    raise
+            if not wait.handle(200):
                 continue
             now = time.monotonic()
             if now - self._last_heartbeat >= 1.0:

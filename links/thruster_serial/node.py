@@ -11,7 +11,7 @@ from typing import Protocol
 import lcm
 
 from auv import heartbeat_t, thruster_command_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig, heartbeat_msg
+from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig, InterruptedWait, heartbeat_msg
 from links.servo import ServoBridgeCore, Verdict
 
 HEARTBEAT_PERIOD_S = 1.0
@@ -87,18 +87,11 @@ class ThrusterSerialNode:
             self._write(self.core.start())
             self.heartbeat(heartbeat_t.STATE_RUNNING)
             was_stale = True
-            failures = 0
+            wait = InterruptedWait(self.lc)
             while not self._stop:
                 wait_s = min(MAX_WAIT_S, self.core.seconds_to_next_event(),
                              max(0.0, self._last_heartbeat + HEARTBEAT_PERIOD_S - time.monotonic()))
-                try:
-                    self.lc.handle_timeout(max(1, int(math.ceil(wait_s * 1000.0))))
-                    failures = 0
-                except OSError:
-                    # A signal during the wait makes LCM's select fail (EINTR); the loop then sees _stop.
-                    failures += 1
-                    if failures > 3:
-                        raise
+                if not wait.handle(max(1, int(math.ceil(wait_s * 1000.0)))):
                     continue
                 for line in self.core.poll():
                     self._write(line)
