@@ -187,6 +187,18 @@ def test_realtime_mode_is_paced_by_the_wall_clock(runner):
     assert [c.seq for c in clocks] == list(range(round(duration_s / 0.05) + 1))
     assert all(c.mode == 1 and c.realtime_factor == factor for c in clocks)  # sim_clock_t.MODE_REALTIME
     assert run.metrics["wall_time_s"] >= duration_s / factor
+    # The plant's timing report: one period between consecutive ticks, each tick started at or
+    # after its instant (the loop sleeps up to it), percentiles in order, and a detail row per
+    # missed tick (a period longer than two nominal ones).
+    timing = run.metrics["clock_timing"]
+    assert timing["mode"] == "realtime" and timing["realtime_factor"] == factor
+    assert timing["periods"] == len(clocks) - 1
+    assert timing["wall_period_ms"] == pytest.approx(1e3 * 0.05 / factor)
+    for key in ("period_deviation_ms", "start_late_ms", "tick_work_ms"):
+        assert 0.0 <= timing[key]["p50"] <= timing[key]["p99"] <= timing[key]["max"], (key, timing[key])
+    assert len(timing["missed_tick_detail"]) == min(timing["missed_ticks"], 50)
+    assert all(m["period_ms"] > 2 * timing["wall_period_ms"] for m in timing["missed_tick_detail"])
+    assert 0 <= timing["missed_ticks_with_cpu_steal"] <= timing["missed_ticks"]
 
 
 def test_summary_plot_is_written_and_not_blank(runner):

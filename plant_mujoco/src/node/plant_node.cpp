@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "auv/heartbeat_t.hpp"
@@ -95,8 +96,10 @@ void PlantNode::onAck(const auv::sim_ack_t& msg) {
 void PlantNode::applyCommandsAndWatchdog() {
   const bool stale = last_command_time_s_ < 0.0 || sim_.time() - last_command_time_s_ > cfg_.watchdog_timeout_s + 1e-9;
   if (stale && !watchdog_tripped_ && last_command_time_s_ >= 0.0) {
-    std::cerr << "plant: watchdog: no valid thruster command for " << cfg_.watchdog_timeout_s
-              << " s at t = " << sim_.time() << " s; thrusters held at zero\n";
+    std::ostringstream text;
+    text << "plant: watchdog: no valid thruster command for " << cfg_.watchdog_timeout_s << " s at t = " << sim_.time()
+         << " s; thrusters held at zero";
+    side_->log(text.str());
   }
   watchdog_tripped_ = stale;
   if (stale) {
@@ -199,7 +202,9 @@ void PlantNode::maybeHeartbeat() {
   if (wallSeconds() - last_heartbeat_wall_s_ >= 1.0) {
     publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, watchdog_tripped_ ? "watchdog tripped" : "");
     // One progress line per wall second: the launcher shows it without listening to the bus.
-    std::cerr << "plant: progress t = " << sim_.time() << " s\n" << std::flush;
+    std::ostringstream text;
+    text << "plant: progress t = " << sim_.time() << " s";
+    side_->log(text.str());
   }
 }
 
@@ -249,31 +254,82 @@ void PlantNode::paceToWallClock() {
   }
 }
 
-void PlantNode::recordTickWallTime() {
-  const double now = wallSeconds();
-  if (last_tick_wall_s_ > 0.0) {
-    const double expected = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
-    period_deviation_s_.push_back(now - last_tick_wall_s_ - expected);
-  }
-  last_tick_wall_s_ = now;
+void PlantNode::recordTickStart() {
+  tick_start_wall_s_ = wallSeconds();
+  tick_start_s_.push_back(tick_start_wall_s_);
+  tick_late_s_.push_back(tick_start_wall_s_ - (wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor));
 }
+
+void PlantNode::recordTickWorkDone() { tick_work_s_.push_back(wallSeconds() - tick_start_wall_s_); }
+
+namespace {
+struct Percentiles {
+  double p50, p99, max;
+};
+Percentiles percentiles(std::vector<double> v) {
+  if (v.empty()) return {0, 0, 0};
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5))]; };
+  return {at(0.50), at(0.99), v.back()};
+}
+nlohmann::json msJson(const Percentiles& p) { return {{"p50", p.p50 * 1e3}, {"p99", p.p99 * 1e3}, {"max", p.max * 1e3}}; }
+
+// Steal time on any CPU between two wall instants, from the side thread's samples bracketing
+// them; negative when the samples do not bracket the interval.
+double stealBetween(const std::vector<StealSample>& samples, double from_s, double to_s) {
+  const StealSample* before = nullptr;
+  const StealSample* after = nullptr;
+  for (const auto& s : samples) {
+    if (s.wall_s <= from_s) before = &s;
+    if (s.wall_s >= to_s) {
+      after = &s;
+      break;
+    }
+  }
+  if (!before || !after || before->steal_s < 0 || after->steal_s < 0) return -1.0;
+  return after->steal_s - before->steal_s;
+}
+}  // namespace
 
 nlohmann::json PlantNode::timingJson() const {
   nlohmann::json j;
   j["mode"] = cfg_.clock.lockstep ? "lockstep" : "realtime";
-  if (cfg_.clock.lockstep || period_deviation_s_.empty()) return j;
-  std::vector<double> dev;
-  for (double d : period_deviation_s_) dev.push_back(std::abs(d));
-  std::sort(dev.begin(), dev.end());
-  auto pct = [&](double q) { return dev[std::min(dev.size() - 1, static_cast<std::size_t>(q * (dev.size() - 1) + 0.5))]; };
+  if (cfg_.clock.lockstep || tick_start_s_.size() < 2) return j;
   const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
-  long missed = 0;
-  for (double d : period_deviation_s_) missed += d > period ? 1 : 0;  // a tick later than a whole period
+  std::vector<double> deviation, abs_deviation;
+  for (std::size_t k = 1; k < tick_start_s_.size(); ++k) {
+    deviation.push_back(tick_start_s_[k] - tick_start_s_[k - 1] - period);
+    abs_deviation.push_back(std::abs(deviation.back()));
+  }
   j["realtime_factor"] = cfg_.clock.realtime_factor;
   j["wall_period_ms"] = period * 1e3;
-  j["periods"] = dev.size();
-  j["period_deviation_ms"] = {{"p50", pct(0.50) * 1e3}, {"p99", pct(0.99) * 1e3}, {"max", dev.back() * 1e3}};
+  j["periods"] = deviation.size();
+  j["period_deviation_ms"] = msJson(percentiles(abs_deviation));
+  // How late each tick started against its target instant, and the loop's own work per tick:
+  // a late tick after short work was a late wake-up (scheduler, hypervisor), not the loop.
+  j["start_late_ms"] = msJson(percentiles(tick_late_s_));
+  j["tick_work_ms"] = msJson(percentiles(tick_work_s_));
+  static const std::vector<StealSample> no_samples;
+  const auto& steal = side_ ? side_->stealSamples() : no_samples;
+  if (steal_start_s_ >= 0 && steal_end_s_ >= 0) j["cpu_steal_ms"] = (steal_end_s_ - steal_start_s_) * 1e3;
+  long missed = 0, missed_with_steal = 0;
+  nlohmann::json detail = nlohmann::json::array();
+  const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
+  for (std::size_t k = 0; k < deviation.size(); ++k) {
+    if (deviation[k] <= period) continue;  // a tick later than a whole period
+    ++missed;
+    const double stolen = stealBetween(steal, tick_start_s_[k] - window_s, tick_start_s_[k + 1] + window_s);
+    if (stolen > 0) ++missed_with_steal;
+    if (detail.size() < 50) {
+      detail.push_back({{"wall_since_start_s", tick_start_s_[k + 1] - wall_start_s_},
+                        {"period_ms", (deviation[k] + period) * 1e3},
+                        {"previous_tick_work_ms", k < tick_work_s_.size() ? tick_work_s_[k] * 1e3 : -1.0},
+                        {"cpu_steal_nearby_ms", stolen * 1e3}});
+    }
+  }
   j["missed_ticks"] = missed;
+  j["missed_ticks_with_cpu_steal"] = missed_with_steal;
+  j["missed_tick_detail"] = detail;
   return j;
 }
 
@@ -294,13 +350,19 @@ void requestRealtimeScheduling() {
 
 int PlantNode::run() {
   const int64_t total_ticks = static_cast<int64_t>(std::llround(cfg_.duration_s / cfg_.clock.control_period_s));
+  side_ = std::make_unique<SideThread>(cfg_.clock.lockstep ? 0.0 : 0.05);
+  if (!cfg_.clock.lockstep) {
+    // Reserved up front: no allocation in the tick loop.
+    for (auto* v : {&tick_start_s_, &tick_late_s_, &tick_work_s_}) v->reserve(static_cast<std::size_t>(total_ticks) + 2);
+    steal_start_s_ = cpuStealSeconds();
+  }
   wall_start_s_ = wallSeconds();
   publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, "starting");
   for (seq_ = 0;; ++seq_) {
     const bool final_tick = seq_ >= total_ticks || stop_requested_;
     acked_.clear();
     current_final_tick_ = final_tick;
-    if (!cfg_.clock.lockstep) recordTickWallTime();
+    if (!cfg_.clock.lockstep) recordTickStart();
     publishTick(final_tick);
     if (cfg_.clock.lockstep) {
       if (!waitForAcks()) {
@@ -318,10 +380,15 @@ int PlantNode::run() {
     if (final_tick) break;
     applyCommandsAndWatchdog();
     for (int i = 0; i < steps_per_tick_; ++i) sim_.step();
-    if (!cfg_.clock.lockstep) paceToWallClock();
+    if (!cfg_.clock.lockstep) {
+      recordTickWorkDone();
+      paceToWallClock();
+    }
     maybeHeartbeat();
   }
   const double wall = wallSeconds() - wall_start_s_;
+  if (!cfg_.clock.lockstep) steal_end_s_ = cpuStealSeconds();
+  side_->stop();  // every queued line written before the final ones
   std::cerr << "plant: done at t = " << sim_.time() << " s after " << wall << " s wall ("
             << (wall > 0 ? sim_.time() / wall : 0.0) << "x real time), " << commands_accepted_
             << " commands accepted, " << commands_invalid_ << " invalid, " << commands_clamped_ << " clamped\n";

@@ -17,6 +17,7 @@
 #include "auv/sim_ack_t.hpp"
 #include "auv/thruster_command_t.hpp"
 #include "hull/hull_sim.hpp"
+#include "node/side_thread.hpp"
 
 namespace auvsim {
 
@@ -36,8 +37,9 @@ class PlantNode {
   int run();
   // Async-signal-safe stop request (SIGINT / SIGTERM).
   static void requestStop() { stop_requested_ = 1; }
-  // Real-time mode: deviation of the wall-clock period between ticks (p50, p99, max) and ticks
-  // later than a whole period; in lockstep only the mode.
+  // Real-time mode: deviation of the wall-clock period between ticks (p50, p99, max), ticks
+  // later than a whole period, how late each tick started against its target instant, the
+  // loop's own work per tick, and the CPU steal time around late ticks; in lockstep only the mode.
   nlohmann::json timingJson() const;
 
  private:
@@ -53,7 +55,8 @@ class PlantNode {
   void applyCommandsAndWatchdog();
   bool waitForAcks();  // lockstep: false on timeout (a fault)
   void paceToWallClock();
-  void recordTickWallTime();
+  void recordTickStart();
+  void recordTickWorkDone();
   std::string ch(const std::string& name) const { return options_.channel_prefix + name; }
   int64_t utime() const;
 
@@ -76,8 +79,12 @@ class PlantNode {
   std::string missing_text_;
   double wall_start_s_ = 0.0;
   double last_heartbeat_wall_s_ = -1e9;
-  double last_tick_wall_s_ = -1.0;
-  std::vector<double> period_deviation_s_;
+  double tick_start_wall_s_ = -1.0;
+  std::vector<double> tick_start_s_;   // real time: wall time each tick started
+  std::vector<double> tick_late_s_;    // ... minus its target instant
+  std::vector<double> tick_work_s_;    // ... and the loop's work in it (publish, bus, physics)
+  double steal_start_s_ = -1.0, steal_end_s_ = -1.0;
+  std::unique_ptr<SideThread> side_;   // stderr and steal sampling, off the tick loop
   static volatile std::sig_atomic_t stop_requested_;
 };
 
