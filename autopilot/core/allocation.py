@@ -12,6 +12,7 @@ to the demand. Thrust -> command through the inverse static thrust curve (PHYSIC
 
 import functools
 import math
+from operator import mul
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -172,10 +173,19 @@ class Allocator:
         self.has_null_space = np.linalg.matrix_rank(self._b) < len(self.thrusters)
         self._all_free = np.ones(len(self.thrusters), bool)
         self._pinv_all = self._pseudo_inverse_matrix(self._all_free)  # the common, unsaturated case
+        # The same matrices as plain rows: for a handful of thrusters, Python arithmetic is
+        # several times faster than numpy's per-call overhead, and `allocate` runs every period.
+        self._pinv_rows = tuple(tuple(float(x) for x in row) for row in self._pinv_all)
+        self._matrix_rows = tuple(tuple(float(x) for x in row) for row in self.matrix)
+        margin = self.tolerance * np.maximum(np.abs(self._low_n), self._high_n)
+        self._bounds = tuple((float(lo), float(hi), float(m)) for lo, hi, m in zip(self._low_n, self._high_n, margin))
 
     def allocate(self, wrench: Sequence[float]) -> AllocationResult:
         """Thrusts and commands for a demanded wrench [X Y Z K M N] [N, N m]; only the controlled
         axes are honoured, roll and pitch are demanded zero."""
+        fast = self._allocate_unsaturated(wrench)
+        if fast is not None:
+            return fast
         demanded = np.zeros(6)
         axes = list(self.controlled_axes)
         demanded[axes] = np.asarray(wrench, dtype=float)[axes]
@@ -194,6 +204,24 @@ class Allocator:
         saturated = tuple(bool(abs(achieved[a] - demanded[a]) > size) for a in axes)
         commands = {t.name: t.command(float(f)) for t, f in zip(self.thrusters, thrust)}
         return AllocationResult(thrust, commands, demanded, achieved, scale, saturated)
+
+    def _allocate_unsaturated(self, wrench: Sequence[float]) -> AllocationResult | None:
+        """`allocate` when the plain pseudo-inverse is within the thrust limits (the usual case),
+        in plain Python; None otherwise."""
+        demanded = [0.0] * 6
+        for a in self.controlled_axes:
+            demanded[a] = float(wrench[a])
+        tau = [demanded[a] for a in self.constrained_axes]
+        thrust = [sum(map(mul, row, tau)) for row in self._pinv_rows]
+        for f, (low, high, margin) in zip(thrust, self._bounds):
+            if f < low - margin or f > high + margin:
+                return None
+        thrust = [min(max(f, low), high) for f, (low, high, _) in zip(thrust, self._bounds)]
+        achieved = [sum(map(mul, row, thrust)) for row in self._matrix_rows]
+        size = self.tolerance * (1.0 + max(abs(x) for x in demanded))
+        saturated = tuple(abs(achieved[a] - demanded[a]) > size for a in self.controlled_axes)
+        commands = {t.name: t.command(f) for t, f in zip(self.thrusters, thrust)}
+        return AllocationResult(np.array(thrust), commands, np.array(demanded), np.array(achieved), 1.0, saturated)
 
     def _pseudo_inverse_matrix(self, free: np.ndarray) -> np.ndarray:
         """W^-1 B^T (B W^-1 B^T)^+ for the free thrusters' columns of B."""

@@ -18,6 +18,9 @@ from .pid import Pid, PidGains
 from .reference_models import ReferenceModelSpec
 
 _TIME_EPSILON_S = 1e-9
+_POSITION, _VELOCITY = int(NavValid.POSITION), int(NavValid.VELOCITY)
+_DEPTH_ALTITUDE = int(NavValid.DEPTH | NavValid.ALTITUDE)
+_ATTITUDE_RATES = int(NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY)
 
 
 class Fault(IntEnum):
@@ -98,6 +101,7 @@ class NavDelayLine:
     def __init__(self, delay: NavDelay) -> None:
         self.delay = delay
         self._samples: deque[Nav] = deque()
+        self._longest_s = max(delay.horizontal_s, delay.vertical_s, delay.heading_s)
 
     @property
     def latest(self) -> Nav | None:
@@ -108,7 +112,7 @@ class NavDelayLine:
         if self._samples and nav.time_s <= self._samples[-1].time_s:
             return
         self._samples.append(nav)
-        longest_s = max(self.delay.horizontal_s, self.delay.vertical_s, self.delay.heading_s)
+        longest_s = self._longest_s
         while len(self._samples) > 1 and self._samples[1].time_s <= nav.time_s - longest_s:
             self._samples.popleft()
 
@@ -116,14 +120,17 @@ class NavDelayLine:
         """The navigation the controller sees at time_s, None before any sample."""
         if not self._samples:
             return None
+        newest = self._samples[-1]
+        if self._longest_s == 0.0 and newest.time_s <= time_s + _TIME_EPSILON_S:
+            return newest  # no delay: what the general case below gives, without rebuilding it
         h = self._delayed(time_s - self.delay.horizontal_s)
         v = self._delayed(time_s - self.delay.vertical_s)
         a = self._delayed(time_s - self.delay.heading_s)
         valid = (
-            (h.valid & NavValid.POSITION)
-            | (v.valid & (NavValid.DEPTH | NavValid.ALTITUDE))
-            | (a.valid & (NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY))
-            | (h.valid & v.valid & NavValid.VELOCITY)
+            (h.valid & _POSITION)
+            | (v.valid & _DEPTH_ALTITUDE)
+            | (a.valid & _ATTITUDE_RATES)
+            | (h.valid & v.valid & _VELOCITY)
         )
         return Nav(
             time_s=min(h.time_s, v.time_s, a.time_s),
@@ -134,7 +141,7 @@ class NavDelayLine:
                 h.velocity_body_m_s[0], h.velocity_body_m_s[1], v.velocity_body_m_s[2]
             ),
             angular_velocity_body_rad_s=a.angular_velocity_body_rad_s,
-            valid=NavValid(valid),
+            valid=valid,
         )
 
     def _delayed(self, cutoff_s: float) -> Nav:

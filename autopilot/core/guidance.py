@@ -15,8 +15,6 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum, IntFlag
 
-import numpy as np
-
 from .angles import wrap_angle
 from .reference_models import ReferenceModel, ReferenceModelSpec
 
@@ -53,6 +51,14 @@ class NavValid(IntFlag):
     ALL = 63
 
 
+# The bits as plain integers: the control loop tests them every period, and IntFlag operations
+# cost microseconds each.
+_POSITION, _DEPTH, _ATTITUDE, _VELOCITY, _ANGULAR_VELOCITY = (
+    int(NavValid.POSITION), int(NavValid.DEPTH), int(NavValid.ATTITUDE), int(NavValid.VELOCITY),
+    int(NavValid.ANGULAR_VELOCITY),
+)
+
+
 @dataclass(frozen=True)
 class Nav:
     """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
@@ -63,10 +69,7 @@ class Nav:
     rpy_rad: Vector3 = (0.0, 0.0, 0.0)  # roll, pitch, heading (ZYX Euler)
     velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0)  # u, v, w over ground (DVL)
     angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0)  # p, q, r (gyro)
-    valid: NavValid = NavValid.ALL  # fields whose bit is cleared are not used
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "valid", NavValid(self.valid))  # accepts nav_t's int bit set
+    valid: int = NavValid.ALL  # NavValid bits (nav_t's int bit set); a cleared bit's fields are not used
 
 
 @dataclass(frozen=True)
@@ -97,27 +100,27 @@ class Reference:
 def ned_to_level(north: float, east: float, heading_rad: float) -> tuple[float, float]:
     """A horizontal NED vector in the level axes (forward, starboard) of a heading."""
     c, s = math.cos(heading_rad), math.sin(heading_rad)
-    return float(c * north + s * east), float(-s * north + c * east)
+    return c * north + s * east, -s * north + c * east
 
 
 def level_to_ned(forward: float, starboard: float, heading_rad: float) -> tuple[float, float]:
     """Inverse of `ned_to_level`."""
     c, s = math.cos(heading_rad), math.sin(heading_rad)
-    return float(c * forward - s * starboard), float(s * forward + c * starboard)
+    return c * forward - s * starboard, s * forward + c * starboard
 
 
-def body_to_ned(rpy_rad: Vector3, vector_body: Vector3) -> np.ndarray:
+def body_to_ned(rpy_rad: Vector3, vector_body: Vector3) -> Vector3:
     """A body-frame vector in NED, rotated by the ZYX Euler angles (roll, pitch, heading)."""
     phi, theta, psi = rpy_rad
+    x, y, z = vector_body
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    rotation = np.array([
-        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ])
-    return rotation @ np.asarray(vector_body, dtype=float)
+    return (
+        cp * ct * x + (cp * st * sf - sp * cf) * y + (cp * st * cf + sp * sf) * z,
+        sp * ct * x + (sp * st * sf + cp * cf) * y + (sp * st * cf - cp * sf) * z,
+        -st * x + ct * sf * y + ct * cf * z,
+    )
 
 
 def heading_rate(rpy_rad: Vector3, angular_velocity_body_rad_s: Vector3) -> float:
@@ -207,8 +210,8 @@ class Guidance:
     def reset(self) -> None:
         """Forget references, line progress and previous measurements: the next update
         starts every reference from the measured state."""
-        self._reference_ne: np.ndarray | None = None  # horizontal reference, NED [m]
-        self._reference_ne_rate = np.zeros(2)  # [m/s]
+        self._reference_ne: tuple[float, float] | None = None  # horizontal reference, NED [m]
+        self._reference_ne_rate = (0.0, 0.0)  # [m/s]
         self._line: tuple[Vector3, Vector3] | None = None
         self._line_progress_m = 0.0
         self._previous: Nav | None = None
@@ -221,12 +224,12 @@ class Guidance:
         mode = reference.mode
         enable_surge, enable_sway, enable_heave, enable_yaw = reference.enables
         positional = mode in (Mode.HOLD_POSE, Mode.TRACK_LINE)
-        horizontal_ok = NavValid.POSITION in valid and NavValid.ATTITUDE in valid
+        horizontal_ok = bool(valid & _POSITION) and bool(valid & _ATTITUDE)
         surge_position = enable_surge and positional and horizontal_ok
-        surge_speed = enable_surge and mode == Mode.SURGE_SPEED and NavValid.VELOCITY in valid
+        surge_speed = enable_surge and mode == Mode.SURGE_SPEED and bool(valid & _VELOCITY)
         sway = enable_sway and positional and horizontal_ok
-        heave = enable_heave and mode != Mode.IDLE and NavValid.DEPTH in valid
-        yaw = enable_yaw and mode != Mode.IDLE and NavValid.ATTITUDE in valid
+        heave = enable_heave and mode != Mode.IDLE and bool(valid & _DEPTH)
+        yaw = enable_yaw and mode != Mode.IDLE and bool(valid & _ATTITUDE)
 
         line, target_ne, target_depth_m, target_heading_rad = self._targets(
             reference, measured, dt_s
@@ -265,17 +268,18 @@ class Guidance:
 
         north, east, _ = nav.position_ned_m
         heading_rad = nav.rpy_rad[2]
-        if NavValid.VELOCITY in nav.valid and NavValid.ATTITUDE in nav.valid:
+        valid = nav.valid
+        if valid & _VELOCITY and valid & _ATTITUDE:
             velocity_ned = body_to_ned(nav.rpy_rad, nav.velocity_body_m_s)
-            ne_rate = (float(velocity_ned[0]), float(velocity_ned[1]))
-            depth_rate = float(velocity_ned[2])
+            ne_rate = (velocity_ned[0], velocity_ned[1])
+            depth_rate = velocity_ned[2]
         elif previous is not None:
             ne_rate = (difference(north, previous.position_ned_m[0]),
                        difference(east, previous.position_ned_m[1]))
             depth_rate = difference(nav.depth_m, previous.depth_m)
         else:
             ne_rate, depth_rate = (0.0, 0.0), 0.0
-        if NavValid.ANGULAR_VELOCITY in nav.valid and NavValid.ATTITUDE in nav.valid:
+        if valid & _ANGULAR_VELOCITY and valid & _ATTITUDE:
             yaw_rate = heading_rate(nav.rpy_rad, nav.angular_velocity_body_rad_s)
         elif previous is not None:
             yaw_rate = wrap_angle(heading_rad - previous.rpy_rad[2]) / dt_s
@@ -331,8 +335,8 @@ class Guidance:
         """Surge and sway: reference models in the level axes of the heading target, results
         projected on the measured heading."""
         if self._reference_ne is None:
-            self._reference_ne = np.array(measured.north_east_m, dtype=float)
-            self._reference_ne_rate = np.array(measured.north_east_rate_m_s, dtype=float)
+            self._reference_ne = measured.north_east_m
+            self._reference_ne_rate = measured.north_east_rate_m_s
         frame = frame_heading_rad
         reference = ned_to_level(*self._reference_ne, frame)
         reference_rate = ned_to_level(*self._reference_ne_rate, frame)
@@ -348,8 +352,8 @@ class Guidance:
             else:
                 state = model.reset(value_meas[axis], rate_meas[axis])
             new_value[axis], new_rate[axis] = state.value, state.rate
-        self._reference_ne = np.array(level_to_ned(*new_value, frame))
-        self._reference_ne_rate = np.array(level_to_ned(*new_rate, frame))
+        self._reference_ne = level_to_ned(new_value[0], new_value[1], frame)
+        self._reference_ne_rate = level_to_ned(new_rate[0], new_rate[1], frame)
 
         heading = measured.heading_rad
         reference_body = ned_to_level(*self._reference_ne, heading)
