@@ -47,6 +47,15 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def lockstep_cpus(setting: str) -> Optional[set[int]]:
+    """The CPUs a lockstep run's processes are confined to: one ('one': the highest-numbered CPU
+    this process may use, away from CPU 0, which serves most interrupts), or None (no confinement)."""
+    allowed = os.sched_getaffinity(0)
+    if setting != "one" or len(allowed) < 2:
+        return None
+    return {max(allowed)}
+
+
 @dataclass
 class Proc:
     name: str
@@ -56,12 +65,17 @@ class Proc:
     exit_status: Optional[int] = None
     participant: bool = False
 
-    def start(self, env: dict) -> None:
+    def start(self, env: dict, cpus: Optional[set[int]] = None) -> None:
+        """Starts the process (confined to `cpus` when given; its threads inherit that)."""
+        def before_exec() -> None:
+            _die_with_parent()
+            if cpus:
+                os.sched_setaffinity(0, cpus)
         with open(self.log_path, "wb") as log:
             try:
                 self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT,
                                               stdin=subprocess.DEVNULL, env=env, start_new_session=True,
-                                              preexec_fn=_die_with_parent)
+                                              preexec_fn=before_exec)
             except OSError as e:
                 raise _Abort(f"cannot start {self.name} ({self.argv[0]}): {e.strerror}; run `make setup` first")
 
@@ -112,6 +126,7 @@ class Launcher:
         self.s = resolved.scenario
         self.o = options
         self.procs: list[Proc] = []
+        self.cpus: Optional[set[int]] = None  # lockstep: the CPUs the processes are confined to
         self.interrupted = False
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.done_file: Optional[Path] = None  # the planner writes it when the mission has ended
@@ -277,18 +292,21 @@ class Launcher:
         lc = lcm.LCM(url)
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         logger, participants, plant = self._processes(run_dir, url)
+        cpus = self.cpus = lockstep_cpus(self.s.clock.lockstep_cpus) if self.s.clock.mode == "lockstep" else None
+        if cpus and not self.o.quiet:
+            print(f"  lockstep on CPU {', '.join(map(str, sorted(cpus)))} (clock.lockstep_cpus: one)", file=sys.stderr)
         status, reason, failed = "ok", "", None
         wall_start = time.monotonic()
         try:
             self.procs = [logger]
-            logger.start(env)
+            logger.start(env, cpus)
             probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
             log_file = run_dir / "bus.lcmlog"
             self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "the bus logger to record",
                        tick=lambda: lc.publish(probe, b"probe"))
             for p in participants:
                 self.procs.append(p)
-                p.start(env)
+                p.start(env, cpus)
             self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
                        "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
             external = self.s.processes.external_roles()
@@ -301,7 +319,7 @@ class Launcher:
                            "the heartbeat of the external " + ", ".join(external) + " (see README: external roles)")
             if plant is not None:
                 self.procs.append(plant)
-                plant.start(env)
+                plant.start(env, cpus)
             wall_start = time.monotonic()
             if plant is None:
                 self._supervise_external_plant(lc, logger, participants)
@@ -435,6 +453,7 @@ class Launcher:
             "realtime_factor": sim_time / wall_time if wall_time > 0 else 0.0,
             "processes": {p.name: {"exit_status": p.exit_status, "pid": p.popen.pid if p.popen else None}
                           for p in self.procs},
+            "cpus": sorted(self.cpus) if self.cpus else "any",  # where the run's processes ran
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
         timing = run_dir / "timing.json"

@@ -282,6 +282,11 @@ class Clock(Strict):
     integrator: Literal["RK4", "Euler"] = "RK4"
     realtime_factor: PositiveFloat = Field(1.0, description="real-time mode: simulated seconds per wall second")
     ack_timeout_s: PositiveFloat = Field(10.0, description="wall time a lockstep participant may take per tick")
+    lockstep_cpus: Literal["one", "any"] = Field(
+        "one", description="lockstep: run the plant, logger and participants on one CPU ('one') or wherever the "
+                           "scheduler puts them ('any'). A lockstep tick is a ping-pong between the plant and the "
+                           "participants, so little of it runs in parallel, while a wake-up on another CPU is costly "
+                           "on a virtual machine (2 vCPUs, 100 Hz closed loop: 35x real time on one CPU, 24x spread)")
 
     @model_validator(mode="after")
     def _multiple(self) -> "Clock":

@@ -2,14 +2,19 @@
 after a run or after Ctrl-C."""
 from __future__ import annotations
 
+import json
 import math
+import os
 import signal
+import subprocess
+import time
+from pathlib import Path
 
 import lcm
 import numpy as np
 import pytest
 
-from conftest import PROGRAMS, KnownVehicle, ScenarioRunner, process_left, scenario
+from conftest import PROGRAMS, RUN_TIMEOUT_S, KnownVehicle, ScenarioRunner, process_left, scenario
 
 SWAY_PAIR = {"sway_fore": 0.5, "sway_aft": 0.5}
 
@@ -214,3 +219,61 @@ def test_summary_plot_is_written_and_not_blank(runner):
     pixels = image[..., :3].reshape(-1, 3)
     assert len(np.unique(np.round(pixels * 255).astype(int), axis=0)) > 50
     assert pixels.std() > 0.05
+
+
+def _children_cpus(parent_pid: int) -> dict[str, str]:
+    """Name (argv[0] or the -m module) -> Cpus_allowed_list of the running children of a process."""
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            if int(fields[1]) != parent_pid:  # fields[1] is the parent pid
+                continue
+            argv = (stat.parent / "cmdline").read_bytes().split(b"\0")
+            status = (stat.parent / "status").read_text()
+        except (OSError, IndexError, ValueError):
+            continue  # exited meanwhile
+        name = argv[2].decode() if len(argv) > 2 and argv[1] == b"-m" else Path(argv[0].decode()).name
+        found[name] = next(line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list"))
+    return found
+
+
+@pytest.mark.parametrize("setting", ["one", "any"])
+def test_lockstep_processes_run_on_one_cpu(runner, setting):
+    """clock.lockstep_cpus 'one' (the default) confines every process of a lockstep run to the
+    launcher's highest-numbered CPU, as seen in /proc while they run; 'any' leaves them where the
+    scheduler puts them. metrics.json records which."""
+    allowed = sorted(os.sched_getaffinity(0))
+    if setting == "one" and len(allowed) < 2:
+        pytest.skip("one CPU only: nothing to confine")
+    spec = scenario(f"cpus_{setting}", 30.0, commands={"stern": 0.1}, control_period_s=0.005)
+    spec["clock"]["lockstep_cpus"] = setting
+    proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, text=True)
+    seen: dict[str, str] = {}
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    try:
+        while proc.poll() is None and time.monotonic() < deadline:
+            seen.update(_children_cpus(proc.pid))
+            time.sleep(0.01)
+    finally:
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert {"plant_mujoco", "bus_logger", "open_loop"} <= set(seen), seen
+    run_dir = Path(out.strip().splitlines()[-1])
+    cpus = json.loads((run_dir / "metrics.json").read_text())["cpus"]
+    if setting == "one":
+        assert set(seen.values()) == {str(allowed[-1])}, seen
+        assert cpus == [allowed[-1]]
+    else:
+        assert all(_cpu_set(v) == set(allowed) for v in seen.values()), seen
+        assert cpus == "any"
+
+
+def _cpu_set(cpus_allowed_list: str) -> set[int]:
+    """'0-1,3' -> {0, 1, 3}"""
+    out: set[int] = set()
+    for part in cpus_allowed_list.split(","):
+        low, _, high = part.partition("-")
+        out.update(range(int(low), int(high or low) + 1))
+    return out
