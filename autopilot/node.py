@@ -60,6 +60,8 @@ class AutopilotNode:
         self.participant = LockstepParticipant(name, bus, self.on_tick)
         self.nav: Nav | None = None        # the plant publishes AUV_NAV before SIM_CLOCK: newest is this tick's
         self.references: Latched = Latched()  # another participant's: use only those from earlier ticks
+        self._reference_msg: autopilot_reference_t | None = None  # the message `_reference` was made from
+        self._reference: Reference | None = None
         self.participant.subscribe(AUV_NAV, nav_t, self.on_nav)
         self.participant.subscribe(AUV_REFERENCE, autopilot_reference_t, self.references.offer)
 
@@ -72,9 +74,12 @@ class AutopilotNode:
 
     def on_tick(self, clock: sim_clock_t) -> None:
         ref_msg = self.references.at(clock.utime)
-        reference = reference_from_msg(ref_msg) if ref_msg is not None else None
-        if ref_msg is not None and reference is None:
-            self.participant.counters.invalid += 1
+        if ref_msg is not self._reference_msg:  # converted once per message, not once per tick
+            self._reference_msg = ref_msg
+            self._reference = reference_from_msg(ref_msg) if ref_msg is not None else None
+            if ref_msg is not None and self._reference is None:
+                self.participant.counters.invalid += 1
+        reference = self._reference
         out = self.autopilot.step(clock.utime * 1e-6, self.nav, reference)
         self.nav = None
         cmd = thruster_command_t()

@@ -6,6 +6,10 @@ process's outputs for that tick), then publishes SIM_ACK. Because a process's me
 socket in order, its outputs reach everyone before its ack reaches the plant, so the plant's
 next tick comes after them: the run is deterministic. Inputs from other participants carry a
 utime; a handler must use only inputs stamped before the current tick (see `Latched`).
+
+A handler that knows it has nothing to publish until a later tick says so (`answer_next`): the
+ack carries that tick as next_seq, and neither the plant waits for it nor does it ack in
+between. A handler can also end the run (`end_run`): the plant makes the next tick the final one.
 """
 from __future__ import annotations
 
@@ -132,6 +136,11 @@ class LockstepParticipant:
         self.last_utime = -1
         self.finished = False
         self.status_text = ""
+        self._next_answer = 0        # the next tick the plant waits for this participant's ack
+        self._answer_next: Optional[int] = None  # set by the handler for the tick being handled
+        self._end_run = False
+        self._last_ack: Optional[sim_ack_t] = None
+        self._skipping = False       # the plant honours next_seq (lockstep clock says so)
         self._stop = False
         self._last_heartbeat = 0.0
         self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw)
@@ -151,6 +160,21 @@ class LockstepParticipant:
     def publish(self, channel: str, msg) -> None:
         self.lc.publish(self.bus.channel(channel), msg.encode())
 
+    def answer_next(self, seq: int) -> None:
+        """From the tick handler: the next tick this participant has something to do in (it
+        still sees every tick; the plant waits for it only from `seq` on, and on the final tick)."""
+        self._answer_next = seq
+
+    def awaited(self, seq: int) -> bool:
+        """Whether the plant waits for this participant's ack of tick `seq` (always outside lockstep,
+        with a plant that does not honour next_seq, and before any `answer_next`). A handler that
+        skips ticks publishes only on awaited ones."""
+        return not self._skipping or seq >= self._next_answer
+
+    def end_run(self) -> None:
+        """From the tick handler: end the run after this tick (the plant makes the next one final)."""
+        self._end_run = True
+
     def _on_clock_raw(self, _ch: str, data: bytes) -> None:
         try:
             clock = sim_clock_t.decode(data)
@@ -158,18 +182,30 @@ class LockstepParticipant:
             self.counters.dropped += 1
             return
         self._last_clock_wall = time.monotonic()
+        lockstep = clock.mode == sim_clock_t.MODE_LOCKSTEP
+        self._skipping = lockstep and clock.honours_next_seq
         if clock.seq > self.last_seq:
             self.last_seq = clock.seq
             self.last_utime = clock.utime
+            self._answer_next = None
             self.on_tick(clock)
             if clock.final_tick:
                 self.finished = True
-        if clock.mode == sim_clock_t.MODE_LOCKSTEP and clock.seq == self.last_seq:
-            ack = sim_ack_t()
-            ack.utime = clock.utime
-            ack.seq = clock.seq
-            ack.participant = self.name
-            self.publish(SIM_ACK, ack)
+            if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
+                self._next_answer = max(self._answer_next or 0, clock.seq + 1)
+                self._last_ack = self._ack(clock, self._next_answer)
+        elif lockstep and self._last_ack is not None and clock.seq == self._last_ack.seq:
+            self.publish(SIM_ACK, self._last_ack)  # the plant sent the tick again: our ack was lost
+
+    def _ack(self, clock: sim_clock_t, next_seq: int) -> sim_ack_t:
+        ack = sim_ack_t()
+        ack.utime = clock.utime
+        ack.seq = clock.seq
+        ack.participant = self.name
+        ack.next_seq = next_seq
+        ack.end_run, self._end_run = self._end_run, False  # asked once, on the tick that asks
+        self.publish(SIM_ACK, ack)
+        return ack
 
     def heartbeat(self, state: int) -> None:
         c = self.counters

@@ -9,16 +9,18 @@ last, so the log is complete and closed) -> metrics.json and the summary plot.
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import json
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Optional
+from typing import IO, Optional
 
 import lcm
 import yaml
@@ -32,6 +34,7 @@ from auvsim.schema import ResolvedScenario
 
 REPO = Path(__file__).resolve().parents[1]
 PR_SET_PDEATHSIG = 1
+MISSION_END_GRACE_S = 10.0  # wall time a plant gets to end by itself after the mission ended
 
 
 def plant_binary() -> Path:
@@ -47,13 +50,29 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def lockstep_cpus(setting: str) -> Optional[set[int]]:
-    """The CPUs a lockstep run's processes are confined to: one ('one': the highest-numbered CPU
-    this process may use, away from CPU 0, which serves most interrupts), or None (no confinement)."""
+def cpu_claim_path(cpu: int) -> Path:
+    """The file whose flock claims a CPU for one lockstep run."""
+    return Path(tempfile.gettempdir()) / f"auvsim-lockstep-cpu{cpu}.lock"
+
+
+def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
+    """The CPUs a lockstep run's processes are confined to, and the claim to hold while it runs.
+    'one': the highest-numbered CPU this process may use (away from CPU 0, which serves most
+    interrupts) that no other run on the machine has claimed (an flock on a file per CPU in the
+    temporary directory, released when the holder exits), so runs side by side get a CPU each;
+    None (no confinement) for 'any', on a single CPU, or when every CPU is claimed."""
     allowed = os.sched_getaffinity(0)
     if setting != "one" or len(allowed) < 2:
-        return None
-    return {max(allowed)}
+        return None, None
+    for cpu in sorted(allowed, reverse=True):
+        claim = open(cpu_claim_path(cpu), "a")
+        try:
+            fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            claim.close()
+            continue
+        return {cpu}, claim
+    return None, None
 
 
 @dataclass
@@ -65,12 +84,16 @@ class Proc:
     exit_status: Optional[int] = None
     participant: bool = False
 
-    def start(self, env: dict, cpus: Optional[set[int]] = None) -> None:
-        """Starts the process (confined to `cpus` when given; its threads inherit that)."""
+    def start(self, env: dict, cpus: Optional[set[int]] = None, batch: bool = False) -> None:
+        """Starts the process, confined to `cpus` when given, and as SCHED_BATCH when `batch`
+        (no wake-up preemption: a process that wakes another finishes what it is doing first, so a
+        tick's messages go out together and are read together). Its threads inherit both."""
         def before_exec() -> None:
             _die_with_parent()
             if cpus:
                 os.sched_setaffinity(0, cpus)
+            if batch:
+                os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
         with open(self.log_path, "wb") as log:
             try:
                 self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT,
@@ -130,6 +153,8 @@ class Launcher:
         self.interrupted = False
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.done_file: Optional[Path] = None  # the planner writes it when the mission has ended
+        self.mission_end_wall = 0.0            # when the done file was first seen [monotonic s]
+        self.mission_end_signalled = False     # the plant was sent SIGTERM after the grace period
         self.mission_end: Optional[dict] = None
 
     # ------------------------------------------------------------------ run folder
@@ -292,21 +317,24 @@ class Launcher:
         lc = lcm.LCM(url)
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         logger, participants, plant = self._processes(run_dir, url)
-        cpus = self.cpus = lockstep_cpus(self.s.clock.lockstep_cpus) if self.s.clock.mode == "lockstep" else None
-        if cpus and not self.o.quiet:
-            print(f"  lockstep on CPU {', '.join(map(str, sorted(cpus)))} (clock.lockstep_cpus: one)", file=sys.stderr)
+        batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
+        cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
+        self.cpus = cpus
+        if not self.o.quiet and batch and self.s.clock.lockstep_cpus == "one":
+            print(f"  lockstep on CPU {', '.join(map(str, sorted(cpus)))}" if cpus else
+                  "  lockstep on any CPU (every CPU is taken by another run)", file=sys.stderr)
         status, reason, failed = "ok", "", None
         wall_start = time.monotonic()
         try:
             self.procs = [logger]
-            logger.start(env, cpus)
+            logger.start(env, cpus, batch)
             probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
             log_file = run_dir / "bus.lcmlog"
             self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "the bus logger to record",
                        tick=lambda: lc.publish(probe, b"probe"))
             for p in participants:
                 self.procs.append(p)
-                p.start(env, cpus)
+                p.start(env, cpus, batch)
             self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
                        "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
             external = self.s.processes.external_roles()
@@ -319,7 +347,7 @@ class Launcher:
                            "the heartbeat of the external " + ", ".join(external) + " (see README: external roles)")
             if plant is not None:
                 self.procs.append(plant)
-                plant.start(env, cpus)
+                plant.start(env, cpus, batch)
             wall_start = time.monotonic()
             if plant is None:
                 self._supervise_external_plant(lc, logger, participants)
@@ -378,6 +406,8 @@ class Launcher:
                 if p is not logger:
                     p.stop(signal.SIGTERM)
             logger.stop(signal.SIGINT)
+            if cpu_claim is not None:
+                cpu_claim.close()  # the CPU is free for the next run
             signal.signal(signal.SIGINT, old_int)
             signal.signal(signal.SIGTERM, old_term)
 
@@ -396,9 +426,12 @@ class Launcher:
                 "seabed_depth_m": self.s.environment.seabed_depth_m, "seed": self.s.seed}
 
     def _mission_end_seen(self, plant: Optional[Proc]) -> bool:
-        """Whether the planner has written its done file; the first time, stop the plant (SIGTERM:
-        it publishes a final tick, on which every participant ends). The file appears whole (the
-        planner renames it into place) after the planner published its final status."""
+        """Whether the planner has written its done file. The file appears whole (the planner
+        renames it into place) after the planner published its final status; the planner's ack
+        of that tick ends the run (sim_ack_t.end_run), so the plant stops by itself on the next
+        tick. One that has not stopped 10 s after the file appeared (a plant of your own that
+        ignores end_run), or any plant in real-time mode, is stopped with SIGTERM: it publishes a
+        final tick, on which every participant ends."""
         if self.done_file is None:
             return False
         if self.mission_end is None:
@@ -406,8 +439,13 @@ class Launcher:
                 self.mission_end = json.loads(self.done_file.read_text())
             except (OSError, ValueError):
                 return False
-            if plant is not None and plant.poll() is None:
-                plant.popen.send_signal(signal.SIGTERM)
+            self.mission_end_wall = time.monotonic()
+        # In real time there are no acks to carry end_run: the plant is stopped at once.
+        grace_s = MISSION_END_GRACE_S if self.s.clock.mode == "lockstep" else 0.0
+        if plant is not None and plant.poll() is None and not self.mission_end_signalled and \
+                time.monotonic() - self.mission_end_wall >= grace_s:
+            plant.popen.send_signal(signal.SIGTERM)
+            self.mission_end_signalled = True
         return True
 
     def _mission_outcome(self) -> tuple[str, str]:

@@ -66,10 +66,15 @@ class BusLogger {
       auv::sim_clock_t clock;
       if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) return;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
+      // Every tick (next_seq = seq + 1): acking less often would let the plant run ahead, and LCM
+      // then drops what the logger has not read yet (measured: 20 ticks ahead under load lost
+      // whole ticks).
       auv::sim_ack_t ack;
       ack.utime = clock.utime;
       ack.seq = clock.seq;
       ack.participant = name_;
+      ack.next_seq = clock.seq + 1;
+      ack.end_run = false;
       lcm_.publish(prefix_ + "SIM_ACK", &ack);
     }
   }

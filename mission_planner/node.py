@@ -8,12 +8,12 @@ Out, before the tick's ack: AUV_REFERENCE (when it changes and once per simulate
 AUV_MISSION_PLAN (when the plan changes), AUV_POI_DETECTION (per detection), AUV_MISSION_STATUS
 (every tick).
 
-End of the mission (race-free hand-over to the launcher): on the tick the core reports DONE or
-FAILED the node publishes that tick's final status, then writes `done_file` (JSON: outcome,
-reason, per-POI results) atomically (a temporary file renamed into place), then acks. It keeps
-acking the following ticks (reference IDLE, the final status repeated), so the plant never
-waits on it; the launcher, seeing the file, stops the plant with SIGTERM, whose final tick ends
-every participant. The status message is on the bus before the file exists, so it is in the log.
+End of the mission: on the tick the core reports DONE or FAILED the node publishes that tick's
+final status, then writes `done_file` (JSON: outcome, reason, per-POI results) atomically (a
+temporary file renamed into place), then acks with end_run set: the plant makes the next tick
+the final one, so every run of a scenario ends at the same simulated time. The status message
+is on the bus before the file exists, so it is in the log; the launcher reads the file for the
+outcome.
 """
 from __future__ import annotations
 
@@ -186,6 +186,7 @@ class MissionPlannerNode:
             if self.done_file is not None:
                 write_atomically(self.done_file, outcome(out, clock.utime, {
                     "max_step_ms": self.max_step_s * 1e3, "max_planning_step_ms": self.max_planning_s * 1e3}))
+            self.participant.end_run()
 
     @property
     def phase(self) -> Phase:

@@ -1,6 +1,7 @@
 """Scripted references: publishes the scenario's `references` schedule on AUV_REFERENCE as a
 lockstep participant: the entry holding at each tick, whenever it changes and once per
-simulated second (for processes that join late).
+simulated second (for processes that join late). Between those ticks it has nothing to publish
+and says so in its ack (next_seq), so the plant does not wait for it on every tick.
 Stands in for the mission planner in control scenarios (thesis sec. 4.3.2, chapter 6)."""
 from __future__ import annotations
 
@@ -41,6 +42,17 @@ def step_at(steps: list[ReferenceStep], t_s: float) -> ReferenceStep | None:
     return current
 
 
+def next_tick(steps: list[ReferenceStep], repeat_utime: int | None, clock: sim_clock_t) -> int:
+    """The first tick after this one at which `step_at` changes or the repeat falls due (ticks
+    at seq * control_period_us); a tick past the end of any run when neither comes."""
+    period_us = clock.control_period_us
+    candidates = [s.t_s for s in steps if s.t_s > clock.utime * 1e-6 + 1e-9]
+    seqs = [math.ceil((t_s - 1e-9) * 1e6 / period_us) for t_s in candidates]
+    if repeat_utime is not None:
+        seqs.append(-(-repeat_utime // period_us))  # ceil
+    return max(min(seqs, default=2**62), clock.seq + 1)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m open_loop.references",
                                      description="Publishes a scripted reference schedule on AUV_REFERENCE.")
@@ -52,12 +64,16 @@ def main(argv: list[str] | None = None) -> int:
         steps = [ReferenceStep.model_validate(s) for s in json.load(f)]
 
     last = {"step": None, "utime": -10**12}
+    repeat_us = 1_000_000
 
     def on_tick(clock: sim_clock_t) -> None:
+        if not node.awaited(clock.seq):
+            return  # nothing falls due before the tick named in the last ack
         step = step_at(steps, clock.utime * 1e-6)
-        if step is not None and (step is not last["step"] or clock.utime - last["utime"] >= 1_000_000):
+        if step is not None and (step is not last["step"] or clock.utime - last["utime"] >= repeat_us):
             node.publish(AUV_REFERENCE, reference_msg(step, clock.utime))
             last["step"], last["utime"] = step, clock.utime
+        node.answer_next(next_tick(steps, last["utime"] + repeat_us if step is not None else None, clock))
 
     node = LockstepParticipant(args.name, BusConfig(args.lcm_url, args.channel_prefix), on_tick)
     return node.run()

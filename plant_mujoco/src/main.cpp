@@ -22,7 +22,9 @@ The config is the resolved plant config that `auvsim run` writes into the run fo
 options:
   --lcm-url URL            LCM provider URL (default: LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
   --channel-prefix P       prefix for every channel name (default: none)
-  --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits (default: none)
+  --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits, from the tick each one
+                           names in its last ack's next_seq on; an ack with end_run makes the next tick
+                           the final one (default: none)
   --write-model FILE       write the generated MJCF to FILE
   --write-coefficients F   write the resolved coefficients (JSON) to F
   --write-timing FILE      at exit, write clock timing (real-time mode: period jitter p50/p99/max, missed ticks)

@@ -22,7 +22,8 @@ from conftest import auvsim_command, shipped
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_TIMEOUT_S = 240.0  # wall-time limit of one `auvsim run` (several run at once on 2 cores)
-CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS"]
+CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "AUV_REFERENCE", "AUV_THRUSTER_CMD",
+            "SIM_CLOCK", "SIM_ACK"]
 
 
 

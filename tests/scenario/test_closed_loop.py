@@ -47,6 +47,9 @@ def scaled_yaw_kp(base: str, factor: float) -> float:
     return shipped(base)["autopilot"]["dofs"]["yaw"]["kp"] * factor
 
 
+REFERENCE_SCHEDULE = ((0.0, 0.3), (2.345, 0.6), (7.5, 0.2))  # (t_s, east_m); 2.345 s is between ticks
+
+
 def specs() -> list[dict]:
     sway = dict(control_period_s=0.05)
     yaw = dict(control_period_s=0.02)
@@ -54,6 +57,10 @@ def specs() -> list[dict]:
     return [
         # Gavia closed loop (table 4.4 exp. 4, table 4.5 exp. 3)
         variant("closed_loop_sway", "gavia_sway", duration_s=60, **sway),
+        variant("closed_loop_sway", "reference_schedule", duration_s=10, references=[
+            {"t_s": t_s, "mode": "hold_pose", "pose_ned_m": [0.0, east_m, 2.0], "heading_deg": 0,
+             "enable": {"surge": False, "sway": True, "heave": False, "yaw": False}}
+            for t_s, east_m in REFERENCE_SCHEDULE]),
         variant("closed_loop_yaw", "gavia_yaw", duration_s=45, **yaw),
         # case study 1: thruster size (sway) and placement (yaw)
         variant("cs1_sway_100mm", "sway_100mm", duration_s=40, **sway),
@@ -249,3 +256,23 @@ def test_metrics_step_response_entry_matches_the_autopilot_status(runs):
     assert entry["sway"]["overshoot"] == pytest.approx(overshoot(t, measured, reference[-1]), abs=1e-12)
     steps = entry["sway"]["overshoot"] * 0.8 / SWAY_POSITION_RESOLUTION_M
     assert steps == pytest.approx(round(steps), abs=1e-9)
+
+
+def test_scripted_references_answer_only_the_ticks_they_publish_on(runs):
+    """sim_ack_t.next_seq: the scripted references publish at each schedule change (the first
+    tick at or after its t_s) and once per simulated second, say in every ack which tick that
+    is next, and ack only those ticks and the final one; the plant does not wait for them in
+    between, and the run is still complete (a command for every tick) and on schedule."""
+    run = runs["reference_schedule"]
+    clocks = run.log["SIM_CLOCK"]
+    period_us = clocks[0].control_period_us
+    published = [r.utime // period_us for r in run.log["AUV_REFERENCE"]]
+    acked = [a.seq for a in run.log["SIM_ACK"] if a.participant == "references"]
+    assert acked == sorted(set(published) | {clocks[-1].seq})
+    changes = [math.ceil(t_s * 1e6 / period_us) for t_s, _ in REFERENCE_SCHEDULE]  # 0, 235, 750
+    assert set(changes) <= set(published)
+    assert max(b - a for a, b in zip(published, published[1:])) <= 1_000_000 // period_us  # the repeat
+    assert len(published) <= 10 + len(REFERENCE_SCHEDULE)  # 10 s: once a second plus the changes
+    by_tick = {r.utime // period_us: r.pose_ned[1] for r in run.log["AUV_REFERENCE"]}
+    assert [by_tick[c] for c in changes] == [east for _, east in REFERENCE_SCHEDULE]
+    assert [c.seq for c in run.log["AUV_THRUSTER_CMD"]] == [c.seq for c in clocks]

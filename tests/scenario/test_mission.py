@@ -51,9 +51,8 @@ REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "scenarios"
 RUN_TIMEOUT_S = 300.0  # wall time of one `auvsim run` while four share two cores
 PHASE_MAPPING, PHASE_DONE, PHASE_FAILED = 4, 6, 7
-CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"]
-
-
+CHANNELS = ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION",
+            "SIM_CLOCK", "SIM_ACK"]
 
 
 @dataclass
@@ -239,12 +238,19 @@ def test_demo_detections_planning_time_and_end_of_run(runs):
     for d in detections:
         assert min(math.dist(d.position_ned[:2], t) for t in targets) <= 0.01
     assert run.metrics["mission"]["planner_max_planning_step_ms"] < 1000.0
-    # the planner ended the run: the done file, then the plant stopped soon after
+    # the planner ended the run in its ack of the done tick (sim_ack_t.end_run): the plant's
+    # final tick is the next one, so the run ends at the same simulated time every time
     done = json.loads((run.run_dir / "mission_done.json").read_text())
     assert done["done"] and not done["failed"] and done["phase"] == "DONE"
     end_s = run.metrics["mission"]["end_time_s"]
     assert end_s == pytest.approx(done["time_s"])
-    assert end_s < run.metrics["sim_time_s"] <= end_s + 30.0 < run.spec["duration_s"]
+    done_tick = next(s.utime for s in run.log["AUV_MISSION_STATUS"] if s.done)
+    assert done_tick == done["utime"]
+    assert [a.seq for a in run.log["SIM_ACK"] if a.participant == "planner" and a.end_run] == \
+        [done_tick // run.log["SIM_CLOCK"][0].control_period_us]
+    final = run.log["SIM_CLOCK"][-1]
+    assert final.final_tick and final.utime == done_tick + final.control_period_us
+    assert run.metrics["sim_time_s"] == pytest.approx(final.utime * 1e-6) and end_s < run.spec["duration_s"]
     assert all(p["exit_status"] == 0 for p in run.metrics["processes"].values())
 
 

@@ -259,7 +259,10 @@ def test_lockstep_processes_run_on_one_cpu(runner, setting):
     finally:
         out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
-    assert {"plant_mujoco", "bus_logger", "open_loop"} <= set(seen), seen
+    # Only the run's programs: a child caught between fork and exec still shows the launcher's
+    # command line and affinity.
+    seen = {name: cpus for name, cpus in seen.items() if name in ("plant_mujoco", "bus_logger", "open_loop")}
+    assert len(seen) == 3, seen
     run_dir = Path(out.strip().splitlines()[-1])
     cpus = json.loads((run_dir / "metrics.json").read_text())["cpus"]
     if setting == "one":
@@ -277,3 +280,19 @@ def _cpu_set(cpus_allowed_list: str) -> set[int]:
         low, _, high = part.partition("-")
         out.update(range(int(low), int(high or low) + 1))
     return out
+
+
+def test_runs_side_by_side_take_different_cpus(runner):
+    """A lockstep run takes the highest CPU no other run has claimed: with the highest held (as
+    by a run beside it), a run goes to the next one."""
+    import fcntl
+
+    from auvsim.launcher import cpu_claim_path
+
+    allowed = sorted(os.sched_getaffinity(0))
+    if len(allowed) < 2:
+        pytest.skip("one CPU only: nothing to confine")
+    with open(cpu_claim_path(allowed[-1]), "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
+        run = runner.run(scenario("cpu_taken", 0.5, commands={"stern": 0.1}))
+    assert run.metrics["cpus"] == [allowed[-2]]

@@ -35,6 +35,7 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   for (std::size_t i = 0; i < cfg.vehicle.thrusters.size(); ++i) thruster_index_[cfg.vehicle.thrusters[i].name] = i;
   commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
   participant_set_.insert(options_.participants.begin(), options_.participants.end());
+  for (const auto& p : participant_set_) next_answer_[p] = 0;
   lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this);
   lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this);
 }
@@ -90,7 +91,17 @@ void PlantNode::onCommand(const auv::thruster_command_t& m) {
 }
 
 void PlantNode::onAck(const auv::sim_ack_t& msg) {
-  if (msg.seq == seq_ && participant_set_.count(msg.participant)) acked_.insert(msg.participant);
+  if (msg.seq != seq_ || !participant_set_.count(msg.participant)) return;
+  acked_.insert(msg.participant);
+  next_answer_[msg.participant] = std::max(msg.next_seq, seq_ + 1);
+  if (msg.end_run && !end_requested_) {
+    end_requested_ = true;
+    side_->log("plant: " + msg.participant + " ended the run at t = " + std::to_string(sim_.time()) + " s");
+  }
+}
+
+bool PlantNode::awaited(const std::string& participant) const {
+  return current_final_tick_ || next_answer_.at(participant) <= seq_;
 }
 
 void PlantNode::applyCommandsAndWatchdog() {
@@ -181,6 +192,7 @@ void PlantNode::publishClock(bool final_tick) {
   c.mode = cfg_.clock.lockstep ? auv::sim_clock_t::MODE_LOCKSTEP : auv::sim_clock_t::MODE_REALTIME;
   c.realtime_factor = cfg_.clock.lockstep ? 0.0 : cfg_.clock.realtime_factor;
   c.final_tick = final_tick;
+  c.honours_next_seq = true;
   lcm_.publish(ch("SIM_CLOCK"), &c);
 }
 
@@ -212,13 +224,19 @@ bool PlantNode::waitForAcks() {
   const double start = wallSeconds();
   const double deadline = start + cfg_.clock.ack_timeout_s;
   double last_clock = start;
-  while (acked_.size() < participant_set_.size()) {
+  auto all_answered = [this] {
+    for (const auto& p : participant_set_) {
+      if (awaited(p) && !acked_.count(p)) return false;
+    }
+    return true;
+  };
+  while (!all_answered()) {
     if (stop_requested_) return true;
     const double now = wallSeconds();
     if (now >= deadline) {
       missing_text_.clear();
       for (const auto& p : options_.participants) {
-        if (!acked_.count(p)) missing_text_ += (missing_text_.empty() ? "" : ", ") + p;
+        if (awaited(p) && !acked_.count(p)) missing_text_ += (missing_text_.empty() ? "" : ", ") + p;
       }
       return false;
     }
@@ -359,7 +377,7 @@ int PlantNode::run() {
   wall_start_s_ = wallSeconds();
   publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, "starting");
   for (seq_ = 0;; ++seq_) {
-    const bool final_tick = seq_ >= total_ticks || stop_requested_;
+    const bool final_tick = seq_ >= total_ticks || stop_requested_ || end_requested_;
     acked_.clear();
     current_final_tick_ = final_tick;
     if (!cfg_.clock.lockstep) recordTickStart();
@@ -392,7 +410,8 @@ int PlantNode::run() {
   std::cerr << "plant: done at t = " << sim_.time() << " s after " << wall << " s wall ("
             << (wall > 0 ? sim_.time() / wall : 0.0) << "x real time), " << commands_accepted_
             << " commands accepted, " << commands_invalid_ << " invalid, " << commands_clamped_ << " clamped\n";
-  publishHeartbeat(auv::heartbeat_t::STATE_DONE, stop_requested_ ? "stopped" : "duration reached");
+  publishHeartbeat(auv::heartbeat_t::STATE_DONE,
+                   stop_requested_ ? "stopped" : end_requested_ ? "ended by a participant" : "duration reached");
   return kExitOk;
 }
 

@@ -54,6 +54,7 @@ class PlantNode {
   void maybeHeartbeat();
   void applyCommandsAndWatchdog();
   bool waitForAcks();  // lockstep: false on timeout (a fault)
+  bool awaited(const std::string& participant) const;  // must answer tick seq_
   void paceToWallClock();
   void recordTickStart();
   void recordTickWorkDone();
@@ -75,7 +76,9 @@ class PlantNode {
   int64_t messages_received_ = 0;
   int64_t messages_dropped_ = 0;
   std::set<std::string> participant_set_;
+  std::map<std::string, int64_t> next_answer_;  // participant -> next tick it answers (sim_ack_t.next_seq)
   std::set<std::string> acked_;           // participants that acked seq_
+  bool end_requested_ = false;            // a participant asked to end the run (sim_ack_t.end_run)
   std::string missing_text_;
   double wall_start_s_ = 0.0;
   double last_heartbeat_wall_s_ = -1e9;
