@@ -5,7 +5,8 @@
    at the scenario's 10 Hz control and at 100 Hz.
 3. The plant's peak resident memory over a 600 s lockstep run.
 4. The lockstep floor: a round trip C++ plant -> Python participant -> plant per tick, and
-   plant + autopilot at 100 Hz control for 120 s.
+   plant + autopilot at 100 Hz control for 120 s, on one CPU (the default) and spread, and the
+   autopilot's control step alone.
 """
 from __future__ import annotations
 
@@ -44,6 +45,25 @@ def variant(src: Path, tmp: Path, name: str, changes: dict) -> Path:
     out = tmp / f"{name}.yaml"
     out.write_text(yaml.safe_dump(data))
     return out
+
+
+def autopilot_step_us(run_dir: str, steps: int = 5000) -> float:
+    """Microseconds per Autopilot.step on a run's autopilot.json, navigation changing every step."""
+    import time
+
+    from auvsim.schema import Autopilot as AutopilotSection
+    from autopilot.config import autopilot_config
+    from autopilot.core.autopilot import Autopilot
+    from autopilot.core.guidance import Mode, Nav, Reference
+
+    cfg = json.loads((Path(run_dir) / "autopilot.json").read_text())
+    core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
+    reference = Reference(mode=Mode.HOLD_POSE, pose_ned_m=(0.0, 1.0, 2.0))
+    start = time.perf_counter()
+    for k in range(steps):
+        t_s = 0.01 * k
+        core.step(t_s, Nav(time_s=t_s, position_ned_m=(0.0, 1e-3 * k, 2.0), depth_m=2.0), reference)
+    return 1e6 * (time.perf_counter() - start) / steps
 
 
 def main() -> int:
@@ -96,7 +116,13 @@ def main() -> int:
     cs1 = REPO / "scenarios" / "cs1_sway_100mm.yaml"
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz", {"duration_s": 120.0}), runs)
     print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
-          f"{m['realtime_factor']:.0f}x real time (target >= 100x)")
+          f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time "
+          f"(target >= 100x; processes on CPU {m['cpus']})")
+    m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz_spread", {"duration_s": 120.0,
+                                                                       "clock.lockstep_cpus": "any"}), runs)
+    print(f"  the same spread over the CPUs (clock.lockstep_cpus: any): {m['wall_time_s']:.2f} s wall, "
+          f"{m['realtime_factor']:.0f}x real time")
+    print(f"  the autopilot's control step alone (Python, cs1 vehicle, hold pose): {autopilot_step_us(m['run_dir']):.0f} us")
     print(f"(run folders under {runs})")
     return 0
 
