@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from auvsim.bus import BusConfig, add_bus_arguments
+from auvsim.bus import add_bus_arguments, bus_config
 from auvsim.schema import Autopilot as AutopilotSection
 from autopilot.config import autopilot_config
 from autopilot.core.autopilot import Autopilot
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     with open(args.config) as f:
         cfg = json.load(f)
     core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
-    return AutopilotNode(args.name, BusConfig(args.lcm_url, args.channel_prefix), core).run()
+    return AutopilotNode(args.name, bus_config(args), core).run()
 
 
 if __name__ == "__main__":

@@ -10,6 +10,11 @@ utime; a handler must use only inputs stamped before the current tick (see `Latc
 A handler that knows it has nothing to publish until a later tick says so (`answer_next`): the
 ack carries that tick as next_seq, and neither the plant waits for it nor does it ack in
 between. A handler can also end the run (`end_run`): the plant makes the next tick the final one.
+
+Without a simulation clock (a real vehicle, or a plant of your own that publishes only AUV_NAV,
+in real time) a participant started with `--tick-on nav` takes every AUV_NAV newer than the last
+as a tick: a real-time clock stamped with the navigation's utime, handled after the process's
+own AUV_NAV handlers have seen that message.
 """
 from __future__ import annotations
 
@@ -22,7 +27,7 @@ from typing import Callable, Generic, Optional, TypeVar
 
 import lcm
 
-from auv import heartbeat_t, sim_ack_t, sim_clock_t
+from auv import heartbeat_t, nav_t, sim_ack_t, sim_clock_t
 
 # TTL 0: nothing leaves the host. A 4 MiB receive buffer absorbs bursts outside lockstep (the
 # kernel caps it at net.core.rmem_max).
@@ -50,6 +55,7 @@ class BusConfig:
     """The bus part of every process's config."""
     lcm_url: str = DEFAULT_LCM_URL
     channel_prefix: str = ""
+    tick_on: str = "sim_clock"  # "sim_clock" (the plant's SIM_CLOCK) or "nav" (each new AUV_NAV)
 
     def channel(self, name: str) -> str:
         return self.channel_prefix + name
@@ -143,10 +149,18 @@ class LockstepParticipant:
         self._skipping = False       # the plant honours next_seq (lockstep clock says so)
         self._stop = False
         self._last_heartbeat = 0.0
-        self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw)
+        self._nav_handlers: list[Callable] = []  # tick_on nav: the process's own AUV_NAV handlers
+        if bus.tick_on == "nav":
+            self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw)
+        else:
+            self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw)
 
     def subscribe(self, channel: str, msg_type, handler: Callable) -> None:
         """Subscribes `handler(msg)` to a prefixed channel; undecodable messages are counted."""
+        if channel == AUV_NAV and self.bus.tick_on == "nav":
+            self._nav_handlers.append(handler)  # called by the ticking subscription, before the tick
+            return
+
         def raw(_ch: str, data: bytes) -> None:
             self.counters.received += 1
             try:
@@ -175,12 +189,31 @@ class LockstepParticipant:
         """From the tick handler: end the run after this tick (the plant makes the next one final)."""
         self._end_run = True
 
+    def _on_nav_tick_raw(self, _ch: str, data: bytes) -> None:
+        self.counters.received += 1
+        try:
+            nav = nav_t.decode(data)
+        except Exception:  # noqa: BLE001 - any decode failure is a dropped message
+            self.counters.dropped += 1
+            return
+        for handler in self._nav_handlers:
+            handler(nav)
+        if nav.utime <= self.last_utime:
+            return  # not newer: no tick
+        clock = sim_clock_t()
+        clock.utime, clock.seq = nav.utime, self.last_seq + 1
+        clock.mode, clock.realtime_factor = sim_clock_t.MODE_REALTIME, 1.0
+        self._on_clock(clock)
+
     def _on_clock_raw(self, _ch: str, data: bytes) -> None:
         try:
             clock = sim_clock_t.decode(data)
         except Exception:  # noqa: BLE001
             self.counters.dropped += 1
             return
+        self._on_clock(clock)
+
+    def _on_clock(self, clock: sim_clock_t) -> None:
         self._last_clock_wall = time.monotonic()
         lockstep = clock.mode == sim_clock_t.MODE_LOCKSTEP
         self._skipping = lockstep and clock.honours_next_seq
@@ -229,7 +262,8 @@ class LockstepParticipant:
             if now - self._last_heartbeat >= 1.0:
                 self.heartbeat(heartbeat_t.STATE_RUNNING)
             if now - self._last_clock_wall > self.plant_silence_timeout_s:
-                self.status_text = f"no SIM_CLOCK for {self.plant_silence_timeout_s:.0f} s"
+                what = "AUV_NAV" if self.bus.tick_on == "nav" else "SIM_CLOCK"
+                self.status_text = f"no {what} for {self.plant_silence_timeout_s:.0f} s"
                 print(f"{self.name}: {self.status_text}; giving up", file=sys.stderr)
                 self.heartbeat(heartbeat_t.STATE_FAULT)
                 return 3
@@ -237,8 +271,17 @@ class LockstepParticipant:
         return 0
 
 
-def add_bus_arguments(parser) -> None:
-    """The bus options every process takes."""
+def add_bus_arguments(parser, ticks: bool = True) -> None:
+    """The bus options every process takes (`--tick-on` only those that tick: participants)."""
     parser.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL", DEFAULT_LCM_URL),
                         help="LCM provider URL (default: $LCM_DEFAULT_URL or %(default)s)")
     parser.add_argument("--channel-prefix", default="", help="prefix of every channel name")
+    if ticks:
+        parser.add_argument("--tick-on", choices=("sim_clock", "nav"), default="sim_clock",
+                            help="what makes a tick: the plant's SIM_CLOCK (default), or each new AUV_NAV (real "
+                                 "time without a simulation clock: a real vehicle)")
+
+
+def bus_config(args) -> BusConfig:
+    """The BusConfig of parsed `add_bus_arguments` options."""
+    return BusConfig(args.lcm_url, args.channel_prefix, getattr(args, "tick_on", "sim_clock"))

@@ -198,30 +198,31 @@ class Launcher:
     # ------------------------------------------------------------------ processes
     def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
         bus_args = ["--lcm-url", url, "--channel-prefix", self.o.channel_prefix]
+        tick_args = ["--tick-on", self.s.processes.tick_on]  # for the processes that tick
         logs = run_dir / "logs"
         logger = Proc("logger", [str(bus_logger_binary()), "--output", str(run_dir / "bus.lcmlog"), *bus_args],
                       logs / "logger.log", participant=True)
         participants: list[Proc] = []
         if self.s.processes.commander == "open_loop":
             participants.append(Proc("open_loop", [sys.executable, "-m", "open_loop", "--config",
-                                                   str(run_dir / "open_loop.json"), *bus_args],
+                                                   str(run_dir / "open_loop.json"), *bus_args, *tick_args],
                                      logs / "open_loop.log", participant=True))
         if self.s.processes.references == "scripted":
             participants.append(Proc("references", [sys.executable, "-m", "open_loop.references", "--config",
-                                                    str(run_dir / "references.json"), *bus_args],
+                                                    str(run_dir / "references.json"), *bus_args, *tick_args],
                                      logs / "references.log", participant=True))
         if self.s.processes.references == "planner":
             self.done_file = run_dir / "mission_done.json"
             participants.append(Proc("planner", [sys.executable, "-m", "mission_planner", "--config",
                                                  str(run_dir / "mission.json"), "--done-file", str(self.done_file),
-                                                 *bus_args], logs / "planner.log", participant=True))
+                                                 *bus_args, *tick_args], logs / "planner.log", participant=True))
         if self.s.processes.commander == "autopilot":
             participants.append(Proc("autopilot", [sys.executable, "-m", "autopilot", "--config",
-                                                   str(run_dir / "autopilot.json"), *bus_args],
+                                                   str(run_dir / "autopilot.json"), *bus_args, *tick_args],
                                      logs / "autopilot.log", participant=True))
         if self.o.recorder == "live":
             participants.append(Proc("recorder", [sys.executable, "-m", "viz", "--run-dir", str(run_dir), *bus_args,
-                                                  *(["--spawn"] if self.o.spawn_viewer else [])],
+                                                  *tick_args, *(["--spawn"] if self.o.spawn_viewer else [])],
                                      logs / "recorder.log", participant=True))
         plant = None
         if self.s.processes.plant == "internal":
@@ -259,9 +260,11 @@ class Launcher:
             except OSError:  # a signal interrupted the wait (EINTR): the loop checks it; the deadline bounds it
                 continue
 
-    def _supervise_external_plant(self, lc: lcm.LCM, logger: Proc, participants: list[Proc]) -> None:
+    def _supervise_external_plant(self, lc: lcm.LCM, logger: Proc, participants: list[Proc]) -> bool:
         """The plant is someone else's: follow its heartbeats until our participants have ended on
-        its final tick (or it says it is done), fail if it goes silent or one of ours fails."""
+        its final tick (False), or until it says it is done, its time reaches duration_s while
+        the participants tick on navigation, or the mission has ended (True: they must be
+        stopped); fail if it goes silent or one of ours fails."""
         silence_s = self.s.processes.external_timeout_s
         wall_start = time.monotonic()
         last_beat, last_utime, last_progress = time.monotonic(), None, 0.0
@@ -280,11 +283,15 @@ class Launcher:
                 if p.poll() is not None and p.exit_status != 0:
                     raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
             if participants and all(p.poll() is not None for p in participants):
-                return  # they end on the external plant's final tick
+                return False  # they end on the external plant's final tick
             if hb is not None and hb.state == heartbeat_t.STATE_DONE:
                 done_since = done_since or now
                 if now - done_since > 5.0:
-                    return
+                    return True
+            if self.s.processes.tick_on == "nav" and hb is not None and hb.utime * 1e-6 >= self.s.duration_s:
+                return True  # no final tick without a clock: the run ends at duration_s of the plant's time
+            if self._mission_end_seen(None) and self._mission_end_grace_over():
+                return True  # the mission ended and the plant did not end the run
             if now - wall_start > self.o.wall_timeout_s:
                 raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
             if now - last_progress >= 1.0 and hb is not None:
@@ -349,8 +356,10 @@ class Launcher:
                 self.procs.append(plant)
                 plant.start(env, cpus, batch)
             wall_start = time.monotonic()
-            if plant is None:
-                self._supervise_external_plant(lc, logger, participants)
+            if plant is None and self._supervise_external_plant(lc, logger, participants):
+                # No final tick will come (no clock, or the plant did not end the run): stop them.
+                for p in participants:
+                    p.stop(signal.SIGTERM)
             # Stop listening: a socket on the bus costs every process a wake-up per message.
             lc = None
             last_progress = 0.0
@@ -440,13 +449,17 @@ class Launcher:
             except (OSError, ValueError):
                 return False
             self.mission_end_wall = time.monotonic()
-        # In real time there are no acks to carry end_run: the plant is stopped at once.
-        grace_s = MISSION_END_GRACE_S if self.s.clock.mode == "lockstep" else 0.0
         if plant is not None and plant.poll() is None and not self.mission_end_signalled and \
-                time.monotonic() - self.mission_end_wall >= grace_s:
+                self._mission_end_grace_over():
             plant.popen.send_signal(signal.SIGTERM)
             self.mission_end_signalled = True
         return True
+
+    def _mission_end_grace_over(self) -> bool:
+        """The plant has had its time to end the run after the mission ended (none in real time,
+        where there are no acks to carry end_run)."""
+        grace_s = MISSION_END_GRACE_S if self.s.clock.mode == "lockstep" else 0.0
+        return time.monotonic() - self.mission_end_wall >= grace_s
 
     def _mission_outcome(self) -> tuple[str, str]:
         if not self._mission_end_seen(None):

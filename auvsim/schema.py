@@ -7,6 +7,7 @@ names and the overrides it gives, and returns a validated `ResolvedScenario`, or
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Literal, Optional
 
@@ -306,6 +307,10 @@ class Processes(Strict):
     external_timeout_s: PositiveFloat = Field(
         30.0, description="wall time to wait for an external role's first heartbeat, and the longest silence "
                           "allowed after it (an external plant)")
+    tick_on: Literal["sim_clock", "nav"] = Field(
+        "sim_clock", description="what makes a tick for the processes the launcher runs: the plant's SIM_CLOCK, "
+                                 "or (real time only) each new AUV_NAV, for a real vehicle or a plant of your own "
+                                 "that publishes no simulation clock")
 
     def external_roles(self) -> list[str]:
         """Names an external process must use in its AUV_HEARTBEAT (and SIM_ACK, in lockstep)."""
@@ -579,6 +584,9 @@ class Scenario(Strict):
             raise ValueError("processes.commander is 'autopilot' but there is no 'autopilot' section")
         if self.processes.references == "scripted" and self.references is None:
             raise ValueError("processes.references is 'scripted' but there is no 'references' schedule")
+        if self.processes.tick_on == "nav" and self.clock.mode != "realtime":
+            raise ValueError("processes.tick_on: 'nav' needs clock.mode 'realtime' (lockstep ticks are the "
+                             "plant's SIM_CLOCK, which the participants must answer)")
         if self.references is not None:
             ts = [r.t_s for r in self.references]
             if any(b <= a for a, b in zip(ts, ts[1:])):
@@ -642,8 +650,12 @@ def _format(file: Path, error: ValidationError, prefix: str = "") -> str:
     lines = []
     for e in error.errors():
         loc = ".".join(str(p) for p in e["loc"] if p not in ("function-after",))
-        path = ".".join(p for p in (prefix, loc) if p) or "(top level)"
+        path = ".".join(p for p in (prefix, loc) if p)
         msg = e["msg"]
+        if not path:  # a check across sections names the field it is about first ("processes.tick_on: ...")
+            named = re.match(r"(?:Value error, )?([a-z_]+(?:\.[a-z0-9_]+)*)[: ]", msg)
+            path = named.group(1) if named and named.group(1).split(".")[0] in Scenario.model_fields \
+                else "(top level)"
         if e["type"] == "extra_forbidden":
             msg = "unknown key (not in the schema; check the spelling)"
         elif e["type"] == "missing":

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from auvsim.bus import BusConfig, add_bus_arguments
+from auvsim.bus import add_bus_arguments, bus_config
 from mission_planner.config import from_json
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     with open(args.config) as f:
         cfg = json.load(f)
     planner = MissionPlanner(from_json(cfg))
-    return MissionPlannerNode(args.name, BusConfig(args.lcm_url, args.channel_prefix), planner, args.done_file).run()
+    return MissionPlannerNode(args.name, bus_config(args), planner, args.done_file).run()
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ import json
 import sys
 
 from auv import thruster_command_t, sim_clock_t
-from auvsim.bus import AUV_THRUSTER_CMD, BusConfig, LockstepParticipant, add_bus_arguments
+from auvsim.bus import AUV_THRUSTER_CMD, LockstepParticipant, add_bus_arguments, bus_config
 from open_loop.schedule import CommandSchedule, ScheduleStep
 
 
@@ -26,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = json.load(f)
     schedule = CommandSchedule(cfg["thrusters"], [ScheduleStep(s["t_s"], s["commands"]) for s in cfg["schedule"]],
                                cfg.get("stop_commands_after_s"))
-    bus = BusConfig(args.lcm_url, args.channel_prefix)
+    bus = bus_config(args)
 
     def on_tick(clock: sim_clock_t) -> None:
         commands = schedule.commands_at(clock.utime * 1e-6)

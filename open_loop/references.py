@@ -11,7 +11,7 @@ import math
 import sys
 
 from auv import autopilot_reference_t, sim_clock_t
-from auvsim.bus import AUV_REFERENCE, BusConfig, LockstepParticipant, add_bus_arguments
+from auvsim.bus import AUV_REFERENCE, LockstepParticipant, add_bus_arguments, bus_config
 from auvsim.schema import ReferenceStep
 
 MODES = {"idle": autopilot_reference_t.MODE_IDLE, "hold_pose": autopilot_reference_t.MODE_HOLD_POSE,
@@ -46,6 +46,8 @@ def next_tick(steps: list[ReferenceStep], repeat_utime: int | None, clock: sim_c
     """The first tick after this one at which `step_at` changes or the repeat falls due (ticks
     at seq * control_period_us); a tick past the end of any run when neither comes."""
     period_us = clock.control_period_us
+    if period_us <= 0:  # ticks on navigation (no control period): every tick
+        return clock.seq + 1
     candidates = [s.t_s for s in steps if s.t_s > clock.utime * 1e-6 + 1e-9]
     seqs = [math.ceil((t_s - 1e-9) * 1e6 / period_us) for t_s in candidates]
     if repeat_utime is not None:
@@ -75,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
             last["step"], last["utime"] = step, clock.utime
         node.answer_next(next_tick(steps, last["utime"] + repeat_us if step is not None else None, clock))
 
-    node = LockstepParticipant(args.name, BusConfig(args.lcm_url, args.channel_prefix), on_tick)
+    node = LockstepParticipant(args.name, bus_config(args), on_tick)
     return node.run()
 
 

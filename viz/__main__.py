@@ -8,7 +8,7 @@ from pathlib import Path
 import viz  # noqa: F401  (turns Rerun analytics off before rerun is imported)
 import rerun as rr
 
-from auvsim.bus import BusConfig, add_bus_arguments
+from auvsim.bus import add_bus_arguments, bus_config
 from viz.node import LOOPBACK, RecorderNode, spawn_viewer
 from viz.recording import Recorder, VehicleInfo, make_blueprint, open_stream
 from viz.replay import RRD_NAME
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or args.run_dir / RRD_NAME
     rec = open_stream(out, sinks=sinks, blueprint=make_blueprint())
     recorder = Recorder(rec, VehicleInfo.from_run_dir(args.run_dir), flush_period_s=None)
-    node = RecorderNode(recorder, BusConfig(args.lcm_url, args.channel_prefix), args.name,
+    node = RecorderNode(recorder, bus_config(args), args.name,
                         flush_period_s=args.flush_period_s)
     rc = node.run()
     print(f"recorder: wrote {out}", file=sys.stderr)

@@ -29,7 +29,7 @@ import argparse
 import socket
 import sys
 
-from auvsim.bus import BusConfig, add_bus_arguments
+from auvsim.bus import add_bus_arguments, bus_config
 
 DEFAULT_LISTEN = "127.0.0.1:9870"
 
@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--listen", type=parse_listen, default=parse_listen(DEFAULT_LISTEN), metavar="HOST:PORT",
                         help=f"UDP address to receive on (default {DEFAULT_LISTEN}: this host only)")
     parser.add_argument("--name", default="nav_udp", help="process name on AUV_HEARTBEAT")
-    add_bus_arguments(parser)
+    add_bus_arguments(parser, ticks=False)
     return parser
 
 
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         sock.close()
         return 4
     from links.nav_udp.node import NavUdpNode
-    return NavUdpNode(args.name, BusConfig(args.lcm_url, args.channel_prefix), sock, label).run()
+    return NavUdpNode(args.name, bus_config(args), sock, label).run()
 
 
 if __name__ == "__main__":

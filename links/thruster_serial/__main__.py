@@ -39,7 +39,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from auvsim.bus import BusConfig, add_bus_arguments
+from auvsim.bus import add_bus_arguments, bus_config
 from links.servo import ServoBridgeCore, parse_channel_map, parse_name_list
 
 
@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "when the port opens and its bootloader eats the first bytes: use 1-2) "
                              "(default %(default)s)")
     parser.add_argument("--name", default="thruster_serial", help="process name on AUV_HEARTBEAT")
-    add_bus_arguments(parser)
+    add_bus_arguments(parser, ticks=False)
     return parser
 
 
@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     except (serial.SerialException, OSError, ValueError) as e:
         print(f"{args.name}: cannot open {args.port}: {e}", file=sys.stderr)
         return 4
-    node = ThrusterSerialNode(args.name, BusConfig(args.lcm_url, args.channel_prefix), core, port, args.port)
+    node = ThrusterSerialNode(args.name, bus_config(args), core, port, args.port)
     return node.run(open_delay_s=args.open_delay_s)
 
 

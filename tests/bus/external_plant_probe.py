@@ -4,7 +4,11 @@ AUV_HEARTBEAT as "plant", and applies AUV_THRUSTER_CMD. It runs `auvsim run --lc
 (the scenario's plant is `external`) next to itself on a private network namespace, and writes
 the launcher's exit status and the run folder as JSON.
 
-usage: python external_plant_probe.py SCENARIO RUNS_DIR OUT_JSON PARTICIPANT[,PARTICIPANT...]
+With --nav-only it is a vehicle without a simulation clock, as a real one (processes.tick_on:
+nav): no SIM_CLOCK and no acks, only AUV_NAV every control period of its own time, which runs
+SPEEDUP times faster than the wall clock, applying whatever command came last.
+
+usage: python external_plant_probe.py SCENARIO RUNS_DIR OUT_JSON PARTICIPANT[,PARTICIPANT...] [--nav-only]
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ DT_S = 0.05                        # control period of the external plant
 M_SWAY, M_YAW = 63.0 + 59.6, 28.5 + 13.3   # m + Y_vdot', I_z + N_rdot' (tables 5.5, 5.7)
 Y_V, N_R = 12.0, 12.0              # linear damping (tables 5.5, 5.7)
 FWD_N, BWD_N, LEVER_M = 22.0, 13.0, 0.6   # Seabotix pair as in vehicles/gavia_tested.yaml
+SPEEDUP = 5.0                      # --nav-only: own time per wall time
 
 
 def thrust(c: float) -> float:
@@ -34,6 +39,7 @@ def thrust(c: float) -> float:
 
 def main() -> int:
     scenario, runs_dir, out_json, participants = sys.argv[1], sys.argv[2], Path(sys.argv[3]), sys.argv[4].split(",")
+    nav_only = "--nav-only" in sys.argv[5:]
     url, how = isolate(DEFAULT_LCM_URL)
     if "namespace" not in how:
         raise SystemExit(f"cannot isolate the bus here: {how}")
@@ -79,6 +85,7 @@ def main() -> int:
         lc.handle_timeout(50)
     east_m, v_m_s, psi_rad, r_rad_s = 0.0, 0.0, 0.0, 0.0
     ticks = round(30.0 / DT_S)
+    wall_start = time.monotonic()
     for seq in range(ticks + 1):
         clock = sim_clock_t()
         clock.utime, clock.seq, clock.control_period_us = round(seq * DT_S * 1e6), seq, round(DT_S * 1e6)
@@ -89,9 +96,16 @@ def main() -> int:
         nav.rpy, nav.velocity_body, nav.angular_velocity_body = [0.0, 0.0, psi_rad], [0.0, v_m_s, 0.0], [0.0, 0.0, r_rad_s]
         acks.clear()
         lc.publish("AUV_NAV", nav.encode())
-        lc.publish("SIM_CLOCK", clock.encode())
+        if nav_only:  # its own clock: the next period starts at its wall instant, commands as they come
+            while time.monotonic() < wall_start + (seq + 1) * DT_S / SPEEDUP:
+                lc.handle_timeout(1)
+            if time.monotonic() - last_beat > 0.5:
+                heartbeat(heartbeat_t.STATE_RUNNING, clock.utime)
+                last_beat = time.monotonic()
+        else:
+            lc.publish("SIM_CLOCK", clock.encode())
         resent = time.monotonic()
-        while not set(participants) <= acks:
+        while not nav_only and not set(participants) <= acks:
             if time.monotonic() > deadline or launcher.poll() is not None:
                 launcher.kill()
                 out_json.write_text(json.dumps({"error": f"no acks at tick {seq}: {sorted(acks)}"}))

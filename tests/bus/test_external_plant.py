@@ -17,19 +17,23 @@ REPO = HERE.parents[1]
 TARGET_EAST_M = 1.0
 
 
-def test_external_plant_station_keeping(tmp_path):
-    scenario = tmp_path / "external_plant.yaml"
-    scenario.write_text(yaml.safe_dump({
-        "name": "external_plant", "duration_s": 30.0, "seed": 0,
+def station_keeping_scenario(path: Path, **clock_and_processes) -> Path:
+    path.write_text(yaml.safe_dump({
+        "name": path.stem, "duration_s": 30.0, "seed": 0,
         "vehicle": {"file": str(REPO / "vehicles" / "gavia_tested.yaml")},
-        "clock": {"control_period_s": 0.05},
+        "clock": {"control_period_s": 0.05, **clock_and_processes.get("clock", {})},
         "processes": {"plant": "external", "commander": "autopilot", "references": "scripted",
-                      "external_timeout_s": 20.0},
+                      "external_timeout_s": 20.0, **clock_and_processes.get("processes", {})},
         # kp = P 40 deg/m * 2 * 22 N / 90 deg (table 4.4), kd from D 20; yaw from table 4.5, P 2, D 0.4.
         "autopilot": {"dofs": {"sway": {"kp": 19.56, "kd": 9.78}, "yaw": {"kp": 33.61, "kd": 6.72}}},
         "references": [{"t_s": 0, "mode": "hold_pose", "pose_ned_m": [0.0, TARGET_EAST_M, 2.0], "heading_deg": 0,
                         "enable": {"surge": False, "sway": True, "heave": False, "yaw": True}}],
     }))
+    return path
+
+
+def test_external_plant_station_keeping(tmp_path):
+    scenario = station_keeping_scenario(tmp_path / "external_plant.yaml")
     out = tmp_path / "probe.json"
     subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario), str(tmp_path / "runs"),
                     str(out), "logger,references,autopilot"], check=True, timeout=180)
@@ -44,3 +48,31 @@ def test_external_plant_station_keeping(tmp_path):
     assert abs(r["final_heading_rad"]) < 0.0175
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV"])
     assert len(log["AUV_THRUSTER_CMD"]) == len(log["AUV_NAV"]) == round(30.0 / 0.05) + 1
+
+
+def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path):
+    """A vehicle that publishes only AUV_NAV, as a real one through links/nav_udp (no SIM_CLOCK,
+    no acks), in real time with processes.tick_on: nav: the autopilot and the scripted references
+    tick on each navigation message, stamp their outputs with its time, and the station is held.
+    The probe's own time runs 5x the wall clock, and it applies whatever command came last."""
+    scenario = station_keeping_scenario(tmp_path / "vehicle_nav_only.yaml", clock={"mode": "realtime"},
+                                        processes={"tick_on": "nav"})
+    out = tmp_path / "probe.json"
+    subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario), str(tmp_path / "runs"),
+                    str(out), "references,autopilot", "--nav-only"], check=True, timeout=180)
+    r = json.loads(out.read_text())
+    assert "error" not in r, r
+    assert r["launcher_exit"] == 0
+    metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
+    assert metrics["status"] == "ok", metrics["reason"]
+    assert abs(r["final_east_m"] - TARGET_EAST_M) < 0.1
+    assert abs(r["final_heading_rad"]) < 0.0175
+    log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV", "SIM_CLOCK", "AUV_REFERENCE"])
+    assert not log["SIM_CLOCK"]
+    nav_times = {n.utime for n in log["AUV_NAV"]}
+    assert len(nav_times) == round(30.0 / 0.05) + 1
+    # One command per navigation message, stamped with its time (a message lost on the way would
+    # show as a gap; allow a few for a loaded machine: UDP, no lockstep here).
+    assert {c.utime for c in log["AUV_THRUSTER_CMD"]} <= nav_times
+    assert len(log["AUV_THRUSTER_CMD"]) >= 0.98 * len(nav_times)
+    assert log["AUV_REFERENCE"] and log["AUV_REFERENCE"][0].utime == 0

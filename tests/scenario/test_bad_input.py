@@ -54,6 +54,10 @@ def _command_out_of_range(s):
     s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = 1.5
 
 
+def _nav_ticks_in_lockstep(s):
+    s["processes"]["tick_on"] = "nav"  # the clock is lockstep
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -66,6 +70,7 @@ CASES = {
     "wrong_type_nested": (_wrong_type_nested, "initial_state.position_ned_m.2", False),
     "wrong_type": (_wrong_type, "duration_s", False),
     "command_out_of_range": (_command_out_of_range, "open_loop.schedule.0.commands.sway_fore", False),
+    "nav_ticks_in_lockstep": (_nav_ticks_in_lockstep, "processes.tick_on", False),
 }
 
 

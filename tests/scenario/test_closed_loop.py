@@ -275,4 +275,8 @@ def test_scripted_references_answer_only_the_ticks_they_publish_on(runs):
     assert len(published) <= 10 + len(REFERENCE_SCHEDULE)  # 10 s: once a second plus the changes
     by_tick = {r.utime // period_us: r.pose_ned[1] for r in run.log["AUV_REFERENCE"]}
     assert [by_tick[c] for c in changes] == [east for _, east in REFERENCE_SCHEDULE]
-    assert [c.seq for c in run.log["AUV_THRUSTER_CMD"]] == [c.seq for c in clocks]
+    # Every tick in the log once (the plant sends a tick again when an ack is 1 s late: that is a
+    # copy, not a tick), and one command per tick.
+    ticks = sorted({c.seq for c in clocks})
+    assert ticks == list(range(round(10.0 * 1e6 / period_us) + 1))
+    assert [c.seq for c in run.log["AUV_THRUSTER_CMD"]] == ticks
