@@ -42,7 +42,7 @@ import numpy as np
 import pytest
 import yaml
 
-from auvsim.logs import read_log
+from auvsim.logs import iter_events, read_log
 from conftest import auvsim_command, shipped
 from auvsim.schema import ScenarioError, load_scenario
 from mission_planner.core import CoverageGrid, Rectangle
@@ -115,7 +115,8 @@ def dive_fails_spec() -> dict:
 def runs(tmp_path_factory) -> dict[str, Run]:
     tmp = tmp_path_factory.mktemp("missions")
     demo, current = shipped("poi_survey"), shipped("poi_survey_current")
-    specs = [demo, current, unreachable_spec(), dive_fails_spec()]
+    again = dict(copy.deepcopy(demo), name="poi_survey_again")  # the same scenario and seed, side by side
+    specs = [demo, again, current, unreachable_spec(), dive_fails_spec()]
     with ThreadPoolExecutor(max_workers=len(specs)) as pool:
         done = list(pool.map(lambda s: _run(tmp, s), specs))
     return {r.name: r for r in done}
@@ -252,6 +253,20 @@ def test_demo_detections_planning_time_and_end_of_run(runs):
     assert final.final_tick and final.utime == done_tick + final.control_period_us
     assert run.metrics["sim_time_s"] == pytest.approx(final.utime * 1e-6) and end_s < run.spec["duration_s"]
     assert all(p["exit_status"] == 0 for p in run.metrics["processes"].values())
+
+
+def test_the_demo_runs_the_same_twice(runs):
+    """Determinism of a whole mission, run side by side: the same ground truth, navigation,
+    commands and mission status byte for byte, to the same final tick (the planner ends the run
+    in simulated time, sim_ack_t.end_run)."""
+    a, b = runs["poi_survey"], runs["poi_survey_again"]
+    check_ok(a)
+    check_ok(b)
+    for ch in ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_CMD", "AUV_MISSION_STATUS"):
+        raw_a = [data for c, data in iter_events(a.run_dir / "bus.lcmlog") if c == ch]
+        raw_b = [data for c, data in iter_events(b.run_dir / "bus.lcmlog") if c == ch]
+        assert raw_a and raw_a == raw_b, ch
+    assert a.metrics["sim_time_s"] == b.metrics["sim_time_s"]
 
 
 # ------------------------------------------------------------------------- variants
