@@ -47,6 +47,12 @@ AUV_MISSION_STATUS = "AUV_MISSION_STATUS"
 AUV_POI_DETECTION = "AUV_POI_DETECTION"
 AUV_HEARTBEAT = "AUV_HEARTBEAT"
 
+# Messages one subscription may hold unhandled before LCM discards more (LCM's default is 30).
+# A lockstep participant lags the plant by at most the ticks it skips (next_seq: up to 1 s of
+# ticks), and 30 queued clocks were too few for that: they were dropped, and the plant waited
+# 1 s to send the tick again.
+QUEUE_CAPACITY = 10_000
+
 T = TypeVar("T")
 
 
@@ -151,9 +157,9 @@ class LockstepParticipant:
         self._last_heartbeat = 0.0
         self._nav_handlers: list[Callable] = []  # tick_on nav: the process's own AUV_NAV handlers
         if bus.tick_on == "nav":
-            self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw)
+            self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw).set_queue_capacity(QUEUE_CAPACITY)
         else:
-            self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw)
+            self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw).set_queue_capacity(QUEUE_CAPACITY)
 
     def subscribe(self, channel: str, msg_type, handler: Callable) -> None:
         """Subscribes `handler(msg)` to a prefixed channel; undecodable messages are counted."""
@@ -169,7 +175,7 @@ class LockstepParticipant:
                 self.counters.dropped += 1
                 return
             handler(msg)
-        self.lc.subscribe(self.bus.channel(channel), raw)
+        self.lc.subscribe(self.bus.channel(channel), raw).set_queue_capacity(QUEUE_CAPACITY)
 
     def publish(self, channel: str, msg) -> None:
         self.lc.publish(self.bus.channel(channel), msg.encode())

@@ -1,7 +1,9 @@
 // bus_logger: records every message on the bus into an LCM event log (lcm-logger format,
 // replayable with lcm-logplayer), as a lockstep participant. It answers SIM_CLOCK tick k only
-// after writing everything it received before that tick, so in lockstep the plant cannot
-// outrun it and no message is dropped (lcm-logger, which cannot answer, drops under load).
+// after writing everything it received before that tick, and it answers every N-th tick and the
+// final one (sim_ack_t.next_seq), so in lockstep the plant is never more than N ticks ahead of
+// it, and what it has not written yet stays queued: no message is dropped (lcm-logger, which
+// cannot answer, drops under load).
 // On SIGINT/SIGTERM it drains its socket, then closes the file.
 #include <chrono>
 #include <csignal>
@@ -21,18 +23,23 @@ void onSignal(int) { g_stop = 1; }
 
 const char* kUsage = R"(bus_logger: lockstep LCM event logger.
 
-usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAME]
+usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAME] [--ack-every N]
 
-Writes every message on the LCM network to FILE (lcm-logger format). Acks each lockstep
-SIM_CLOCK tick on SIM_ACK as participant NAME (default: logger) after writing what came before it.
+Writes every message on the LCM network to FILE (lcm-logger format). Acks every N-th lockstep
+SIM_CLOCK tick (default 20; 1 = every tick) and the final one on SIM_ACK as participant NAME
+(default: logger), after writing what came before it; the plant waits for it only on those
+(when its clock honours next_seq; otherwise every tick is acked).
 Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
 )";
 
 class BusLogger {
  public:
-  BusLogger(const std::string& url, std::string prefix, std::string name, lcm::LogFile* log)
-      : lcm_(url), prefix_(std::move(prefix)), name_(std::move(name)), log_(log) {
-    lcm_.subscribe(".*", &BusLogger::onMessage, this);
+  BusLogger(const std::string& url, std::string prefix, std::string name, int ack_every, lcm::LogFile* log)
+      : lcm_(url), prefix_(std::move(prefix)), name_(std::move(name)), ack_every_(ack_every), log_(log) {
+    // LCM discards what a subscription has not handled beyond its capacity: 30 messages by
+    // default, which a logger a few ticks behind exceeded (it lost whole ticks). In lockstep the
+    // lag is at most ack_every ticks of about ten messages each.
+    lcm_.subscribe(".*", &BusLogger::onMessage, this)->setQueueCapacity(100000);
   }
   bool good() { return lcm_.good(); }
 
@@ -66,22 +73,23 @@ class BusLogger {
       auv::sim_clock_t clock;
       if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) return;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
-      // Every tick (next_seq = seq + 1): acking less often would let the plant run ahead, and LCM
-      // then drops what the logger has not read yet (measured: 20 ticks ahead under load lost
-      // whole ticks).
+      if (clock.honours_next_seq && clock.seq < next_answer_ && !clock.final_tick) return;  // not awaited
       auv::sim_ack_t ack;
       ack.utime = clock.utime;
       ack.seq = clock.seq;
       ack.participant = name_;
-      ack.next_seq = clock.seq + 1;
+      ack.next_seq = clock.seq + ack_every_;
       ack.end_run = false;
       lcm_.publish(prefix_ + "SIM_ACK", &ack);
+      next_answer_ = ack.next_seq;
     }
   }
 
   lcm::LCM lcm_;
   std::string prefix_;
   std::string name_;
+  int ack_every_;
+  int64_t next_answer_ = 0;  // the next tick to answer
   lcm::LogFile* log_;
   bool write_failed_ = false;
 };
@@ -90,6 +98,7 @@ class BusLogger {
 
 int main(int argc, char** argv) {
   std::string output, url, prefix, name = "logger";
+  int ack_every = 20;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -104,6 +113,17 @@ int main(int argc, char** argv) {
     else if (a == "--lcm-url") url = argv[++i];
     else if (a == "--channel-prefix") prefix = argv[++i];
     else if (a == "--name") name = argv[++i];
+    else if (a == "--ack-every") {
+      try {
+        ack_every = std::stoi(argv[++i]);
+      } catch (const std::exception&) {
+        ack_every = 0;
+      }
+      if (ack_every < 1) {
+        std::cerr << "bus_logger: --ack-every needs a whole number >= 1, got '" << argv[i] << "'\n";
+        return 2;
+      }
+    }
     else {
       std::cerr << "bus_logger: unknown argument '" << a << "'\n" << kUsage;
       return 2;
@@ -120,7 +140,7 @@ int main(int argc, char** argv) {
     std::cerr << "bus_logger: cannot write " << output << "\n";
     return 4;
   }
-  BusLogger logger(url, prefix, name, &log);
+  BusLogger logger(url, prefix, name, ack_every, &log);
   if (!logger.good()) {
     std::cerr << "bus_logger: LCM could not start on '" << url << "'\n";
     return 4;

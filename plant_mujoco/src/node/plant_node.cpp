@@ -36,8 +36,10 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
   participant_set_.insert(options_.participants.begin(), options_.participants.end());
   for (const auto& p : participant_set_) next_answer_[p] = 0;
-  lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this);
-  lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this);
+  // Commands and acks are handled every tick; the capacity (LCM's default is 30 unhandled
+  // messages per subscription) only matters if the plant itself is held up.
+  lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this)->setQueueCapacity(kQueueCapacity);
+  lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this)->setQueueCapacity(kQueueCapacity);
 }
 
 int64_t PlantNode::utime() const { return static_cast<int64_t>(std::llround(sim_.time() * 1e6)); }

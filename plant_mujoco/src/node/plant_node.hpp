@@ -27,6 +27,9 @@ struct NodeOptions {
   std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
 };
 
+// Messages one LCM subscription may hold unhandled before LCM discards more (as auvsim/bus.py).
+constexpr int kQueueCapacity = 10000;
+
 // Exit codes of the plant process.
 enum ExitCode : int { kExitOk = 0, kExitBadConfig = 2, kExitParticipantTimeout = 3, kExitBusError = 4 };
 
