@@ -287,7 +287,7 @@ class Clock(Strict):
         "one", description="lockstep: run the plant, logger and participants on one CPU ('one') or wherever the "
                            "scheduler puts them ('any'). A lockstep tick is a ping-pong between the plant and the "
                            "participants, so little of it runs in parallel, while a wake-up on another CPU is costly "
-                           "on a virtual machine (2 vCPUs, 100 Hz closed loop: 35x real time on one CPU, 24x spread)")
+                           "on a virtual machine (2 vCPUs, 100 Hz closed loop: 47x real time on one CPU, 31x spread)")
 
     @model_validator(mode="after")
     def _multiple(self) -> "Clock":
