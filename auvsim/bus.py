@@ -168,14 +168,19 @@ class LockstepParticipant:
             return
 
         def raw(_ch: str, data: bytes) -> None:
-            self.counters.received += 1
-            try:
-                msg = msg_type.decode(data)
-            except Exception:  # noqa: BLE001 - any decode failure is a dropped message
-                self.counters.dropped += 1
-                return
-            handler(msg)
+            msg = self._decode(msg_type, data)
+            if msg is not None:
+                handler(msg)
         self.lc.subscribe(self.bus.channel(channel), raw).set_queue_capacity(QUEUE_CAPACITY)
+
+    def _decode(self, msg_type, data: bytes):
+        """The decoded message, counted as received; None (counted as dropped) if it does not decode."""
+        self.counters.received += 1
+        try:
+            return msg_type.decode(data)
+        except Exception:  # noqa: BLE001 - any decode failure is a dropped message
+            self.counters.dropped += 1
+            return None
 
     def publish(self, channel: str, msg) -> None:
         self.lc.publish(self.bus.channel(channel), msg.encode())
@@ -196,11 +201,8 @@ class LockstepParticipant:
         self._end_run = True
 
     def _on_nav_tick_raw(self, _ch: str, data: bytes) -> None:
-        self.counters.received += 1
-        try:
-            nav = nav_t.decode(data)
-        except Exception:  # noqa: BLE001 - any decode failure is a dropped message
-            self.counters.dropped += 1
+        nav = self._decode(nav_t, data)
+        if nav is None:
             return
         for handler in self._nav_handlers:
             handler(nav)

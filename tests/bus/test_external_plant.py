@@ -32,20 +32,26 @@ def station_keeping_scenario(path: Path, **clock_and_processes) -> Path:
     return path
 
 
-def test_external_plant_station_keeping(tmp_path):
-    scenario = station_keeping_scenario(tmp_path / "external_plant.yaml")
+def run_probe_and_check_the_station(tmp_path: Path, scenario: Path, participants: str, *flags: str) -> dict:
+    """Runs the probe plant with the launcher; the run is ok and the station kept: within 0.1 m
+    of the target after 30 s (the closed-loop Gavia sway settles in about 27 s with thesis
+    sensors; this plant has ideal navigation), heading held within 1 deg. Returns the probe's result."""
     out = tmp_path / "probe.json"
     subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario), str(tmp_path / "runs"),
-                    str(out), "logger,references,autopilot"], check=True, timeout=180)
+                    str(out), participants, *flags], check=True, timeout=180)
     r = json.loads(out.read_text())
     assert "error" not in r, r
     assert r["launcher_exit"] == 0
     metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
     assert metrics["status"] == "ok", metrics["reason"]
-    # Station kept: within 0.1 m of the target after 30 s (the closed-loop Gavia sway settles in
-    # about 27 s with thesis sensors; this plant has ideal navigation), heading held within 1 deg.
     assert abs(r["final_east_m"] - TARGET_EAST_M) < 0.1
     assert abs(r["final_heading_rad"]) < 0.0175
+    return r
+
+
+def test_external_plant_station_keeping(tmp_path):
+    scenario = station_keeping_scenario(tmp_path / "external_plant.yaml")
+    r = run_probe_and_check_the_station(tmp_path, scenario, "logger,references,autopilot")
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV"])
     assert len(log["AUV_THRUSTER_CMD"]) == len(log["AUV_NAV"]) == round(30.0 / 0.05) + 1
 
@@ -57,16 +63,7 @@ def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path
     The probe's own time runs 5x the wall clock, and it applies whatever command came last."""
     scenario = station_keeping_scenario(tmp_path / "vehicle_nav_only.yaml", clock={"mode": "realtime"},
                                         processes={"tick_on": "nav"})
-    out = tmp_path / "probe.json"
-    subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario), str(tmp_path / "runs"),
-                    str(out), "references,autopilot", "--nav-only"], check=True, timeout=180)
-    r = json.loads(out.read_text())
-    assert "error" not in r, r
-    assert r["launcher_exit"] == 0
-    metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
-    assert metrics["status"] == "ok", metrics["reason"]
-    assert abs(r["final_east_m"] - TARGET_EAST_M) < 0.1
-    assert abs(r["final_heading_rad"]) < 0.0175
+    r = run_probe_and_check_the_station(tmp_path, scenario, "references,autopilot", "--nav-only")
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV", "SIM_CLOCK", "AUV_REFERENCE"])
     assert not log["SIM_CLOCK"]
     nav_times = {n.utime for n in log["AUV_NAV"]}
