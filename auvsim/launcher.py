@@ -65,7 +65,10 @@ def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
     if setting != "one" or len(allowed) < 2:
         return None, None
     for cpu in sorted(allowed, reverse=True):
-        claim = open(cpu_claim_path(cpu), "a")
+        try:
+            claim = open(cpu_claim_path(cpu), "a")
+        except OSError:
+            continue  # e.g. another user's claim file: not ours to take
         try:
             fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
