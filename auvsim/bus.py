@@ -18,6 +18,8 @@ own AUV_NAV handlers have seen that message.
 """
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import signal
 import sys
@@ -148,10 +150,9 @@ class LockstepParticipant:
         self.last_utime = -1
         self.finished = False
         self.status_text = ""
-        self._next_answer = 0        # the next tick the plant waits for this participant's ack
         self._answer_next: Optional[int] = None  # set by the handler for the tick being handled
         self._end_run = False
-        self._last_ack: Optional[sim_ack_t] = None
+        self._last_ack: Optional[sim_ack_t] = None  # its next_seq: the next tick the plant waits for
         self._skipping = False       # the plant honours next_seq (lockstep clock says so)
         self._stop = False
         self._last_heartbeat = 0.0
@@ -194,7 +195,7 @@ class LockstepParticipant:
         """Whether the plant waits for this participant's ack of tick `seq` (always outside lockstep,
         with a plant that does not honour next_seq, and before any `answer_next`). A handler that
         skips ticks publishes only on awaited ones."""
-        return not self._skipping or seq >= self._next_answer
+        return not self._skipping or self._last_ack is None or seq >= self._last_ack.next_seq
 
     def end_run(self) -> None:
         """From the tick handler: end the run after this tick (the plant makes the next one final)."""
@@ -233,8 +234,7 @@ class LockstepParticipant:
             if clock.final_tick:
                 self.finished = True
             if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
-                self._next_answer = max(self._answer_next or 0, clock.seq + 1)
-                self._last_ack = self._ack(clock, self._next_answer)
+                self._last_ack = self._ack(clock, max(self._answer_next or 0, clock.seq + 1))
         elif lockstep and self._last_ack is not None and clock.seq == self._last_ack.seq:
             self.publish(SIM_ACK, self._last_ack)  # the plant sent the tick again: our ack was lost
 
@@ -288,6 +288,22 @@ def add_bus_arguments(parser, ticks: bool = True) -> None:
         parser.add_argument("--tick-on", choices=("sim_clock", "nav"), default="sim_clock",
                             help="what makes a tick: the plant's SIM_CLOCK (default), or each new AUV_NAV (real "
                                  "time without a simulation clock: a real vehicle)")
+
+
+def participant_parser(prog: str, description: str, name: str, config_help: str):
+    """The command line every lockstep participant's main starts from: --config (JSON that
+    `auvsim run` writes), --name (participant name on SIM_ACK) and the bus options."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--config", required=True, help=config_help)
+    parser.add_argument("--name", default=name, help="participant name on SIM_ACK")
+    add_bus_arguments(parser)
+    return parser
+
+
+def read_config(path: str) -> dict:
+    """A participant's JSON config."""
+    with open(path) as f:
+        return json.load(f)
 
 
 def bus_config(args) -> BusConfig:

@@ -1,36 +1,32 @@
 """mission_planner: thin main. Config (written by `auvsim run` as mission.json) -> core -> node."""
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
-from auvsim.bus import add_bus_arguments, bus_config
+from auvsim.bus import bus_config, participant_parser, read_config
 from mission_planner.config import from_json
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m mission_planner",
-        description="Mission planner (thesis case study 1): dive, survey for hidden targets, visit and camera-map "
-                    "a rectangle around each point of interest, end action. Subscribes AUV_NAV and "
-                    "AUV_THRUSTER_STATE; publishes AUV_REFERENCE, AUV_MISSION_PLAN (when it changes), "
-                    "AUV_MISSION_STATUS (every tick) and AUV_POI_DETECTION once per SIM_CLOCK tick, and acks it on "
-                    "SIM_ACK. When the mission is done or failed it writes --done-file and keeps acking.")
-    parser.add_argument("--config", required=True,
-                        help="JSON with 'mission' (the scenario's mission section), 'seabed_depth_m' and 'seed'; "
-                             "`auvsim run` writes it as mission.json")
+    parser = participant_parser(
+        "python -m mission_planner",
+        "Mission planner (thesis case study 1): dive, survey for hidden targets, visit and camera-map a rectangle "
+        "around each point of interest, end action. Subscribes AUV_NAV and AUV_THRUSTER_STATE; publishes "
+        "AUV_REFERENCE, AUV_MISSION_PLAN (when it changes), AUV_MISSION_STATUS (every tick) and AUV_POI_DETECTION "
+        "once per SIM_CLOCK tick, and acks it on SIM_ACK. When the mission is done or failed it writes --done-file, "
+        "then ends the run in that tick's ack (sim_ack_t.end_run).",
+        "planner",
+        "JSON with 'mission' (the scenario's mission section), 'seabed_depth_m' and 'seed'; `auvsim run` writes "
+        "it as mission.json")
     parser.add_argument("--done-file", type=Path, default=None,
                         help="written (atomically) once the mission is done or failed: outcome, reason, per-POI "
-                             "results; `auvsim run` passes <run folder>/mission_done.json and ends the run on it")
-    parser.add_argument("--name", default="planner", help="participant name on SIM_ACK")
-    add_bus_arguments(parser)
+                             "results; `auvsim run` passes <run folder>/mission_done.json and reads the outcome "
+                             "from it")
     args = parser.parse_args(argv)
-    with open(args.config) as f:
-        cfg = json.load(f)
+    cfg = read_config(args.config)
     planner = MissionPlanner(from_json(cfg))
     return MissionPlannerNode(args.name, bus_config(args), planner, args.done_file).run()
 

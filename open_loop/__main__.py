@@ -1,29 +1,23 @@
 """open_loop: thin main. Reads its config (written by `auvsim run`), then replays the schedule."""
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 
 from auv import thruster_command_t, sim_clock_t
-from auvsim.bus import AUV_THRUSTER_CMD, LockstepParticipant, add_bus_arguments, bus_config
+from auvsim.bus import AUV_THRUSTER_CMD, LockstepParticipant, bus_config, participant_parser, read_config
 from open_loop.schedule import CommandSchedule, ScheduleStep
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m open_loop",
-        description="Open-loop commander: publishes AUV_THRUSTER_CMD from a schedule, one per SIM_CLOCK tick, "
-                    "and acks each tick on SIM_ACK.")
-    parser.add_argument("--config", required=True,
-                        help="JSON with 'thrusters' (names), 'schedule' ([{t_s, commands}]) and optional "
-                             "'stop_commands_after_s'; `auvsim run` writes it as open_loop.json")
-    parser.add_argument("--name", default="open_loop", help="participant name on SIM_ACK")
-    add_bus_arguments(parser)
+    parser = participant_parser(
+        "python -m open_loop",
+        "Open-loop commander: publishes AUV_THRUSTER_CMD from a schedule, one per SIM_CLOCK tick, and acks each "
+        "tick on SIM_ACK.",
+        "open_loop",
+        "JSON with 'thrusters' (names), 'schedule' ([{t_s, commands}]) and optional 'stop_commands_after_s'; "
+        "`auvsim run` writes it as open_loop.json")
     args = parser.parse_args(argv)
-
-    with open(args.config) as f:
-        cfg = json.load(f)
+    cfg = read_config(args.config)
     schedule = CommandSchedule(cfg["thrusters"], [ScheduleStep(s["t_s"], s["commands"]) for s in cfg["schedule"]],
                                cfg.get("stop_commands_after_s"))
     bus = bus_config(args)

@@ -5,13 +5,11 @@ and says so in its ack (next_seq), so the plant does not wait for it on every ti
 Stands in for the mission planner in control scenarios (thesis sec. 4.3.2, chapter 6)."""
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 
 from auv import autopilot_reference_t, sim_clock_t
-from auvsim.bus import AUV_REFERENCE, LockstepParticipant, add_bus_arguments, bus_config
+from auvsim.bus import AUV_REFERENCE, LockstepParticipant, bus_config, participant_parser, read_config
 from auvsim.schema import ReferenceStep
 
 MODES = {"idle": autopilot_reference_t.MODE_IDLE, "hold_pose": autopilot_reference_t.MODE_HOLD_POSE,
@@ -56,14 +54,11 @@ def next_tick(steps: list[ReferenceStep], repeat_utime: int | None, clock: sim_c
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m open_loop.references",
-                                     description="Publishes a scripted reference schedule on AUV_REFERENCE.")
-    parser.add_argument("--config", required=True, help="JSON list of reference steps (references.json)")
-    parser.add_argument("--name", default="references", help="participant name on SIM_ACK")
-    add_bus_arguments(parser)
+    parser = participant_parser("python -m open_loop.references",
+                                "Publishes a scripted reference schedule on AUV_REFERENCE.", "references",
+                                "JSON list of reference steps (references.json)")
     args = parser.parse_args(argv)
-    with open(args.config) as f:
-        steps = [ReferenceStep.model_validate(s) for s in json.load(f)]
+    steps = [ReferenceStep.model_validate(s) for s in read_config(args.config)]
 
     last = {"step": None, "utime": -10**12}
     repeat_us = 1_000_000

@@ -221,8 +221,9 @@ def test_summary_plot_is_written_and_not_blank(runner):
     assert pixels.std() > 0.05
 
 
-def _children_cpus(parent_pid: int) -> dict[str, str]:
-    """Name (argv[0] or the -m module) -> Cpus_allowed_list of the running children of a process."""
+def _children_cpus(parent_pid: int) -> dict[str, tuple[str, int]]:
+    """Name (argv[0] or the -m module) -> (Cpus_allowed_list, scheduling policy) of the running
+    children of a process."""
     found = {}
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
@@ -234,7 +235,8 @@ def _children_cpus(parent_pid: int) -> dict[str, str]:
         except (OSError, IndexError, ValueError):
             continue  # exited meanwhile
         name = argv[2].decode() if len(argv) > 2 and argv[1] == b"-m" else Path(argv[0].decode()).name
-        found[name] = next(line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list"))
+        cpus = next(line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list"))
+        found[name] = (cpus, int(fields[38]))  # /proc/<pid>/stat field 41 is the policy
     return found
 
 
@@ -242,7 +244,7 @@ def _children_cpus(parent_pid: int) -> dict[str, str]:
 def test_lockstep_processes_run_on_one_cpu(runner, setting):
     """clock.lockstep_cpus 'one' (the default) confines every process of a lockstep run to the
     launcher's highest-numbered CPU, as seen in /proc while they run; 'any' leaves them where the
-    scheduler puts them. metrics.json records which."""
+    scheduler puts them. metrics.json records which. Either way they run SCHED_BATCH."""
     allowed = sorted(os.sched_getaffinity(0))
     if setting == "one" and len(allowed) < 2:
         pytest.skip("one CPU only: nothing to confine")
@@ -250,7 +252,7 @@ def test_lockstep_processes_run_on_one_cpu(runner, setting):
     spec["clock"]["lockstep_cpus"] = setting
     proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             stdin=subprocess.DEVNULL, text=True)
-    seen: dict[str, str] = {}
+    seen: dict[str, tuple[str, int]] = {}
     deadline = time.monotonic() + RUN_TIMEOUT_S
     try:
         while proc.poll() is None and time.monotonic() < deadline:
@@ -261,8 +263,10 @@ def test_lockstep_processes_run_on_one_cpu(runner, setting):
     assert proc.returncode == 0, err
     # Only the run's programs: a child caught between fork and exec still shows the launcher's
     # command line and affinity.
-    seen = {name: cpus for name, cpus in seen.items() if name in ("plant_mujoco", "bus_logger", "open_loop")}
+    policies = {name: policy for name, (_, policy) in seen.items()}
+    seen = {name: cpus for name, (cpus, _) in seen.items() if name in ("plant_mujoco", "bus_logger", "open_loop")}
     assert len(seen) == 3, seen
+    assert all(policies[name] == os.SCHED_BATCH for name in seen), policies
     run_dir = Path(out.strip().splitlines()[-1])
     cpus = json.loads((run_dir / "metrics.json").read_text())["cpus"]
     if setting == "one":
