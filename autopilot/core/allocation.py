@@ -1,13 +1,17 @@
 """Thrust allocation: demanded body wrench -> thrusts -> normalized commands.
 
 Thrust configuration matrix B (6 x n, rows X Y Z K M N, body FRD, about the CG): column i is
-[d_i; r_i x d_i]. The constrained rows are the controlled DOFs (surge X, sway Y, heave Z, yaw N)
-plus roll K and pitch M wherever some thruster excites them, which are demanded zero (a vertical
-pair gives heave, never pitch). Thrusts are the weighted minimum-norm solution of B T = tau.
+[d_i; r_i x d_i]. The allocation is prioritized: the controlled DOFs (surge X, sway Y, heave Z,
+yaw N) are solved first, B_c T = tau; roll K and pitch M, wherever some thruster excites them,
+are then brought as close to zero as the controlled solution leaves room for (within the null
+space of B_c), and among those thrusts the weighted minimum norm is taken. So a vertical pair
+gives heave, never pitch, while a lateral pair below the CG still gives the full sway force and
+leaves its roll moment to the restoring moment (a least-squares compromise would fall short in
+sway, and the integrator's anti-windup would read that as saturation).
 When that violates a thrust limit, saturated thrusters are fixed at their limits and the rest
-re-solved (redistribution, only useful where B has a null space); if the demand still cannot be
-met, the largest fraction s of it that can is delivered, so the achieved wrench stays parallel
-to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
+re-solved (redistribution, only useful where B_c has a null space); if the demand still cannot
+be met, the largest fraction s of it that can is delivered, so the achieved wrench stays
+parallel to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
 """
 
 import functools
@@ -21,7 +25,7 @@ import numpy as np
 
 # A wrench is [X Y Z K M N]: force [N] along body x y z, moment [N m] about body x y z.
 CONTROLLED_AXES = (0, 1, 2, 5)  # surge, sway, heave, yaw as rows of the wrench
-_PASSIVE_AXES = (3, 4)  # roll, pitch: held at zero demand where thrusters excite them
+_PASSIVE_AXES = (3, 4)  # roll, pitch: kept near zero, second to the controlled axes
 
 
 @dataclass(frozen=True)
@@ -162,7 +166,9 @@ class Allocator:
         excited = [a for a in _PASSIVE_AXES if a not in self.controlled_axes
                    and np.abs(self.matrix[a]).max() > 1e-12 * scale_n]
         self.constrained_axes = tuple(sorted(self.controlled_axes + tuple(excited)))
-        self._b = self.matrix[list(self.constrained_axes)]
+        self.passive_axes = tuple(excited)  # roll/pitch rows second in priority
+        self._b = self.matrix[list(self.controlled_axes)]  # rows solved exactly
+        self._b_passive = self.matrix[list(self.passive_axes)]
         w = np.ones(len(self.thrusters)) if weights is None else np.asarray(weights, float)
         if w.shape != (len(self.thrusters),) or np.any(w <= 0.0):
             raise ValueError("weights must be one positive value per thruster")
@@ -182,14 +188,14 @@ class Allocator:
 
     def allocate(self, wrench: Sequence[float]) -> AllocationResult:
         """Thrusts and commands for a demanded wrench [X Y Z K M N] [N, N m]; only the controlled
-        axes are honoured, roll and pitch are demanded zero."""
+        axes are honoured, roll and pitch are kept as near zero as they allow."""
         fast = self._allocate_unsaturated(wrench)
         if fast is not None:
             return fast
         demanded = np.zeros(6)
         axes = list(self.controlled_axes)
         demanded[axes] = np.asarray(wrench, dtype=float)[axes]
-        tau = demanded[list(self.constrained_axes)]
+        tau = demanded[axes]
 
         thrust = self._pseudo_inverse(tau, self._all_free)
         scale = 1.0
@@ -211,7 +217,7 @@ class Allocator:
         demanded = [0.0] * 6
         for a in self.controlled_axes:
             demanded[a] = float(wrench[a])
-        tau = [demanded[a] for a in self.constrained_axes]
+        tau = [demanded[a] for a in self.controlled_axes]
         thrust = [sum(map(mul, row, tau)) for row in self._pinv_rows]
         for f, (low, high, margin) in zip(thrust, self._bounds):
             if f < low - margin or f > high + margin:
@@ -223,19 +229,43 @@ class Allocator:
         commands = {t.name: t.command(f) for t, f in zip(self.thrusters, thrust)}
         return AllocationResult(np.array(thrust), commands, np.array(demanded), np.array(achieved), 1.0, saturated)
 
-    def _pseudo_inverse_matrix(self, free: np.ndarray) -> np.ndarray:
-        """W^-1 B^T (B W^-1 B^T)^+ for the free thrusters' columns of B."""
-        w_inv = self._inverse_weights[free]
-        b_free = self._b[:, free]
-        return w_inv[:, None] * (b_free.T @ np.linalg.pinv((b_free * w_inv) @ b_free.T))
+    def _solution_matrices(self, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, Q) with T_free = P tau + Q p for the free thrusters' columns, tau the controlled
+        demand and p the roll/pitch target. In scaled thrusts u = W^(1/2) T: u0 = A^+ tau solves
+        the controlled rows (A = B_c W^(-1/2); least squares where they have no solution); the
+        correction Z y inside A's null space Z that brings the passive rows C = B_p W^(-1/2)
+        nearest p is y = (C Z)^+ (p - C u0), the smallest such (so the minimum norm overall)."""
+        w_inv_sqrt = np.sqrt(self._inverse_weights[free])
+        a = self._b[:, free] * w_inv_sqrt
+        a_pinv = np.linalg.pinv(a)
+        n_free, n_passive = a.shape[1], self._b_passive.shape[0]
+        projector, passive_gain = np.eye(n_free), np.zeros((n_free, n_passive))
+        if n_passive:
+            _, singular, vt = np.linalg.svd(a)
+            cutoff = max(a.shape) * np.finfo(float).eps * (singular[0] if singular.size else 0.0)
+            z = vt[int(np.sum(singular > cutoff)):].T  # orthonormal basis of A's null space
+            if z.shape[1]:
+                c = self._b_passive[:, free] * w_inv_sqrt
+                passive_gain = z @ np.linalg.pinv(c @ z)
+                projector = projector - passive_gain @ c
+        return w_inv_sqrt[:, None] * (projector @ a_pinv), w_inv_sqrt[:, None] * passive_gain
 
-    def _pseudo_inverse(self, tau: np.ndarray, free: np.ndarray) -> np.ndarray:
-        """Minimum weighted-norm thrusts of the free thrusters solving B T = tau on the
-        constrained axes (least squares where it has no solution); the others zero."""
-        if free.all():
+    def _pseudo_inverse_matrix(self, free: np.ndarray) -> np.ndarray:
+        """P of `_solution_matrices`: the thrusts per unit controlled demand, roll/pitch target zero."""
+        return self._solution_matrices(free)[0]
+
+    def _pseudo_inverse(self, tau: np.ndarray, free: np.ndarray,
+                        passive_target: np.ndarray | None = None) -> np.ndarray:
+        """Thrusts of the free thrusters solving B_c T = tau on the controlled axes (least
+        squares where it has no solution) with roll and pitch nearest `passive_target` (zero by
+        default), then the minimum weighted norm; the others zero."""
+        if free.all() and passive_target is None:
             return self._pinv_all @ tau
+        p_matrix, q_matrix = self._solution_matrices(free)
         thrust = np.zeros(len(self.thrusters))
-        thrust[free] = self._pseudo_inverse_matrix(free) @ tau
+        thrust[free] = p_matrix @ tau
+        if passive_target is not None and q_matrix.shape[1]:
+            thrust[free] += q_matrix @ passive_target
         return thrust
 
     def _feasible(self, thrust: np.ndarray) -> bool:
@@ -257,7 +287,8 @@ class Allocator:
         thrust = np.zeros(n)
         for _ in range(n):
             residual = tau - self._b[:, fixed] @ thrust[fixed]
-            free_thrust = self._pseudo_inverse(residual, ~fixed)
+            passive = -self._b_passive[:, fixed] @ thrust[fixed]  # cancel what the fixed ones excite
+            free_thrust = self._pseudo_inverse(residual, ~fixed, passive)
             thrust[~fixed] = free_thrust[~fixed]
             over = ~fixed & ((thrust > self._high_n) | (thrust < self._low_n))
             if not over.any():

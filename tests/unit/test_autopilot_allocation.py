@@ -252,3 +252,31 @@ def test_redistribution_then_scaling_keeps_direction_and_beats_plain_scaling():
 def test_invalid_thrusters_are_rejected(bad):
     with pytest.raises(ValueError):
         thruster({**CURVES[0], **bad})
+
+
+def test_a_lateral_pair_below_the_cg_delivers_the_full_sway_force_and_leaves_roll_to_the_hull():
+    """Roll is second to the controlled DOFs: a pair 0.08 m below the CG cannot give sway without
+    roll (K = -z Y), so the sway force is delivered in full, not flagged saturated, and the roll
+    moment is what it must be; a least-squares compromise would fall short by z^2 / (1 + z^2)."""
+    tsl = {"curve": "linear", "forward_max_n": 56.0, "backward_max_n": 56.0}
+    specs = [{"name": name, "position_body_m": [x_m, 0.0, 0.08], "direction_body": [0.0, 1.0, 0.0], **tsl}
+             for name, x_m in (("sway_fore", 0.5), ("sway_aft", -0.5))]
+    alloc = allocator(specs)
+    assert alloc.passive_axes == (K,)
+    result = alloc.allocate(wrench(y=10.0, n=1.0))
+    assert result.achieved_wrench[Y] == pytest.approx(10.0, abs=1e-9)
+    assert result.achieved_wrench[N] == pytest.approx(1.0, abs=1e-9)
+    assert result.achieved_wrench[K] == pytest.approx(-0.08 * 10.0, abs=1e-9)
+    assert result.saturated == (False, False, False, False)
+
+
+def test_roll_is_cancelled_in_the_null_space_when_a_second_pair_can_do_it():
+    """Two lateral pairs, one 0.1 m above and one 0.1 m below the CG: sway and yaw leave a null
+    space in which the roll of the sway force is cancelled, so roll stays zero (equal split)."""
+    tsl = {"curve": "linear", "forward_max_n": 56.0, "backward_max_n": 56.0}
+    specs = [{"name": f"{name}_{level}", "position_body_m": [x_m, 0.0, z_m], "direction_body": [0.0, 1.0, 0.0],
+              **tsl}
+             for name, x_m in (("fore", 0.5), ("aft", -0.5)) for level, z_m in (("up", -0.1), ("down", 0.1))]
+    result = allocator(specs).allocate(wrench(y=8.0))
+    np.testing.assert_allclose(result.achieved_wrench, [0.0, 8.0, 0.0, 0.0, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(result.thrust_n, 2.0, atol=1e-9)
