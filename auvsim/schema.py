@@ -20,7 +20,8 @@ DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Base of every file section: unknown keys and non-finite numbers (.inf, .nan) are errors."""
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # ----------------------------------------------------------------------------------- vehicle
@@ -660,6 +661,8 @@ def _format(file: Path, error: ValidationError, prefix: str = "") -> str:
             msg = "unknown key (not in the schema; check the spelling)"
         elif e["type"] == "missing":
             msg = "missing required field"
+        elif e["type"] == "finite_number":
+            msg = "expected a finite number (.inf and .nan are not allowed)"
         lines.append(f"{file}: field '{path}': {msg}" + (f" (got {e['input']!r})" if e["type"] not in (
             "missing", "extra_forbidden") and not isinstance(e.get("input"), dict) else ""))
     return "\n".join(lines)

@@ -58,6 +58,18 @@ def _nav_ticks_in_lockstep(s):
     s["processes"]["tick_on"] = "nav"  # the clock is lockstep
 
 
+def _infinite_duration(s):
+    s["duration_s"] = float("inf")  # written as .inf
+
+
+def _nan_in_a_vector(s):
+    s["initial_state"]["position_ned_m"] = [0.0, float("nan"), 5.0]
+
+
+def _infinite_mass_in_overrides(s):
+    s["vehicle"]["overrides"]["mass_kg"] = float("inf")
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -71,6 +83,9 @@ CASES = {
     "wrong_type": (_wrong_type, "duration_s", False),
     "command_out_of_range": (_command_out_of_range, "open_loop.schedule.0.commands.sway_fore", False),
     "nav_ticks_in_lockstep": (_nav_ticks_in_lockstep, "processes.tick_on", False),
+    "infinite_duration": (_infinite_duration, "duration_s", False),
+    "nan_in_a_vector": (_nan_in_a_vector, "initial_state.position_ned_m.1", False),
+    "infinite_mass_in_overrides": (_infinite_mass_in_overrides, "mass_kg", True),
 }
 
 
@@ -89,6 +104,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert str(VEHICLE_FILE) in p.stderr
     if case == "period_not_multiple_of_timestep":
         assert "control_period_s" in p.stderr
+    if case.startswith(("infinite", "nan")):
+        assert "expected a finite number" in p.stderr
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
     assert p.stdout == ""
 
