@@ -12,11 +12,30 @@ from pathlib import Path
 from typing import Annotated, Literal, Optional
 
 import yaml
-from pydantic import (BaseModel, ConfigDict, Field, NonNegativeFloat, NonNegativeInt, PositiveFloat,
-                      ValidationError, field_validator, model_validator)
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, NonNegativeFloat, NonNegativeInt,
+                      PositiveFloat, ValidationError, field_validator, model_validator)
 
-Vec3 = tuple[float, float, float]
+
+def _numbers(n: int) -> BeforeValidator:
+    """A list of exactly n numbers: a shorter or longer one says so (not 'field .2 missing')."""
+    def check(v):
+        if isinstance(v, (list, tuple)) and len(v) != n:
+            raise ValueError(f"expected a list of {n} numbers, this one has {len(v)}")
+        return v
+    return BeforeValidator(check)
+
+
+Vec3 = Annotated[tuple[float, float, float], _numbers(3)]
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+class FieldError(ValueError):
+    """A check across fields of one section, raised by its model validator: `path` is the field
+    it is about, relative to that section, so the error names it ("thrusters.aft.model")."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(message)
+        self.path = path
 
 
 class Strict(BaseModel):
@@ -33,7 +52,7 @@ class Hull(Strict):
     @model_validator(mode="after")
     def _torpedo(self) -> "Hull":
         if self.length_m <= self.diameter_m:
-            raise ValueError("length_m must be greater than diameter_m (a torpedo hull)")
+            raise FieldError("length_m", f"must be greater than diameter_m ({self.diameter_m:g} m): a torpedo hull")
         return self
 
 
@@ -61,7 +80,7 @@ class AddedMass(Strict):
     @model_validator(mode="after")
     def _table_given(self) -> "AddedMass":
         if self.method == "table" and self.table is None:
-            raise ValueError("method 'table' needs a 'table' of added-mass magnitudes")
+            raise FieldError("table", "method 'table' needs a 'table' of added-mass magnitudes")
         return self
 
 
@@ -97,9 +116,10 @@ class Lag(Strict):
     @model_validator(mode="after")
     def _params(self) -> "Lag":
         if self.type == "first_order" and self.time_constant_s is None:
-            raise ValueError("first_order lag needs time_constant_s")
+            raise FieldError("time_constant_s", "a first_order lag needs time_constant_s")
         if self.type == "second_order" and (self.omega_n_rad_s is None or self.zeta is None):
-            raise ValueError("second_order lag needs omega_n_rad_s and zeta")
+            raise FieldError("omega_n_rad_s" if self.omega_n_rad_s is None else "zeta",
+                             "a second_order lag needs omega_n_rad_s and zeta")
         return self
 
 
@@ -152,15 +172,16 @@ class Thruster(Strict):
         if self.curve == "table":
             pts = self.table_points or []
             if len(pts) < 2:
-                raise ValueError("curve 'table' needs table_points with at least 2 [command, thrust_N] pairs")
+                raise FieldError("table_points", "curve 'table' needs at least 2 [command, thrust_N] pairs")
             cs = [p[0] for p in pts]
             ts = [p[1] for p in pts]
             if any(b <= a for a, b in zip(cs, cs[1:])) or any(b <= a for a, b in zip(ts, ts[1:])):
-                raise ValueError("table_points must increase strictly in command and thrust")
+                raise FieldError("table_points", "must increase strictly in command and thrust")
             if (0.0, 0.0) not in [(float(c), float(t)) for c, t in pts] or cs[0] < -1 or cs[-1] > 1:
-                raise ValueError("table_points must lie in command [-1, 1] and pass through (0, 0)")
+                raise FieldError("table_points", "must lie in command [-1, 1] and pass through (0, 0)")
         elif self.forward_max_n is None or self.backward_max_n is None:
-            raise ValueError(f"curve '{self.curve}' needs forward_max_n and backward_max_n")
+            raise FieldError("forward_max_n" if self.forward_max_n is None else "backward_max_n",
+                             f"curve '{self.curve}' needs forward_max_n and backward_max_n")
         return self
 
     def as_plant_dict(self) -> dict:
@@ -184,10 +205,10 @@ class Vehicle(Strict):
     def _models_exist(self) -> "Vehicle":
         for name, site in self.thrusters.items():
             if site.model is not None and site.model not in self.thruster_models:
-                raise ValueError(f"thrusters.{name}.model: '{site.model}' is not in thruster_models "
-                                 f"({', '.join(self.thruster_models) or 'none defined'})")
+                raise FieldError(f"thrusters.{name}.model", f"'{site.model}' is not in thruster_models; expected one "
+                                 f"of: {', '.join(self.thruster_models) or 'none defined'}")
         if not self.thrusters:
-            raise ValueError("thrusters: at least one thruster is needed")
+            raise FieldError("thrusters", "at least one thruster is needed")
         return self
 
     def resolved_thrusters(self) -> list[Thruster]:
@@ -294,7 +315,8 @@ class Clock(Strict):
     def _multiple(self) -> "Clock":
         n = self.control_period_s / self.physics_timestep_s
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6:
-            raise ValueError("control_period_s must be a whole multiple of physics_timestep_s")
+            raise FieldError("control_period_s", f"must be a whole multiple of physics_timestep_s "
+                                                 f"({self.physics_timestep_s:g} s)")
         return self
 
 
@@ -401,8 +423,9 @@ class OpenLoop(Strict):
     @model_validator(mode="after")
     def _increasing(self) -> "OpenLoop":
         ts = [s.t_s for s in self.schedule]
-        if any(b <= a for a, b in zip(ts, ts[1:])):
-            raise ValueError("schedule times t_s must increase strictly")
+        for i, (a, b) in enumerate(zip(ts, ts[1:]), 1):
+            if b <= a:
+                raise FieldError(f"schedule.{i}.t_s", f"times t_s must increase strictly ({b:g} s follows {a:g} s)")
         return self
 
 
@@ -415,7 +438,7 @@ class OpenLoop(Strict):
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 Overlap = Annotated[float, Field(ge=0.0, lt=1.0)]
 FieldOfView = Annotated[float, Field(gt=0.0, lt=180.0)]
-Vec2 = tuple[float, float]
+Vec2 = Annotated[tuple[float, float], _numbers(2)]
 
 
 class MissionOrigin(Strict):
@@ -492,7 +515,7 @@ class MissionCamera(Strict):
             raise ValueError("give exactly one of altitude_m and depth_m")
         if self.max_altitude_m is not None and self.altitude_m is not None \
                 and self.max_altitude_m < self.altitude_m:
-            raise ValueError("max_altitude_m must be >= altitude_m")
+            raise FieldError("max_altitude_m", f"must be >= altitude_m ({self.altitude_m:g} m)")
         return self
 
 
@@ -538,9 +561,9 @@ class Mission(Strict):
         for what, points in (("pois", self.pois), ("hidden_targets", self.hidden_targets)):
             ids = [p.id for p in points]
             if len(set(ids)) != len(ids):
-                raise ValueError(f"{what}: ids must be unique")
+                raise FieldError(what, "ids must be unique")
         if self.hidden_targets and self.survey is None:
-            raise ValueError("hidden_targets need a survey section to be found")
+            raise FieldError("hidden_targets", "hidden_targets need a survey section to be found")
         return self
 
 
@@ -580,38 +603,41 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _consistent(self) -> "Scenario":
         if self.processes.commander == "open_loop" and self.open_loop is None:
-            raise ValueError("processes.commander is 'open_loop' but there is no 'open_loop' section")
+            raise FieldError("processes.commander", "is 'open_loop' but there is no 'open_loop' section")
         if self.processes.commander == "autopilot" and self.autopilot is None:
-            raise ValueError("processes.commander is 'autopilot' but there is no 'autopilot' section")
+            raise FieldError("processes.commander", "is 'autopilot' but there is no 'autopilot' section")
         if self.processes.references == "scripted" and self.references is None:
-            raise ValueError("processes.references is 'scripted' but there is no 'references' schedule")
+            raise FieldError("processes.references", "is 'scripted' but there is no 'references' schedule")
         if self.processes.tick_on == "nav" and self.clock.mode != "realtime":
-            raise ValueError("processes.tick_on: 'nav' needs clock.mode 'realtime' (lockstep ticks are the "
-                             "plant's SIM_CLOCK, which the participants must answer)")
+            raise FieldError("processes.tick_on", "'nav' needs clock.mode 'realtime' (lockstep ticks are the "
+                                                  "plant's SIM_CLOCK, which the participants must answer)")
         if self.references is not None:
             ts = [r.t_s for r in self.references]
-            if any(b <= a for a, b in zip(ts, ts[1:])):
-                raise ValueError("references: times t_s must increase strictly")
+            for i, (a, b) in enumerate(zip(ts, ts[1:]), 1):
+                if b <= a:
+                    raise FieldError(f"references.{i}.t_s",
+                                     f"times t_s must increase strictly ({b:g} s follows {a:g} s)")
         if self.initial_state.position_ned_m[2] >= self.environment.seabed_depth_m:
-            raise ValueError("initial_state.position_ned_m: the start depth must be above the seabed "
-                             f"({self.environment.seabed_depth_m} m)")
+            raise FieldError("initial_state.position_ned_m", "the start depth must be above the seabed "
+                                                             f"(environment.seabed_depth_m = "
+                                                             f"{self.environment.seabed_depth_m:g} m)")
         return self
 
     @model_validator(mode="after")
     def _mission_consistent(self) -> "Scenario":
         m, refs = self.mission, self.processes.references
         if refs == "planner" and m is None:
-            raise ValueError("processes.references is 'planner' but there is no 'mission' section")
+            raise FieldError("processes.references", "is 'planner' but there is no 'mission' section")
         if m is not None and refs not in ("planner", "external"):
-            raise ValueError(f"a 'mission' section needs processes.references 'planner' (or 'external'), "
-                             f"not '{refs}'")
+            raise FieldError("mission", f"a 'mission' section needs processes.references 'planner' (or 'external'), "
+                                        f"not '{refs}'")
         if refs == "planner" and self.processes.commander not in ("autopilot", "external"):
-            raise ValueError("processes.references 'planner' needs processes.commander 'autopilot' or 'external' "
-                             "(something must follow its references)")
+            raise FieldError("processes.commander", "processes.references 'planner' needs processes.commander "
+                                                    "'autopilot' or 'external' (something must follow its references)")
         if self.success is not None and self.success.mapping_cross_track_rms_max_m is not None and m is None:
-            raise ValueError("success.mapping_cross_track_rms_max_m needs a 'mission' section")
+            raise FieldError("success.mapping_cross_track_rms_max_m", "needs a 'mission' section")
         if self.success is not None and self.success.coverage_min is not None and m is None:
-            raise ValueError("success.coverage_min needs a 'mission' section")
+            raise FieldError("success.coverage_min", "needs a 'mission' section")
         if m is None:
             return self
         seabed = self.environment.seabed_depth_m
@@ -622,15 +648,15 @@ class Scenario(Strict):
             depths["mission.camera.depth_m"] = m.camera.depth_m
         for name, depth in depths.items():
             if depth >= seabed:
-                raise ValueError(f"{name} ({depth} m) must be above the seabed (environment.seabed_depth_m = "
-                                 f"{seabed} m)")
+                raise FieldError(name, f"{depth:g} m must be above the seabed (environment.seabed_depth_m = "
+                                       f"{seabed:g} m)")
         if m.camera.altitude_m is not None and m.camera.altitude_m > seabed:
-            raise ValueError(f"mission.camera.altitude_m ({m.camera.altitude_m} m) is above the surface: the "
-                             f"seabed is at {seabed} m")
+            raise FieldError("mission.camera.altitude_m", f"{m.camera.altitude_m:g} m is above the surface: the "
+                                                          f"seabed is at {seabed:g} m")
         c = m.camera
         altitude = c.altitude_m if c.altitude_m is not None else seabed - c.depth_m
         if c.max_altitude_m is not None and c.max_altitude_m < altitude:
-            raise ValueError(f"mission.camera.max_altitude_m must be >= the mapping altitude ({altitude:g} m)")
+            raise FieldError("mission.camera.max_altitude_m", f"must be >= the mapping altitude ({altitude:g} m)")
         return self
 
 
@@ -647,16 +673,23 @@ class _PathError(Exception):
         self.error = error
 
 
-def _format(file: Path, error: ValidationError, prefix: str = "") -> str:
+def _format(file: Path, error: ValidationError, prefix: str = "", model: type[BaseModel] | None = None) -> str:
+    """One line per error: file, field path, what was expected. A model validator's FieldError
+    adds its field to the path; pydantic's "Value error, " prefix is dropped."""
     lines = []
     for e in error.errors():
         loc = ".".join(str(p) for p in e["loc"] if p not in ("function-after",))
+        cause = (e.get("ctx") or {}).get("error")
+        msg = str(cause) if e["type"] in ("value_error", "assertion_error") and cause is not None else e["msg"]
+        if isinstance(cause, FieldError):
+            loc = ".".join(p for p in (loc, cause.path) if p)
         path = ".".join(p for p in (prefix, loc) if p)
-        msg = e["msg"]
-        if not path:  # a check across sections names the field it is about first ("processes.tick_on: ...")
-            named = re.match(r"(?:Value error, )?([a-z_]+(?:\.[a-z0-9_]+)*)[: ]", msg)
-            path = named.group(1) if named and named.group(1).split(".")[0] in Scenario.model_fields \
-                else "(top level)"
+        if not path:  # a check across sections that names its field first ("processes.tick_on: ...")
+            named = re.match(r"([a-z_]+(?:\.[a-z0-9_]+)*)(:?) ", msg)
+            if named and named.group(1).split(".")[0] in (model or Scenario).model_fields:
+                path, msg = named.group(1), msg[named.end():] if named.group(2) else msg
+            else:
+                path = "(top level)"
         if e["type"] == "extra_forbidden":
             msg = "unknown key (not in the schema; check the spelling)"
         elif e["type"] == "missing":
@@ -740,7 +773,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
         vehicle = Vehicle.model_validate(vraw)
         thrusters = vehicle.resolved_thrusters()
     except ValidationError as e:
-        raise ScenarioError(_format(Path(where), e)) from None
+        raise ScenarioError(_format(Path(where), e, model=Vehicle)) from None
     except _PathError as e:
         raise ScenarioError(_format(Path(where), e.error, e.prefix)) from None
 

@@ -70,6 +70,14 @@ def _infinite_mass_in_overrides(s):
     s["vehicle"]["overrides"]["mass_kg"] = float("inf")
 
 
+def _two_element_vector(s):
+    s["initial_state"]["position_ned_m"] = [0.0, 5.0]
+
+
+def _unknown_thruster_model_in_overrides(s):
+    s["vehicle"]["overrides"]["thrusters"] = {"sway_fore": {"model": "tsl_75mm"}}
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -78,7 +86,7 @@ CASES = {
     "zero_duration": (_zero_duration, "duration_s", False),
     "negative_duration": (_negative_duration, "duration_s", False),
     "unknown_thruster_in_schedule": (_unknown_thruster, "open_loop.schedule.0.commands.bow_thruster", False),
-    "period_not_multiple_of_timestep": (_period_not_a_multiple, "clock", False),
+    "period_not_multiple_of_timestep": (_period_not_a_multiple, "clock.control_period_s", False),
     "wrong_type_nested": (_wrong_type_nested, "initial_state.position_ned_m.2", False),
     "wrong_type": (_wrong_type, "duration_s", False),
     "command_out_of_range": (_command_out_of_range, "open_loop.schedule.0.commands.sway_fore", False),
@@ -86,6 +94,8 @@ CASES = {
     "infinite_duration": (_infinite_duration, "duration_s", False),
     "nan_in_a_vector": (_nan_in_a_vector, "initial_state.position_ned_m.1", False),
     "infinite_mass_in_overrides": (_infinite_mass_in_overrides, "mass_kg", True),
+    "two_element_vector": (_two_element_vector, "initial_state.position_ned_m", False),
+    "unknown_thruster_model_in_overrides": (_unknown_thruster_model_in_overrides, "thrusters.sway_fore.model", True),
 }
 
 
@@ -106,6 +116,9 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "control_period_s" in p.stderr
     if case.startswith(("infinite", "nan")):
         assert "expected a finite number" in p.stderr
+    if case == "two_element_vector":
+        assert "expected a list of 3 numbers" in p.stderr
+    assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
     assert p.stdout == ""
 
