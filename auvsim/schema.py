@@ -701,13 +701,42 @@ def _format(file: Path, error: ValidationError, prefix: str = "", model: type[Ba
     return "\n".join(lines)
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that rejects a key given twice in one mapping (plain YAML keeps the last one)."""
+
+    def flatten_mapping(self, node):
+        # Checked once per node, before merge keys (<<) are expanded into it: a key a merge
+        # brings in may be overridden, a key written twice may not.
+        checked = self.__dict__.setdefault("_checked", set())
+        if id(node) not in checked:
+            checked.add(id(node))
+            seen: dict = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                    continue
+                key = self.construct_object(key_node)
+                first = seen.setdefault(key, key_node)
+                if first is not key_node:
+                    raise _DuplicateKey(key, first.start_mark.line + 1, key_node.start_mark.line + 1)
+        super().flatten_mapping(node)
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key, first_line: int, line: int):
+        super().__init__(key)
+        self.key, self.first_line, self.line = key, first_line, line
+
+
 def _read_yaml(path: Path) -> dict:
     try:
         text = path.read_text()
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except _DuplicateKey as e:
+        raise ScenarioError(f"{path}: line {e.line}: key '{e.key}' is given twice in one mapping (first on line "
+                            f"{e.first_line}); each key may appear once") from None
     except yaml.YAMLError as e:
         raise ScenarioError(f"{path}: not valid YAML: {e}") from None
     if not isinstance(data, dict):

@@ -147,3 +147,27 @@ def test_schema_accepts_schedule_commands_at_the_limits(runner, command):
     spec = good()
     spec["open_loop"]["schedule"][0]["commands"]["sway_aft"] = command
     assert load_scenario(runner.write(spec)).scenario.open_loop.schedule[0].commands["sway_aft"] == command
+
+
+def test_a_key_given_twice_is_rejected_with_its_line(runner):
+    """Plain YAML keeps the last of two equal keys; a scenario file must not."""
+    path = runner.write(good())
+    text = path.read_text()
+    path.write_text(text + "duration_s: 5.0\n")
+    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2, p.stderr
+    line = len(text.splitlines()) + 1
+    first = next(i for i, s in enumerate(text.splitlines(), 1) if s.startswith("duration_s:"))
+    assert f"{path}: line {line}: key 'duration_s' is given twice" in p.stderr, p.stderr
+    assert f"first on line {first}" in p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_a_key_given_twice_in_the_vehicle_file_is_rejected(runner):
+    vehicle = runner.tmp_path / "vehicle.yaml"
+    vehicle.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: 63.0\nmass_kg: 70.0", 1))
+    spec = good()
+    spec["vehicle"]["file"] = str(vehicle)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(runner.write(spec))
+    assert f"{vehicle}: line" in str(e.value) and "key 'mass_kg' is given twice" in str(e.value)
