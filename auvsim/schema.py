@@ -57,9 +57,21 @@ class Hull(Strict):
 
 
 class Inertia(Strict):
+    """Principal moments about the CG (the diagonal of the inertia tensor in body axes)."""
     roll: PositiveFloat = Field(description="I_x about the CG [kg m^2]")
     pitch: PositiveFloat = Field(description="I_y about the CG [kg m^2]")
     yaw: PositiveFloat = Field(description="I_z about the CG [kg m^2]")
+
+    @model_validator(mode="after")
+    def _triangle(self) -> "Inertia":
+        moments = {"roll": self.roll, "pitch": self.pitch, "yaw": self.yaw}
+        for name, value in moments.items():
+            a, b = (n for n in moments if n != name)
+            if value > (moments[a] + moments[b]) * (1 + 1e-9):
+                raise FieldError(name, f"{value:g} kg m^2 is more than {a} + {b} = {moments[a] + moments[b]:g} "
+                                       f"kg m^2: no rigid body has such principal moments (each must be at most "
+                                       f"the sum of the other two)")
+        return self
 
 
 class PerDof(Strict):

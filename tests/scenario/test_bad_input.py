@@ -78,6 +78,14 @@ def _unknown_thruster_model_in_overrides(s):
     s["vehicle"]["overrides"]["thrusters"] = {"sway_fore": {"model": "tsl_75mm"}}
 
 
+def _impossible_inertia(s):
+    s["vehicle"]["overrides"]["inertia_kgm2"]["yaw"] = 40.0  # > roll + pitch = 0.315 + 28.5
+
+
+def _zero_inertia(s):
+    s["vehicle"]["overrides"]["inertia_kgm2"]["roll"] = 0.0
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -96,6 +104,8 @@ CASES = {
     "infinite_mass_in_overrides": (_infinite_mass_in_overrides, "mass_kg", True),
     "two_element_vector": (_two_element_vector, "initial_state.position_ned_m", False),
     "unknown_thruster_model_in_overrides": (_unknown_thruster_model_in_overrides, "thrusters.sway_fore.model", True),
+    "impossible_inertia": (_impossible_inertia, "inertia_kgm2.yaw", True),
+    "zero_inertia": (_zero_inertia, "inertia_kgm2.roll", True),
 }
 
 
@@ -116,6 +126,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "control_period_s" in p.stderr
     if case.startswith(("infinite", "nan")):
         assert "expected a finite number" in p.stderr
+    if case == "impossible_inertia":
+        assert "more than roll + pitch" in p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
