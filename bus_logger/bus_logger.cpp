@@ -4,6 +4,10 @@
 // final one (sim_ack_t.next_seq), so in lockstep the plant is never more than N ticks ahead of
 // it, and what it has not written yet stays queued: no message is dropped (lcm-logger, which
 // cannot answer, drops under load).
+// It publishes heartbeat_t on AUV_HEARTBEAT as NAME: STARTING once it records, RUNNING about once
+// a wall-clock second (checked where the loop already looks at the clock after each message or
+// 100 ms timeout: no cost per message beyond a comparison), STOPPING on the stop signal and DONE
+// (or FAULT) at the end. It logs its own heartbeats like everyone else's.
 // On SIGINT/SIGTERM it drains its socket, then closes the file.
 #include <chrono>
 #include <csignal>
@@ -11,8 +15,11 @@
 #include <iostream>
 #include <string>
 
+#include <unistd.h>
+
 #include <lcm/lcm-cpp.hpp>
 
+#include "auv/heartbeat_t.hpp"
 #include "auv/sim_ack_t.hpp"
 #include "auv/sim_clock_t.hpp"
 
@@ -29,6 +36,8 @@ Writes every message on the LCM network to FILE (lcm-logger format). Acks every 
 SIM_CLOCK tick (default 20; 1 = every tick) and the final one on SIM_ACK as participant NAME
 (default: logger), after writing what came before it; the plant waits for it only on those
 (when its clock honours next_seq; otherwise every tick is acked).
+Publishes AUV_HEARTBEAT as NAME about once a second (STARTING, RUNNING, STOPPING, DONE; utime =
+newest SIM_CLOCK utime or -1; messages received, dropped = SIM_CLOCK that did not decode).
 Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
 )";
 
@@ -45,23 +54,54 @@ class BusLogger {
 
   int run() {
     using clock = std::chrono::steady_clock;
-    auto last_flush = clock::now();
+    heartbeat(auv::heartbeat_t::STATE_STARTING, "recording");
+    auto next_flush = clock::now() + std::chrono::milliseconds(100);  // a crash loses at most 0.1 s
+    auto next_beat = clock::now() + std::chrono::seconds(1);
     while (!g_stop) {
       // A stop signal interrupts the wait (-1): that is the normal way out, then drain.
-      if (lcm_.handleTimeout(100) < 0 && !g_stop) return 4;
-      if (write_failed_) return 4;
-      if (clock::now() - last_flush > std::chrono::milliseconds(100)) {  // a crash loses at most 0.1 s
+      if (lcm_.handleTimeout(100) < 0 && !g_stop) return fault("LCM receive failed");
+      if (write_failed_) return fault("log write failed");
+      // One clock read per message or timeout, shared by the flush and the heartbeat.
+      const auto now = clock::now();
+      if (now >= next_flush) {
         std::fflush(log_->getFilePtr());
-        last_flush = clock::now();
+        next_flush = now + std::chrono::milliseconds(100);
+      }
+      if (now >= next_beat) {
+        heartbeat(auv::heartbeat_t::STATE_RUNNING, "recording");
+        next_beat = now + std::chrono::seconds(1);
       }
     }
+    heartbeat(auv::heartbeat_t::STATE_STOPPING, "draining");
     while (lcm_.handleTimeout(0) > 0) {  // drain what is already queued
     }
-    return write_failed_ ? 4 : 0;
+    if (write_failed_) return fault("log write failed");
+    std::fflush(log_->getFilePtr());
+    heartbeat(auv::heartbeat_t::STATE_DONE, "log complete");
+    return 0;
   }
 
  private:
+  void heartbeat(int8_t state, const std::string& text) {
+    auv::heartbeat_t hb;
+    hb.utime = last_utime_;
+    hb.name = name_;
+    hb.pid = static_cast<int32_t>(getpid());
+    hb.state = state;
+    hb.status_text = text;
+    hb.messages_received = received_;
+    hb.messages_dropped = dropped_;
+    hb.messages_invalid = 0;
+    lcm_.publish(prefix_ + "AUV_HEARTBEAT", &hb);
+  }
+
+  int fault(const std::string& text) {
+    heartbeat(auv::heartbeat_t::STATE_FAULT, text);
+    return 4;
+  }
+
   void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    ++received_;
     lcm::LogEvent ev;
     ev.eventnum = 0;  // assigned by the log
     ev.timestamp = rbuf->recv_utime;
@@ -71,7 +111,11 @@ class BusLogger {
     if (log_->writeEvent(&ev) != 0) write_failed_ = true;
     if (channel == prefix_ + "SIM_CLOCK") {
       auv::sim_clock_t clock;
-      if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) return;
+      if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) {
+        ++dropped_;
+        return;
+      }
+      if (clock.utime > last_utime_) last_utime_ = clock.utime;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
       if (clock.honours_next_seq && clock.seq < next_answer_ && !clock.final_tick) return;  // not awaited
       auv::sim_ack_t ack;
@@ -90,6 +134,9 @@ class BusLogger {
   std::string name_;
   int ack_every_;
   int64_t next_answer_ = 0;  // the next tick to answer
+  int64_t last_utime_ = -1;   // newest SIM_CLOCK utime (heartbeat)
+  int64_t received_ = 0;      // every message, its own heartbeats included
+  int64_t dropped_ = 0;       // SIM_CLOCK that did not decode
   lcm::LogFile* log_;
   bool write_failed_ = false;
 };
