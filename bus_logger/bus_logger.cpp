@@ -3,7 +3,7 @@
 // after writing everything it received before that tick, and it answers every N-th tick and the
 // final one (sim_ack_t.next_seq), so in lockstep the plant is never more than N ticks ahead of
 // it, and what it has not written yet stays queued: no message is dropped (lcm-logger, which
-// cannot answer, drops under load).
+// cannot answer, drops under load). A tick sent again (the plant's ack was lost) is acked again.
 // It publishes heartbeat_t on AUV_HEARTBEAT as NAME: STARTING once it records, RUNNING about once
 // a wall-clock second (checked where the loop already looks at the clock after each message or
 // 100 ms timeout: no cost per message beyond a comparison), STOPPING on the stop signal and DONE
@@ -35,7 +35,7 @@ usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAM
 Writes every message on the LCM network to FILE (lcm-logger format). Acks every N-th lockstep
 SIM_CLOCK tick (default 20; 1 = every tick) and the final one on SIM_ACK as participant NAME
 (default: logger), after writing what came before it; the plant waits for it only on those
-(when its clock honours next_seq; otherwise every tick is acked).
+(when its clock honours next_seq; otherwise every tick is acked); a tick sent again is acked again.
 Publishes AUV_HEARTBEAT as NAME about once a second (STARTING, RUNNING, STOPPING, DONE; utime =
 newest SIM_CLOCK utime or -1; messages received, dropped = SIM_CLOCK that did not decode).
 Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
@@ -117,6 +117,10 @@ class BusLogger {
       }
       if (clock.utime > last_utime_) last_utime_ = clock.utime;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
+      if (acked_ && clock.seq == last_ack_.seq) {  // sent again: the plant did not get our ack
+        lcm_.publish(prefix_ + "SIM_ACK", &last_ack_);
+        return;
+      }
       if (clock.honours_next_seq && clock.seq < next_answer_ && !clock.final_tick) return;  // not awaited
       auv::sim_ack_t ack;
       ack.utime = clock.utime;
@@ -126,6 +130,8 @@ class BusLogger {
       ack.end_run = false;
       lcm_.publish(prefix_ + "SIM_ACK", &ack);
       next_answer_ = ack.next_seq;
+      last_ack_ = ack;
+      acked_ = true;
     }
   }
 
@@ -134,6 +140,8 @@ class BusLogger {
   std::string name_;
   int ack_every_;
   int64_t next_answer_ = 0;  // the next tick to answer
+  auv::sim_ack_t last_ack_{};
+  bool acked_ = false;
   int64_t last_utime_ = -1;   // newest SIM_CLOCK utime (heartbeat)
   int64_t received_ = 0;      // every message, its own heartbeats included
   int64_t dropped_ = 0;       // SIM_CLOCK that did not decode

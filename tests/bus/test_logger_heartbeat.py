@@ -1,7 +1,7 @@
 """The bus logger announces itself like every process (README, The bus): heartbeat_t on
 AUV_HEARTBEAT (with the channel prefix) as "logger" with its pid, STARTING once it records,
 RUNNING about once a second, STOPPING and DONE at the end, the newest SIM_CLOCK utime and its
-message counters (logger_heartbeat_probe.py)."""
+message counters; and it acks a tick sent again (logger_heartbeat_probe.py)."""
 from __future__ import annotations
 
 import json
@@ -67,3 +67,9 @@ def test_own_heartbeats_are_in_the_log(probe):
     logged = probe["logged_beat_states"]
     assert logged[:1] == [STARTING] and RUNNING in logged, logged
 
+
+def test_a_tick_sent_again_is_acked_again(probe):
+    """Tick 0 acked (next_seq 20), sent again as after a lost ack: acked again; ticks 1-5 are not
+    awaited; the final tick 6 is acked."""
+    assert [(a["seq"], a["next_seq"], a["participant"]) for a in probe["acks"]] == [
+        (0, 20, "logger"), (0, 20, "logger"), (6, 26, "logger")]
