@@ -620,6 +620,14 @@ class Scenario(Strict):
             raise FieldError("processes.commander", "is 'autopilot' but there is no 'autopilot' section")
         if self.processes.references == "scripted" and self.references is None:
             raise FieldError("processes.references", "is 'scripted' but there is no 'references' schedule")
+        if self.references is not None and self.processes.references != "scripted":
+            raise FieldError("references", f"this schedule is unused: processes.references is "
+                                           f"'{self.processes.references}', and only 'scripted' plays it (set "
+                                           f"processes.references: scripted, or remove the section)")
+        if self.open_loop is not None and self.processes.commander != "open_loop":
+            raise FieldError("open_loop", f"this section is unused: processes.commander is "
+                                          f"'{self.processes.commander}', and only 'open_loop' plays its schedule "
+                                          f"(set processes.commander: open_loop, or remove the section)")
         if self.processes.tick_on == "nav" and self.clock.mode != "realtime":
             raise FieldError("processes.tick_on", "'nav' needs clock.mode 'realtime' (lockstep ticks are the "
                                                   "plant's SIM_CLOCK, which the participants must answer)")

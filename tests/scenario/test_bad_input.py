@@ -86,6 +86,14 @@ def _zero_inertia(s):
     s["vehicle"]["overrides"]["inertia_kgm2"]["roll"] = 0.0
 
 
+def _unused_open_loop_section(s):
+    s["processes"]["commander"] = "none"
+
+
+def _unused_references(s):
+    s["references"] = [{"t_s": 0.0, "mode": "idle"}]  # processes.references is 'none' (the default)
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -106,6 +114,8 @@ CASES = {
     "unknown_thruster_model_in_overrides": (_unknown_thruster_model_in_overrides, "thrusters.sway_fore.model", True),
     "impossible_inertia": (_impossible_inertia, "inertia_kgm2.yaw", True),
     "zero_inertia": (_zero_inertia, "inertia_kgm2.roll", True),
+    "unused_open_loop_section": (_unused_open_loop_section, "open_loop", False),
+    "unused_references": (_unused_references, "references", False),
 }
 
 
@@ -128,6 +138,10 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "expected a finite number" in p.stderr
     if case == "impossible_inertia":
         assert "more than roll + pitch" in p.stderr
+    if case == "unused_open_loop_section":
+        assert "processes.commander is 'none'" in p.stderr
+    if case == "unused_references":
+        assert "processes.references is 'none'" in p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
