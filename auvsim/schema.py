@@ -420,6 +420,26 @@ class ReferenceStep(Strict):
     heading_policy: Literal["hold", "along_line"] = "hold"
     enable: DofEnables = DofEnables()
 
+    @model_validator(mode="after")
+    def _line(self) -> "ReferenceStep":
+        # What autopilot/core/guidance.py does with a line: it moves a target point from
+        # line_start_ned_m towards line_end_ned_m at max(speed_m_s, 0), and a line shorter than
+        # 1e-6 m horizontally has no direction (it holds line_end_ned_m, along_line falls back to
+        # heading_deg). surge_speed takes any finite speed (negative: astern).
+        if self.mode != "track_line":
+            return self
+        if not self.speed_m_s > 0.0:
+            raise FieldError("speed_m_s", f"track_line needs a speed > 0 (got {self.speed_m_s:g}): the autopilot "
+                                          f"moves its target along the line at this speed and treats a negative one "
+                                          f"as 0, so the target would stay where the vehicle joins the line")
+        (n0, e0, _), (n1, e1, _) = self.line_start_ned_m, self.line_end_ned_m
+        if math.hypot(n1 - n0, e1 - e0) <= 1e-6:
+            raise FieldError("line_end_ned_m", "track_line needs a line of non-zero horizontal length: "
+                                               "line_start_ned_m and line_end_ned_m have the same north and east, so "
+                                               "the line has no direction (the autopilot would just hold "
+                                               "line_end_ned_m); use mode hold_pose to hold a point or change depth")
+        return self
+
 
 class OpenLoopStep(Strict):
     t_s: NonNegativeFloat = Field(description="time from which these commands hold [s]")
@@ -637,6 +657,14 @@ class Scenario(Strict):
                 if b <= a:
                     raise FieldError(f"references.{i}.t_s",
                                      f"times t_s must increase strictly ({b:g} s follows {a:g} s)")
+        schedules = (("references", self.references or []),
+                     ("open_loop.schedule", self.open_loop.schedule if self.open_loop is not None else []))
+        for where, steps in schedules:
+            for i, step in enumerate(steps):
+                if step.t_s >= self.duration_s:
+                    raise FieldError(f"{where}.{i}.t_s", f"{step.t_s:g} s is not before the end of the run "
+                                                         f"(duration_s = {self.duration_s:g} s), so this entry "
+                                                         f"would never take effect: remove it or lengthen duration_s")
         if self.initial_state.position_ned_m[2] >= self.environment.seabed_depth_m:
             raise FieldError("initial_state.position_ned_m", "the start depth must be above the seabed "
                                                              f"(environment.seabed_depth_m = "

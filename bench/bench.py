@@ -71,7 +71,8 @@ def main() -> int:
     runs = tmp / "runs"
     print("== 1. plant step cost (same model; best of 5 runs of 200000 steps) ==")
     surge = REPO / "scenarios" / "open_loop_surge.yaml"
-    base = run_scenario(variant(surge, tmp, "bench_model", {"duration_s": 1.0}), runs)
+    base = run_scenario(variant(surge, tmp, "bench_model", {"duration_s": 1.0,  # only its plant_config.json
+                                                            "open_loop.schedule": [{"t_s": 0, "commands": {}}]}), runs)
     cfg = json.loads((Path(base["run_dir"]) / "plant_config.json").read_text())
     for integrator in ("RK4", "Euler"):
         cfg["physics"]["integrator"] = integrator

@@ -14,6 +14,19 @@ def good() -> dict:
     return scenario("bad_input", 1.0, commands={"sway_fore": 0.5, "sway_aft": 0.5})
 
 
+def good_closed_loop() -> dict:
+    """The same vehicle under the autopilot, one scripted reference: 0.5 m to starboard."""
+    s = scenario("bad_input_closed_loop", 1.0, autopilot={"dofs": {"sway": {"kp": 20.0, "kd": 10.0}}},
+                 references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0]}])
+    s["processes"] = {"commander": "autopilot", "references": "scripted"}
+    return s
+
+
+def _track_line(**fields) -> dict:
+    return {"t_s": 0.0, "mode": "track_line", "line_start_ned_m": [0.0, 0.0, 5.0], "line_end_ned_m": [10.0, 2.0, 5.0],
+            "speed_m_s": 0.3, **fields}
+
+
 def _unknown_key(s):
     s["clock"]["control_perod_s"] = 0.05
 
@@ -94,6 +107,28 @@ def _unused_references(s):
     s["references"] = [{"t_s": 0.0, "mode": "idle"}]  # processes.references is 'none' (the default)
 
 
+def _schedule_entry_at_the_end(s):
+    s["open_loop"]["schedule"].append({"t_s": 1.0, "commands": {"sway_fore": 0.0}})  # duration_s is 1.0
+
+
+def _closed_loop(s, **sections):
+    s.clear()
+    s.update(good_closed_loop(), **sections)
+
+
+def _reference_after_the_end(s):
+    _closed_loop(s)
+    s["references"].append({"t_s": 30.0, "mode": "idle"})
+
+
+def _track_line_negative_speed(s):
+    _closed_loop(s, references=[_track_line(speed_m_s=-0.3)])
+
+
+def _track_line_zero_length(s):
+    _closed_loop(s, references=[_track_line(line_end_ned_m=[0.0, 0.0, 8.0])])
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -116,6 +151,10 @@ CASES = {
     "zero_inertia": (_zero_inertia, "inertia_kgm2.roll", True),
     "unused_open_loop_section": (_unused_open_loop_section, "open_loop", False),
     "unused_references": (_unused_references, "references", False),
+    "schedule_entry_at_the_end": (_schedule_entry_at_the_end, "open_loop.schedule.1.t_s", False),
+    "reference_after_the_end": (_reference_after_the_end, "references.1.t_s", False),
+    "track_line_negative_speed": (_track_line_negative_speed, "references.0.speed_m_s", False),
+    "track_line_zero_length": (_track_line_zero_length, "references.0.line_end_ned_m", False),
 }
 
 
@@ -142,6 +181,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "processes.commander is 'none'" in p.stderr
     if case == "unused_references":
         assert "processes.references is 'none'" in p.stderr
+    if case.endswith("at_the_end") or case.endswith("after_the_end"):
+        assert "never take effect" in p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
@@ -149,11 +190,23 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
     assert p.stdout == ""
 
 
-def test_the_good_scenario_of_these_cases_validates(runner):
+def test_the_good_scenarios_of_these_cases_validate(runner):
     """The cases above differ from a valid scenario by one change only."""
-    p = subprocess.run([*auvsim_command(), "validate", str(runner.write(good()))], capture_output=True, text=True,
-                       timeout=60)
+    p = subprocess.run([*auvsim_command(), "validate", str(runner.write(good())), str(runner.write(good_closed_loop()))],
+                       capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
+
+
+@pytest.mark.parametrize("reference", [
+    {"t_s": 0.5, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0]},  # a first entry after t = 0
+    {"t_s": 0.0, "mode": "surge_speed", "speed_m_s": -0.2, "pose_ned_m": [0.0, 0.0, 5.0]},  # astern
+    {"t_s": 0.0, "mode": "surge_speed", "speed_m_s": 0.0, "pose_ned_m": [0.0, 0.0, 5.0]},
+    _track_line(line_start_ned_m=[0.0, 0.0, 5.0], line_end_ned_m=[0.0, 0.1, 5.0]),  # short, and not north
+], ids=["starts_late", "surge_speed_astern", "surge_speed_zero", "short_track_line"])
+def test_references_that_look_odd_but_work_are_accepted(runner, reference):
+    spec = good_closed_loop()
+    spec["references"] = [reference]
+    assert load_scenario(runner.write(spec)).scenario.references[0].t_s == reference["t_s"]
 
 
 @pytest.mark.parametrize("command", [1.5, -1.5, 1.0000001])
