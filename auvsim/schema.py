@@ -200,6 +200,9 @@ class Thruster(Strict):
         return self.model_dump(mode="json")
 
 
+THRUSTER_MARGIN_M = 0.5  # how far outside the hull (brackets, a stern propeller) a thruster may sit
+
+
 class Vehicle(Strict):
     name: str
     description: str = ""
@@ -214,13 +217,30 @@ class Vehicle(Strict):
     thrusters: dict[str, ThrusterSite]
 
     @model_validator(mode="after")
-    def _models_exist(self) -> "Vehicle":
+    def _consistent(self) -> "Vehicle":
         for name, site in self.thrusters.items():
             if site.model is not None and site.model not in self.thruster_models:
                 raise FieldError(f"thrusters.{name}.model", f"'{site.model}' is not in thruster_models; expected one "
                                  f"of: {', '.join(self.thruster_models) or 'none defined'}")
         if not self.thrusters:
             raise FieldError("thrusters", "at least one thruster is needed")
+        half_length, radius = self.hull.length_m / 2, self.hull.diameter_m / 2
+        for name, site in self.thrusters.items():
+            x, y, z = site.position_body_m
+            if abs(x) > half_length + THRUSTER_MARGIN_M:
+                raise FieldError(f"thrusters.{name}.position_body_m",
+                                 f"{abs(x):g} m {'fore' if x > 0 else 'aft'} of the CG is off the hull: expected at "
+                                 f"most half the hull length ({half_length:g} m) plus {THRUSTER_MARGIN_M:g} m (body "
+                                 f"FRD, origin at the CG, the hull centred on it)")
+            if math.hypot(y, z) > radius + THRUSTER_MARGIN_M:
+                raise FieldError(f"thrusters.{name}.position_body_m",
+                                 f"{math.hypot(y, z):g} m from the hull's axis is off the hull: expected at most its "
+                                 f"radius ({radius:g} m) plus {THRUSTER_MARGIN_M:g} m")
+        if self.centre_of_buoyancy_body_m[2] > 0.0:
+            raise FieldError("centre_of_buoyancy_body_m",
+                             f"z = {self.centre_of_buoyancy_body_m[2]:g} m puts the centre of buoyancy below the CG "
+                             f"(body FRD: z is down): a submerged hull with its CB below its CG is unstable in roll "
+                             f"and pitch; expected z <= 0 (negative: CB above the CG)")
         return self
 
     def resolved_thrusters(self) -> list[Thruster]:

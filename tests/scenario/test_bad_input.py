@@ -129,6 +129,18 @@ def _track_line_zero_length(s):
     _closed_loop(s, references=[_track_line(line_end_ned_m=[0.0, 0.0, 8.0])])
 
 
+def _thruster_off_the_hull_lengthwise(s):
+    s["vehicle"]["overrides"]["thrusters"] = {"sway_fore": {"position_body_m": [1.7, 0.0, 0.0]}}  # L/2 = 1.15 m
+
+
+def _thruster_off_the_hull_radially(s):
+    s["vehicle"]["overrides"]["thrusters"] = {"heave_aft": {"position_body_m": [-0.6, 0.0, 0.65]}}  # D/2 = 0.1 m
+
+
+def _cb_below_cg(s):
+    s["vehicle"]["overrides"]["centre_of_buoyancy_body_m"] = [0.0, 0.0, 0.02]
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -155,6 +167,10 @@ CASES = {
     "reference_after_the_end": (_reference_after_the_end, "references.1.t_s", False),
     "track_line_negative_speed": (_track_line_negative_speed, "references.0.speed_m_s", False),
     "track_line_zero_length": (_track_line_zero_length, "references.0.line_end_ned_m", False),
+    "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
+                                         True),
+    "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially, "thrusters.heave_aft.position_body_m", True),
+    "cb_below_cg": (_cb_below_cg, "centre_of_buoyancy_body_m", True),
 }
 
 
@@ -183,6 +199,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "processes.references is 'none'" in p.stderr
     if case.endswith("at_the_end") or case.endswith("after_the_end"):
         assert "never take effect" in p.stderr
+    if case == "cb_below_cg":
+        assert "unstable in roll and pitch" in p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
@@ -250,3 +268,4 @@ def test_a_key_given_twice_in_the_vehicle_file_is_rejected(runner):
     with pytest.raises(ScenarioError) as e:
         load_scenario(runner.write(spec))
     assert f"{vehicle}: line" in str(e.value) and "key 'mass_kg' is given twice" in str(e.value)
+
