@@ -851,6 +851,27 @@ class ResolvedScenario(BaseModel):
         }
 
 
+# What each autopilot DOF needs from at least one thruster: a force along a body axis, or a yaw moment.
+_ACTUATION = {"surge": ("a force along body x (forward)", lambda r, d: d[0]),
+              "surge_speed": ("a force along body x (forward)", lambda r, d: d[0]),
+              "sway": ("a force along body y (starboard)", lambda r, d: d[1]),
+              "heave": ("a force along body z (down)", lambda r, d: d[2]),
+              "yaw": ("a moment about body z", lambda r, d: r[0] * d[1] - r[1] * d[0])}
+
+
+def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrusters: list[Thruster]) -> None:
+    """An autopilot DOF with non-zero gains needs a thruster that acts in that direction."""
+    for dof, (what, component) in _ACTUATION.items():
+        g = getattr(autopilot.dofs, dof)
+        if g.kp == 0.0 and g.ki == 0.0 and g.kd == 0.0:
+            continue
+        if not any(abs(component(t.position_body_m, t.direction_body)) > 1e-6 for t in thrusters):
+            raise ScenarioError(f"{path}: field 'autopilot.dofs.{dof}': non-zero gains, but no thruster acts in "
+                                f"that direction: {dof} needs {what}, and none of the vehicle's thrusters gives it "
+                                f"({', '.join(t.name for t in thrusters)}; {vehicle_path}); set the {dof} gains to "
+                                f"0 or add such a thruster to the vehicle")
+
+
 def load_scenario(path: str | Path) -> ResolvedScenario:
     """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
     path = Path(path)
@@ -874,6 +895,8 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     except _PathError as e:
         raise ScenarioError(_format(Path(where), e.error, e.prefix)) from None
 
+    if scenario.autopilot is not None:
+        _check_actuated(path, vehicle_path, scenario.autopilot, thrusters)
     names = {t.name for t in thrusters}
     if scenario.open_loop is not None:
         for i, step in enumerate(scenario.open_loop.schedule):

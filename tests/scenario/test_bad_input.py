@@ -141,6 +141,18 @@ def _cb_below_cg(s):
     s["vehicle"]["overrides"]["centre_of_buoyancy_body_m"] = [0.0, 0.0, 0.02]
 
 
+def _heave_gains_without_vertical_thrusters(s):
+    _closed_loop(s, autopilot={"dofs": {"sway": {"kp": 20.0}, "heave": {"kp": 40.0, "ki": 3.0}}})
+    s["vehicle"]["overrides"]["thrusters"] = {name: {"direction_body": [0.0, 1.0, 0.0]}
+                                              for name in ("heave_fore", "heave_aft")}
+
+
+def _yaw_gains_without_a_yaw_moment(s):
+    _closed_loop(s, autopilot={"dofs": {"yaw": {"kd": 5.0}}})
+    s["vehicle"]["overrides"]["thrusters"] = {name: {"position_body_m": [0.0, 0.0, 0.0]}
+                                              for name in ("sway_fore", "sway_aft")}  # both at the CG
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -171,6 +183,8 @@ CASES = {
                                          True),
     "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially, "thrusters.heave_aft.position_body_m", True),
     "cb_below_cg": (_cb_below_cg, "centre_of_buoyancy_body_m", True),
+    "heave_gains_without_vertical_thrusters": (_heave_gains_without_vertical_thrusters, "autopilot.dofs.heave", True),
+    "yaw_gains_without_a_yaw_moment": (_yaw_gains_without_a_yaw_moment, "autopilot.dofs.yaw", True),
 }
 
 
@@ -201,6 +215,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "never take effect" in p.stderr
     if case == "cb_below_cg":
         assert "unstable in roll and pitch" in p.stderr
+    if case.endswith(("_thrusters", "_moment")):
+        assert "no thruster acts in that direction" in p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
@@ -268,4 +284,13 @@ def test_a_key_given_twice_in_the_vehicle_file_is_rejected(runner):
     with pytest.raises(ScenarioError) as e:
         load_scenario(runner.write(spec))
     assert f"{vehicle}: line" in str(e.value) and "key 'mass_kg' is given twice" in str(e.value)
+
+
+def test_a_dof_no_thruster_acts_in_is_fine_with_zero_gains(runner):
+    """Heave gains are what needs a vertical thruster, not the vehicle's lack of one."""
+    spec = good_closed_loop()
+    spec["vehicle"]["overrides"]["thrusters"] = {name: {"direction_body": [0.0, 1.0, 0.0]}
+                                                 for name in ("heave_fore", "heave_aft")}
+    spec["autopilot"]["dofs"]["heave"] = {"kp": 0.0}
+    assert len(load_scenario(runner.write(spec)).thrusters) == 5
 
