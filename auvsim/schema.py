@@ -885,7 +885,14 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     if not vehicle_path.is_file():
         raise ScenarioError(f"{path}: field 'vehicle.file': no vehicle file at '{scenario.vehicle.file}' "
                             f"(relative to the scenario file)")
-    vraw = deep_merge(_read_yaml(vehicle_path), scenario.vehicle.overrides)
+    vfile = _read_yaml(vehicle_path)
+    over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
+    if isinstance(over, dict) and isinstance(known, dict):
+        for name in over:
+            if name not in known:  # the overrides change the vehicle's thrusters, they do not add any
+                raise ScenarioError(f"{path}: field 'vehicle.overrides.thrusters.{name}': unknown thruster; the "
+                                    f"vehicle ({vehicle_path}) has {', '.join(map(str, known))}")
+    vraw = deep_merge(vfile, scenario.vehicle.overrides)
     where = f"{vehicle_path} (with vehicle.overrides of {path})" if scenario.vehicle.overrides else str(vehicle_path)
     try:
         vehicle = Vehicle.model_validate(vraw)

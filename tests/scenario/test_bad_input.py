@@ -153,6 +153,10 @@ def _yaw_gains_without_a_yaw_moment(s):
                                               for name in ("sway_fore", "sway_aft")}  # both at the CG
 
 
+def _unknown_thruster_in_overrides(s):
+    s["vehicle"]["overrides"]["thrusters"] = {"sway_mid": {"model": "seabotix_btd150"}}
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -185,6 +189,7 @@ CASES = {
     "cb_below_cg": (_cb_below_cg, "centre_of_buoyancy_body_m", True),
     "heave_gains_without_vertical_thrusters": (_heave_gains_without_vertical_thrusters, "autopilot.dofs.heave", True),
     "yaw_gains_without_a_yaw_moment": (_yaw_gains_without_a_yaw_moment, "autopilot.dofs.yaw", True),
+    "unknown_thruster_in_overrides": (_unknown_thruster_in_overrides, "vehicle.overrides.thrusters.sway_mid", True),
 }
 
 
@@ -217,6 +222,9 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "unstable in roll and pitch" in p.stderr
     if case.endswith(("_thrusters", "_moment")):
         assert "no thruster acts in that direction" in p.stderr
+    if case == "unknown_thruster_in_overrides":
+        assert "unknown thruster; the vehicle" in p.stderr and "stern, sway_fore, sway_aft, heave_fore, heave_aft" \
+            in p.stderr, p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
