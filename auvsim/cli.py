@@ -6,13 +6,17 @@ import json
 import sys
 from pathlib import Path
 
-from auvsim.schema import ScenarioError, json_schema, load_scenario
+from auvsim.schema import ScenarioError, is_vehicle_file, json_schema, load_scenario, load_vehicle
 
 
 def _cmd_validate(args) -> int:
     bad = 0
-    for path in args.scenarios:
+    for path in args.files:
         try:
+            if is_vehicle_file(path):
+                vehicle, thrusters = load_vehicle(path)
+                print(f"{path}: ok (vehicle file: {vehicle.name}, {len(thrusters)} thrusters)")
+                continue
             r = load_scenario(path)
         except ScenarioError as e:
             print(e, file=sys.stderr)
@@ -24,6 +28,9 @@ def _cmd_validate(args) -> int:
 
 def _cmd_run(args) -> int:
     try:
+        if is_vehicle_file(args.scenario):
+            raise ScenarioError(f"{args.scenario}: this is a vehicle file, not a scenario: a scenario names it in "
+                                f"vehicle.file (auvsim validate checks a vehicle file alone)")
         resolved = load_scenario(args.scenario)
     except ScenarioError as e:
         print(e, file=sys.stderr)
@@ -114,8 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")
     p.set_defaults(func=_cmd_replay)
 
-    p = sub.add_parser("validate", help="check scenario files without running anything")
-    p.add_argument("scenarios", nargs="+")
+    p = sub.add_parser("validate", help="check scenario or vehicle files without running anything",
+                       description="Validate each FILE: a scenario with its vehicle file and overrides, or a vehicle "
+                                   "file alone (recognised by its top-level keys). Exit 0 all ok, 2 bad input.")
+    p.add_argument("files", nargs="+", metavar="FILE")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")

@@ -915,6 +915,25 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
                             thrusters=thrusters)
 
 
+def load_vehicle(path: str | Path) -> tuple[Vehicle, list[Thruster]]:
+    """Reads and validates a vehicle file alone; raises ScenarioError on any bad input."""
+    path = Path(path)
+    try:
+        vehicle = Vehicle.model_validate(_read_yaml(path))
+        return vehicle, vehicle.resolved_thrusters()
+    except ValidationError as e:
+        raise ScenarioError(_format(path, e, model=Vehicle)) from None
+    except _PathError as e:
+        raise ScenarioError(_format(path, e.error, e.prefix)) from None
+
+
+def is_vehicle_file(path: str | Path) -> bool:
+    """Whether a file's top-level keys fit a vehicle file better than a scenario (ties: a scenario)."""
+    keys = set(_read_yaml(Path(path)))
+    common = Vehicle.model_fields.keys() & Scenario.model_fields.keys()  # name, description
+    return len(keys & (Vehicle.model_fields.keys() - common)) > len(keys & (Scenario.model_fields.keys() - common))
+
+
 def json_schema() -> dict:
     """JSON Schema of scenario files, for editors."""
     return Scenario.model_json_schema()

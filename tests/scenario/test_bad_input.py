@@ -302,3 +302,31 @@ def test_a_dof_no_thruster_acts_in_is_fine_with_zero_gains(runner):
     spec["autopilot"]["dofs"]["heave"] = {"kp": 0.0}
     assert len(load_scenario(runner.write(spec)).thrusters) == 5
 
+
+
+def test_validate_checks_a_vehicle_file_as_a_vehicle(runner):
+    bad = runner.tmp_path / "bad_vehicle.yaml"
+    bad.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: -63.0", 1))
+    p = subprocess.run([*auvsim_command(), "validate", str(VEHICLE_FILE), str(bad)], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 2
+    assert p.stdout == f"{VEHICLE_FILE}: ok (vehicle file: gavia_tested, 5 thrusters)\n"
+    assert f"{bad}: field 'mass_kg': Input should be greater than 0" in p.stderr
+    assert "unknown key" not in p.stderr
+
+
+def test_run_says_a_vehicle_file_is_not_a_scenario(runner):
+    p = subprocess.run(runner.argv(VEHICLE_FILE), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2
+    assert "this is a vehicle file, not a scenario" in p.stderr and "unknown key" not in p.stderr
+    assert not runner.runs_dir.exists()
+
+
+def test_shipped_vehicles_pass_the_sanity_checks():
+    """The checks on thruster sites, CB and inertia hold for every vehicle file in vehicles/."""
+    from auvsim.schema import load_vehicle
+    paths = sorted(VEHICLE_FILE.parent.glob("*.yaml"))
+    assert len(paths) >= 3
+    for path in paths:
+        vehicle, thrusters = load_vehicle(path)
+        assert vehicle.centre_of_buoyancy_body_m[2] <= 0.0 and thrusters, path
