@@ -2,8 +2,10 @@
 
 Each `--set PATH=V1,V2,...` names a field of the scenario file by its dotted path (vehicle
 overrides too: `vehicle.overrides.net_buoyancy_n=0,10,20`); the sweep runs every combination
-as its own scenario (validated first, all of them, before anything starts) and writes
-`sweep.json` and `sweep.csv` beside the run folders.
+as its own scenario (validated first, all of them, before anything starts: a bad variant is
+named by the source scenario and its --set values) and writes `sweep.json` and `sweep.csv`
+beside the run folders, in `<runs>/<scenario>-sweep-<timestamp>/` (with `-2`, `-3` ... when
+two sweeps start in the same second).
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import csv
 import itertools
 import json
 import sys
+import tempfile
 from datetime import datetime
 from pathlib import Path
 
@@ -23,31 +26,50 @@ def parse_set(text: str) -> tuple[str, list]:
     if "=" not in text:
         raise ValueError(f"--set '{text}': expected PATH=V1,V2,...")
     path, values = text.split("=", 1)
-    parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
-    if not path or not parsed:
+    try:
+        parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
+    except yaml.YAMLError as e:
+        raise ValueError(f"--set '{text}': a value is not valid YAML: {e}") from None
+    if not path.strip() or not parsed or any(not k for k in path.strip().split(".")):
         raise ValueError(f"--set '{text}': expected PATH=V1,V2,...")
     return path.strip(), parsed
 
 
 def _set(data: dict, dotted: str, value) -> None:
+    """data[k0][k1]... = value; missing sections are made, list entries are named by their index."""
     node = data
     *head, last = dotted.split(".")
-    for key in head:
-        node = node.setdefault(key, {})
-        if not isinstance(node, dict):
-            raise ValueError(f"--set {dotted}: '{key}' is not a section")
-    node[last] = value
+    for i, key in enumerate(head + [last]):
+        where = ".".join(head[:i]) or "the scenario"
+        if isinstance(node, list):
+            if not (key.isdigit() and int(key) < len(node)):
+                raise ValueError(f"--set {dotted}={value}: '{where}' is a list of {len(node)} entries; expected an "
+                                 f"index 0 ... {len(node) - 1}, not '{key}'")
+            key = int(key)
+        elif not isinstance(node, dict):
+            raise ValueError(f"--set {dotted}={value}: '{where}' is not a section (it holds {node!r}), so it has "
+                             f"no '{key}'")
+        if i == len(head):
+            node[key] = value
+        else:
+            node = node[key] if isinstance(node, list) else node.setdefault(key, {})
 
 
 def _label(combo: dict) -> str:
     return "__".join(f"{k.split('.')[-1]}={v}" for k, v in combo.items())
 
 
-def make_variants(scenario: Path, sets: list[tuple[str, list]], out_dir: Path) -> list[tuple[dict, Path]]:
+def _sets_text(combo: dict) -> str:
+    return " ".join(f"--set {k}={v}" for k, v in combo.items())
+
+
+def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
+    """(the --set values, the variant scenario mapping) per combination; ValueError on a --set
+    path the scenario cannot take."""
     base = yaml.safe_load(scenario.read_text())
     if isinstance(base.get("vehicle"), dict) and "file" in base["vehicle"]:
         base["vehicle"]["file"] = str((scenario.parent / base["vehicle"]["file"]).resolve())
-    variants = []
+    out = []
     keys = [k for k, _ in sets]
     for i, values in enumerate(itertools.product(*[v for _, v in sets])):
         combo = dict(zip(keys, values))
@@ -55,10 +77,42 @@ def make_variants(scenario: Path, sets: list[tuple[str, list]], out_dir: Path) -
         for k, v in combo.items():
             _set(data, k, v)
         data["name"] = f"{base.get('name', 'sweep')}-{i:02d}"
-        path = out_dir / f"{data['name']}.yaml"
-        path.write_text(yaml.safe_dump(data, sort_keys=False))
-        variants.append((combo, path))
-    return variants
+        out.append((combo, data))
+    return out
+
+
+def _write(variant: dict, out_dir: Path) -> Path:
+    path = out_dir / f"{variant['name']}.yaml"
+    path.write_text(yaml.safe_dump(variant, sort_keys=False))
+    return path
+
+
+def check_variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
+    """Every variant, validated before anything starts; ValueError (a --set the scenario cannot
+    take) or ScenarioError naming the source scenario and the --set values of the bad variant."""
+    out = variants(scenario, sets)
+    with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
+        for combo, data in out:
+            path = _write(data, Path(tmp))
+            try:
+                load_scenario(path)
+            except ScenarioError as e:
+                named = f"{scenario} (with {_sets_text(combo)})"
+                raise ScenarioError(f"auvsim sweep: {named} is invalid:\n" + str(e).replace(str(path), named)) \
+                    from None
+    return out
+
+
+def _unique_dir(parent: Path, name: str) -> Path:
+    """parent/name, or parent/name-2, -3 ... if it exists (two sweeps started in the same second)."""
+    parent.mkdir(parents=True, exist_ok=True)
+    for n in itertools.count(1):
+        path = parent / (name if n == 1 else f"{name}-{n}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
 
 
 def row(combo: dict, metrics: dict) -> dict:
@@ -76,19 +130,16 @@ def row(combo: dict, metrics: dict) -> dict:
 
 
 def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool) -> int:
-    from auvsim.launcher import Launcher, RunOptions
+    try:
+        checked = check_variants(scenario, sets)
+    except (ValueError, ScenarioError) as e:
+        print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
+        print("auvsim: nothing was started", file=sys.stderr)
+        return 2
+    from auvsim.launcher import Launcher, RunOptions  # imports lcm bindings: only when running
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out_dir = runs_dir / f"{scenario.stem}-sweep-{stamp}"
-    out_dir.mkdir(parents=True)
-    variants = make_variants(scenario, sets, out_dir)
-    resolved = []
-    for combo, path in variants:
-        try:
-            resolved.append((combo, load_scenario(path)))
-        except ScenarioError as e:
-            print(f"auvsim sweep: variant {_label(combo)} is invalid:\n{e}\nauvsim: nothing was started",
-                  file=sys.stderr)
-            return 2
+    out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
+    resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]
     rows = []
     for i, (combo, r) in enumerate(resolved, 1):
         print(f"auvsim sweep: [{i}/{len(resolved)}] {_label(combo)}", file=sys.stderr)

@@ -330,3 +330,40 @@ def test_shipped_vehicles_pass_the_sanity_checks():
     for path in paths:
         vehicle, thrusters = load_vehicle(path)
         assert vehicle.centre_of_buoyancy_body_m[2] <= 0.0 and thrusters, path
+
+
+def _sweep(runner, path, *sets: str) -> subprocess.CompletedProcess:
+    argv = [*auvsim_command(), "sweep", str(path), "--runs-dir", str(runner.runs_dir), "--quiet"]
+    for s in sets:
+        argv += ["--set", s]
+    return subprocess.run(argv, capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+
+
+@pytest.mark.parametrize("bad_set, expected", [
+    ("duration_s.x=1", "--set duration_s.x=1: 'duration_s' is not a section"),
+    ("open_loop.schedule.4.t_s=1", "--set open_loop.schedule.4.t_s=1: 'open_loop.schedule' is a list of 1 entries"),
+])
+def test_sweep_rejects_a_set_path_the_scenario_cannot_take(runner, bad_set, expected):
+    p = _sweep(runner, runner.write(good()), "seed=1,2", bad_set)
+    assert p.returncode == 2, p.stderr
+    assert expected in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert not runner.runs_dir.exists(), "a sweep folder was created"
+
+
+def test_sweep_names_the_source_scenario_and_the_set_values_of_a_bad_variant(runner):
+    path = runner.write(good())
+    p = _sweep(runner, path, "vehicle.overrides.net_buoyancy_n=0,abc", "seed=3")
+    assert p.returncode == 2, p.stderr
+    named = f"{path} (with --set vehicle.overrides.net_buoyancy_n=abc --set seed=3)"
+    assert f"auvsim sweep: {named} is invalid" in p.stderr, p.stderr
+    assert f"(with vehicle.overrides of {named}): field 'net_buoyancy_n'" in p.stderr
+    assert "auvsim-sweep-" not in p.stderr  # not the scratch copy the variant was checked in
+    assert not runner.runs_dir.exists(), "a sweep folder was created"
+
+
+def test_two_sweeps_in_the_same_second_get_their_own_folders(tmp_path):
+    from auvsim.sweep import _unique_dir
+    first, second, third = (_unique_dir(tmp_path / "runs", "s-sweep-20240101-120000") for _ in range(3))
+    assert (first.name, second.name, third.name) == ("s-sweep-20240101-120000", "s-sweep-20240101-120000-2",
+                                                     "s-sweep-20240101-120000-3")
+    assert all(d.is_dir() for d in (first, second, third))
