@@ -20,16 +20,21 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
     With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
-    is mission.json, for the camera model of the true-trajectory coverage)."""
-    msgs = read_log(log_path, ["AUV_STATE", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
-                               "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"],
+    is mission.json, for the camera model of the true-trajectory coverage). A plant that publishes
+    no AUV_STATE (a real vehicle, a nav-only plant of your own) is timed by its AUV_NAV."""
+    msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
+                               "AUV_REFERENCE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"],
                     channel_prefix)
     states = msgs.get("AUV_STATE", [])
+    nav = msgs.get("AUV_NAV", [])
     thr = msgs.get("AUV_THRUSTER_STATE", [])
     status = msgs.get("AUV_AUTOPILOT_STATUS", [])
+    clocks = msgs.get("SIM_CLOCK", [])
+    timed = states or nav
     out: dict = {
-        "sim_time_s": states[-1].utime * 1e-6 if states else 0.0,
-        "ticks": len(states),
+        "sim_time_s": max(m.utime for m in timed) * 1e-6 if timed else 0.0,
+        "ticks": len(clocks) if clocks else len(timed),
+        "time_source": "AUV_STATE" if states else "AUV_NAV" if nav else "none",
     }
     if thr:
         last = thr[-1]
@@ -56,29 +61,94 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
                 tracking[name] = {"rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.max(np.abs(e))),
                                   "unit": "rad" if name == "yaw" else "m"}
     out["tracking"] = tracking
-    out["step_response"] = _step_responses(status)
+    reference = _final_reference(msgs.get("AUV_REFERENCE", []))
+    out["step_response"] = _true_step_responses(states, reference)
+    out["step_response_measured"] = _measured_step_responses(status, reference)
     out.update(mission_metrics(msgs, mission))
     return out
 
 
-def _step_responses(status: list) -> dict:
-    """Per enabled DOF: the measured value's step response against the last reference
-    (auvsim.step_response); yaw unwrapped along the reference, in rad."""
+# A DOF whose final target is closer than this to where it started took no step (it was held).
+MIN_STEP = {"surge": 0.01, "sway": 0.01, "heave": 0.01, "yaw": 0.01}  # [m, or rad for yaw, or m/s for speed]
+_STEP_MODES = (1, 3)  # autopilot_reference_t.MODE_HOLD_POSE, MODE_SURGE_SPEED: a target to step to
+
+
+def _same_reference(a, b) -> bool:
+    """Equal in every field but utime."""
+    return all(getattr(a, f) == getattr(b, f) for f in a.__slots__ if f != "utime")
+
+
+def _final_reference(refs: list):
+    """(the last distinct AUV_REFERENCE, the utime it was first published) or None; the scripted
+    references repeat theirs once a second."""
+    if not refs:
+        return None
+    first = len(refs) - 1
+    while first > 0 and _same_reference(refs[first - 1], refs[-1]):
+        first -= 1
+    return refs[-1], refs[first].utime
+
+
+def _true_step_responses(states: list, reference) -> dict:
+    """Per DOF the final reference steps: the true motion (AUV_STATE) from the moment that
+    reference was published, against its target. Hold pose: surge and sway are the CG's NED
+    position on the level axes of the target heading, heave its depth, yaw its heading (rad,
+    unwrapped, target within pi of the start); surge speed: surge is the true surge speed u
+    [m/s]. Track line and idle have no target to step to (see `tracking`)."""
+    if reference is None or not states or reference[0].mode not in _STEP_MODES:
+        return {}
+    ref, since_utime = reference
+    chosen = [s for s in states if s.utime >= since_utime]
+    if len(chosen) < 2:
+        return {}
+    t = np.array([s.utime * 1e-6 for s in chosen])
+    pos = np.array([s.position_ned for s in chosen])
+    c, s_ = math.cos(ref.heading), math.sin(ref.heading)
+    heading = np.unwrap(np.array([s.rpy[2] for s in chosen]))
+    yaw_target = heading[0] + float(_wrap(np.array(ref.heading - heading[0])))
+    signals = {"heave": (ref.enable_heave, pos[:, 2], ref.pose_ned[2], "m"),
+               "yaw": (ref.enable_yaw, heading, yaw_target, "rad")}
+    if ref.mode == 1:
+        signals["surge"] = (ref.enable_surge, c * pos[:, 0] + s_ * pos[:, 1],
+                            c * ref.pose_ned[0] + s_ * ref.pose_ned[1], "m")
+        signals["sway"] = (ref.enable_sway, -s_ * pos[:, 0] + c * pos[:, 1],
+                           -s_ * ref.pose_ned[0] + c * ref.pose_ned[1], "m")
+    else:
+        signals["surge"] = (ref.enable_surge, np.array([s.velocity_body[0] for s in chosen]), ref.speed, "m/s")
     out = {}
-    if not status:
+    for name in DOFS:
+        if name not in signals:
+            continue
+        enabled, y, target, unit = signals[name]
+        if enabled and abs(target - y[0]) >= MIN_STEP[name]:
+            out[name] = {**step_metrics(t, y, float(target)), "unit": unit}
+    return out
+
+
+def _measured_step_responses(status: list, reference) -> dict:
+    """The same from the autopilot's own view (AUV_AUTOPILOT_STATUS): its measured value (the
+    navigation it used: delayed, quantized) against its final reference-model output, per
+    enabled DOF; yaw unwrapped along the reference, in rad."""
+    out = {}
+    if reference is None or not status or reference[0].mode not in _STEP_MODES:
+        return out
+    ref, since_utime = reference
+    status = [m for m in status if m.utime >= since_utime]
+    if len(status) < 2:
         return out
     t = np.array([m.utime * 1e-6 for m in status])
     enabled = np.array([m.enabled for m in status], dtype=bool)
-    ref, meas = np.array([m.reference for m in status]), np.array([m.measured for m in status])
+    reference_values, meas = np.array([m.reference for m in status]), np.array([m.measured for m in status])
     for i, name in enumerate(status[-1].dof_names):
         on = enabled[:, i]
         if on.sum() < 2:
             continue
-        r, y = ref[on, i], meas[on, i]
+        r, y = reference_values[on, i], meas[on, i]
         if name == "yaw":  # continuous heading: the reference unwrapped, measured within pi of it
             r = np.unwrap(r)
             y = r - _wrap(r - y)
-        if abs(r[-1] - y[0]) < 1e-9:
+        if abs(r[-1] - y[0]) < MIN_STEP.get(name, 0.0):
             continue  # no step to speak of
-        out[name] = {**step_metrics(t[on], y, float(r[-1])), "unit": "rad" if name == "yaw" else "m"}
+        unit = "rad" if name == "yaw" else "m/s" if name == "surge" and ref.mode == 3 else "m"
+        out[name] = {**step_metrics(t[on], y, float(r[-1])), "unit": unit}
     return out

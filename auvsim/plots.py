@@ -17,6 +17,10 @@ from auvsim.logs import read_log  # noqa: E402
 _VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE = 1, 2, 8
 
 
+def _degrees(series: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
+    return None if series is None else (series[0], np.degrees(series[1]))
+
+
 def _status_reference(status: list, dof: str) -> tuple[np.ndarray, np.ndarray] | None:
     """(time, reference) of one DOF of the autopilot status while it was enabled."""
     if not status or dof not in status[-1].dof_names:
@@ -27,38 +31,63 @@ def _status_reference(status: list, dof: str) -> tuple[np.ndarray, np.ndarray] |
     return (t, ref) if np.isfinite(ref).any() else None
 
 
+def _status_reference_ned(status: list) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(time, north, east) of the autopilot's horizontal reference while surge or sway was
+    enabled: its surge/sway references are on the level axes of the heading it measured (the
+    yaw DOF's measured value), and for a DOF it does not control the reference is the measurement."""
+    if not status or not {"surge", "sway", "yaw"} <= set(status[-1].dof_names):
+        return None
+    names = list(status[-1].dof_names)
+    i_surge, i_sway, i_yaw = names.index("surge"), names.index("sway"), names.index("yaw")
+    rows = [(m.utime * 1e-6, m.reference[i_surge], m.reference[i_sway], m.measured[i_yaw])
+            if m.enabled[i_surge] or m.enabled[i_sway] else (m.utime * 1e-6, np.nan, np.nan, 0.0) for m in status]
+    t, forward, starboard, heading = (np.array(c) for c in zip(*rows))
+    if not np.isfinite(forward).any():
+        return None
+    c, s = np.cos(heading), np.sin(heading)
+    return t, c * forward - s * starboard, s * forward + c * starboard
+
+
 def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str = "") -> bool:
-    """Writes the PNG; returns False when the log holds no vehicle state to plot."""
-    msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS"], channel_prefix)
+    """Writes the PNG; returns False when the log holds neither vehicle state nor navigation.
+    Without AUV_STATE (a real vehicle, a nav-only plant) the measured navigation is plotted alone."""
+    msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_THRUSTER_CMD", "AUV_AUTOPILOT_STATUS"],
+                    channel_prefix)
     states = msgs.get("AUV_STATE", [])
-    if not states:
-        return False
-    t = np.array([s.utime for s in states]) * 1e-6
-    pos = np.array([s.position_ned for s in states])
-    heading_deg = np.degrees(np.array([s.rpy[2] for s in states]))
-    vel = np.array([s.velocity_body for s in states])
-    rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in states]))
     nav = msgs.get("AUV_NAV", [])
+    if not states and not nav:
+        return False
+    primary = states or nav  # vehicle_state_t and nav_t share these field names
+    t = np.array([s.utime for s in primary]) * 1e-6
+    pos = np.array([s.position_ned for s in primary])
+    if not states:
+        pos[:, 2] = [n.depth for n in nav]
+    heading_deg = np.degrees(np.array([s.rpy[2] for s in primary]))
+    vel = np.array([s.velocity_body for s in primary])
+    rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in primary]))
     thr = msgs.get("AUV_THRUSTER_STATE", [])
     status = msgs.get("AUV_AUTOPILOT_STATUS", [])
 
     fig, axes = plt.subplots(4, 2, figsize=(13, 12), sharex=True)
-    fig.suptitle(title)
+    fig.suptitle(title if states else f"{title}\n(no AUV_STATE in the log: measured navigation only)")
     tn = np.array([n.utime for n in nav]) * 1e-6
+    ref_ned = _status_reference_ned(status)
+    horizontal = ((ref_ned[0], ref_ned[1]), (ref_ned[0], ref_ned[2])) if ref_ned is not None else (None, None)
     panels = [
-        (axes[0, 0], "North [m]", pos[:, 0], lambda n: n.position_ned[0], _VALID_POSITION, None),
-        (axes[0, 1], "East [m]", pos[:, 1], lambda n: n.position_ned[1], _VALID_POSITION, None),
-        (axes[1, 0], "Depth [m]", pos[:, 2], lambda n: n.depth, _VALID_DEPTH, "heave"),
-        (axes[1, 1], "Heading [deg]", heading_deg, lambda n: np.degrees(n.rpy[2]), _VALID_ATTITUDE, "yaw"),
+        (axes[0, 0], "North [m]", pos[:, 0], lambda n: n.position_ned[0], _VALID_POSITION, horizontal[0]),
+        (axes[0, 1], "East [m]", pos[:, 1], lambda n: n.position_ned[1], _VALID_POSITION, horizontal[1]),
+        (axes[1, 0], "Depth [m]", pos[:, 2], lambda n: n.depth, _VALID_DEPTH, _status_reference(status, "heave")),
+        (axes[1, 1], "Heading [deg]", heading_deg, lambda n: np.degrees(n.rpy[2]), _VALID_ATTITUDE,
+         _degrees(_status_reference(status, "yaw"))),
     ]
-    for ax, label, truth, measured, bit, dof in panels:
-        ax.plot(t, truth, label="truth", color="C0")
+    for ax, label, truth, measured, bit, ref in panels:
+        if states:
+            ax.plot(t, truth, label="truth", color="C0")
         if nav:
             ax.plot(tn, [measured(n) if n.valid & bit else np.nan for n in nav], label="measured", color="C1",
                     lw=0.8, alpha=0.8)
-        ref = _status_reference(status, dof) if dof else None
         if ref is not None:
-            ax.plot(ref[0], np.degrees(ref[1]) if dof == "yaw" else ref[1], "--", color="C3", label="reference")
+            ax.plot(ref[0], ref[1], "--", color="C3", label="reference")
         ax.set_ylabel(label)
         ax.legend(loc="best", fontsize=8)
     for i, name in enumerate(("u (surge)", "v (sway)", "w (heave)")):
@@ -82,6 +111,15 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
                 ax.legend(loc="best", fontsize=8)
     axes[3, 0].set_ylabel("Thrust [N]")
     axes[3, 1].set_ylabel("Electrical power [W]")
+    commands = msgs.get("AUV_THRUSTER_CMD", [])
+    if not thr and commands:  # a plant without thruster telemetry: what was commanded
+        names = sorted({n for m in commands for n in m.names})
+        tc = np.array([m.utime for m in commands]) * 1e-6
+        for name in names:
+            axes[3, 0].plot(tc, [dict(zip(m.names, m.command)).get(name, np.nan) for m in commands], label=name)
+        axes[3, 0].set_ylabel("Command [-1, 1]")
+        axes[3, 0].legend(loc="best", fontsize=8)
+        axes[3, 1].set_title("no AUV_THRUSTER_STATE in the log", fontsize=9)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
     for ax in axes[3]:

@@ -243,12 +243,39 @@ def test_slower_first_order_references_give_less_overshoot(runs):
 
 # ----------------------------------------------------------------------------- metrics.json
 
-def test_metrics_step_response_entry_matches_the_autopilot_status(runs):
-    """metrics.json's step_response (auvsim.metrics) for the enabled DOF only, computed from
-    AUV_AUTOPILOT_STATUS: target = the last reference, overshoot of the measured sway position
-    (quantized to 0.1 m, so a multiple of 0.1 m / 0.8 m up to rounding, 1e-9)."""
+def test_metrics_step_response_is_the_true_motion_against_the_reference_target(runs):
+    """metrics.json's step_response (auvsim.metrics), enabled DOF only: the true sway position
+    (AUV_STATE east; heading target 0, so starboard = east) against the reference's 0.8 m,
+    from the reference's first publication (t = 0); its overshoot is not a multiple of the
+    0.1 m sensor resolution, which shows it is not the measurement."""
     run = runs["gavia_sway"]
     entry = run.metrics["step_response"]
+    assert set(entry) == {"sway"}
+    assert entry["sway"]["target"] == pytest.approx(0.8, abs=1e-12) and entry["sway"]["unit"] == "m"
+    assert entry["sway"]["overshoot"] == pytest.approx(overshoot(run.t, run.position(1), 0.8), abs=1e-12)
+    steps = entry["sway"]["overshoot"] * 0.8 / SWAY_POSITION_RESOLUTION_M
+    assert abs(steps - round(steps)) > 1e-6
+
+
+def test_metrics_step_response_is_the_last_reference_change_from_where_it_began(runs):
+    """With a schedule (0.3 m, then 0.6 m at 2.345 s, then 0.2 m at 7.5 s), the step is the last
+    change: from the true east position at its publication (the tick at 7.5 s; the once-a-second
+    repeats of the same reference do not restart it) to 0.2 m."""
+    run = runs["reference_schedule"]
+    entry = run.metrics["step_response"]["sway"]
+    published_us = min(r.utime for r in run.log["AUV_REFERENCE"] if abs(r.pose_ned[1] - 0.2) < 1e-12)
+    assert published_us == 7_500_000
+    first = next(i for i, s in enumerate(run.log["AUV_STATE"]) if s.utime >= published_us)
+    assert entry["start"] == pytest.approx(run.position(1)[first], abs=1e-12)
+    assert entry["target"] == pytest.approx(0.2, abs=1e-12)
+
+
+def test_metrics_step_response_measured_entry_matches_the_autopilot_status(runs):
+    """step_response_measured: the same from AUV_AUTOPILOT_STATUS, target = the last reference,
+    overshoot of the measured sway position (quantized to 0.1 m, so a multiple of 0.1 m / 0.8 m
+    up to rounding, 1e-9)."""
+    run = runs["gavia_sway"]
+    entry = run.metrics["step_response_measured"]
     assert set(entry) == {"sway"}
     t, measured = run.status("sway", "measured")
     _, reference = run.status("sway", "reference")
