@@ -155,6 +155,8 @@ class Launcher:
         self.cpus: Optional[set[int]] = None  # lockstep: the CPUs the processes are confined to
         self.interrupted = False
         self.heartbeats: dict[str, heartbeat_t] = {}
+        self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
+        self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
         self.done_file: Optional[Path] = None  # the planner writes it when the mission has ended
         self.mission_end_wall = 0.0            # when the done file was first seen [monotonic s]
         self.mission_end_signalled = False     # the plant was sent SIGTERM after the grace period
@@ -228,11 +230,12 @@ class Launcher:
                                                   *tick_args, *(["--spawn"] if self.o.spawn_viewer else [])],
                                      logs / "recorder.log", participant=True))
         plant = None
+        # External lockstep participants (an autopilot or planner of your own) ack under their role name.
+        external = [n for n in self.s.processes.external_roles() if n != "plant"]
+        lockstep = ([logger.name] + [p.name for p in participants] + external
+                    if self.s.clock.mode == "lockstep" else [])
+        self.lockstep_participants = lockstep
         if self.s.processes.plant == "internal":
-            # External lockstep participants (an autopilot or planner of your own) ack under their role name.
-            external = [n for n in self.s.processes.external_roles() if n != "plant"]
-            lockstep = ([logger.name] + [p.name for p in participants] + external
-                        if self.s.clock.mode == "lockstep" else [])
             plant = Proc("plant", [str(plant_binary()), "--config", str(run_dir / "plant_config.json"), *bus_args,
                                    "--participants", ",".join(lockstep), "--write-model", str(run_dir / "model.xml"),
                                    "--write-coefficients", str(run_dir / "coefficients.json"),
@@ -245,6 +248,7 @@ class Launcher:
         except Exception:  # noqa: BLE001
             return
         self.heartbeats[hb.name] = hb
+        self.heartbeat_wall[hb.name] = time.monotonic()
 
     def _wait(self, lc: lcm.LCM, cond, timeout_s: float, what: str, tick=None) -> None:
         deadline = time.monotonic() + timeout_s
@@ -281,7 +285,7 @@ class Launcher:
             if hb is not None and (hb.utime, hb.state, hb.messages_received) != last_utime:
                 last_utime, last_beat = (hb.utime, hb.state, hb.messages_received), now
             if now - last_beat > silence_s:
-                raise _Abort(f"the external plant sent no heartbeat for {silence_s:.0f} s")
+                raise _Abort(self._external_plant_stalled(silence_s, now))
             for p in [logger, *participants]:
                 if p.poll() is not None and p.exit_status != 0:
                     raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
@@ -300,6 +304,22 @@ class Launcher:
             if now - last_progress >= 1.0 and hb is not None:
                 self._progress(max(hb.utime, 0) * 1e-6, now - wall_start)
                 last_progress = now
+
+    def _external_plant_stalled(self, silence_s: float, now: float) -> str:
+        """Why the external plant counts as stopped: silent, or heartbeats that show no progress
+        (a lockstep plant waiting for an ack); with the participants' last times, so a missing
+        ack shows as the one that stayed behind."""
+        hb, heard = self.heartbeats.get("plant"), self.heartbeat_wall.get("plant")
+        if hb is None or heard is None or now - heard > silence_s:
+            what = f"the external plant sent no heartbeat for {silence_s:.0f} s"
+        else:
+            what = (f"the external plant made no progress for {silence_s:.0f} s: its heartbeats still come, "
+                    f"but its time stays at {_sim_time_text(hb.utime)}")
+        others = [f"{name} at {_sim_time_text(self.heartbeats[name].utime)}" for name in self.lockstep_participants
+                  if name in self.heartbeats]
+        if others:
+            what += f" (last heartbeats: {', '.join(others)}; a lockstep plant waits for every participant's SIM_ACK)"
+        return what
 
     def _progress(self, t_sim: float, wall: float, final: bool = False) -> None:
         if self.o.quiet:
@@ -327,6 +347,8 @@ class Launcher:
         lc = lcm.LCM(url)
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         logger, participants, plant = self._processes(run_dir, url)
+        if not self.o.quiet and self.lockstep_participants:
+            print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)
         batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
         cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
         self.cpus = cpus
@@ -508,6 +530,7 @@ class Launcher:
             "processes": {p.name: {"exit_status": p.exit_status, "pid": p.popen.pid if p.popen else None}
                           for p in self.procs},
             "cpus": sorted(self.cpus) if self.cpus else "any",  # where the run's processes ran
+            "lockstep_participants": self.lockstep_participants,  # the SIM_ACK names the plant waited for
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
         timing = run_dir / "timing.json"
@@ -538,10 +561,16 @@ class Launcher:
             print(f"auvsim: {status}{': ' + reason if reason else ''}\n"
                   f"  simulated {sim_time:.1f} s in {wall_time:.1f} s wall ({metrics['realtime_factor']:.0f}x real time), "
                   f"thruster energy {e:.1f} J\n"
-                  f"  run folder: {run_dir}\n  log: {log}\n  metrics: {run_dir / 'metrics.json'}\n"
-                  f"  plot: {run_dir / 'summary.png'}\n  recording: {rrd} (open with: .venv/bin/rerun {rrd})",
+                  f"  run folder: {run_dir}" + (f"\n  log: {log}" if log.exists() else "")
+                  + f"\n  metrics: {run_dir / 'metrics.json'}"
+                  + (f"\n  plot: {run_dir / 'summary.png'}" if (run_dir / "summary.png").exists() else "")
+                  + (f"\n  recording: {rrd} (open with: .venv/bin/rerun {rrd})" if rrd.exists() else ""),
                   file=sys.stderr)
         return metrics
+
+
+def _sim_time_text(utime: int) -> str:
+    return f"{utime * 1e-6:.3f} s" if utime >= 0 else "no tick yet"  # heartbeat_t.utime: -1 before the first
 
 
 def _last_progress(log_path: Path) -> Optional[float]:

@@ -40,6 +40,8 @@ def thrust(c: float) -> float:
 def main() -> int:
     scenario, runs_dir, out_json, participants = sys.argv[1], sys.argv[2], Path(sys.argv[3]), sys.argv[4].split(",")
     nav_only = "--nav-only" in sys.argv[5:]
+    # --also-wait-for NAME: an ack the plant also waits for, from a participant that need not exist
+    extra = sys.argv[sys.argv.index("--also-wait-for") + 1] if "--also-wait-for" in sys.argv else None
     url, how = isolate(DEFAULT_LCM_URL)
     if "namespace" not in how:
         raise SystemExit(f"cannot isolate the bus here: {how}")
@@ -78,7 +80,7 @@ def main() -> int:
     # launcher waits for ours before it carries on; the bus logger announces itself too).
     deadline = time.monotonic() + 120.0
     last_beat = 0.0
-    while not set(participants) - {"logger"} <= alive and time.monotonic() < deadline:
+    while not set(participants) <= alive and time.monotonic() < deadline:
         if time.monotonic() - last_beat > 0.5:
             heartbeat(heartbeat_t.STATE_STARTING, -1)
             last_beat = time.monotonic()
@@ -105,10 +107,13 @@ def main() -> int:
         else:
             lc.publish("SIM_CLOCK", clock.encode())
         resent = time.monotonic()
-        while not nav_only and not set(participants) <= acks:
+        while not nav_only and not set(participants) | ({extra} if extra else set()) <= acks:
             if time.monotonic() > deadline or launcher.poll() is not None:
                 launcher.kill()
-                out_json.write_text(json.dumps({"error": f"no acks at tick {seq}: {sorted(acks)}"}))
+                out, _ = launcher.communicate(timeout=60)
+                out_json.write_text(json.dumps({"error": f"no acks at tick {seq}: {sorted(acks)}",
+                                                "launcher_exit": launcher.returncode,
+                                                "run_dir": (out.strip().splitlines() or [""])[-1]}))
                 return 1
             if time.monotonic() - last_beat > 0.5:
                 heartbeat(heartbeat_t.STATE_RUNNING, clock.utime)

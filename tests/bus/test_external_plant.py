@@ -73,3 +73,22 @@ def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path
     assert {c.utime for c in log["AUV_THRUSTER_CMD"]} <= nav_times
     assert len(log["AUV_THRUSTER_CMD"]) >= 0.98 * len(nav_times)
     assert log["AUV_REFERENCE"] and log["AUV_REFERENCE"][0].utime == 0
+
+
+def test_a_plant_stuck_waiting_for_an_ack_is_reported_with_the_participants_times(tmp_path):
+    """A lockstep plant that waits for an ack that never comes (here from a participant that does
+    not exist) still sends heartbeats, but its time stands still at 0 (the first tick): after external_timeout_s the
+    launcher fails the run saying so, with each participant's last heartbeat time, rather than
+    calling the plant silent."""
+    scenario = station_keeping_scenario(tmp_path / "stuck_plant.yaml", processes={"external_timeout_s": 3.0})
+    out = tmp_path / "probe.json"
+    probe = subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario),
+                            str(tmp_path / "runs"), str(out), "logger,references,autopilot", "--also-wait-for", "ghost"],
+                           timeout=180)
+    assert probe.returncode == 1
+    r = json.loads(out.read_text())
+    assert r["error"].startswith("no acks at tick 0") and r["launcher_exit"] == 1
+    metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
+    assert metrics["status"] == "failed"
+    assert "made no progress for 3 s" in metrics["reason"] and "stays at 0.000 s" in metrics["reason"]
+    assert "autopilot at 0.000 s" in metrics["reason"] and "references at 0.000 s" in metrics["reason"]
