@@ -419,6 +419,12 @@ class Autopilot(Strict):
     nav_timeout_s: PositiveFloat = Field(1.0, description="navigation older than this: zero commands and a fault")
     command_period_s: NonNegativeFloat = Field(0.0, description="time between command updates; 0 = every tick")
     computational_delay: ComputationalDelay = ComputationalDelay()
+    track_line_feedforward: bool = Field(
+        False, description="track_line: feed the moving target point's velocity forward to the reference models, "
+                           "so the vehicle follows the point without lag (without it a D term brakes against the "
+                           "motion and the vehicle trails the point by about (kd * speed + drag) / kp); the point "
+                           "then slows down to stop at the end of the line, no harder than the surge and sway "
+                           "reference models' max_acceleration")
 
 
 class DofEnables(Strict):

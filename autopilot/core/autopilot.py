@@ -63,6 +63,7 @@ class AutopilotConfig:
     nav_timeout_s: float = 1.0  # navigation older than this is a fault
     nav_delay: NavDelay = NavDelay()
     command_period_s: float = 0.0  # time between command updates; 0 = every step
+    track_line_feedforward: bool = False  # GuidanceConfig.line_feedforward
 
     def __post_init__(self) -> None:
         if not self.nav_timeout_s > 0.0 or self.command_period_s < 0.0:
@@ -168,6 +169,7 @@ class Autopilot:
             heave=config.heave.reference_model,
             yaw=config.yaw.reference_model,
             surge_speed=config.surge_speed.reference_model,
+            line_feedforward=config.track_line_feedforward,
         ))
         self._position_pids = (
             Pid(config.surge.gains), Pid(config.sway.gains), Pid(config.heave.gains),

@@ -182,6 +182,10 @@ class GuidanceConfig:
     heave: ReferenceModelSpec = ReferenceModelSpec()
     yaw: ReferenceModelSpec = ReferenceModelSpec()
     surge_speed: ReferenceModelSpec = ReferenceModelSpec()
+    # Track line: feed the moving point's velocity forward to the reference models (no lag
+    # behind the point; without it a D term brakes against the motion and the vehicle trails the
+    # point by about (kd speed + drag) / kp), the point slowing down to stop at the end.
+    line_feedforward: bool = False
 
 
 @dataclass(frozen=True)
@@ -205,6 +209,11 @@ class Guidance:
         self._heave: ReferenceModel = config.heave.build()
         self._yaw: ReferenceModel = config.yaw.build(angle=True)
         self._surge_speed: ReferenceModel = config.surge_speed.build()
+        # With line_feedforward a tracked line's point slows down to stop at the end no harder
+        # than the horizontal reference models may accelerate (their limit, where they have one).
+        self._line_stop_acceleration = min(
+            [m.max_acceleration for m in (config.surge, config.sway) if m.kind == "second_order"] + [math.inf]
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -231,11 +240,11 @@ class Guidance:
         heave = enable_heave and mode != Mode.IDLE and bool(valid & _DEPTH)
         yaw = enable_yaw and mode != Mode.IDLE and bool(valid & _ATTITUDE)
 
-        line, target_ne, target_depth_m, target_heading_rad = self._targets(
-            reference, measured, dt_s
+        line, target_ne, target_depth_m, target_heading_rad, (target_ne_rate, target_depth_rate) = (
+            self._targets(reference, measured, dt_s)
         )
         surge_dof, sway_dof = self._horizontal(
-            measured, target_ne, target_heading_rad, surge_position, sway, dt_s
+            measured, target_ne, target_heading_rad, surge_position, sway, dt_s, target_ne_rate
         )
         if mode == Mode.SURGE_SPEED:
             surge_dof = self._scalar(
@@ -245,7 +254,8 @@ class Guidance:
         else:
             self._surge_speed.reset(measured.surge_speed_m_s)
         heave_dof = self._scalar(
-            self._heave, heave, target_depth_m, measured.depth_m, measured.depth_rate_m_s, dt_s
+            self._heave, heave, target_depth_m, measured.depth_m, measured.depth_rate_m_s, dt_s,
+            target_depth_rate,
         )
         yaw_dof = self._scalar(
             self._yaw, yaw, target_heading_rad, measured.heading_rad,
@@ -292,36 +302,45 @@ class Guidance:
 
     def _targets(
         self, reference: Reference, measured: _Measured, dt_s: float
-    ) -> tuple[LinePosition | None, tuple[float, float], float, float]:
-        """(line position, horizontal target NED, depth target, heading target)."""
+    ) -> tuple[LinePosition | None, tuple[float, float], float, float, tuple[tuple[float, float], float]]:
+        """(line position, horizontal target NED, depth target, heading target, (horizontal
+        target rate NED, depth target rate)): the rates of the moving point of a tracked line,
+        zero otherwise."""
+        rates: tuple[tuple[float, float], float] = ((0.0, 0.0), 0.0)
         if reference.mode != Mode.TRACK_LINE:
             self._line = None
             pose = reference.pose_ned_m
-            return None, (pose[0], pose[1]), pose[2], reference.heading_rad
+            return None, (pose[0], pose[1]), pose[2], reference.heading_rad, rates
 
         start, end = tuple(reference.line_start_ned_m), tuple(reference.line_end_ned_m)
         geometry = line_position(start, end, (*measured.north_east_m, 0.0))
-        if self._line != (start, end):  # a new line: start from where the reference is
+        moving = self._line == (start, end)  # on a new line the point starts where the reference is
+        if not moving:  # a new line: start from where the reference is
             self._line = (start, end)
             here = measured.north_east_m if self._reference_ne is None else self._reference_ne
             foot = line_position(start, end, (here[0], here[1], 0.0)).along_track_m
             self._line_progress_m = min(max(foot, 0.0), geometry.length_m)
-        else:
-            self._line_progress_m = min(
-                self._line_progress_m + max(reference.speed_m_s, 0.0) * max(dt_s, 0.0),
-                geometry.length_m,
-            )
+        point_speed = 0.0
+        if moving:  # the point runs on at `speed` (with feed-forward slowing down to stop at the end)
+            point_speed = max(reference.speed_m_s, 0.0)
+            if self.config.line_feedforward:
+                remaining_m = max(geometry.length_m - self._line_progress_m, 0.0)
+                point_speed = min(point_speed, math.sqrt(2.0 * self._line_stop_acceleration * remaining_m))
+            self._line_progress_m = min(self._line_progress_m + point_speed * max(dt_s, 0.0), geometry.length_m)
         if geometry.length_m > _MIN_LINE_LENGTH_M:
             fraction = self._line_progress_m / geometry.length_m
             d_north, d_east = level_to_ned(self._line_progress_m, 0.0, geometry.path_angle_rad)
             target_ne = (start[0] + d_north, start[1] + d_east)
+            if self.config.line_feedforward and point_speed > 0.0 and self._line_progress_m < geometry.length_m:
+                rates = (level_to_ned(point_speed, 0.0, geometry.path_angle_rad),
+                         point_speed * (end[2] - start[2]) / geometry.length_m)
         else:
             fraction, target_ne = 1.0, (end[0], end[1])
         target_depth_m = start[2] + fraction * (end[2] - start[2])
         along = (reference.heading_policy == HeadingPolicy.ALONG_LINE
                  and geometry.length_m > _MIN_LINE_LENGTH_M)
         heading_rad = geometry.path_angle_rad if along else reference.heading_rad
-        return geometry, target_ne, target_depth_m, heading_rad
+        return geometry, target_ne, target_depth_m, heading_rad, rates
 
     def _horizontal(
         self,
@@ -331,9 +350,10 @@ class Guidance:
         surge_active: bool,
         sway_active: bool,
         dt_s: float,
+        target_ne_rate: tuple[float, float] = (0.0, 0.0),
     ) -> tuple[DofSetpoint, DofSetpoint]:
         """Surge and sway: reference models in the level axes of the heading target, results
-        projected on the measured heading."""
+        projected on the measured heading; the target's NED rate is fed forward."""
         if self._reference_ne is None:
             self._reference_ne = measured.north_east_m
             self._reference_ne_rate = measured.north_east_rate_m_s
@@ -343,12 +363,13 @@ class Guidance:
         value_meas = ned_to_level(*measured.north_east_m, frame)
         rate_meas = ned_to_level(*measured.north_east_rate_m_s, frame)
         target = ned_to_level(*target_ne, frame)
+        target_rate = ned_to_level(*target_ne_rate, frame)
         new_value, new_rate = [0.0, 0.0], [0.0, 0.0]
         axes = ((self._surge, surge_active), (self._sway, sway_active))
         for axis, (model, active) in enumerate(axes):
             if active:
                 model.reset(reference[axis], reference_rate[axis])
-                state = model.step(target[axis], dt_s)
+                state = model.step(target[axis], dt_s, target_rate[axis])
             else:
                 state = model.reset(value_meas[axis], rate_meas[axis])
             new_value[axis], new_rate[axis] = state.value, state.rate
@@ -382,6 +403,7 @@ class Guidance:
         measured: float,
         measured_rate: float | None,
         dt_s: float,
+        target_rate: float = 0.0,
     ) -> DofSetpoint:
         """Heave, yaw or surge speed: the model follows the target while active, the
         measurement otherwise (so that it engages without a jump)."""
@@ -394,7 +416,7 @@ class Guidance:
         if model not in self._engaged:
             self._engaged.add(model)
             model.reset(measured, rate)
-        state = model.step(target, dt_s)
+        state = model.step(target, dt_s, target_rate)
         error = state.value - measured
         if model.angle:
             error = wrap_angle(error)

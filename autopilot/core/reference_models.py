@@ -6,6 +6,14 @@ most 0.02 / omega_n, each exact while within the limits and at the limiting acce
 rate otherwise. First order (eqs. 6.1-6.3): x' = (r - x) / T, exact. Step: x = r. With
 `angle=True` the value is a heading in (-pi, pi] and the target is approached along the
 shortest turn.
+
+A target that moves at a known rate r' (the point a tracked line's reference runs along) is fed
+forward: x'' = omega_n^2 (r - x) + 2 zeta omega_n (r' - x'), x' = (r - x) / T + r', and the step
+takes the rate r'. The error x - r then obeys the same equations as for a fixed target, so the
+reference follows a steadily moving target without lag (without feed-forward a second-order
+model lags a ramp by 2 zeta r' / omega_n, a first-order one by r' T, and a step's zero rate
+makes the D term brake against the motion). Discretized exactly for a target moving linearly
+over the period, ending at `target`.
 """
 
 import math
@@ -35,24 +43,35 @@ class ReferenceModel:
         self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
         return self.state
 
-    def step(self, target: float, dt_s: float) -> ReferenceState:
-        """Advance one period towards `target`; dt_s = 0 (or less) keeps the value of the
-        smooth models (a step jumps at once)."""
+    def step(self, target: float, dt_s: float, target_rate: float = 0.0) -> ReferenceState:
+        """Advance one period towards `target` (where it is at the end of the period; it moved
+        at `target_rate` [unit/s] over it); dt_s = 0 (or less) keeps the value of the smooth
+        models (a step jumps at once)."""
         if self.angle:
             target = self.state.value + wrap_angle(target - self.state.value)
-        value, rate = self._advance(target, max(dt_s, 0.0))
+        dt_s = max(dt_s, 0.0)
+        if target_rate == 0.0:
+            value, rate = self._advance(target, dt_s)
+        else:
+            value, rate = self._advance_moving(target, target_rate, dt_s)
         self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
         return self.state
 
     def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
         raise NotImplementedError
 
+    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+        raise NotImplementedError
+
 
 class StepReference(ReferenceModel):
-    """The reference is the target itself, with zero rate."""
+    """The reference is the target itself, with the target's rate."""
 
     def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
         return target, 0.0
+
+    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+        return target, target_rate
 
 
 class FirstOrderReference(ReferenceModel):
@@ -67,6 +86,11 @@ class FirstOrderReference(ReferenceModel):
     def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
         value = target + (self.state.value - target) * math.exp(-dt_s / self.time_constant_s)
         return value, (target - value) / self.time_constant_s
+
+    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+        start_target = target - target_rate * dt_s
+        value = target + (self.state.value - start_target) * math.exp(-dt_s / self.time_constant_s)
+        return value, (target - value) / self.time_constant_s + target_rate
 
 
 def _expm_2x2(a: np.ndarray) -> np.ndarray:
@@ -133,6 +157,31 @@ class SecondOrderReference(ReferenceModel):
             acceleration = min(max(acceleration, -self.max_acceleration), self.max_acceleration)
             new_rate = min(max(rate + h * acceleration, -self.max_rate), self.max_rate)
             value += 0.5 * h * (rate + new_rate)  # exact for constant acceleration or rate
+            rate = new_rate
+        return value, rate
+
+    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+        """In the frame of the moving target the model is the fixed-target one: (x - r, x' - r')."""
+        start_target = target - target_rate * dt_s
+        if math.isinf(self.max_rate) and math.isinf(self.max_acceleration):
+            offset, offset_rate = self._exact(0.0, self.state.value - start_target, self.state.rate - target_rate,
+                                              dt_s)
+            return target + offset, target_rate + offset_rate
+        w, z = self.omega_n_rad_s, self.zeta
+        substeps = max(1, math.ceil(dt_s * w / self._MAX_SUBSTEP_RAD))
+        h = dt_s / substeps
+        value, rate = self.state.value, min(max(self.state.rate, -self.max_rate), self.max_rate)
+        for k in range(substeps):
+            r_start = start_target + target_rate * h * k
+            offset, offset_rate = self._exact(0.0, value - r_start, rate - target_rate, h)
+            exact_value, exact_rate = r_start + target_rate * h + offset, target_rate + offset_rate
+            if abs(exact_rate) <= self.max_rate and abs(exact_rate - rate) <= self.max_acceleration * h:
+                value, rate = exact_value, exact_rate
+                continue
+            acceleration = w * w * (r_start - value) + 2.0 * z * w * (target_rate - rate)
+            acceleration = min(max(acceleration, -self.max_acceleration), self.max_acceleration)
+            new_rate = min(max(rate + h * acceleration, -self.max_rate), self.max_rate)
+            value += 0.5 * h * (rate + new_rate)
             rate = new_rate
         return value, rate
 

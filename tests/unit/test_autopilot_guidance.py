@@ -2,6 +2,7 @@
 measured heading, line tracking signs and progress, reference models engaging smoothly."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -232,3 +233,53 @@ def test_message_integers_are_accepted_and_unknown_modes_rejected():
     assert Reference(mode=2, heading_policy=1).mode == Mode.TRACK_LINE
     with pytest.raises(ValueError):
         Reference(mode=7)
+
+
+def test_the_moving_point_of_a_tracked_line_feeds_its_velocity_forward():
+    """line_feedforward: line north-east at 45 deg, 0.5 m/s, heading along it, step reference
+    models, the vehicle on the point: the surge reference rate is the point's speed and sway's
+    zero, so a D term does not brake against the motion; the depth reference rate is speed x
+    slope (2 m over the line's 10 m length: 0.1 m/s). At the end of the line the point stops and
+    the rates are zero."""
+    leg = 10.0 / math.sqrt(2.0)
+    start, end = (0.0, 0.0, 1.0), (leg, leg, 3.0)
+    guidance = Guidance(replace(STEPS, line_feedforward=True))
+    reference = Reference(Mode.TRACK_LINE, line_start_ned_m=start, line_end_ned_m=end,
+                          speed_m_s=0.5, heading_policy=HeadingPolicy.ALONG_LINE)
+    out = guidance.update(nav(0.0, 0.0, 1.0, heading_deg=45.0), reference, 0.1)
+    for k in range(1, 11):
+        d = 0.05 * k
+        out = guidance.update(nav(d / math.sqrt(2.0), d / math.sqrt(2.0), 1.0 + 0.2 * d, heading_deg=45.0),
+                              reference, 0.1)
+    assert out.dofs[SURGE].reference_rate == pytest.approx(0.5, abs=1e-12)
+    assert out.dofs[SWAY].reference_rate == pytest.approx(0.0, abs=1e-12)
+    assert out.dofs[HEAVE].reference_rate == pytest.approx(0.1, abs=1e-12)
+    for _ in range(300):
+        out = guidance.update(nav(leg, leg, 3.0, heading_deg=45.0), reference, 0.1)
+    assert out.line_progress_m == pytest.approx(10.0, abs=1e-9)
+    assert out.dofs[SURGE].reference_rate == 0.0 and out.dofs[HEAVE].reference_rate == 0.0
+
+
+def test_with_feedforward_the_point_stops_at_the_end_within_the_reference_acceleration_limit():
+    """line_feedforward with second-order horizontal models limited to 0.05 m/s^2: the point
+    slows as sqrt(2 a d) over the last U^2 / (2 a) = 2.5 m of a 20 m line at 0.5 m/s, so its
+    speed never exceeds that profile and it reaches the end; without feed-forward it runs at
+    0.5 m/s to the end and its rate is not passed on."""
+    limited = ReferenceModelSpec("second_order", omega_n_rad_s=0.5, zeta=1.0, max_acceleration=0.05)
+    config = GuidanceConfig(surge=limited, sway=limited, heave=STEP, yaw=STEP, surge_speed=STEP)
+    reference = Reference(Mode.TRACK_LINE, line_start_ned_m=(0.0, 0.0, 1.0), line_end_ned_m=(20.0, 0.0, 1.0),
+                          speed_m_s=0.5, heading_policy=HeadingPolicy.ALONG_LINE)
+    for feedforward in (True, False):
+        guidance = Guidance(replace(config, line_feedforward=feedforward))
+        progress = [guidance.update(nav(0.0, 0.0, 1.0), reference, 0.1).line_progress_m]
+        for _ in range(600):
+            progress.append(guidance.update(nav(0.0, 0.0, 1.0), reference, 0.1).line_progress_m)
+        speeds = np.diff(progress) / 0.1
+        remaining = 20.0 - np.array(progress[:-1])
+        assert progress[-1] == pytest.approx(20.0, abs=1e-9)
+        if feedforward:
+            assert np.all(speeds <= np.sqrt(2 * 0.05 * remaining) + 1e-12)
+            assert speeds.max() == pytest.approx(0.5, abs=1e-12)
+        else:
+            running = remaining > 0.5 * 0.1 + 1e-9  # more than one period's run left
+            np.testing.assert_allclose(speeds[running], 0.5, atol=1e-9)

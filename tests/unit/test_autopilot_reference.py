@@ -150,3 +150,41 @@ def test_wrap_angle_range():
     assert np.allclose(np.cos(wrapped), np.cos(angles), atol=1e-12)
     assert np.allclose(np.sin(wrapped), np.sin(angles), atol=1e-12)
     assert wrap_angle(-math.pi) == math.pi
+
+
+MOVING_CASES = [
+    ("step", StepReference()),
+    ("first_order", FirstOrderReference(4.0)),
+    ("second_order", SecondOrderReference(0.8, 0.9)),
+    ("second_order_limited", SecondOrderReference(0.8, 0.9, max_rate=1.0, max_acceleration=0.5)),
+]
+
+
+@pytest.mark.parametrize("name,model", MOVING_CASES, ids=[c[0] for c in MOVING_CASES])
+def test_a_target_moving_at_a_known_rate_is_followed_without_lag(name, model):
+    """Feed-forward of the target's rate (a tracked line's moving point, 0.4 m/s): once the
+    start-up transient has died out (60 s = 48 / omega_n, 15 T) the reference sits on the target
+    and moves at its rate (1e-6); without feed-forward the closed forms give the lags
+    2 zeta r' / omega_n = 0.9 m (second order) and r' T = 1.6 m (first order)."""
+    dt_s, speed = 0.05, 0.4
+    model.reset(0.0, 0.0)
+    target = 2.0
+    for _ in range(round(60.0 / dt_s)):
+        target += speed * dt_s
+        state = model.step(target, dt_s, speed)
+    assert state.value == pytest.approx(target, abs=1e-6)
+    assert state.rate == pytest.approx(speed, abs=1e-6)
+
+
+@pytest.mark.parametrize("model,lag", [(FirstOrderReference(4.0), 0.4 * 4.0),
+                                       (SecondOrderReference(0.8, 0.9), 2 * 0.9 * 0.4 / 0.8)])
+def test_without_the_rate_a_moving_target_is_followed_with_the_closed_form_lag(model, lag):
+    """The same ramp with the rate left out (the models as filters): the steady lag is r' T and
+    2 zeta r' / omega_n, to the zero-order hold's half period (0.5 r' dt = 0.01 m)."""
+    dt_s, speed = 0.05, 0.4
+    model.reset(0.0, 0.0)
+    target = 0.0
+    for _ in range(round(60.0 / dt_s)):
+        target += speed * dt_s
+        state = model.step(target, dt_s)
+    assert target - state.value == pytest.approx(lag, abs=0.5 * speed * dt_s + 1e-6)
