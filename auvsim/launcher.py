@@ -500,6 +500,12 @@ class Launcher:
             for key in ("max_step_ms", "max_planning_step_ms"):
                 if key in self.mission_end:
                     metrics["mission"][f"planner_{key}"] = self.mission_end[key]
+        contact = metrics.get("seabed_contact") or {}
+        if metrics["status"] == "ok" and contact.get("ticks"):
+            metrics["status"] = "failed"
+            metrics["reason"] = (f"the hull went into the seabed at t = {contact['first_time_s']:.2f} s (up to "
+                                 f"{contact['max_penetration_m']:.3f} m below {contact['seabed_depth_m']:g} m); the "
+                                 f"plant has no seabed contact model, so what follows is not physical")
         if metrics["status"] == "ok" and self.s.success is not None:
             from auvsim.mission_metrics import unmet_criteria
             unmet = unmet_criteria(metrics, self.s.success)
@@ -513,8 +519,11 @@ class Launcher:
         m: dict = {}
         if log.exists():
             try:
+                hull = self.r.vehicle.hull
                 m = compute_metrics(log, self.o.channel_prefix,
-                                    mission=self._mission_json() if self.s.mission is not None else None)
+                                    mission=self._mission_json() if self.s.mission is not None else None,
+                                    seabed={"depth_m": self.s.environment.seabed_depth_m,
+                                            "hull_length_m": hull.length_m, "hull_diameter_m": hull.diameter_m})
             except Exception as e:  # noqa: BLE001 - a broken log must not hide the run's status
                 m = {"log_error": str(e)}
         sim_time = m.get("sim_time_s", 0.0)

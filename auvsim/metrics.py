@@ -17,11 +17,13 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None) -> dict:
+def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None,
+                    seabed: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
     With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
     is mission.json, for the camera model of the true-trajectory coverage). A plant that publishes
-    no AUV_STATE (a real vehicle, a nav-only plant of your own) is timed by its AUV_NAV."""
+    no AUV_STATE (a real vehicle, a nav-only plant of your own) is timed by its AUV_NAV. `seabed`
+    ({"depth_m", "hull_length_m", "hull_diameter_m"}) adds `seabed_contact` (see `seabed_contact`)."""
     msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
                                "AUV_REFERENCE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"],
                     channel_prefix)
@@ -61,11 +63,34 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
                 tracking[name] = {"rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.max(np.abs(e))),
                                   "unit": "rad" if name == "yaw" else "m"}
     out["tracking"] = tracking
+    if seabed is not None:
+        out["seabed_contact"] = seabed_contact(states, seabed["depth_m"], seabed["hull_length_m"],
+                                               seabed["hull_diameter_m"])
     reference = _final_reference(msgs.get("AUV_REFERENCE", []))
     out["step_response"] = _true_step_responses(states, reference)
     out["step_response_measured"] = _measured_step_responses(status, reference)
     out.update(mission_metrics(msgs, mission))
     return out
+
+
+def hull_bottom_depth_m(position_ned_m, rpy_rad, length_m: float, diameter_m: float) -> float:
+    """Depth of the lowest point of the hull ellipsoid (semi-axes L/2, D/2, D/2 along body x y z,
+    centred on the CG): the CG depth plus the ellipsoid's half extent along the world z axis,
+    sqrt(sum_i (R_zi a_i)^2), with R_z the last row of the body-to-NED rotation (ZYX Euler)."""
+    roll, pitch, _ = rpy_rad
+    r_z = (-math.sin(pitch), math.cos(pitch) * math.sin(roll), math.cos(pitch) * math.cos(roll))
+    semi = (0.5 * length_m, 0.5 * diameter_m, 0.5 * diameter_m)
+    return float(position_ned_m[2]) + math.sqrt(sum((r * a) ** 2 for r, a in zip(r_z, semi)))
+
+
+def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diameter_m: float) -> dict:
+    """Where the true hull (AUV_STATE) reached below the seabed, which the plant does not resist
+    (no contact model): ticks below it, the first time and the deepest penetration [m]."""
+    below = [(s.utime * 1e-6, hull_bottom_depth_m(s.position_ned, s.rpy, length_m, diameter_m) - seabed_depth_m)
+             for s in states]
+    below = [(t, d) for t, d in below if d > 0.0]
+    return {"ticks": len(below), "first_time_s": below[0][0] if below else None,
+            "max_penetration_m": max(d for _, d in below) if below else 0.0, "seabed_depth_m": seabed_depth_m}
 
 
 # A DOF whose final target is closer than this to where it started took no step (it was held).

@@ -300,3 +300,34 @@ def test_runs_side_by_side_take_different_cpus(runner):
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
         run = runner.run(scenario("cpu_taken", 0.5, commands={"stern": 0.1}))
     assert run.metrics["cpus"] == [allowed[-2]]
+
+
+# ----------------------------------------------------------------------------- the seabed
+
+def test_a_sinking_hull_that_reaches_the_seabed_fails_the_run_at_the_closed_form_time(runner):
+    """The plant has no seabed contact, so a hull that goes below the seabed fails the run
+    (metrics.json seabed_contact, status failed) instead of passing through it unnoticed. 10 N
+    heavier than water, level, from rest at 5 m with the seabed at 6 m and a 0.2 m hull
+    (gavia_tested.yaml): heave obeys (m + |Z_wdot|) w' = 10 N - 12 N s/m w, so the depth is
+    z0 + v_T (t - tau (1 - exp(-t / tau))) with v_T = 10 / 12 m/s and tau = 122.6 / 12 s, and the
+    hull's bottom (z + 0.1 m) reaches 6 m when that gain is 0.9 m; reported within one period."""
+    vehicle = KnownVehicle(net_buoyancy_n=-10.0)
+    dt = 0.05
+    spec = scenario("sinks_to_seabed", 8.0, vehicle, control_period_s=dt, depth_m=5.0)
+    spec["environment"]["seabed_depth_m"] = 6.0
+    run = runner.run_file(runner.write(spec))
+    assert run.returncode == 1 and run.run_dir is not None  # a failed run: exit 1, its folder complete
+    m = run.metrics
+    v_t, tau = 10.0 / 12.0, vehicle.total(2) / 12.0
+
+    def sunk(t: float) -> float:
+        return v_t * (t - tau * (1.0 - math.exp(-t / tau)))
+
+    low, high = 0.0, 8.0
+    for _ in range(60):
+        low, high = ((low + high) / 2, high) if sunk((low + high) / 2) < 0.9 else (low, (low + high) / 2)
+    assert m["status"] == "failed" and "into the seabed" in m["reason"], m["reason"]
+    contact = m["seabed_contact"]
+    assert 0.0 <= contact["first_time_s"] - low < dt + 1e-9, (contact, low)
+    assert contact["seabed_depth_m"] == 6.0 and contact["ticks"] == round((8.0 - contact["first_time_s"]) / dt) + 1
+    assert contact["max_penetration_m"] == pytest.approx(5.0 + 0.1 + sunk(8.0) - 6.0, abs=2e-3)
