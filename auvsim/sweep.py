@@ -77,6 +77,8 @@ def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, d
         for k, v in combo.items():
             _set(data, k, v)
         data["name"] = f"{base.get('name', 'sweep')}-{i:02d}"
+        # The summary plot's title is the description: say which variant this is.
+        data["description"] = f"{base.get('description', '')} [sweep: {_sets_text(combo).replace('--set ', '')}]".strip()
         out.append((combo, data))
     return out
 
