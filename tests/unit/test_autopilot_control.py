@@ -176,3 +176,23 @@ def test_closed_loop_hold_pose_removes_constant_disturbances_and_turns_the_short
         assert not dof.saturated
     assert out.dofs[HEAVE].demand == pytest.approx(5.0, abs=1e-2)
     assert out.dofs[YAW].demand == pytest.approx(-0.5, abs=1e-2)
+
+
+def test_a_sway_pair_below_the_cg_integrates_the_error_it_can_remove():
+    """The sway pair moved 0.08 m below the CG: it cannot give sway without roll, which the
+    allocator leaves to the hull (roll is second to the controlled DOFs). A held 0.5 m sway
+    error within the pair's capacity is therefore not saturation: the integrator grows by
+    ki e dt every period (4 x 0.5 x 0.1 = 0.2 N; the first period has no dt, and a period's
+    output holds the integral before its own increment, so 48 increments show after 50 periods)
+    and the sway force is delivered in full."""
+    thrusters = [dict(t, position_body_m=[t["position_body_m"][0], 0.0, 0.08]) if t["name"].startswith("sway")
+                 else t for t in gavia_thrusters()]
+    autopilot = Autopilot(config(), thrusters)
+    reference = Reference(Mode.HOLD_POSE, pose_ned_m=(0.0, 0.5, 0.0), enable_surge=False, enable_heave=False,
+                          enable_yaw=False)
+    for k in range(50):
+        out = autopilot.step(k * 0.1, Nav(time_s=k * 0.1), reference)
+    sway = out.dofs[SWAY]
+    assert not sway.saturated
+    assert sway.demand == pytest.approx(40.0 * 0.5 + 48 * 4.0 * 0.5 * 0.1, abs=1e-9)
+    assert out.allocation.achieved_wrench[1] == pytest.approx(sway.demand, abs=1e-9)
