@@ -434,6 +434,10 @@ class DofEnables(Strict):
     yaw: bool = True
 
 
+REFERENCE_MODE_FIELDS = ("pose_ned_m", "heading_deg", "line_start_ned_m", "line_end_ned_m", "speed_m_s",
+                         "heading_policy")  # what each reference mode reads (ReferenceStep._line)
+
+
 class ReferenceStep(Strict):
     """One entry of a scripted reference schedule (autopilot_reference_t), from t_s on."""
     t_s: NonNegativeFloat
@@ -452,6 +456,17 @@ class ReferenceStep(Strict):
         # line_start_ned_m towards line_end_ned_m at max(speed_m_s, 0), and a line shorter than
         # 1e-6 m horizontally has no direction (it holds line_end_ned_m, along_line falls back to
         # heading_deg). surge_speed takes any finite speed (negative: astern).
+        used = {"idle": set(), "hold_pose": {"pose_ned_m", "heading_deg"},
+                "track_line": {"line_start_ned_m", "line_end_ned_m", "speed_m_s", "heading_policy", "heading_deg"},
+                "surge_speed": {"pose_ned_m", "heading_deg", "speed_m_s"}}[self.mode]
+        # A field counts as given when it differs from its default: a dump of a valid entry
+        # (references.json, which the scripted references read back) holds every field.
+        unused = sorted(f for f in set(REFERENCE_MODE_FIELDS) - used
+                        if getattr(self, f) != type(self).model_fields[f].default)
+        if unused:
+            raise FieldError(unused[0], f"mode {self.mode} does not use {', '.join(unused)} (it uses "
+                                        f"{', '.join(sorted(used)) or 'none of the pose, line or speed fields'}); "
+                                        f"remove it or choose the mode that does")
         if self.mode != "track_line":
             return self
         if not self.speed_m_s > 0.0:

@@ -125,6 +125,15 @@ def _track_line_negative_speed(s):
     _closed_loop(s, references=[_track_line(speed_m_s=-0.3)])
 
 
+def _hold_pose_with_line_fields(s):
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0], "speed_m_s": 0.5,
+                                 "line_end_ned_m": [9.0, 9.0, 5.0]}])
+
+
+def _reference_below_the_seabed(s):
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 80.0]}])
+
+
 def _track_line_zero_length(s):
     _closed_loop(s, references=[_track_line(line_end_ned_m=[0.0, 0.0, 8.0])])
 
@@ -183,6 +192,8 @@ CASES = {
     "reference_after_the_end": (_reference_after_the_end, "references.1.t_s", False),
     "track_line_negative_speed": (_track_line_negative_speed, "references.0.speed_m_s", False),
     "track_line_zero_length": (_track_line_zero_length, "references.0.line_end_ned_m", False),
+    "hold_pose_with_line_fields": (_hold_pose_with_line_fields, "references.0.line_end_ned_m", False),
+    "reference_below_the_seabed": (_reference_below_the_seabed, "references.0.pose_ned_m", False),
     "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
                                          True),
     "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially, "thrusters.heave_aft.position_body_m", True),
