@@ -29,4 +29,5 @@ def autopilot_config(a: Autopilot) -> AutopilotConfig:
         surge=_dof(d.surge), sway=_dof(d.sway), heave=_dof(d.heave), yaw=_dof(d.yaw),
         surge_speed=_dof(d.surge_speed), nav_timeout_s=a.nav_timeout_s,
         nav_delay=NavDelay(horizontal_s=delay.horizontal_s, vertical_s=delay.vertical_s, heading_s=delay.heading_s),
-        command_period_s=a.command_period_s, track_line_feedforward=a.track_line_feedforward)
+        command_period_s=a.command_period_s, track_line_feedforward=a.track_line_feedforward,
+        thruster_weights=dict(a.thruster_weights))

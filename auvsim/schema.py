@@ -419,6 +419,9 @@ class Autopilot(Strict):
     nav_timeout_s: PositiveFloat = Field(1.0, description="navigation older than this: zero commands and a fault")
     command_period_s: NonNegativeFloat = Field(0.0, description="time between command updates; 0 = every tick")
     computational_delay: ComputationalDelay = ComputationalDelay()
+    thruster_weights: dict[str, PositiveFloat] = Field(
+        {}, description="allocation cost of thrust squared per thruster name (default 1): where thrusters can "
+                        "share a demand (a null space), each takes a share in inverse proportion to its weight")
     track_line_feedforward: bool = Field(
         False, description="track_line: feed the moving target point's velocity forward to the reference models, "
                            "so the vehicle follows the point without lag (without it a D term brakes against the "
@@ -892,7 +895,13 @@ _ACTUATION = {"surge": ("a force along body x (forward)", lambda r, d: d[0]),
 
 
 def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrusters: list[Thruster]) -> None:
-    """An autopilot DOF with non-zero gains needs a thruster that acts in that direction."""
+    """An autopilot DOF with non-zero gains needs a thruster that acts in that direction; the
+    allocation weights name thrusters of the vehicle."""
+    names = [t.name for t in thrusters]
+    for name in autopilot.thruster_weights:
+        if name not in names:
+            raise ScenarioError(f"{path}: field 'autopilot.thruster_weights.{name}': the vehicle has no thruster "
+                                f"'{name}'; expected one of: {', '.join(names)} ({vehicle_path})")
     for dof, (what, component) in _ACTUATION.items():
         g = getattr(autopilot.dofs, dof)
         if g.kp == 0.0 and g.ki == 0.0 and g.kd == 0.0:

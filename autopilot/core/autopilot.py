@@ -9,7 +9,7 @@ restart from the measured state once it clears. Optional computational delay on 
 
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 
 from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
@@ -64,6 +64,7 @@ class AutopilotConfig:
     nav_delay: NavDelay = NavDelay()
     command_period_s: float = 0.0  # time between command updates; 0 = every step
     track_line_feedforward: bool = False  # GuidanceConfig.line_feedforward
+    thruster_weights: Mapping[str, float] = field(default_factory=dict)  # allocation weight by name (default 1)
 
     def __post_init__(self) -> None:
         if not self.nav_timeout_s > 0.0 or self.command_period_s < 0.0:
@@ -160,9 +161,11 @@ class Autopilot:
 
     def __init__(self, config: AutopilotConfig, thrusters: Sequence[Mapping | Thruster]) -> None:
         self.config = config
-        self.allocator = Allocator(
-            [t if isinstance(t, Thruster) else Thruster.from_dict(t) for t in thrusters]
-        )
+        resolved = [t if isinstance(t, Thruster) else Thruster.from_dict(t) for t in thrusters]
+        unknown = set(config.thruster_weights) - {t.name for t in resolved}
+        if unknown:
+            raise ValueError(f"thruster_weights name no thruster of the vehicle: {', '.join(sorted(unknown))}")
+        self.allocator = Allocator(resolved, weights=[config.thruster_weights.get(t.name, 1.0) for t in resolved])
         self.guidance = Guidance(GuidanceConfig(
             surge=config.surge.reference_model,
             sway=config.sway.reference_model,

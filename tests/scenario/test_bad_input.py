@@ -134,6 +134,11 @@ def _reference_below_the_seabed(s):
     _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 80.0]}])
 
 
+def _weight_for_an_unknown_thruster(s):
+    _closed_loop(s)
+    s["autopilot"]["thruster_weights"] = {"sway_mid": 2.0}
+
+
 def _track_line_zero_length(s):
     _closed_loop(s, references=[_track_line(line_end_ned_m=[0.0, 0.0, 8.0])])
 
@@ -194,6 +199,7 @@ CASES = {
     "track_line_zero_length": (_track_line_zero_length, "references.0.line_end_ned_m", False),
     "hold_pose_with_line_fields": (_hold_pose_with_line_fields, "references.0.line_end_ned_m", False),
     "reference_below_the_seabed": (_reference_below_the_seabed, "references.0.pose_ned_m", False),
+    "weight_for_an_unknown_thruster": (_weight_for_an_unknown_thruster, "autopilot.thruster_weights.sway_mid", True),
     "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
                                          True),
     "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially, "thrusters.heave_aft.position_body_m", True),

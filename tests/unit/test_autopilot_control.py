@@ -196,3 +196,19 @@ def test_a_sway_pair_below_the_cg_integrates_the_error_it_can_remove():
     assert not sway.saturated
     assert sway.demand == pytest.approx(40.0 * 0.5 + 48 * 4.0 * 0.5 * 0.1, abs=1e-9)
     assert out.allocation.achieved_wrench[1] == pytest.approx(sway.demand, abs=1e-9)
+
+
+def test_thruster_weights_share_a_demand_in_inverse_proportion_where_thrusters_can_share_it():
+    """Three lateral thrusters at x = 0.5, 0, -0.5 m: sway and yaw leave a null space, so a 9 N
+    sway demand is shared. Equal weights give 3 N each; weight 4 on the middle one minimises
+    T_f^2 + 4 T_m^2 + T_a^2 with T_f + T_m + T_a = 9 and no yaw (T_f = T_a): 4, 1 and 4 N. A weight
+    for a thruster the vehicle does not have is an error."""
+    tunnel = {"curve": "linear", "forward_max_n": 56.0, "backward_max_n": 56.0}
+    thrusters = [{"name": name, "position_body_m": [x_m, 0.0, 0.0], "direction_body": [0.0, 1.0, 0.0], **tunnel}
+                 for name, x_m in (("fore", 0.5), ("mid", 0.0), ("aft", -0.5))]
+    for weights, expected in (({}, [3.0, 3.0, 3.0]), ({"mid": 4.0}, [4.0, 1.0, 4.0])):
+        allocator = Autopilot(config(thruster_weights=weights), thrusters).allocator
+        result = allocator.allocate([0.0, 9.0, 0.0, 0.0, 0.0, 0.0])
+        np.testing.assert_allclose(result.thrust_n, expected, atol=1e-9)
+    with pytest.raises(ValueError, match="stern"):
+        Autopilot(config(thruster_weights={"stern": 2.0}), thrusters)
