@@ -341,6 +341,10 @@ class Launcher:
         env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1")
         if not self.o.quiet:
             print(f"auvsim: run {self.s.name} -> {run_dir}\n  bus: {url} ({how})", file=sys.stderr)
+            if self.o.lcm_url and url.startswith("udpm://") and "recv_buf_size" not in url:
+                print(f"  warning: the URL sets no recv_buf_size, so each socket gets the kernel's default "
+                      f"receive buffer and a busy run can lose datagrams; ours is {busdef.DEFAULT_LCM_URL}",
+                      file=sys.stderr)
 
         old_int = signal.signal(signal.SIGINT, self._on_sigint)
         old_term = signal.signal(signal.SIGTERM, self._on_sigint)
