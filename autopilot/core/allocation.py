@@ -5,9 +5,11 @@ Thrust configuration matrix B (6 x n, rows X Y Z K M N, body FRD, about the CG):
 yaw N) are solved first, B_c T = tau; roll K and pitch M, wherever some thruster excites them,
 are then brought as close to zero as the controlled solution leaves room for (within the null
 space of B_c), and among those thrusts the weighted minimum norm is taken. So a vertical pair
-gives heave, never pitch, while a lateral pair below the CG still gives the full sway force and
-leaves its roll moment to the restoring moment (a least-squares compromise would fall short in
-sway, and the integrator's anti-windup would read that as saturation).
+gives heave without pitch while it can, and a lateral pair below the CG still gives the full sway
+force and leaves its roll moment to the restoring moment (a least-squares compromise would fall
+short in sway, and the integrator's anti-windup would read that as saturation). The same order
+holds at the limits: an uneven vertical pair whose near thruster saturates delivers more heave
+with some pitch rather than less heave without.
 When that violates a thrust limit, saturated thrusters are fixed at their limits and the rest
 re-solved (redistribution, only useful where B_c has a null space); if the demand still cannot
 be met, the largest fraction s of it that can is delivered, so the achieved wrench stays
@@ -139,7 +141,7 @@ def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
 class AllocationResult:
     thrust_n: np.ndarray  # per thruster, in the allocator's order [N]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]
-    demanded_wrench: np.ndarray  # [X Y Z K M N] as constrained (roll/pitch zeroed) [N, N m]
+    demanded_wrench: np.ndarray  # [X Y Z K M N]: the controlled axes' demand, roll and pitch 0 [N, N m]
     achieved_wrench: np.ndarray  # B @ thrust_n [N, N m]
     scale: float  # fraction of the demand delivered: 1 unless saturated [-]
     saturated: tuple[bool, ...]  # per controlled axis: demand not delivered in full
@@ -165,7 +167,6 @@ class Allocator:
         scale_n = np.abs(self.matrix).max()
         excited = [a for a in _PASSIVE_AXES if a not in self.controlled_axes
                    and np.abs(self.matrix[a]).max() > 1e-12 * scale_n]
-        self.constrained_axes = tuple(sorted(self.controlled_axes + tuple(excited)))
         self.passive_axes = tuple(excited)  # roll/pitch rows second in priority
         self._b = self.matrix[list(self.controlled_axes)]  # rows solved exactly
         self._b_passive = self.matrix[list(self.passive_axes)]
@@ -318,6 +319,11 @@ class Allocator:
         full = self._redistribute(tau)
         if full is not None:
             return full, 1.0
+        # The deliverable fractions form an interval from 0: if redistribution cannot go even a
+        # little beyond the plain fraction (thrusters that saturate together, like a vertical pair
+        # at full heave), the bisection would only confirm it, 50 times over.
+        if self._redistribute(min(1.0, scale_pinv * (1.0 + 1e-6)) * tau) is None:
+            return scaled_thrust, scale_pinv
         low, high, best = scale_pinv, 1.0, scaled_thrust
         for _ in range(50):
             middle = 0.5 * (low + high)

@@ -73,8 +73,10 @@ def test_configuration_matrix_is_direction_over_moment_about_the_cg():
         np.testing.assert_allclose(column, expected[thruster.name], atol=1e-15)
 
 
-def test_pitch_is_constrained_and_roll_is_not_for_thrusters_on_the_x_axis():
-    assert allocator(VEHICLES["gavia_tested"]).constrained_axes == (X, Y, Z, M, N)
+def test_pitch_is_kept_near_zero_and_roll_is_not_for_thrusters_on_the_x_axis():
+    """Thrusters on the body x axis excite pitch (vertical ones), never roll."""
+    alloc = allocator(VEHICLES["gavia_tested"])
+    assert alloc.controlled_axes == (X, Y, Z, N) and alloc.passive_axes == (M,)
 
 
 @pytest.mark.parametrize("name", VEHICLES)
@@ -280,3 +282,38 @@ def test_roll_is_cancelled_in_the_null_space_when_a_second_pair_can_do_it():
     result = allocator(specs).allocate(wrench(y=8.0))
     np.testing.assert_allclose(result.achieved_wrench, [0.0, 8.0, 0.0, 0.0, 0.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(result.thrust_n, 2.0, atol=1e-9)
+
+
+def uneven_vertical_pair() -> list[dict]:
+    tsl = {"curve": "linear", "forward_max_n": 56.0, "backward_max_n": 56.0}
+    return [{"name": name, "position_body_m": [x_m, 0.0, 0.0], "direction_body": [0.0, 0.0, 1.0], **tsl}
+            for name, x_m in (("heave_fore", 0.5), ("heave_aft", -0.3))]
+
+
+def test_an_uneven_vertical_pair_gives_heave_without_pitch_while_it_can_and_heave_first_beyond():
+    """Vertical thrusters at x = 0.5 and -0.3 m, 56 N each. Zero pitch needs 0.5 T_f = 0.3 T_a:
+    60 N of heave is 22.5 + 37.5 N with no pitch. At 100 N the aft one would need 62.5 N: heave
+    comes first, so it is held at 56 N and the fore one gives the other 44 N, leaving a pitch
+    moment M = -(0.5 x 44 - 0.3 x 56) = -5.2 N m (z force at +x pitches the bow up: M = -x Z)."""
+    alloc = allocator(uneven_vertical_pair())
+    level = alloc.allocate(wrench(z=60.0))
+    np.testing.assert_allclose(level.thrust_n, [22.5, 37.5], atol=1e-9)
+    assert level.achieved_wrench[M] == pytest.approx(0.0, abs=1e-9)
+    beyond = alloc.allocate(wrench(z=100.0))
+    np.testing.assert_allclose(beyond.thrust_n, [44.0, 56.0], atol=1e-6)
+    assert beyond.achieved_wrench[Z] == pytest.approx(100.0, abs=1e-6) and not any(beyond.saturated)
+    assert beyond.achieved_wrench[M] == pytest.approx(-5.2, abs=1e-6)
+
+
+def test_a_pair_at_its_limits_together_scales_without_a_redistribution_search():
+    """The case-study vertical pair at 150 N of heave (it gives 112 N): both thrusters saturate
+    together, so redistribution cannot do better than scaling (112 / 150); the allocation finds
+    that out with two redistribution attempts (the whole demand, then just beyond the plain
+    fraction) instead of a 50-step bisection, which cost 1.8 ms per control period."""
+    alloc = allocator(VEHICLES["case_study_0.5m"])
+    attempts = []
+    redistribute = alloc._redistribute
+    alloc._redistribute = lambda tau: attempts.append(tau) or redistribute(tau)
+    result = alloc.allocate(wrench(z=150.0))
+    assert result.scale == pytest.approx(112.0 / 150.0, abs=1e-12) and result.saturated[2]
+    assert len(attempts) == 2
