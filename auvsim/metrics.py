@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auvsim.hull import hull_bottom_depth_m
 from auvsim.logs import read_log
 from auvsim.mission_metrics import mission_metrics
 from auvsim.step_response import step_metrics
@@ -35,7 +36,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     timed = states or nav
     out: dict = {
         "sim_time_s": max(m.utime for m in timed) * 1e-6 if timed else 0.0,
-        "ticks": len(clocks) if clocks else len(timed),
+        "ticks": len({c.seq for c in clocks}) if clocks else len(timed),  # a re-sent tick counts once
         "time_source": "AUV_STATE" if states else "AUV_NAV" if nav else "none",
     }
     if thr:
@@ -71,16 +72,6 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     out["step_response_measured"] = _measured_step_responses(status, reference)
     out.update(mission_metrics(msgs, mission))
     return out
-
-
-def hull_bottom_depth_m(position_ned_m, rpy_rad, length_m: float, diameter_m: float) -> float:
-    """Depth of the lowest point of the hull ellipsoid (semi-axes L/2, D/2, D/2 along body x y z,
-    centred on the CG): the CG depth plus the ellipsoid's half extent along the world z axis,
-    sqrt(sum_i (R_zi a_i)^2), with R_z the last row of the body-to-NED rotation (ZYX Euler)."""
-    roll, pitch, _ = rpy_rad
-    r_z = (-math.sin(pitch), math.cos(pitch) * math.sin(roll), math.cos(pitch) * math.cos(roll))
-    semi = (0.5 * length_m, 0.5 * diameter_m, 0.5 * diameter_m)
-    return float(position_ned_m[2]) + math.sqrt(sum((r * a) ** 2 for r, a in zip(r_z, semi)))
 
 
 def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diameter_m: float) -> dict:
@@ -158,7 +149,9 @@ def _measured_step_responses(status: list, reference) -> dict:
     if reference is None or not status or reference[0].mode not in _STEP_MODES:
         return out
     ref, since_utime = reference
-    status = [m for m in status if m.utime >= since_utime]
+    # The autopilot uses a reference from the tick after its publication on (auvsim.bus.Latched):
+    # its status at the publication tick still answers the previous one.
+    status = [m for m in status if m.utime > since_utime]
     if len(status) < 2:
         return out
     t = np.array([m.utime * 1e-6 for m in status])

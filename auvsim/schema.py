@@ -15,6 +15,8 @@ import yaml
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, NonNegativeFloat, NonNegativeInt,
                       PositiveFloat, ValidationError, field_validator, model_validator)
 
+from auvsim.hull import hull_bottom_depth_m
+
 
 def _numbers(n: int) -> BeforeValidator:
     """A list of exactly n numbers: a shorter or longer one says so (not 'field .2 missing')."""
@@ -424,10 +426,11 @@ class Autopilot(Strict):
                         "share a demand (a null space), each takes a share in inverse proportion to its weight")
     track_line_feedforward: bool = Field(
         False, description="track_line: feed the moving target point's velocity forward to the reference models, "
-                           "so the vehicle follows the point without lag (without it a D term brakes against the "
-                           "motion and the vehicle trails the point by about (kd * speed + drag) / kp); the point "
-                           "then slows down to stop at the end of the line, no harder than the surge and sway "
-                           "reference models' max_acceleration")
+                           "so the reference follows the point without lag and the D term no longer brakes against "
+                           "the motion (without it, and without integral action, the vehicle trails the point by "
+                           "about (kd * speed + drag) / kp; with it by drag / kp); the point then slows down to "
+                           "stop at the end of the line, no harder than the surge and sway reference models' "
+                           "max_acceleration")
 
 
 class DofEnables(Strict):
@@ -830,7 +833,9 @@ class _DuplicateKey(Exception):
         self.key, self.first_line, self.line = key, first_line, line
 
 
-def _read_yaml(path: Path) -> dict:
+def read_yaml(path: Path) -> dict:
+    """A YAML file as a mapping; ScenarioError (naming the file) if unreadable, invalid, not a mapping,
+    or holding a key twice."""
     try:
         text = path.read_text()
     except OSError as e:
@@ -913,10 +918,32 @@ def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrust
                                 f"0 or add such a thruster to the vehicle")
 
 
+def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle) -> None:
+    """The hull (auvsim.hull, at the initial attitude; level for references) must start, and be
+    asked to stay, above the seabed: the plant has no contact, and a run whose hull goes below
+    it fails."""
+    seabed, hull = scenario.environment.seabed_depth_m, vehicle.hull
+    s0 = scenario.initial_state
+    places = [("initial_state.position_ned_m", s0.position_ned_m, [math.radians(a) for a in s0.rpy_deg])]
+    for i, step in enumerate(scenario.references or []):
+        if step.mode in ("hold_pose", "surge_speed"):
+            places.append((f"references.{i}.pose_ned_m", step.pose_ned_m, (0.0, 0.0, 0.0)))
+        elif step.mode == "track_line":
+            places += [(f"references.{i}.line_start_ned_m", step.line_start_ned_m, (0.0, 0.0, 0.0)),
+                       (f"references.{i}.line_end_ned_m", step.line_end_ned_m, (0.0, 0.0, 0.0))]
+    for field, position, rpy in places:
+        bottom = hull_bottom_depth_m(position, rpy, hull.length_m, hull.diameter_m)
+        if bottom >= seabed:
+            raise ScenarioError(f"{path}: field '{field}': at depth {position[2]:g} m the hull reaches down to "
+                                f"{bottom:g} m, not above the seabed (environment.seabed_depth_m = {seabed:g} m; "
+                                f"hull {hull.length_m:g} x {hull.diameter_m:g} m): the plant has no seabed "
+                                f"contact, so a hull below it fails the run")
+
+
 def load_scenario(path: str | Path) -> ResolvedScenario:
     """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
     path = Path(path)
-    raw = _read_yaml(path)
+    raw = read_yaml(path)
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as e:
@@ -926,7 +953,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     if not vehicle_path.is_file():
         raise ScenarioError(f"{path}: field 'vehicle.file': no vehicle file at '{scenario.vehicle.file}' "
                             f"(relative to the scenario file)")
-    vfile = _read_yaml(vehicle_path)
+    vfile = read_yaml(vehicle_path)
     over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
     if isinstance(over, dict) and isinstance(known, dict):
         for name in over:
@@ -945,6 +972,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
 
     if scenario.autopilot is not None:
         _check_actuated(path, vehicle_path, scenario.autopilot, thrusters)
+    _check_clear_of_the_seabed(path, scenario, vehicle)
     names = {t.name for t in thrusters}
     if scenario.open_loop is not None:
         for i, step in enumerate(scenario.open_loop.schedule):
@@ -960,7 +988,7 @@ def load_vehicle(path: str | Path) -> tuple[Vehicle, list[Thruster]]:
     """Reads and validates a vehicle file alone; raises ScenarioError on any bad input."""
     path = Path(path)
     try:
-        vehicle = Vehicle.model_validate(_read_yaml(path))
+        vehicle = Vehicle.model_validate(read_yaml(path))
         return vehicle, vehicle.resolved_thrusters()
     except ValidationError as e:
         raise ScenarioError(_format(path, e, model=Vehicle)) from None
@@ -970,7 +998,7 @@ def load_vehicle(path: str | Path) -> tuple[Vehicle, list[Thruster]]:
 
 def is_vehicle_file(path: str | Path) -> bool:
     """Whether a file's top-level keys fit a vehicle file better than a scenario (ties: a scenario)."""
-    keys = set(_read_yaml(Path(path)))
+    keys = set(read_yaml(Path(path)))
     common = Vehicle.model_fields.keys() & Scenario.model_fields.keys()  # name, description
     return len(keys & (Vehicle.model_fields.keys() - common)) > len(keys & (Scenario.model_fields.keys() - common))
 

@@ -134,6 +134,15 @@ def _reference_below_the_seabed(s):
     _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 80.0]}])
 
 
+def _hull_below_the_seabed_at_a_reference(s):
+    """The CG 0.05 m above the 50 m seabed, the 0.2 m hull reaching 0.05 m into it."""
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 49.95]}])
+
+
+def _hull_below_the_seabed_at_the_start(s):
+    s["initial_state"]["position_ned_m"] = [0.0, 0.0, 49.95]
+
+
 def _weight_for_an_unknown_thruster(s):
     _closed_loop(s)
     s["autopilot"]["thruster_weights"] = {"sway_mid": 2.0}
@@ -199,6 +208,10 @@ CASES = {
     "track_line_zero_length": (_track_line_zero_length, "references.0.line_end_ned_m", False),
     "hold_pose_with_line_fields": (_hold_pose_with_line_fields, "references.0.line_end_ned_m", False),
     "reference_below_the_seabed": (_reference_below_the_seabed, "references.0.pose_ned_m", False),
+    "hull_below_the_seabed_at_a_reference": (_hull_below_the_seabed_at_a_reference, "references.0.pose_ned_m",
+                                             False),
+    "hull_below_the_seabed_at_the_start": (_hull_below_the_seabed_at_the_start, "initial_state.position_ned_m",
+                                           False),
     "weight_for_an_unknown_thruster": (_weight_for_an_unknown_thruster, "autopilot.thruster_weights.sway_mid", True),
     "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
                                          True),
@@ -227,6 +240,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "control_period_s" in p.stderr
     if case.startswith(("infinite", "nan")):
         assert "expected a finite number" in p.stderr
+    if case.startswith("hull_below_the_seabed"):
+        assert "the hull reaches down to 50.05 m" in p.stderr, p.stderr
     if case == "impossible_inertia":
         assert "more than roll + pitch" in p.stderr
     if case == "unused_open_loop_section":
