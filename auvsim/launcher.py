@@ -274,7 +274,7 @@ class Launcher:
         stopped); fail if it goes silent or one of ours fails."""
         silence_s = self.s.processes.external_timeout_s
         wall_start = time.monotonic()
-        last_beat, last_utime, last_progress = time.monotonic(), None, 0.0
+        last_beat, last_seen, last_progress = time.monotonic(), None, 0.0
         done_since = None
         while True:
             if self.interrupted:
@@ -282,8 +282,13 @@ class Launcher:
             lc.handle_timeout(100)
             now = time.monotonic()
             hb = self.heartbeats.get("plant")
-            if hb is not None and (hb.utime, hb.state, hb.messages_received) != last_utime:
-                last_utime, last_beat = (hb.utime, hb.state, hb.messages_received), now
+            # Progress: a running plant's time moves; before it runs, any change of its heartbeat
+            # (it may be receiving while it waits to start). Acks alone are no progress: a plant
+            # waiting for one keeps receiving the others' repeats.
+            progress = None if hb is None else (hb.utime, hb.state) if hb.state == heartbeat_t.STATE_RUNNING \
+                else (hb.utime, hb.state, hb.messages_received)
+            if progress is not None and progress != last_seen:
+                last_seen, last_beat = progress, now
             if now - last_beat > silence_s:
                 raise _Abort(self._external_plant_stalled(silence_s, now))
             for p in [logger, *participants]:

@@ -54,7 +54,10 @@ def main() -> int:
         m = thruster_command_t.decode(data)
         commands.update(zip(m.names, m.command))
 
+    received = [0]  # messages handled, as our plant counts them in its heartbeat (the acks among them)
+
     def on_ack(_c, data):
+        received[0] += 1
         a = sim_ack_t.decode(data)
         if a.seq == seq:
             acks.add(a.participant)
@@ -71,7 +74,7 @@ def main() -> int:
     def heartbeat(state: int, utime: int) -> None:
         hb = heartbeat_t()
         hb.utime, hb.name, hb.pid, hb.state, hb.status_text = utime, "plant", os.getpid(), state, "probe"
-        hb.messages_received = hb.messages_dropped = hb.messages_invalid = 0
+        hb.messages_received, hb.messages_dropped, hb.messages_invalid = received[0], 0, 0
         lc.publish("AUV_HEARTBEAT", hb.encode())
 
     launcher = subprocess.Popen([sys.executable, "-m", "auvsim.cli", "run", scenario, "--runs-dir", runs_dir,

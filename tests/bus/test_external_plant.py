@@ -73,13 +73,19 @@ def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path
     assert {c.utime for c in log["AUV_THRUSTER_CMD"]} <= nav_times
     assert len(log["AUV_THRUSTER_CMD"]) >= 0.98 * len(nav_times)
     assert log["AUV_REFERENCE"] and log["AUV_REFERENCE"][0].utime == 0
+    # Without AUV_STATE the run is timed by the navigation, and its plot drawn from it.
+    metrics = json.loads((Path(r["run_dir"]) / "metrics.json").read_text())
+    assert metrics["time_source"] == "AUV_NAV" and metrics["sim_time_s"] == max(nav_times) * 1e-6
+    assert metrics["ticks"] == len(log["AUV_NAV"])
+    assert (Path(r["run_dir"]) / "summary.png").stat().st_size > 10_000
 
 
 def test_a_plant_stuck_waiting_for_an_ack_is_reported_with_the_participants_times(tmp_path):
     """A lockstep plant that waits for an ack that never comes (here from a participant that does
-    not exist) still sends heartbeats, but its time stands still at 0 (the first tick): after external_timeout_s the
-    launcher fails the run saying so, with each participant's last heartbeat time, rather than
-    calling the plant silent."""
+    not exist) still sends heartbeats, and counts the acks the others repeat for the re-sent
+    tick, but its time stands still at 0 (the first tick): after external_timeout_s the launcher
+    fails the run saying so, with each participant's last heartbeat time, rather than calling the
+    plant silent or taking the acks for progress."""
     scenario = station_keeping_scenario(tmp_path / "stuck_plant.yaml", processes={"external_timeout_s": 3.0})
     out = tmp_path / "probe.json"
     probe = subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario),
