@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 from auvsim.logs import read_log  # noqa: E402
 
 # nav_t validity bits of the plotted fields
-_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE = 1, 2, 8
+_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE, _VALID_VELOCITY, _VALID_ANGULAR_VELOCITY = 1, 2, 8, 16, 32
 
 
 def _degrees(series: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -60,11 +60,16 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
     primary = states or nav  # vehicle_state_t and nav_t share these field names
     t = np.array([s.utime for s in primary]) * 1e-6
     pos = np.array([s.position_ned for s in primary])
-    if not states:
-        pos[:, 2] = [n.depth for n in nav]
     heading_deg = np.degrees(np.array([s.rpy[2] for s in primary]))
     vel = np.array([s.velocity_body for s in primary])
     rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in primary]))
+    if not states:  # navigation: its depth field, and what its validity bits leave out is a gap
+        pos[:, 2] = [n.depth for n in nav]
+        valid = np.array([n.valid for n in nav])
+        for bits, values in ((_VALID_POSITION, pos[:, :2]), (_VALID_DEPTH, pos[:, 2:]),
+                             (_VALID_ATTITUDE, heading_deg[:, None]), (_VALID_VELOCITY, vel),
+                             (_VALID_ANGULAR_VELOCITY, rate_deg[:, None])):
+            values[(valid & bits) == 0] = np.nan
     thr = msgs.get("AUV_THRUSTER_STATE", [])
     status = msgs.get("AUV_AUTOPILOT_STATUS", [])
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import yaml
 
-from auvsim.schema import ScenarioError, load_scenario
+from auvsim.schema import ScenarioError, read_yaml, load_scenario
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -66,7 +66,7 @@ def _sets_text(combo: dict) -> str:
 def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
     """(the --set values, the variant scenario mapping) per combination; ValueError on a --set
     path the scenario cannot take."""
-    base = yaml.safe_load(scenario.read_text())
+    base = read_yaml(scenario)  # the scenario loader's own reading: a key given twice is an error
     if isinstance(base.get("vehicle"), dict) and "file" in base["vehicle"]:
         base["vehicle"]["file"] = str((scenario.parent / base["vehicle"]["file"]).resolve())
     out = []
@@ -78,7 +78,7 @@ def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, d
             _set(data, k, v)
         data["name"] = f"{base.get('name', 'sweep')}-{i:02d}"
         # The summary plot's title is the description: say which variant this is.
-        data["description"] = f"{base.get('description', '')} [sweep: {_sets_text(combo).replace('--set ', '')}]".strip()
+        data["description"] = f"{base.get('description') or ''} [sweep: {_sets_text(combo).replace('--set ', '')}]".strip()
         out.append((combo, data))
     return out
 

@@ -183,8 +183,9 @@ class GuidanceConfig:
     yaw: ReferenceModelSpec = ReferenceModelSpec()
     surge_speed: ReferenceModelSpec = ReferenceModelSpec()
     # Track line: feed the moving point's velocity forward to the reference models (no lag
-    # behind the point; without it a D term brakes against the motion and the vehicle trails the
-    # point by about (kd speed + drag) / kp), the point slowing down to stop at the end.
+    # behind the point; without it a D term brakes against the motion and, without integral
+    # action, the vehicle trails the point by about (kd speed + drag) / kp), the point slowing
+    # down to stop at the end.
     line_feedforward: bool = False
 
 
@@ -323,7 +324,7 @@ class Guidance:
         point_speed = 0.0
         if moving:  # the point runs on at `speed` (with feed-forward slowing down to stop at the end)
             point_speed = max(reference.speed_m_s, 0.0)
-            if self.config.line_feedforward:
+            if self.config.line_feedforward and not math.isinf(self._line_stop_acceleration):
                 remaining_m = max(geometry.length_m - self._line_progress_m, 0.0)
                 point_speed = min(point_speed, math.sqrt(2.0 * self._line_stop_acceleration * remaining_m))
             self._line_progress_m = min(self._line_progress_m + point_speed * max(dt_s, 0.0), geometry.length_m)

@@ -263,8 +263,10 @@ def test_the_moving_point_of_a_tracked_line_feeds_its_velocity_forward():
 def test_with_feedforward_the_point_stops_at_the_end_within_the_reference_acceleration_limit():
     """line_feedforward with second-order horizontal models limited to 0.05 m/s^2: the point
     slows as sqrt(2 a d) over the last U^2 / (2 a) = 2.5 m of a 20 m line at 0.5 m/s, so its
-    speed never exceeds that profile and it reaches the end; without feed-forward it runs at
-    0.5 m/s to the end and its rate is not passed on."""
+    speed never exceeds that profile and it reaches the end, and the reference model, fed its
+    rate, catches up with it (from rest, so for a while faster than the point) and stops at the
+    end (within 1 cm) without exceeding 0.05 m/s^2; without feed-forward the point runs at
+    0.5 m/s to the end."""
     limited = ReferenceModelSpec("second_order", omega_n_rad_s=0.5, zeta=1.0, max_acceleration=0.05)
     config = GuidanceConfig(surge=limited, sway=limited, heave=STEP, yaw=STEP, surge_speed=STEP)
     reference = Reference(Mode.TRACK_LINE, line_start_ned_m=(0.0, 0.0, 1.0), line_end_ned_m=(20.0, 0.0, 1.0),
@@ -280,6 +282,12 @@ def test_with_feedforward_the_point_stops_at_the_end_within_the_reference_accele
         if feedforward:
             assert np.all(speeds <= np.sqrt(2 * 0.05 * remaining) + 1e-12)
             assert speeds.max() == pytest.approx(0.5, abs=1e-12)
+            # the limited reference model follows the point and its stop without exceeding its limit
+            guidance = Guidance(replace(config, line_feedforward=True))
+            outs = [guidance.update(nav(0.0, 0.0, 1.0), reference, 0.1).dofs[SURGE] for _ in range(600)]
+            rates = np.array([d.reference_rate for d in outs])
+            assert np.abs(np.diff(rates)).max() / 0.1 <= 0.05 * (1 + 1e-9)
+            assert abs(outs[-1].reference - 20.0) < 0.01 and abs(rates[-1]) < 0.01
         else:
             running = remaining > 0.5 * 0.1 + 1e-9  # more than one period's run left
             np.testing.assert_allclose(speeds[running], 0.5, atol=1e-9)
