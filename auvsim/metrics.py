@@ -5,6 +5,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from auv import autopilot_reference_t
 
 from auvsim.hull import hull_bottom_depth_m
 from auvsim.logs import read_log
@@ -86,7 +87,7 @@ def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diamete
 
 # A DOF whose final target is closer than this to where it started took no step (it was held).
 MIN_STEP = {"surge": 0.01, "sway": 0.01, "heave": 0.01, "yaw": 0.01}  # [m, or rad for yaw, or m/s for speed]
-_STEP_MODES = (1, 3)  # autopilot_reference_t.MODE_HOLD_POSE, MODE_SURGE_SPEED: a target to step to
+_STEP_MODES = (autopilot_reference_t.MODE_HOLD_POSE, autopilot_reference_t.MODE_SURGE_SPEED)  # a target to step to
 
 
 def _same_reference(a, b) -> bool:
@@ -124,7 +125,7 @@ def _true_step_responses(states: list, reference) -> dict:
     yaw_target = heading[0] + float(_wrap(np.array(ref.heading - heading[0])))
     signals = {"heave": (ref.enable_heave, pos[:, 2], ref.pose_ned[2], "m"),
                "yaw": (ref.enable_yaw, heading, yaw_target, "rad")}
-    if ref.mode == 1:
+    if ref.mode == autopilot_reference_t.MODE_HOLD_POSE:
         signals["surge"] = (ref.enable_surge, c * pos[:, 0] + s_ * pos[:, 1],
                             c * ref.pose_ned[0] + s_ * ref.pose_ned[1], "m")
         signals["sway"] = (ref.enable_sway, -s_ * pos[:, 0] + c * pos[:, 1],
@@ -167,6 +168,7 @@ def _measured_step_responses(status: list, reference) -> dict:
             y = r - _wrap(r - y)
         if abs(r[-1] - y[0]) < MIN_STEP.get(name, 0.0):
             continue  # no step to speak of
-        unit = "rad" if name == "yaw" else "m/s" if name == "surge" and ref.mode == 3 else "m"
+        speed = name == "surge" and ref.mode == autopilot_reference_t.MODE_SURGE_SPEED
+        unit = "rad" if name == "yaw" else "m/s" if speed else "m"
         out[name] = {**step_metrics(t[on], y, float(r[-1])), "unit": unit}
     return out
