@@ -449,7 +449,7 @@ class ReferenceStep(Strict):
     t_s: NonNegativeFloat
     mode: Literal["idle", "hold_pose", "track_line", "surge_speed"]
     pose_ned_m: Vec3 = Field((0.0, 0.0, 0.0), description="hold_pose: north, east, depth; surge_speed: [2] depth")
-    heading_deg: float = 0.0
+    heading_deg: Annotated[float, Field(ge=-360.0, le=360.0)] = 0.0
     line_start_ned_m: Vec3 = (0.0, 0.0, 0.0)
     line_end_ned_m: Vec3 = (0.0, 0.0, 0.0)
     speed_m_s: float = 0.0
@@ -919,9 +919,9 @@ def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrust
 
 
 def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle) -> None:
-    """The hull (auvsim.hull, at the initial attitude; level for references) must start, and be
-    asked to stay, above the seabed: the plant has no contact, and a run whose hull goes below
-    it fails."""
+    """The hull (auvsim.hull, at the initial attitude; level for references) must start in the
+    water (its lowest point below the surface) and start, and be asked to stay, above the
+    seabed: the plant has no contact, and a run whose hull goes below it fails."""
     seabed, hull = scenario.environment.seabed_depth_m, vehicle.hull
     s0 = scenario.initial_state
     places = [("initial_state.position_ned_m", s0.position_ned_m, [math.radians(a) for a in s0.rpy_deg])]
@@ -931,6 +931,10 @@ def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle)
         elif step.mode == "track_line":
             places += [(f"references.{i}.line_start_ned_m", step.line_start_ned_m, (0.0, 0.0, 0.0)),
                        (f"references.{i}.line_end_ned_m", step.line_end_ned_m, (0.0, 0.0, 0.0))]
+    if hull_bottom_depth_m(s0.position_ned_m, places[0][2], hull.length_m, hull.diameter_m) <= 0.0:
+        raise ScenarioError(f"{path}: field 'initial_state.position_ned_m': at depth {s0.position_ned_m[2]:g} m "
+                            f"the whole hull is above the surface (depth 0, positive down); expected a start in the "
+                            f"water: for a level hull a depth greater than -{0.5 * hull.diameter_m:g} m")
     for field, position, rpy in places:
         bottom = hull_bottom_depth_m(position, rpy, hull.length_m, hull.diameter_m)
         if bottom >= seabed:

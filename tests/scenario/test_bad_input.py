@@ -143,6 +143,15 @@ def _hull_below_the_seabed_at_the_start(s):
     s["initial_state"]["position_ned_m"] = [0.0, 0.0, 49.95]
 
 
+def _hull_out_of_the_water_at_the_start(s):
+    s["initial_state"]["position_ned_m"] = [0.0, 0.0, -5.0]
+
+
+def _heading_of_many_turns(s):
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0],
+                                 "heading_deg": 7200.0}])
+
+
 def _weight_for_an_unknown_thruster(s):
     _closed_loop(s)
     s["autopilot"]["thruster_weights"] = {"sway_mid": 2.0}
@@ -212,6 +221,9 @@ CASES = {
                                              False),
     "hull_below_the_seabed_at_the_start": (_hull_below_the_seabed_at_the_start, "initial_state.position_ned_m",
                                            False),
+    "hull_out_of_the_water_at_the_start": (_hull_out_of_the_water_at_the_start, "initial_state.position_ned_m",
+                                           False),
+    "heading_of_many_turns": (_heading_of_many_turns, "references.0.heading_deg", False),
     "weight_for_an_unknown_thruster": (_weight_for_an_unknown_thruster, "autopilot.thruster_weights.sway_mid", True),
     "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
                                          True),
@@ -240,6 +252,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "control_period_s" in p.stderr
     if case.startswith(("infinite", "nan")):
         assert "expected a finite number" in p.stderr
+    if case == "hull_out_of_the_water_at_the_start":
+        assert "the whole hull is above the surface" in p.stderr, p.stderr
     if case.startswith("hull_below_the_seabed"):
         assert "the hull reaches down to 50.05 m" in p.stderr, p.stderr
     if case == "impossible_inertia":
