@@ -383,9 +383,12 @@ class Launcher:
                 if not self.o.quiet:
                     print(f"  waiting for the external {', '.join(external)} (AUV_HEARTBEAT with that name)",
                           file=sys.stderr)
+                local = "ttl=0" in url or "ttl=" not in url  # LCM's default TTL is 0 as well
                 self._wait(lc, lambda: all(n in self.heartbeats for n in external),
                            self.s.processes.external_timeout_s,
-                           "the heartbeat of the external " + ", ".join(external) + " (see README: external roles)")
+                           "the heartbeat of the external " + ", ".join(external) + " (see README: external roles"
+                           + ("; the URL's ttl=0 keeps the bus on this host: another host needs ttl=1" if local else "")
+                           + ")")
             if plant is not None:
                 self.procs.append(plant)
                 plant.start(env, cpus, batch)

@@ -78,13 +78,15 @@ def test_watchdog_zeroes_thrust_when_commands_stop(runner):
     assert len(states) == round(4.0 / dt) + 1
     index = {n: i for i, n in enumerate(states[0].names)}
     commanded = vehicle.tunnel_slope_n * SWAY_PAIR["sway_fore"]
-    before = [s for s in states if dt - 1e-9 <= s.utime * 1e-6 < stop_s + timeout_s - 1e-9]
+    before = [s for s in states if s.utime * 1e-6 < stop_s + timeout_s - 1e-9]
+    assert not before[0].watchdog_tripped  # t = 0, before the first command: counted from the start
     after = [s for s in states if s.utime * 1e-6 >= stop_s + timeout_s + 2 * dt - 1e-9]
     assert len(before) > 0.5 * (stop_s + timeout_s) / dt and len(after) > 0.5 / dt
     for s in before:
         assert not s.watchdog_tripped, f"tripped at t = {s.utime * 1e-6} s"
         for name in SWAY_PAIR:
-            assert s.thrust[index[name]] == pytest.approx(commanded, rel=1e-12)
+            if s.utime > 0:  # the first command acts from the step after tick 0
+                assert s.thrust[index[name]] == pytest.approx(commanded, rel=1e-12)
     for s in after:
         assert s.watchdog_tripped, f"not tripped at t = {s.utime * 1e-6} s"
         assert all(t == 0.0 for t in s.thrust) and all(c == 0.0 for c in s.command_applied)
@@ -300,6 +302,17 @@ def test_runs_side_by_side_take_different_cpus(runner):
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
         run = runner.run(scenario("cpu_taken", 0.5, commands={"stern": 0.1}))
     assert run.metrics["cpus"] == [allowed[-2]]
+
+
+def test_without_any_command_the_watchdog_trips_once_the_timeout_has_passed_since_the_start(runner):
+    """No commander at all: thrust is zero throughout; the watchdog counts from t = 0, so it is
+    not tripped up to watchdog_timeout_s and tripped after it (a thruster state reports the
+    decision taken at the start of the period that led to it: one period later)."""
+    timeout_s, dt = 0.5, 0.05
+    run = runner.run(scenario("no_commander", 1.5, control_period_s=dt, watchdog_timeout_s=timeout_s))
+    states = run.log["AUV_THRUSTER_STATE"]
+    assert all(t == 0.0 for s in states for t in s.thrust)
+    assert [s.watchdog_tripped for s in states] == [s.utime * 1e-6 > timeout_s + dt + 1e-9 for s in states]
 
 
 # ----------------------------------------------------------------------------- the seabed

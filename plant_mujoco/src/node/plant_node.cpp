@@ -107,11 +107,14 @@ bool PlantNode::awaited(const std::string& participant) const {
 }
 
 void PlantNode::applyCommandsAndWatchdog() {
-  const bool stale = last_command_time_s_ < 0.0 || sim_.time() - last_command_time_s_ > cfg_.watchdog_timeout_s + 1e-9;
-  if (stale && !watchdog_tripped_ && last_command_time_s_ >= 0.0) {
+  // Until the first command the watchdog counts from t = 0 (the thrusters are at zero anyway): a
+  // commander that answers a few ticks late in real time does not trip it at the start.
+  const double since_s = last_command_time_s_ < 0.0 ? 0.0 : last_command_time_s_;
+  const bool stale = sim_.time() - since_s > cfg_.watchdog_timeout_s + 1e-9;
+  if (stale && !watchdog_tripped_) {
     std::ostringstream text;
     text << "plant: watchdog: no valid thruster command for " << cfg_.watchdog_timeout_s << " s at t = " << sim_.time()
-         << " s; thrusters held at zero";
+         << " s" << (last_command_time_s_ < 0.0 ? " (none since the start)" : "") << "; thrusters held at zero";
     side_->log(text.str());
   }
   watchdog_tripped_ = stale;
