@@ -512,12 +512,6 @@ class Launcher:
             for key in ("max_step_ms", "max_planning_step_ms"):
                 if key in self.mission_end:
                     metrics["mission"][f"planner_{key}"] = self.mission_end[key]
-        contact = metrics.get("seabed_contact") or {}
-        if metrics["status"] == "ok" and contact.get("ticks"):
-            metrics["status"] = "failed"
-            metrics["reason"] = (f"the hull went into the seabed at t = {contact['first_time_s']:.2f} s (up to "
-                                 f"{contact['max_penetration_m']:.3f} m below {contact['seabed_depth_m']:g} m); the "
-                                 f"plant has no seabed contact model, so what follows is not physical")
         if metrics["status"] == "ok" and self.s.success is not None:
             from auvsim.mission_metrics import unmet_criteria
             unmet = unmet_criteria(metrics, self.s.success)

@@ -76,8 +76,8 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
 
 
 def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diameter_m: float) -> dict:
-    """Where the true hull (AUV_STATE) reached below the seabed, which the plant does not resist
-    (no contact model): ticks below it, the first time and the deepest penetration [m]."""
+    """When the true hull (AUV_STATE) touched the seabed (MuJoCo's soft contact lets it sink in a
+    little while it presses on it): ticks in contact, the first time and the deepest penetration [m]."""
     below = [(s.utime * 1e-6, hull_bottom_depth_m(s.position_ned, s.rpy, length_m, diameter_m) - seabed_depth_m)
              for s in states]
     below = [(t, d) for t, d in below if d > 0.0]

@@ -271,6 +271,10 @@ class Environment(Strict):
     gravity_m_s2: PositiveFloat = 9.81
     current_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
     seabed_depth_m: PositiveFloat = 50.0
+    seabed_friction: NonNegativeFloat = Field(
+        0.5, description="sliding friction coefficient between hull and seabed [-] (the hull rests on and "
+                         "slides over the flat seabed through MuJoCo's soft contact); ASSUMPTION: 0.5, a hull "
+                         "on sand, not measured")
 
 
 class InitialState(Strict):
@@ -725,8 +729,8 @@ class Scenario(Strict):
                 if depth >= self.environment.seabed_depth_m:
                     raise FieldError(f"references.{i}.{name}", f"the depth {depth:g} m is not above the seabed "
                                                                f"(environment.seabed_depth_m = "
-                                                               f"{self.environment.seabed_depth_m:g} m): the plant "
-                                                               f"has no seabed contact, the hull would go through it")
+                                                               f"{self.environment.seabed_depth_m:g} m): the hull "
+                                                               f"rests on the seabed and cannot get there")
         return self
 
     @model_validator(mode="after")
@@ -920,8 +924,9 @@ def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrust
 
 def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle) -> None:
     """The hull (auvsim.hull, at the initial attitude; level for references) must start in the
-    water (its lowest point below the surface) and start, and be asked to stay, above the
-    seabed: the plant has no contact, and a run whose hull goes below it fails."""
+    water (its lowest point below the surface) and not inside the seabed (touching it is fine: it
+    rests on it), and a reference must not ask for a depth the hull cannot reach, its lowest point
+    in the seabed (the autopilot would push against the seabed for ever)."""
     seabed, hull = scenario.environment.seabed_depth_m, vehicle.hull
     s0 = scenario.initial_state
     places = [("initial_state.position_ned_m", s0.position_ned_m, [math.radians(a) for a in s0.rpy_deg])]
@@ -937,11 +942,11 @@ def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle)
                             f"water: for a level hull a depth greater than -{0.5 * hull.diameter_m:g} m")
     for field, position, rpy in places:
         bottom = hull_bottom_depth_m(position, rpy, hull.length_m, hull.diameter_m)
-        if bottom >= seabed:
+        if bottom > seabed + 1e-9:
             raise ScenarioError(f"{path}: field '{field}': at depth {position[2]:g} m the hull reaches down to "
-                                f"{bottom:g} m, not above the seabed (environment.seabed_depth_m = {seabed:g} m; "
-                                f"hull {hull.length_m:g} x {hull.diameter_m:g} m): the plant has no seabed "
-                                f"contact, so a hull below it fails the run")
+                                f"{bottom:g} m, into the seabed (environment.seabed_depth_m = {seabed:g} m; "
+                                f"hull {hull.length_m:g} x {hull.diameter_m:g} m): expected a depth of at most "
+                                f"{position[2] - (bottom - seabed):g} m, where the hull rests on the seabed")
 
 
 def load_scenario(path: str | Path) -> ResolvedScenario:

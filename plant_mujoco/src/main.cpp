@@ -47,7 +47,11 @@ std::vector<std::string> splitCommas(const std::string& s) {
   return out;
 }
 
-double benchMicrosecondsPerStep(const auvsim::PlantConfig& cfg, bool hydro, long steps) {
+double benchMicrosecondsPerStep(const auvsim::PlantConfig& config, bool hydro, long steps) {
+  // The seabed out of reach: bare MuJoCo (no buoyancy) would otherwise fall onto it and time the
+  // contact solver, not the hydrodynamics. Collision detection still runs in both.
+  auvsim::PlantConfig cfg = config;
+  cfg.environment.seabed_depth_m = 1e9;
   auvsim::HullSim sim(cfg, hydro);
   std::vector<double> commands(cfg.vehicle.thrusters.size(), 0.3);
   sim.setThrusterCommands(commands);

@@ -255,7 +255,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
     if case == "hull_out_of_the_water_at_the_start":
         assert "the whole hull is above the surface" in p.stderr, p.stderr
     if case.startswith("hull_below_the_seabed"):
-        assert "the hull reaches down to 50.05 m" in p.stderr, p.stderr
+        assert "the hull reaches down to 50.05 m, into the seabed" in p.stderr, p.stderr
+        assert "at most 49.9 m, where the hull rests on the seabed" in p.stderr, p.stderr
     if case == "impossible_inertia":
         assert "more than roll + pitch" in p.stderr
     if case == "unused_open_loop_section":

@@ -317,30 +317,48 @@ def test_without_any_command_the_watchdog_trips_once_the_timeout_has_passed_sinc
 
 # ----------------------------------------------------------------------------- the seabed
 
-def test_a_sinking_hull_that_reaches_the_seabed_fails_the_run_at_the_closed_form_time(runner):
-    """The plant has no seabed contact, so a hull that goes below the seabed fails the run
-    (metrics.json seabed_contact, status failed) instead of passing through it unnoticed. 10 N
-    heavier than water, level, from rest at 5 m with the seabed at 6 m and a 0.2 m hull
-    (gavia_tested.yaml): heave obeys (m + |Z_wdot|) w' = 10 N - 12 N s/m w, so the depth is
-    z0 + v_T (t - tau (1 - exp(-t / tau))) with v_T = 10 / 12 m/s and tau = 122.6 / 12 s, and the
-    hull's bottom (z + 0.1 m) reaches 6 m when that gain is 0.9 m; reported within one period."""
+def test_a_sinking_hull_lands_on_the_seabed_at_the_closed_form_time_and_rests_on_it(runner):
+    """The hull collides with the seabed (MuJoCo contact). 10 N heavier than water, level, from
+    rest at 5 m with the seabed at 6 m and a 0.2 m hull (gavia_tested.yaml): heave obeys
+    (m + |Z_wdot|) w' = 10 N - 12 N s/m w, so the depth is z0 + v_T (t - tau (1 - exp(-t / tau)))
+    with v_T = 10 / 12 m/s and tau = 122.6 / 12 s, and the hull's bottom (z + 0.1 m) reaches 6 m
+    when that gain is 0.9 m: metrics.json seabed_contact reports it within one period. Then it
+    rests with its CG at 6 - 0.1 m (the soft contact gives way by less than 1 mm), level, still."""
     vehicle = KnownVehicle(net_buoyancy_n=-10.0)
     dt = 0.05
-    spec = scenario("sinks_to_seabed", 8.0, vehicle, control_period_s=dt, depth_m=5.0)
+    spec = scenario("sinks_to_seabed", 20.0, vehicle, control_period_s=dt, depth_m=5.0)
     spec["environment"]["seabed_depth_m"] = 6.0
-    run = runner.run_file(runner.write(spec))
-    assert run.returncode == 1 and run.run_dir is not None  # a failed run: exit 1, its folder complete
-    m = run.metrics
+    run = runner.run(spec)
     v_t, tau = 10.0 / 12.0, vehicle.total(2) / 12.0
 
     def sunk(t: float) -> float:
         return v_t * (t - tau * (1.0 - math.exp(-t / tau)))
 
-    low, high = 0.0, 8.0
+    low, high = 0.0, 20.0
     for _ in range(60):
         low, high = ((low + high) / 2, high) if sunk((low + high) / 2) < 0.9 else (low, (low + high) / 2)
-    assert m["status"] == "failed" and "into the seabed" in m["reason"], m["reason"]
-    contact = m["seabed_contact"]
+    contact = run.metrics["seabed_contact"]
+    assert run.metrics["status"] == "ok"
     assert 0.0 <= contact["first_time_s"] - low < dt + 1e-9, (contact, low)
-    assert contact["seabed_depth_m"] == 6.0 and contact["ticks"] == round((8.0 - contact["first_time_s"]) / dt) + 1
-    assert contact["max_penetration_m"] == pytest.approx(5.0 + 0.1 + sunk(8.0) - 6.0, abs=2e-3)
+    assert contact["max_penetration_m"] < 0.005
+    last = run.states[-1]
+    assert last.position_ned[2] == pytest.approx(6.0 - 0.1, abs=1e-3)
+    assert abs(last.velocity_body[2]) < 1e-4 and abs(last.rpy[1]) < 1e-4
+
+
+@pytest.mark.parametrize("stern_thrust_n", [3.0, 20.0])
+def test_on_the_seabed_friction_holds_a_push_below_mu_n_and_brakes_one_above_it(runner, stern_thrust_n):
+    """Resting on the seabed, 10 N heavier than water, friction 0.5: the seabed carries the 10 N,
+    so sliding friction is 5 N. A 3 N push along the hull does not move it (static friction);
+    20 N slides it at the speed where 20 - 5 N balances the surge damping 9 N s/m: 15 / 9 m/s
+    (time constant (63 + 6.3) / 9 = 7.7 s, so 2 % after 40 s of sliding)."""
+    vehicle = KnownVehicle(net_buoyancy_n=-10.0)
+    spec = scenario("seabed_friction", 45.0, vehicle, control_period_s=0.05, depth_m=5.9,
+                    commands={"stern": stern_thrust_n / vehicle.stern_slope_n})
+    spec["environment"].update({"seabed_depth_m": 6.0, "seabed_friction": 0.5})
+    run = runner.run(spec)
+    u = run.states[-1].velocity_body[0]
+    if stern_thrust_n < 5.0:
+        assert abs(u) < 1e-3 and abs(run.states[-1].position_ned[0]) < 0.01
+    else:
+        assert u == pytest.approx(15.0 / 9.0, rel=0.02)

@@ -30,17 +30,20 @@ std::string hullMjcf(const PlantConfig& cfg) {
     << "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n"
     << "  <option timestep=\"" << cfg.timestep_s << "\" integrator=\"" << cfg.integrator
     << "\" gravity=\"0 0 " << cfg.environment.gravity_m_s2 << "\" density=\"0\" viscosity=\"0\">\n"
-    << "    <flag contact=\"disable\"/>\n"
     << "  </option>\n"
     << "  <worldbody>\n"
+    // The seabed and the hull collide (MuJoCo's soft contact; the plane's normal points up, -z NED),
+    // both with the seabed's sliding friction (MuJoCo takes the larger of the two geoms').
     << "    <geom name=\"seabed\" type=\"plane\" size=\"500 500 1\" pos=\"0 0 " << cfg.environment.seabed_depth_m
-    << "\" euler=\"3.141592653589793 0 0\" contype=\"0\" conaffinity=\"0\" rgba=\"0.6 0.55 0.4 1\"/>\n"
+    << "\" euler=\"3.141592653589793 0 0\" contype=\"1\" conaffinity=\"1\" friction=\""
+    << cfg.environment.seabed_friction << " 0.005 0.0001\" rgba=\"0.6 0.55 0.4 1\"/>\n"
     << "    <body name=\"hull\" pos=\"" << v3(cfg.initial.position_ned_m) << "\" quat=\"" << q.w() << " "
     << q.x() << " " << q.y() << " " << q.z() << "\">\n"
     << "      <freejoint name=\"hull_free\"/>\n"
     << "      <inertial pos=\"0 0 0\" mass=\"" << v.mass_kg << "\" diaginertia=\"" << v3(v.inertia_kgm2) << "\"/>\n"
     << "      <geom name=\"hull_geom\" type=\"ellipsoid\" size=\"" << v.length_m / 2 << " " << v.diameter_m / 2
-    << " " << v.diameter_m / 2 << "\" contype=\"0\" conaffinity=\"0\" rgba=\"0.95 0.75 0.1 1\"/>\n"
+    << " " << v.diameter_m / 2 << "\" contype=\"1\" conaffinity=\"1\" friction=\""
+    << cfg.environment.seabed_friction << " 0.005 0.0001\" rgba=\"0.95 0.75 0.1 1\"/>\n"
     << "      <site name=\"centre_of_buoyancy\" pos=\"" << v3(v.r_cb_body_m) << "\" size=\"0.01\"/>\n";
   for (const auto& t : v.thrusters) {
     x << "      <site name=\"thruster_" << t.name << "\" pos=\"" << v3(t.position_body_m) << "\" zaxis=\""

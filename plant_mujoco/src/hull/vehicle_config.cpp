@@ -191,6 +191,7 @@ PlantConfig parsePlantConfig(const json& j, const std::string& source) {
   c.environment.gravity_m_s2 = env.positive("gravity_m_s2");
   c.environment.current_ned_m_s = env.vec3("current_ned_m_s");
   c.environment.seabed_depth_m = env.positive("seabed_depth_m");
+  c.environment.seabed_friction = env.nonNegative("seabed_friction", 0.5);
 
   c.vehicle = readVehicle(root.child("vehicle"), c.environment);
 

@@ -36,6 +36,7 @@ struct EnvironmentParams {
   double gravity_m_s2 = 9.81;
   Vec3 current_ned_m_s = Vec3::Zero();    // constant water velocity over ground, NED
   double seabed_depth_m = 50.0;           // depth of the flat seabed below the surface
+  double seabed_friction = 0.5;           // sliding friction coefficient hull-seabed [-] (MuJoCo contact)
 };
 
 struct InitialState {
