@@ -922,7 +922,7 @@ def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrust
                                 f"0 or add such a thruster to the vehicle")
 
 
-def _check_clear_of_the_seabed(path: Path, scenario: Scenario, vehicle: Vehicle) -> None:
+def _check_hull_placement(path: Path, scenario: Scenario, vehicle: Vehicle) -> None:
     """The hull (auvsim.hull, at the initial attitude; level for references) must start in the
     water (its lowest point below the surface) and not inside the seabed (touching it is fine: it
     rests on it), and a reference must not ask for a depth the hull cannot reach, its lowest point
@@ -981,7 +981,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
 
     if scenario.autopilot is not None:
         _check_actuated(path, vehicle_path, scenario.autopilot, thrusters)
-    _check_clear_of_the_seabed(path, scenario, vehicle)
+    _check_hull_placement(path, scenario, vehicle)
     names = {t.name for t in thrusters}
     if scenario.open_loop is not None:
         for i, step in enumerate(scenario.open_loop.schedule):
