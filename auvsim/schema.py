@@ -720,17 +720,6 @@ class Scenario(Strict):
             raise FieldError("initial_state.position_ned_m", "the start depth must be above the seabed "
                                                              f"(environment.seabed_depth_m = "
                                                              f"{self.environment.seabed_depth_m:g} m)")
-        for i, step in enumerate(self.references or []):
-            depths = {"hold_pose": [("pose_ned_m", step.pose_ned_m[2])],
-                      "surge_speed": [("pose_ned_m", step.pose_ned_m[2])],
-                      "track_line": [("line_start_ned_m", step.line_start_ned_m[2]),
-                                     ("line_end_ned_m", step.line_end_ned_m[2])]}.get(step.mode, [])
-            for name, depth in depths:
-                if depth >= self.environment.seabed_depth_m:
-                    raise FieldError(f"references.{i}.{name}", f"the depth {depth:g} m is not above the seabed "
-                                                               f"(environment.seabed_depth_m = "
-                                                               f"{self.environment.seabed_depth_m:g} m): the hull "
-                                                               f"rests on the seabed and cannot get there")
         return self
 
     @model_validator(mode="after")

@@ -178,12 +178,6 @@ class Allocator:
         self._low_n, self._high_n = limits[:, 0], limits[:, 1]
         self.tolerance = tolerance
         self.has_null_space = np.linalg.matrix_rank(self._b) < len(self.thrusters)
-        # Thrusters the controlled demand alone decides (a zero row in the null space of B_c): when
-        # one of them limits the plain solution, redistribution cannot deliver a larger fraction.
-        _, singular, vt = np.linalg.svd(self._b)
-        null_basis = vt[int(np.sum(singular > max(self._b.shape) * np.finfo(float).eps * singular[0])):].T
-        self._decided = np.all(np.abs(null_basis) <= 1e-12, axis=1) if null_basis.size else \
-            np.ones(len(self.thrusters), bool)
         self._all_free = np.ones(len(self.thrusters), bool)
         self._solutions: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # free set -> _solution_matrices
         self._pinv_all = self._pseudo_inverse_matrix(self._all_free)  # the common, unsaturated case
@@ -208,9 +202,9 @@ class Allocator:
         thrust = self._pseudo_inverse(tau, self._all_free)
         scale = 1.0
         if not self._feasible(thrust):
-            scale_pinv, binding = self._largest_scale(thrust)
+            scale_pinv = self._largest_scale(thrust)
             thrust, scale = scale_pinv * thrust, scale_pinv
-            if self.has_null_space and not self._decided[binding]:
+            if self.has_null_space:
                 thrust, scale = self._redistribute_scaled(tau, thrust, scale_pinv)
         thrust = np.clip(thrust, self._low_n, self._high_n)
         achieved = self.matrix @ thrust
@@ -284,12 +278,11 @@ class Allocator:
         return bool(np.all(thrust >= self._low_n - margin)
                     and np.all(thrust <= self._high_n + margin))
 
-    def _largest_scale(self, thrust: np.ndarray) -> tuple[float, int]:
-        """Largest s in [0, 1] with s * thrust within the limits (0 is always within them), and the
-        thruster that sets it (-1 when s = 1)."""
-        ratios = [(high / f if f > 0.0 else low / f, i)
-                  for i, (f, low, high) in enumerate(zip(thrust, self._low_n, self._high_n)) if f != 0.0]
-        return min([(1.0, -1)] + ratios)
+    def _largest_scale(self, thrust: np.ndarray) -> float:
+        """Largest s in [0, 1] with s * thrust within the limits (0 is always within them)."""
+        ratios = [high / f if f > 0.0 else low / f
+                  for f, low, high in zip(thrust, self._low_n, self._high_n) if f != 0.0]
+        return min([1.0] + ratios)
 
     def _redistribute(self, tau: np.ndarray) -> np.ndarray | None:
         """Fix thrusters that exceed a limit at it and re-solve the rest; None if tau is then
@@ -320,8 +313,9 @@ class Allocator:
         if full is not None:
             return full, 1.0
         # The deliverable fractions form an interval from 0: if redistribution cannot go even a
-        # little beyond the plain fraction (thrusters that saturate together, like a vertical pair
-        # at full heave), the bisection would only confirm it, 50 times over.
+        # little beyond the plain fraction (the limiting thruster is fixed by the controlled demand
+        # alone, or a pair saturates together, like a vertical pair at full heave), the bisection
+        # would only confirm it, 50 times over.
         if self._redistribute(min(1.0, scale_pinv * (1.0 + 1e-6)) * tau) is None:
             return scaled_thrust, scale_pinv
         low, high, best = scale_pinv, 1.0, scaled_thrust

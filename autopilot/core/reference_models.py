@@ -49,28 +49,18 @@ class ReferenceModel:
         models (a step jumps at once)."""
         if self.angle:
             target = self.state.value + wrap_angle(target - self.state.value)
-        dt_s = max(dt_s, 0.0)
-        if target_rate == 0.0:
-            value, rate = self._advance(target, dt_s)
-        else:
-            value, rate = self._advance_moving(target, target_rate, dt_s)
+        value, rate = self._advance(target, target_rate, max(dt_s, 0.0))
         self.state = ReferenceState(wrap_angle(value) if self.angle else value, rate)
         return self.state
 
-    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
-        raise NotImplementedError
-
-    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+    def _advance(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
         raise NotImplementedError
 
 
 class StepReference(ReferenceModel):
     """The reference is the target itself, with the target's rate."""
 
-    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
-        return target, 0.0
-
-    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+    def _advance(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
         return target, target_rate
 
 
@@ -83,11 +73,7 @@ class FirstOrderReference(ReferenceModel):
         super().__init__(angle)
         self.time_constant_s = time_constant_s
 
-    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
-        value = target + (self.state.value - target) * math.exp(-dt_s / self.time_constant_s)
-        return value, (target - value) / self.time_constant_s
-
-    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+    def _advance(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
         start_target = target - target_rate * dt_s
         value = target + (self.state.value - start_target) * math.exp(-dt_s / self.time_constant_s)
         return value, (target - value) / self.time_constant_s + target_rate
@@ -138,34 +124,12 @@ class SecondOrderReference(ReferenceModel):
         self._transition_dt_s = math.nan
         self._transition = np.eye(2)
 
-    def _advance(self, target: float, dt_s: float) -> tuple[float, float]:
-        value, rate = self.state.value, self.state.rate
-        if math.isinf(self.max_rate) and math.isinf(self.max_acceleration):
-            return self._exact(target, value, rate, dt_s)
-        w, z = self.omega_n_rad_s, self.zeta
-        substeps = max(1, math.ceil(dt_s * w / self._MAX_SUBSTEP_RAD))
-        h = dt_s / substeps
-        rate = min(max(rate, -self.max_rate), self.max_rate)
-        for _ in range(substeps):
-            exact_value, exact_rate = self._exact(target, value, rate, h)
-            within = (abs(exact_rate) <= self.max_rate
-                      and abs(exact_rate - rate) <= self.max_acceleration * h)
-            if within:
-                value, rate = exact_value, exact_rate
-                continue
-            acceleration = w * w * (target - value) - 2.0 * z * w * rate
-            acceleration = min(max(acceleration, -self.max_acceleration), self.max_acceleration)
-            new_rate = min(max(rate + h * acceleration, -self.max_rate), self.max_rate)
-            value += 0.5 * h * (rate + new_rate)  # exact for constant acceleration or rate
-            rate = new_rate
-        return value, rate
-
-    def _advance_moving(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
-        """In the frame of the moving target the model is the fixed-target one: (x - r, x' - r')."""
+    def _advance(self, target: float, target_rate: float, dt_s: float) -> tuple[float, float]:
+        """In the frame of the (moving) target the model is the fixed-target one: (x - r, x' - r');
+        with limits, substeps as in the module docstring."""
         start_target = target - target_rate * dt_s
         if math.isinf(self.max_rate) and math.isinf(self.max_acceleration):
-            offset, offset_rate = self._exact(0.0, self.state.value - start_target, self.state.rate - target_rate,
-                                              dt_s)
+            offset, offset_rate = self._relative(self.state.value - start_target, self.state.rate - target_rate, dt_s)
             return target + offset, target_rate + offset_rate
         w, z = self.omega_n_rad_s, self.zeta
         substeps = max(1, math.ceil(dt_s * w / self._MAX_SUBSTEP_RAD))
@@ -173,7 +137,7 @@ class SecondOrderReference(ReferenceModel):
         value, rate = self.state.value, min(max(self.state.rate, -self.max_rate), self.max_rate)
         for k in range(substeps):
             r_start = start_target + target_rate * h * k
-            offset, offset_rate = self._exact(0.0, value - r_start, rate - target_rate, h)
+            offset, offset_rate = self._relative(value - r_start, rate - target_rate, h)
             exact_value, exact_rate = r_start + target_rate * h + offset, target_rate + offset_rate
             if abs(exact_rate) <= self.max_rate and abs(exact_rate - rate) <= self.max_acceleration * h:
                 value, rate = exact_value, exact_rate
@@ -185,13 +149,13 @@ class SecondOrderReference(ReferenceModel):
             rate = new_rate
         return value, rate
 
-    def _exact(self, target: float, value: float, rate: float, dt_s: float) -> tuple[float, float]:
-        """The unlimited model over dt_s with the target held (zero-order hold)."""
+    def _relative(self, offset: float, offset_rate: float, dt_s: float) -> tuple[float, float]:
+        """The unlimited model over dt_s in the target's frame: (x - r, x' - r') after dt_s."""
         if dt_s != self._transition_dt_s:
             self._transition = _expm_2x2(self._system * dt_s)
             self._transition_dt_s = dt_s
-        offset = self._transition @ np.array([value - target, rate])
-        return target + float(offset[0]), float(offset[1])
+        after = self._transition @ np.array([offset, offset_rate])
+        return float(after[0]), float(after[1])
 
 
 @dataclass(frozen=True)

@@ -351,7 +351,7 @@ def test_on_the_seabed_friction_holds_a_push_below_mu_n_and_brakes_one_above_it(
     """Resting on the seabed, 10 N heavier than water, friction 0.5: the seabed carries the 10 N,
     so sliding friction is 5 N. A 3 N push along the hull does not move it (static friction);
     20 N slides it at the speed where 20 - 5 N balances the surge damping 9 N s/m: 15 / 9 m/s
-    (time constant (63 + 6.3) / 9 = 7.7 s, so 2 % after 40 s of sliding)."""
+    (time constant (63 + 6.3) / 9 = 7.7 s: 0.3 % short after 45 s of sliding)."""
     vehicle = KnownVehicle(net_buoyancy_n=-10.0)
     spec = scenario("seabed_friction", 45.0, vehicle, control_period_s=0.05, depth_m=5.9,
                     commands={"stern": stern_thrust_n / vehicle.stern_slope_n})
@@ -362,3 +362,9 @@ def test_on_the_seabed_friction_holds_a_push_below_mu_n_and_brakes_one_above_it(
         assert abs(u) < 1e-3 and abs(run.states[-1].position_ned[0]) < 0.01
     else:
         assert u == pytest.approx(15.0 / 9.0, rel=0.02)
+        # The friction force itself, from the speed's approach to steady state: at most Coulomb's
+        # mu N = 5 N, and MuJoCo's soft contact (its impedance, solimp up to 0.95) may deliver a
+        # little less while sliding, not more than 10 % less (measured: 4.7 N).
+        tau_s = (vehicle.mass_kg + vehicle.added_mass[0]) / 9.0
+        friction_n = 20.0 - 9.0 * u / (1.0 - math.exp(-45.0 / tau_s))
+        assert 0.9 * 5.0 <= friction_n <= 5.0 + 1e-6, friction_n
