@@ -504,6 +504,10 @@ class Launcher:
         end = self.mission_end
         if end.get("failed"):
             return "failed", f"mission failed: {end.get('reason', '')}"
+        failed = [p["id"] for p in end.get("pois", []) if p.get("failed")]
+        if failed:  # the mission went on without them, but did not do what it was for
+            return "failed", (f"mission done, but {len(failed)} of {len(end['pois'])} POIs failed "
+                              f"({', '.join(map(str, failed))}): {end.get('reason', '')}")
         return "ok", f"mission done: {end.get('reason', '')}"
 
     def _judge(self, metrics: dict) -> tuple[str, str]:
@@ -528,6 +532,7 @@ class Launcher:
                 hull = self.r.vehicle.hull
                 m = compute_metrics(log, self.o.channel_prefix,
                                     mission=self._mission_json() if self.s.mission is not None else None,
+                                    mission_outcome=self.mission_end,
                                     seabed={"depth_m": self.s.environment.seabed_depth_m,
                                             "hull_length_m": hull.length_m, "hull_diameter_m": hull.diameter_m})
             except Exception as e:  # noqa: BLE001 - a broken log must not hide the run's status

@@ -20,10 +20,11 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None,
-                    seabed: dict | None = None) -> dict:
+                    seabed: dict | None = None, mission_outcome: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
     With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
-    is mission.json, for the camera model of the true-trajectory coverage). A plant that publishes
+    is mission.json, for the camera model of the true-trajectory coverage and the hidden targets;
+    `mission_outcome` the planner's mission_done.json, for the target each detected POI came from). A plant that publishes
     no AUV_STATE (a real vehicle, a nav-only plant of your own) is timed by its AUV_NAV. `seabed`
     ({"depth_m", "hull_length_m", "hull_diameter_m"}) adds `seabed_contact` (see `seabed_contact`)."""
     msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
@@ -43,9 +44,13 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     if thr:
         last = thr[-1]
         out["energy_J"] = {"total": last.energy_total, "per_thruster": dict(zip(last.names, last.energy))}
-        power = np.array([m.power for m in thr])
-        out["average_power_W"] = {"total": float(power.sum(axis=1).mean()),
-                                  "per_thruster": dict(zip(last.names, power.mean(axis=0).tolist()))}
+        # The energy spent over the time it took (the plant integrates the power over every physics
+        # step; a mean of the per-tick samples would count the t = 0 one, 0 W, as a whole period).
+        first = thr[0]
+        span_s = (last.utime - first.utime) * 1e-6
+        per = {n: (e - e0) / span_s if span_s > 0.0 else 0.0 for n, e, e0 in zip(last.names, last.energy, first.energy)}
+        out["average_power_W"] = {
+            "total": (last.energy_total - first.energy_total) / span_s if span_s > 0.0 else 0.0, "per_thruster": per}
         out["peak_thrust_N"] = dict(zip(last.names, np.abs(np.array([m.thrust for m in thr])).max(axis=0).tolist()))
         out["watchdog_tripped_ticks"] = int(sum(1 for m in thr if m.watchdog_tripped))
         out["commands"] = {"accepted": last.commands_accepted, "invalid": last.commands_invalid,
@@ -71,7 +76,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     reference = _final_reference(msgs.get("AUV_REFERENCE", []))
     out["step_response"] = _true_step_responses(states, reference)
     out["step_response_measured"] = _measured_step_responses(status, reference)
-    out.update(mission_metrics(msgs, mission))
+    out.update(mission_metrics(msgs, mission, mission_outcome))
     return out
 
 

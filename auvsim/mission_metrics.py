@@ -62,7 +62,35 @@ def _interval(utimes: np.ndarray, mask: np.ndarray) -> Optional[tuple[int, int]]
     return int(utimes[idx[0]]), int(utimes[end])
 
 
-def mission_metrics(msgs: dict, mission: Optional[dict] = None) -> dict:
+def _poi_state(poi_id: int, failed: bool, mapped: bool, last, end_s: float) -> tuple[str, str]:
+    """(state, reason) of one POI at the end of the log: "failed" (its legs timed out), "done"
+    (mapped: the planner left it, or the mission ended DONE), "mapping" / "transit" (the run
+    ended while the planner was at it), "pending" (not visited)."""
+    if failed:
+        return "failed", poi_reason(last.reason, poi_id)
+    if last.done and not last.failed:
+        return "done", ""
+    at_it = last.current_poi == poi_id and last.phase in (PHASE_TRANSIT, PHASE_MAPPING)
+    if not at_it and mapped:
+        return "done", ""
+    why = f"the mission failed ({last.reason})" if last.failed else f"the run ended at {end_s:.2f} s"
+    if at_it:
+        return ("mapping", f"mapping interrupted: {why}") if last.phase == PHASE_MAPPING else \
+            ("transit", f"interrupted in transit: {why}")
+    return "pending", f"not visited: {why}"
+
+
+def _targets(mission: Optional[dict]) -> dict[int, tuple[float, float]]:
+    """The hidden targets' true (north, east) by id, from mission.json."""
+    if mission is None:
+        return {}
+    return {int(t["id"]): (float(t["position_ne_m"][0]), float(t["position_ne_m"][1]))
+            for t in mission["mission"].get("hidden_targets", [])}
+
+
+def mission_metrics(msgs: dict, mission: Optional[dict] = None, outcome: Optional[dict] = None) -> dict:
+    """`outcome` is the planner's mission_done.json (written when the mission ended): it links each
+    detected POI to the hidden target it came from, which the bus does not carry."""
     statuses = msgs.get("AUV_MISSION_STATUS", [])
     plans = msgs.get("AUV_MISSION_PLAN", [])
     if not statuses or not plans:
@@ -134,6 +162,18 @@ def mission_metrics(msgs: dict, mission: Optional[dict] = None) -> dict:
             rel = pos[k[sel], :2] - a
             lane_err.setdefault(pid, []).append(rel[:, 0] * -u[1] + rel[:, 1] * u[0])
 
+    end_s = float(s_ut[-1]) * 1e-6
+    targets = _targets(mission)
+    outcome_pois = {int(p["id"]): p for p in outcome.get("pois", [])} if outcome else {}
+    detections_msgs = msgs.get("AUV_POI_DETECTION", [])
+    detected_ids = {int(d.poi_id): tuple(d.position_ned[:2]) for d in detections_msgs}
+
+    def _error(target_id: Optional[int], reported_ne) -> Optional[float]:
+        """Horizontal distance of a detected POI's reported position from its hidden target [m]."""
+        if target_id is None or reported_ne is None or target_id not in targets:
+            return None
+        return float(math.hypot(reported_ne[0] - targets[target_id][0], reported_ne[1] - targets[target_id][1]))
+
     pois = []
     for j, i in enumerate(int(v) for v in last.poi_id):
         rect = rects.get(i)
@@ -156,13 +196,23 @@ def mission_metrics(msgs: dict, mission: Optional[dict] = None) -> dict:
         entry["cross_track_rms_m"] = float(np.sqrt(np.mean(errors ** 2))) if errors.size else None
         entry["cross_track_max_m"] = float(np.max(np.abs(errors))) if errors.size else None
         entry["failed"] = bool(last.poi_failed[j])
-        entry["reason"] = poi_reason(last.reason, i) if entry["failed"] else ""
+        entry["state"], entry["reason"] = _poi_state(i, entry["failed"], mapping is not None, last, end_s)
+        entry["detected"] = i in detected_ids
+        target = outcome_pois.get(i, {}).get("target_id") if outcome_pois else None
+        entry["target_id"] = int(target) if target is not None and target >= 0 else None
+        entry["position_error_m"] = _error(entry["target_id"], detected_ids.get(i))
         pois.append(entry)
 
     all_err = np.concatenate([np.concatenate(v) for v in lane_err.values()]) if lane_err else np.zeros(0)
     done_idx = np.flatnonzero(np.array([m.done for m in statuses]))
-    detections = [{"id": int(d.poi_id), "time_s": d.utime * 1e-6, "position_ned_m": list(d.position_ned)}
-                  for d in msgs.get("AUV_POI_DETECTION", [])]
+    target_of = {p["id"]: p["target_id"] for p in pois}
+    detections = [{"id": int(d.poi_id), "time_s": d.utime * 1e-6, "position_ned_m": list(d.position_ned),
+                   "target_id": target_of.get(int(d.poi_id)),
+                   "position_error_m": _error(target_of.get(int(d.poi_id)), tuple(d.position_ned[:2]))}
+                  for d in detections_msgs]
+    # the hidden targets no detection came from; unknown (None) without the planner's outcome
+    undetected = (sorted(set(targets) - {t for t in target_of.values() if t is not None})
+                  if outcome is not None else None)
     mapped = [p["coverage"] for p in pois if not p["failed"]]
     return {
         "pois": pois,
@@ -178,6 +228,7 @@ def mission_metrics(msgs: dict, mission: Optional[dict] = None) -> dict:
             "end_time_s": float(s_ut[done_idx[0]] * 1e-6) if done_idx.size else None,
             "visit_order_poi_ids": [int(v) for v in dict.fromkeys(int(x) for x in poi if x >= 0)],
             "detections": detections,
+            "undetected_targets": undetected,
         },
     }
 

@@ -655,7 +655,7 @@ class MissionPlanner:
         failed = [r.poi.poi_id for r in records if r.state == PoiState.FAILED]
         text = f"{len(done)} of {len(records)} POIs mapped"
         if done:
-            text += f", min coverage {min(r.grid.fraction for r in done):.3f}"
+            text += f", min coverage (by navigation) {min(r.grid.fraction for r in done):.3f}"
         if failed:
             text += f"; failed POIs {failed}"
         if self._survey_skipped:

@@ -23,7 +23,8 @@ Tolerances (stated):
   time after the mission's end;
 - cross current 0.1 m/s: DONE, true coverage >= 0.90 per rectangle (issue);
 - unreachable point: only that POI fails, with its reason (its transit leg timed out), the other
-  is mapped (>= 0.95), the mission ends DONE and the run is ok;
+  is mapped (>= 0.95), the mission ends DONE, and the run fails (exit 1) with a reason naming the
+  failed POI and why (a mission that left a point unmapped did not do its job);
 - a mission that fails (the dive times out) fails the run with the planner's reason.
 """
 from __future__ import annotations
@@ -96,7 +97,7 @@ def unreachable_spec() -> dict:
     spec = copy.deepcopy(shipped("poi_survey_known"))
     spec["name"] = "mission_unreachable"
     spec["duration_s"] = 1200
-    spec.pop("success")  # the mission completing with a failed point is an ok run
+    spec.pop("success")  # the failed point alone must fail the run
     m = spec["mission"]
     m["pois"] = [{"id": 0, "position_ne_m": [15.0, -4.0]}, {"id": 7, "position_ne_m": [150.0, 150.0]}]
     m["leg_timeout"] = {"fixed_s": 100.0, "scale": 0.0}  # lanes take ~70 s, the far transit ~420 s
@@ -283,7 +284,8 @@ def test_cross_current_keeps_coverage(runs):
 
 def test_unreachable_point_fails_alone_with_reason(runs):
     run = runs["mission_unreachable"]
-    check_ok(run)
+    assert run.returncode == 1 and run.run_dir is not None, f"exit {run.returncode}\n{run.stderr[-3000:]}"
+    assert run.metrics["status"] == "failed"
     last = run.final_status
     assert last.done and not last.failed and last.phase == PHASE_DONE
     failed = dict(zip(last.poi_id, last.poi_failed))
@@ -295,7 +297,8 @@ def test_unreachable_point_fails_alone_with_reason(runs):
     assert true_coverage(run)[0] >= 0.95
     assert run.metrics["coverage_min_mapped"] >= 0.95 and run.metrics["coverage_min"] == 0.0
     assert "failed POIs [7]" in last.reason and "POI 7: transit leg" in last.reason
-    assert run.metrics["reason"].startswith("mission done: 1 of 2 POIs mapped")
+    assert run.metrics["reason"].startswith("mission done, but 1 of 2 POIs failed (7): 1 of 2 POIs mapped")
+    assert "POI 7: transit leg" in run.metrics["reason"]
 
 
 def test_failed_mission_fails_the_run(runs):
