@@ -5,13 +5,16 @@ overrides too: `vehicle.overrides.net_buoyancy_n=0,10,20`); the sweep runs every
 as its own scenario (validated first, all of them, before anything starts: a bad variant is
 named by the source scenario and its --set values) and writes `sweep.json` and `sweep.csv`
 beside the run folders, in `<runs>/<scenario>-sweep-<timestamp>/` (with `-2`, `-3` ... when
-two sweeps start in the same second).
+two sweeps start in the same second). The table (`row`, `table`; sweep.csv has the same
+headers) names the unit of every number; a mission sweep adds coverage, cross-track, end time
+and failed POIs, and a run that failed shows its reason.
 """
 from __future__ import annotations
 
 import csv
 import itertools
 import json
+import math
 import sys
 import tempfile
 from datetime import datetime
@@ -117,18 +120,82 @@ def _unique_dir(parent: Path, name: str) -> Path:
             continue
 
 
-def row(combo: dict, metrics: dict) -> dict:
-    r = {**combo, "status": metrics.get("status"), "reason": metrics.get("reason"),
-         "realtime_factor": round(metrics.get("realtime_factor", 0.0), 1),
+REASON_WIDTH = 70  # the printed table cuts a failed run's reason here (sweep.csv has it in full)
+
+
+def _display(value: float, unit: str) -> tuple[float, str]:
+    """(value, header unit) for a metrics.json value in `unit`: rad shown in deg, m/s as mps."""
+    if unit == "rad":
+        return math.degrees(value), "deg"
+    return value, {"m/s": "mps"}.get(unit, unit)
+
+
+def _rounded(value, digits: int):
+    return None if value is None else round(value, digits)
+
+
+def row(combo: dict, metrics: dict, mission: bool = False) -> dict:
+    """One run's row of the sweep table: every numeric header names its unit (angles converted
+    from metrics.json's rad to deg); fractions are `_frac`. A mission (processes.references:
+    planner) adds its true coverage, mapping-lane cross-track RMS, end time and failed POI ids.
+    None where the run has no such value; `reason` last."""
+    r = {**combo, "status": metrics.get("status"),
+         "realtime_x": round(metrics.get("realtime_factor", 0.0), 1),
          "energy_J": round(metrics.get("energy_J", {}).get("total", 0.0), 2),
          "average_power_W": round(metrics.get("average_power_W", {}).get("total", 0.0), 3)}
     for dof, t in metrics.get("tracking", {}).items():
-        r[f"{dof}_rms"] = round(t["rms"], 4)
+        value, unit = _display(t["rms"], t.get("unit", "m"))
+        r[f"{dof}_rms_{unit}"] = round(value, 4)
     for dof, s in metrics.get("step_response", {}).items():
-        for key in ("overshoot", "settling_time_s", "steady_state_error"):
-            if s.get(key) is not None:
-                r[f"{dof}_{key}"] = round(s[key], 4)
+        if s.get("overshoot") is not None:
+            r[f"{dof}_overshoot_frac"] = round(s["overshoot"], 4)
+        if s.get("settling_time_s") is not None:
+            r[f"{dof}_settling_time_s"] = round(s["settling_time_s"], 2)
+        if s.get("steady_state_error") is not None:
+            value, unit = _display(s["steady_state_error"], s.get("unit", "m"))
+            r[f"{dof}_steady_state_error_{unit}"] = round(value, 4)
+    if mission:
+        r["coverage_min_frac"] = _rounded(metrics.get("coverage_min"), 3)
+        r["cross_track_rms_m"] = _rounded((metrics.get("mapping_cross_track") or {}).get("rms_m"), 3)
+        r["mission_end_s"] = _rounded((metrics.get("mission") or {}).get("end_time_s"), 1)
+        failed = [str(p["id"]) for p in metrics.get("pois", []) if p.get("failed")]
+        r["failed_pois"] = " ".join(failed) or "-"
+    r["reason"] = metrics.get("reason")
     return r
+
+
+def columns(rows: list[dict]) -> list[str]:
+    """Every row's keys in first-seen order, `reason` and `run_dir` last."""
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    return [k for k in keys if k not in ("reason", "run_dir")] + [k for k in ("reason", "run_dir") if k in keys]
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    """sweep.csv: the printed table's headers and values (the reason in full, the run folder too);
+    an empty cell where a run has no value."""
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns(rows))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def table(rows: list[dict]) -> str:
+    """The printed table: sweep.csv's columns but the run folder, aligned; the reason only for a
+    run that did not end ok (cut at REASON_WIDTH), and only if some run did not."""
+    shown = [c for c in columns(rows) if c != "run_dir"]
+    if all(r.get("status") == "ok" for r in rows):
+        shown = [c for c in shown if c != "reason"]
+
+    def cell(r: dict, c: str) -> str:
+        v = r.get(c)
+        if c == "reason":
+            v = "-" if r.get("status") == "ok" else str(v or "")
+            return v if len(v) <= REASON_WIDTH else v[:REASON_WIDTH - 3] + "..."
+        return "-" if v is None else str(v)
+
+    lines = [shown] + [[cell(r, c) for c in shown] for r in rows]
+    widths = [max(len(line[i]) for line in lines) for i in range(len(shown))]
+    return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)).rstrip() for line in lines)
 
 
 def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool) -> int:
@@ -142,20 +209,14 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
     resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]
+    mission = any(r.scenario.processes.references == "planner" for _, r in resolved)  # mission columns
     rows = []
     for i, (combo, r) in enumerate(resolved, 1):
         print(f"auvsim sweep: [{i}/{len(resolved)}] {_label(combo)}", file=sys.stderr)
         result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
-        rows.append(row(combo, result.metrics) | {"run_dir": str(result.run_dir)})
+        rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
     (out_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
-    columns = list(dict.fromkeys(k for r in rows for k in r))
-    with open(out_dir / "sweep.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns)
-        w.writeheader()
-        w.writerows(rows)
-    shown = [c for c in columns if c not in ("reason", "run_dir")]
-    print("\t".join(shown))
-    for r in rows:
-        print("\t".join(str(r.get(c, "")) for c in shown))
+    write_csv(rows, out_dir / "sweep.csv")
+    print(table(rows))
     print(f"auvsim sweep: {out_dir / 'sweep.csv'}", file=sys.stderr)
     return 0 if all(r["status"] == "ok" for r in rows) else 1
