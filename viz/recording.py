@@ -1,10 +1,13 @@
 """Decoded bus messages -> a Rerun recording (pure: no LCM, no sockets of its own).
 
 `Recorder.on_message(channel, msg)` takes one decoded message at a time, in bus order, and logs
-it on the `sim_time` timeline (the message's `utime`). Entity paths mirror the channels:
+it on the `sim_time` timeline (the message's `utime`); only what cannot change during a run is
+static (a static component hides every timed row of that component). Entity paths mirror the
+channels:
 
     /                                   ViewCoordinates FRD = NED (x north, y east, z down), static
-    /world/seabed, /world/surface       planes at the seabed depth and at z = 0, static
+    /world/seabed, /world/surface       planes at the seabed depth and at z = 0: laid at the first
+                                        message, re-laid to cover each plan
     /auv/body                           vehicle pose: Transform3D from AUV_STATE (AUV_NAV when the
                                         source has no AUV_STATE), body axes (static)
     /auv/body/hull                      ellipsoid of the hull's length and diameter, static, body frame
@@ -15,7 +18,8 @@ it on the `sim_time` timeline (the message's `utime`). Entity paths mirror the c
     /auv/nav/trajectory                 navigation estimate (AUV_NAV), likewise
     /auv/reference, .../pose, .../line  what the autopilot is told (AUV_REFERENCE), on change
     /auv/autopilot                      text: autopilot faults (AUV_AUTOPILOT_STATUS)
-    /mission/plan, .../legs, .../waypoints, .../pois   plan (AUV_MISSION_PLAN): static geometry, text
+    /mission/plan, .../legs, .../waypoints, .../pois   plan (AUV_MISSION_PLAN) at its utime: geometry
+                                        (what a new plan lacks is cleared), text
     /mission/status                     text: phase, POI, coverage steps, done / failed (AUV_MISSION_STATUS)
     /mission/camera/footprint           camera footprints on the seabed while mapping (true pose)
     /mission/detections                 detected POIs so far + text (AUV_POI_DETECTION)
@@ -350,6 +354,8 @@ class Recorder:
         self._mission = _MissionState()
         self._detections: list[tuple[int, tuple]] = []
         self._seabed_logged = False
+        self._seabed_pending: Optional[tuple] = None  # the vehicle's seabed, laid at the first message
+        self._plan_shown: set[str] = set()            # plan entities the newest plan drew
         self._last_footprint: Optional[tuple[float, float, float]] = None
         self._handlers = {
             "AUV_STATE": self._on_state, "AUV_NAV": self._on_nav, "AUV_THRUSTER_STATE": self._on_thruster_state,
@@ -375,6 +381,8 @@ class Recorder:
                 self.flush()
                 self._last_flush_utime = utime
         handler(utime, msg)
+        if self._seabed_pending is not None:
+            self._log_seabed(utime, *self._seabed_pending)
 
     def flush(self) -> None:
         """Sends every buffered row to the stream."""
@@ -386,6 +394,8 @@ class Recorder:
         if self._closed:
             return
         try:
+            if self._seabed_pending is not None:  # no message at all: no timeline, the seabed is static
+                self._log_seabed(None, *self._seabed_pending)
             self.flush()
             self.rec.flush(timeout_sec=timeout_s)
         except RuntimeError as e:  # e.g. a viewer that never answered: the file sink still gets everything
@@ -442,17 +452,23 @@ class Recorder:
                               ("/plots/position/north/nav", COLOR_NAV), ("/plots/position/east/nav", COLOR_NAV),
                               ("/plots/position/depth/nav", COLOR_NAV), ("/plots/heading/nav", COLOR_NAV)):
             rec.log(entity, rr.SeriesLines(names=[entity.rsplit("/", 1)[1]], colors=[color]), static=True)
-        if v.seabed_depth_m is not None:
-            self._log_seabed(v.seabed_depth_m, v.initial_position_ned_m[:2], 25.0)
+        if v.seabed_depth_m is not None:  # on the timeline (each plan re-lays it): at the first message
+            self._seabed_logged = True
+            self._seabed_pending = (v.seabed_depth_m, v.initial_position_ned_m[:2], 25.0)
 
-    def _log_seabed(self, depth: float, centre_ne: Sequence[float], half_extent: float) -> None:
+    def _log_seabed(self, utime: Optional[int], depth: float, centre_ne: Sequence[float], half_extent: float) -> None:
+        """Seabed and surface planes from `utime` on (static when None: a recording without messages)."""
         self._seabed_logged = True
+        self._seabed_pending = None
+        static = utime is None
+        if not static:
+            self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
         c = [float(centre_ne[0]), float(centre_ne[1])]
         self.rec.log("/world/seabed", rr.Boxes3D(centers=[[*c, depth]], half_sizes=[[half_extent, half_extent, 0.01]],
                                                  colors=[(120, 100, 70, 140)], fill_mode=rr.components.FillMode.Solid,
-                                                 labels=[f"seabed {depth:g} m"], show_labels=False), static=True)
+                                                 labels=[f"seabed {depth:g} m"], show_labels=False), static=static)
         self.rec.log("/world/surface", rr.Boxes3D(centers=[[*c, 0.0]], half_sizes=[[half_extent, half_extent, 0.0]],
-                                                  colors=[(80, 160, 255, 60)]), static=True)
+                                                  colors=[(80, 160, 255, 60)]), static=static)
 
     def _pose_row(self, utime: int, position: Sequence[float], quat_xyzw: Sequence[float]) -> None:
         self._row("/auv/body", utime, (*position, *quat_xyzw), _pose)
@@ -495,7 +511,7 @@ class Recorder:
         if valid & VALID_ALTITUDE and math.isfinite(m.altitude):
             row("/plots/altitude/nav", utime, (m.altitude,))
             if not self._seabed_logged and valid & VALID_DEPTH and math.isfinite(m.depth):
-                self._log_seabed(m.depth + m.altitude, (pose[0] or 0.0, pose[1] or 0.0), 25.0)
+                self._log_seabed(utime, m.depth + m.altitude, (pose[0] or 0.0, pose[1] or 0.0), 25.0)
         if valid & VALID_VELOCITY and _finite(m.velocity_body):
             u, v, w = m.velocity_body
             self._series("/plots/velocity/nav", ("u nav", "v nav", "w nav", "|V| nav"))
@@ -599,29 +615,42 @@ class Recorder:
             self._fault = m.fault
 
     def _on_mission_plan(self, utime: int, m) -> None:
-        rec = self.rec
+        """The plan from its utime on: legs, waypoints and POI rectangles replace the previous
+        plan's; what this plan has none of is cleared, so scrubbing shows the plan of that time."""
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
         wps = [[float(c) for c in w] for w in m.waypoints_ned]
-        if wps:
-            legs = [[wps[i - 1], wps[i]] for i in range(1, len(wps))]
-            colors = [(255, 120, 0) if m.leg_poi[i] >= 0 else (160, 160, 160) for i in range(1, len(wps))]
-            if legs:
-                rec.log("/mission/plan/legs", rr.LineStrips3D(legs, colors=colors, radii=[0.02]), static=True)
-            rec.log("/mission/plan/waypoints", rr.Points3D(wps, radii=[0.04], colors=[(200, 200, 200)]), static=True)
+        legs = [[wps[i - 1], wps[i]] for i in range(1, len(wps))]
+        colors = [(255, 120, 0) if m.leg_poi[i] >= 0 else (160, 160, 160) for i in range(1, len(wps))]
+        self._plan_entity("/mission/plan/legs", rr.LineStrips3D(legs, colors=colors, radii=[0.02]) if legs else None)
+        self._plan_entity("/mission/plan/waypoints",
+                          rr.Points3D(wps, radii=[0.04], colors=[(200, 200, 200)]) if wps else None)
+        pois = None
         if m.num_pois:
             centres = [[float(c) for c in p] for p in m.poi_center_ned]
             quats = [rr.Quaternion(xyzw=[0.0, 0.0, math.sin(h / 2), math.cos(h / 2)]) for h in m.poi_heading]
-            rec.log("/mission/plan/pois", rr.Boxes3D(
-                centers=centres, half_sizes=[[l / 2, w / 2, 0.02] for l, w in zip(m.poi_length, m.poi_width)],
-                quaternions=quats, colors=[(240, 60, 200)], labels=[f"POI {i}" for i in m.poi_id]), static=True)
+            halves = [[l / 2, w / 2, 0.02] for l, w in zip(m.poi_length, m.poi_width)]
+            pois = rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[(240, 60, 200)],
+                              labels=[f"POI {i}" for i in m.poi_id])
+        self._plan_entity("/mission/plan/pois", pois)
         points = wps + [[float(c) for c in p] for p in m.poi_center_ned]
         depth = self.vehicle.seabed_depth_m
         if points and depth is not None:
             ne = np.asarray(points)[:, :2]
             lo, hi = ne.min(axis=0), ne.max(axis=0)
             half = 0.5 * float(np.max(hi - lo)) + 10.0
-            self._log_seabed(depth, (lo + hi) / 2, max(half, 25.0))
+            self._log_seabed(utime, depth, (lo + hi) / 2, max(half, 25.0))
         self._text("/mission/plan", utime, f"plan: {len(wps)} waypoints, {m.num_pois} POIs "
                                            f"({', '.join(str(i) for i in m.poi_id) or 'none'})")
+
+    def _plan_entity(self, entity: str, archetype) -> None:
+        """One plan entity at the current time: drawn, or cleared when the plan has none of it
+        (an entity no plan drew yet is not created)."""
+        if archetype is not None:
+            self.rec.log(entity, archetype)
+            self._plan_shown.add(entity)
+        elif entity in self._plan_shown:
+            self.rec.log(entity, rr.Clear(recursive=False))
+            self._plan_shown.discard(entity)
 
     def _footprint(self, utime: int, p: tuple, yaw: float) -> None:
         """The downward camera's footprint on the seabed: 2 h tan(fov / 2) along and across the

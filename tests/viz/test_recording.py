@@ -1,7 +1,7 @@
 """The recorder (viz/): what a short case-study run's .rrd holds, read back with Rerun's own
 reader; the live recorder and the replay of the log agree; a log with only AUV_NAV and
 AUV_THRUSTER_STATE (a real vehicle link) still replays; planner channels become plan geometry and
-text entries; the live node end to end over LCM, as its own process."""
+text entries, each plan at its own time; the live node end to end over LCM, as its own process."""
 from __future__ import annotations
 
 import json
@@ -110,7 +110,9 @@ def test_replayed_recording_holds_the_run(run_dir, log, replayed):
 
     # Static world: NED view coordinates, seabed at the scenario's depth, hull of the vehicle's size.
     assert "ViewCoordinates:xyz" in e["/"].static
-    assert e["/world/seabed"].static["Boxes3D:centers"][0][2] == SEABED_DEPTH_M
+    # The seabed is on the timeline from the first message (a plan could re-lay it).
+    assert e["/world/seabed"].times_ns == [0] and e["/world/seabed"].static == {}
+    assert e["/world/seabed"].columns["Boxes3D:centers"][0][0][2] == SEABED_DEPTH_M
     assert np.allclose(e["/auv/body/hull"].static["Ellipsoids3D:half_sizes"][0],
                        [HULL_LENGTH_M / 2, HULL_DIAMETER_M / 2, HULL_DIAMETER_M / 2])
 
@@ -203,7 +205,10 @@ def test_nav_and_thruster_state_only_log_replays(run_dir, log, tmp_path):
         assert absent not in e or e[absent].rows == 0, absent
     assert "/auv/body/thrusters" not in e          # thruster sites unknown without the scenario
     # The seabed comes from the measured altitude: depth + altitude = 20 m here.
-    assert e["/world/seabed"].static["Boxes3D:centers"][0][2] == pytest.approx(SEABED_DEPTH_M, abs=0.11)
+    # It is laid when the first altitude (with depth) arrives, on the timeline.
+    seabed, first = e["/world/seabed"], next(n.utime for n in navs if n.valid & 4 and n.valid & 2)
+    assert seabed.rows == 1 and seabed.times_ns == ns([first])
+    assert seabed.columns["Boxes3D:centers"][0][0][2] == pytest.approx(SEABED_DEPTH_M, abs=0.11)
 
 
 def test_quaternion_from_rpy_rotates_body_into_ned():
@@ -238,8 +243,8 @@ def test_live_node_end_to_end(run_dir, replayed, tmp_path):
         assert (live[path].rows, live[path].times_ns) == (rep[path].rows, rep[path].times_ns), path
 
 
-def test_mission_channels_become_static_plan_and_text_entries(tmp_path):
-    """Synthetic planner traffic: the plan's legs and POI rectangles are static geometry, coverage
+def test_mission_channels_become_plan_and_text_entries(tmp_path):
+    """Synthetic planner traffic: the plan's legs and POI rectangles are geometry at the plan's time, coverage
     a time series, and phase changes, 10 % coverage steps, detections and the end text entries."""
     plan = mission_plan_t()
     plan.utime = 0
@@ -274,13 +279,15 @@ def test_mission_channels_become_static_plan_and_text_entries(tmp_path):
     r.close()
 
     e = read_rrd(out)
-    pois = e["/mission/plan/pois"].static
-    assert pois["Boxes3D:centers"] == [[10.0, 2.0, 20.0]]
-    assert np.allclose(pois["Boxes3D:half_sizes"][0][:2], [2.0, 1.0])
+    pois = e["/mission/plan/pois"]
+    assert pois.static == {} and pois.times_ns == [0]
+    assert pois.columns["Boxes3D:centers"][0] == [[10.0, 2.0, 20.0]]
+    assert np.allclose(pois.columns["Boxes3D:half_sizes"][0][0][:2], [2.0, 1.0])
     # heading 90 deg: the rectangle's long side (local x) points east
-    assert np.allclose(pois["Boxes3D:quaternions"][0], [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)], atol=F32)
-    assert pois["Boxes3D:labels"] == ["POI 7"]
-    assert len(e["/mission/plan/legs"].static["LineStrips3D:strips"]) == 2
+    assert np.allclose(pois.columns["Boxes3D:quaternions"][0][0], [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)],
+                       atol=F32)
+    assert pois.columns["Boxes3D:labels"][0] == ["POI 7"]
+    assert len(e["/mission/plan/legs"].columns["LineStrips3D:strips"][0]) == 2
     assert e["/plots/mission/coverage"].rows == len(timeline) + 1
     texts = [t[0] for t in e["/mission/status"].columns["TextLog:text"]]
     assert texts == ["phase DIVE (POI -1, leg 1)", "phase SURVEY (POI -1, leg 1)", "phase MAPPING (POI 7, leg 1)",
@@ -288,9 +295,9 @@ def test_mission_channels_become_static_plan_and_text_entries(tmp_path):
                      "mission done: all POIs mapped"]
     assert e["/mission/detections"].columns["Points3D:positions"][-1] == [[np.float32(10.1), np.float32(2.1), 20.0]]
     assert e["/mission/plan"].rows == 1
-    # The seabed plane was re-laid to cover the plan (at the scenario's depth).
-    seabed = e["/world/seabed"].static
-    assert seabed["Boxes3D:centers"][0] == [5.0, 2.0, 20.0]
+    # The seabed plane was re-laid to cover the plan (at the scenario's depth), at the plan's time.
+    seabed = e["/world/seabed"]
+    assert seabed.times_ns == [0] and seabed.columns["Boxes3D:centers"][0] == [[5.0, 2.0, 20.0]]
 
 
 def test_camera_footprints_are_drawn_on_the_seabed_while_mapping(tmp_path):
@@ -337,3 +344,88 @@ def test_camera_footprints_are_drawn_on_the_seabed_while_mapping(tmp_path):
     assert fp.columns["Boxes3D:centers"][0][0][2] == pytest.approx(seabed - 0.02, abs=1e-5)
     q = fp.columns["Boxes3D:quaternions"][0][0]
     assert np.allclose(q, [0.0, 0.0, math.sin(0.15), math.cos(0.15)], atol=1e-6)
+
+
+def mission_plan(utime: int, waypoints: list, pois: list[tuple]) -> mission_plan_t:
+    """A plan message: waypoints [[n, e, d], ...], pois [(id, [n, e, d], length, width, heading), ...];
+    every leg maps the first POI (if any)."""
+    m = mission_plan_t()
+    m.utime = utime
+    m.waypoints_ned, m.num_waypoints = [list(map(float, w)) for w in waypoints], len(waypoints)
+    m.leg_poi = [-1] + [pois[0][0] if pois else -1] * (len(waypoints) - 1) if waypoints else []
+    m.num_pois = len(pois)
+    m.poi_id = [p[0] for p in pois]
+    m.poi_center_ned = [list(map(float, p[1])) for p in pois]
+    m.poi_length, m.poi_width, m.poi_heading = [p[2] for p in pois], [p[3] for p in pois], [p[4] for p in pois]
+    return m
+
+
+def latest_at(e, component: str, t_ns: int):
+    """What the viewer shows of a temporal component at sim_time t_ns: its value in the newest row
+    at or before t_ns that has it, None if there is none or a Clear came after it."""
+    value = None
+    for t, values in e.records:
+        if t > t_ns:
+            break
+        if component in values:
+            value = values[component]
+        elif "Clear:is_recursive" in values:
+            value = None
+    return value
+
+
+# Three plans of a run: the start (survey only), after a detection (a visit of POI 3 added),
+# and one without POIs and legs (e.g. a single end waypoint).
+PLAN_TIMES_US = (0, 2_000_000, 6_000_000)
+PLANS = (
+    mission_plan(0, [[0, 0, 5], [20, 0, 5]], []),
+    mission_plan(2_000_000, [[0, 0, 5], [20, 0, 5], [20, 30, 5], [25, 30, 5]], [(3, [22, 30, 20], 4.0, 2.0, 0.0)]),
+    mission_plan(6_000_000, [[25, 30, 0]], []),
+)
+
+
+def check_plan_timeline(e: dict) -> None:
+    t0, t1, t2 = ns(PLAN_TIMES_US)
+    for path in ("/mission/plan/legs", "/mission/plan/waypoints", "/mission/plan/pois"):
+        assert e[path].static == {}, f"{path} is static: the viewer shows the newest plan at every time"
+    wp, legs, pois = e["/mission/plan/waypoints"], e["/mission/plan/legs"], e["/mission/plan/pois"]
+    assert wp.times_ns == [t0, t1, t2]
+    # At the start only the survey leg; no POI rectangle before the detection.
+    assert latest_at(wp, "Points3D:positions", t0) == [[0.0, 0.0, 5.0], [20.0, 0.0, 5.0]]
+    assert len(latest_at(legs, "LineStrips3D:strips", t0)) == 1
+    assert latest_at(pois, "Boxes3D:centers", t0) is None
+    assert latest_at(pois, "Boxes3D:centers", t1 - 1) is None
+    # After the detection: the visit is planned, the rectangle drawn.
+    assert len(latest_at(wp, "Points3D:positions", t1)) == 4
+    assert len(latest_at(legs, "LineStrips3D:strips", t1)) == 3
+    assert latest_at(pois, "Boxes3D:centers", t1) == [[22.0, 30.0, 20.0]]
+    assert latest_at(pois, "Boxes3D:labels", t1 + 1) == ["POI 3"]
+    # A plan without legs or POIs clears them (they are not left over from the previous plan).
+    assert latest_at(wp, "Points3D:positions", t2) == [[25.0, 30.0, 0.0]]
+    assert latest_at(legs, "LineStrips3D:strips", t2) is None
+    assert latest_at(pois, "Boxes3D:centers", t2) is None
+    # The text entry, as before, once per plan.
+    assert e["/mission/plan"].times_ns == [t0, t1, t2]
+    # The seabed is laid at the first message and re-laid to cover each plan, on the same timeline.
+    seabed = e["/world/seabed"]
+    assert seabed.static == {} and seabed.times_ns == [t0, t1, t2]
+    assert latest_at(seabed, "Boxes3D:centers", t0) == [[10.0, 0.0, SEABED_DEPTH_M]]
+    assert latest_at(seabed, "Boxes3D:centers", t1) == [[12.5, 15.0, SEABED_DEPTH_M]]
+    assert e["/world/surface"].static == {} and e["/world/surface"].times_ns == [t0, t1, t2]
+
+
+def test_plan_changes_are_on_the_timeline(tmp_path):
+    """Each AUV_MISSION_PLAN is logged at its own utime on sim_time, in both recording modes (the
+    replay of the bus log and the live recorder on the bus): scrubbing shows the plan as it was."""
+    log_path = tmp_path / "plans.lcmlog"
+    write_log(log_path, [("AUV_MISSION_PLAN", p.encode()) for p in PLANS])
+    vehicle = VehicleInfo(seabed_depth_m=SEABED_DEPTH_M, known=True)
+    replay_rrd, live_rrd = tmp_path / "replay.rrd", tmp_path / "live.rrd"
+    build_recording(log_path, replay_rrd, vehicle)
+    node, _ = feed_live_node(log_path, vehicle, live_rrd)
+    assert node.errors == 0
+    rep, live = read_rrd(replay_rrd), read_rrd(live_rrd)
+    check_plan_timeline(rep)
+    check_plan_timeline(live)
+    for path in ("/mission/plan/legs", "/mission/plan/waypoints", "/mission/plan/pois", "/world/seabed"):
+        assert live[path].times_ns == rep[path].times_ns and live[path].columns == rep[path].columns, path

@@ -47,6 +47,7 @@ class Entity:
     static: dict = field(default_factory=dict)   # component -> value (list of instances)
     times_ns: list = field(default_factory=list)  # sim_time of each temporal row, in time order
     columns: dict = field(default_factory=lambda: defaultdict(list))  # component -> per row value or None
+    records: list = field(default_factory=list)   # (sim_time, {component: value}) per temporal row, in time order
 
     @property
     def rows(self) -> int:
@@ -73,6 +74,7 @@ def read_rrd(path: Path) -> dict[str, Entity]:
         e = out[path_]
         for t, values in rows:
             e.times_ns.append(t)
+            e.records.append((t, values))
             for n, v in values.items():
                 e.columns[n].append(v)
     return dict(out)
