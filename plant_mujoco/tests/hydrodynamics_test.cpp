@@ -1,12 +1,14 @@
 // Unit tests of the body-frame hydrodynamic loads (core/hydrodynamics.hpp): damping, quadratic
-// drag from C_D, added-mass Coriolis / Munk moment, submerged fraction and buoyancy.
+// drag from C_D, added-mass Coriolis / Munk moment, the hull's wet part and buoyancy.
 #include "core/hydrodynamics.hpp"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <random>
+#include <vector>
 
 namespace auvsim {
 namespace {
@@ -234,44 +236,86 @@ TEST(AddedMassCoriolis, SwayForceFromSurgeAndYawRateByHand) {
   for (int i : {0, 2, 3, 4, 5}) EXPECT_NEAR(load[i], 0.0, 1e-12) << "DOF " << i;
 }
 
-// ---------------------------------------------------------------- submerged fraction
+// ---------------------------------------------------------------- submerged part
 
-TEST(SubmergedFraction, Limits) {
-  const double d = 0.2;
-  EXPECT_EQ(submergedFraction(-0.1, d), 0.0);  // top of the hull at the surface: dry (exact)
-  EXPECT_EQ(submergedFraction(-5.0, d), 0.0);
-  EXPECT_EQ(submergedFraction(0.1, d), 1.0);   // top of the hull at the surface from below: wet
-  EXPECT_EQ(submergedFraction(50.0, d), 1.0);
-  EXPECT_NEAR(submergedFraction(0.0, d), 0.5, 1e-15);  // axis at the surface: half
+constexpr double kLength = 2.3, kDiameter = 0.2;  // the Gavia hull [m]
+
+Mat3 attitude(double roll_rad, double pitch_rad, double yaw_rad) {
+  return (Eigen::AngleAxisd(yaw_rad, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Vec3::UnitY()) *
+          Eigen::AngleAxisd(roll_rad, Vec3::UnitX())).toRotationMatrix();
 }
 
-TEST(SubmergedFraction, MonotonicAndSymmetric) {
-  const double d = 0.2;
-  double previous = 0.0;
-  for (int i = 0; i <= 400; ++i) {
-    const double depth_m = -0.15 + 0.3 * i / 400.0;
-    const double f = submergedFraction(depth_m, d);
-    EXPECT_GE(f, previous) << depth_m;  // never decreases with depth
-    EXPECT_GE(f, 0.0);
-    EXPECT_LE(f, 1.0);
-    // Wet part at depth d plus wet part at -d add up to the whole circle: f(d) + f(-d) = 1.
-    EXPECT_NEAR(f + submergedFraction(-depth_m, d), 1.0, 1e-12) << depth_m;
-    previous = f;
+// Level hull: its vertical half-extent is D/2. Dry at or above -D/2 (exact), wet at or below
+// D/2, half wet with the CG at the surface; the wet half's centroid is 3/8 of D/2 below the
+// centre (a half ball's, scaled). Tolerance 1e-15.
+TEST(SubmergedPart, LevelHullLimitsAndHalf) {
+  const Mat3 level = Mat3::Identity();
+  EXPECT_EQ(submergedPart(level, -0.1, kLength, kDiameter).fraction, 0.0);
+  EXPECT_EQ(submergedPart(level, -5.0, kLength, kDiameter).fraction, 0.0);
+  EXPECT_EQ(submergedPart(level, 0.1, kLength, kDiameter).fraction, 1.0);
+  EXPECT_EQ(submergedPart(level, 0.1, kLength, kDiameter).centroid_body_m, Vec3::Zero());
+  const SubmergedPart half = submergedPart(level, 0.0, kLength, kDiameter);
+  EXPECT_NEAR(half.fraction, 0.5, 1e-15);
+  EXPECT_LT((half.centroid_body_m - Vec3(0.0, 0.0, 3.0 / 8.0 * 0.1)).norm(), 1e-15);
+}
+
+// Pitched 30 deg with the CG 0.3 m deep: the vertical half-extent is
+// sqrt((L/2)^2 sin^2 30 + (D/2)^2 cos^2 30) = 0.581485 m, so the dry cap of the unit ball is
+// t = 1 - 0.3 / 0.581485 = 0.484080 high and the wet fraction 1 - t^2 (3 - t) / 4 = 0.852609
+// (hand value; a Monte Carlo of the pitched ellipsoid gave 0.853). A level hull at that depth
+// is all wet. Tolerance 1e-6.
+TEST(SubmergedPart, PitchedHullNearTheSurfaceHasItsBowOut) {
+  EXPECT_NEAR(submergedPart(attitude(0.0, kPi / 6.0, 0.3), 0.3, kLength, kDiameter).fraction, 0.852609, 1e-6);
+  EXPECT_EQ(submergedPart(Mat3::Identity(), 0.3, kLength, kDiameter).fraction, 1.0);
+}
+
+// Against counting: the midpoints of a 160^3 grid over the hull's bounding box that fall inside
+// the ellipsoid, wet when below the surface; fraction and centroid of the wet ones, for several
+// attitudes and depths. The grid's error is of the order of one cell over the hull size:
+// tolerance 3e-3 on the fraction, 3e-3 of L/2 on the centroid.
+TEST(SubmergedPart, MatchesACountOfTheWetVolume) {
+  const int n = 160;
+  const Vec3 semi(0.5 * kLength, 0.5 * kDiameter, 0.5 * kDiameter);
+  for (const auto& [roll, pitch, yaw, depth] :
+       std::vector<std::array<double, 4>>{{0.0, 0.0, 0.0, 0.05},   {0.4, 0.0, 1.0, -0.03},
+                                          {0.0, 0.2, 0.0, 0.1},    {0.3, -0.5, 2.0, 0.2},
+                                          {1.2, 0.8, -1.0, -0.25}, {0.0, 1.5, 0.0, 0.9}}) {
+    SCOPED_TRACE(::testing::Message() << roll << " " << pitch << " " << yaw << " " << depth);
+    const Mat3 R = attitude(roll, pitch, yaw);
+    long inside = 0, wet = 0;
+    Vec3 sum = Vec3::Zero();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k) {
+          const Vec3 unit(-1.0 + (2.0 * i + 1.0) / n, -1.0 + (2.0 * j + 1.0) / n, -1.0 + (2.0 * k + 1.0) / n);
+          if (unit.squaredNorm() > 1.0) continue;
+          ++inside;
+          const Vec3 x = semi.cwiseProduct(unit);
+          if (depth + (R * x).z() > 0.0) {
+            ++wet;
+            sum += x;
+          }
+        }
+    const SubmergedPart part = submergedPart(R, depth, kLength, kDiameter);
+    const double counted = static_cast<double>(wet) / inside;
+    EXPECT_NEAR(part.fraction, counted, 3e-3);
+    if (wet > 0) EXPECT_LT((part.centroid_body_m - sum / wet).norm(), 3e-3 * semi.x());
   }
 }
 
-// Against the textbook circular-segment area with submerged height h, radius R:
-//   A = R^2 acos((R - h)/R) - (R - h) sqrt(2 R h - h^2),  fraction = A / (pi R^2).
-// Hand value at h = D/4 (axis 0.05 m above the surface for D = 0.2 m): theta = 2 acos(1/2) = 2 pi/3,
-//   fraction = (2 pi/3 - sqrt(3)/2) / (2 pi) = 1/3 - sqrt(3)/(4 pi) = 0.19550110947788535.
-// Tolerance 1e-12.
-TEST(SubmergedFraction, CircularSegmentFormula) {
-  const double d = 0.2;
-  EXPECT_NEAR(submergedFraction(-0.05, d), 0.19550110947788535, 1e-12);
-  const double r = 0.5 * d;
-  for (double h_m : {0.01, 0.05, 0.08, 0.13, 0.19}) {
-    const double area = r * r * std::acos((r - h_m) / r) - (r - h_m) * std::sqrt(2.0 * r * h_m - h_m * h_m);
-    EXPECT_NEAR(submergedFraction(h_m - r, d), area / (kPi * r * r), 1e-12) << h_m;
+// The ellipsoid is symmetric about its centre: the wet part at depth d and at -d make the whole
+// hull, for any attitude; the fraction never decreases with depth. Tolerance 1e-12.
+TEST(SubmergedPart, MonotonicAndSymmetric) {
+  const Mat3 R = attitude(0.3, 0.4, 1.0);
+  double previous = 0.0;
+  for (int i = 0; i <= 400; ++i) {
+    const double depth_m = -0.6 + 1.2 * i / 400.0;
+    const double f = submergedPart(R, depth_m, kLength, kDiameter).fraction;
+    EXPECT_GE(f, previous) << depth_m;
+    EXPECT_GE(f, 0.0);
+    EXPECT_LE(f, 1.0);
+    EXPECT_NEAR(f + submergedPart(R, -depth_m, kLength, kDiameter).fraction, 1.0, 1e-12) << depth_m;
+    previous = f;
   }
 }
 

@@ -159,10 +159,11 @@ def test_roll_free_decay_period(runner):
 
 
 def test_positively_buoyant_hull_floats_at_the_surface(runner):
-    """Net buoyancy 50 N from 2 m depth: the hull rises and settles with its CG at the depth where
-    the submerged fraction of the circular section is W/B, within 2 mm, and never leaves the
-    water. Inverted in the test: fraction = (theta - sin theta) / (2 pi), theta = 2 acos(1 - 2h/D),
-    h = depth + D/2."""
+    """Net buoyancy 50 N from 2 m depth: the hull rises and settles, level, with its CG at the depth
+    where the wet fraction of the hull ellipsoid is W/B, within 2 mm, and never leaves the water.
+    Level, the ellipsoid's dry part is a cap of relative height t = 1 - depth / (D/2), its volume
+    fraction t^2 (3 - t) / 4 (the textbook cap volume pi a b h^2 (3c - h) / (3 c^2) over the whole
+    4/3 pi a b c), inverted here for the depth."""
     diameter = 0.2  # hull.diameter_m of the vehicle file
     vehicle = KnownVehicle(net_buoyancy_n=50.0, linear_damping=with_dof(KnownVehicle.linear_damping, heave=200.0),
                            quadratic_damping=with_dof(KnownVehicle.quadratic_damping, heave=123.9),
@@ -170,9 +171,8 @@ def test_positively_buoyant_hull_floats_at_the_surface(runner):
     run = runner.run(scenario("floats_at_surface", 18.0, vehicle, depth_m=2.0))
 
     fraction = vehicle.mass_kg * G_M_S2 / vehicle.buoyancy_n(G_M_S2)
-    theta = bisect(lambda th: (th - math.sin(th)) / (2 * math.pi) - fraction, 0.0, 2 * math.pi)
-    h = diameter / 2 * (1 - math.cos(theta / 2))
-    depth_eq = h - diameter / 2                                 # about 0.074 m: the top is dry
+    dry_cap = bisect(lambda t: 1.0 - t * t * (3.0 - t) / 4.0 - fraction, 0.0, 2.0)
+    depth_eq = diameter / 2 * (1.0 - dry_cap)                   # about 0.066 m: the top is dry
     assert 0.0 < depth_eq < diameter / 2
 
     t, depth = series(run.states, "position_ned", 2)

@@ -1,5 +1,5 @@
-// Hydrodynamic loads in the body frame: damping, added-mass Coriolis (Munk moment), submerged
-// fraction and buoyancy (Helgason 2012 ch. 2, Fossen). See hydrodynamics.hpp for the contract.
+// Hydrodynamic loads in the body frame: damping, added-mass Coriolis (Munk moment), the wet part
+// of the hull and buoyancy (Helgason 2012 ch. 2, Fossen). See hydrodynamics.hpp for the contract.
 #include "core/hydrodynamics.hpp"
 
 #include <algorithm>
@@ -56,18 +56,30 @@ Vec6 addedMassCoriolisLoad(const Vec6& added_mass, const Vec6& nu_r) {
   return load;
 }
 
-double submergedFraction(double depth_axis_m, double diameter_m) {
-  if (!(diameter_m > 0.0)) {
-    // Degenerate hull: a line, submerged when its axis is below the surface.
-    return depth_axis_m > 0.0 ? 1.0 : (depth_axis_m < 0.0 ? 0.0 : 0.5);
+SubmergedPart submergedPart(const Mat3& R_ned_body, double centre_depth_m, double length_m, double diameter_m) {
+  const Vec3 semi_axes_m(0.5 * length_m, 0.5 * diameter_m, 0.5 * diameter_m);
+  // Down (NED z) in the unit ball's coordinates: g = S R^T e_down, |g| the vertical half-extent.
+  const Vec3 g = semi_axes_m.cwiseProduct(R_ned_body.row(2).transpose());
+  const double half_extent_m = g.norm();
+  SubmergedPart part;
+  if (!(half_extent_m > 0.0)) {  // degenerate hull: a point, wet below the surface
+    part.fraction = centre_depth_m > 0.0 ? 1.0 : (centre_depth_m < 0.0 ? 0.0 : 0.5);
+    return part;
   }
-  const double half_d_m = 0.5 * diameter_m;
-  if (depth_axis_m <= -half_d_m) return 0.0;
-  if (depth_axis_m >= half_d_m) return 1.0;
-  const double h_m = depth_axis_m + half_d_m;  // submerged height in (0, D)
-  const double cos_half = std::clamp(1.0 - 2.0 * h_m / diameter_m, -1.0, 1.0);
-  const double theta_rad = 2.0 * std::acos(cos_half);  // central angle of the wetted segment
-  return (theta_rad - std::sin(theta_rad)) / (2.0 * kPi);
+  const double s = centre_depth_m / half_extent_m;  // surface plane at -s along the unit down m
+  if (s >= 1.0) return part;                        // the top is at or below the surface: all wet
+  if (s <= -1.0) {
+    part.fraction = 0.0;
+    return part;
+  }
+  const double t = 1.0 - s;                                      // height of the dry cap, (0, 2)
+  const double dry = t * t * (3.0 - t) / 4.0;                    // its share of the volume
+  const double dry_centroid = 3.0 * (2.0 - t) * (2.0 - t) / (4.0 * (3.0 - t));  // above the centre
+  part.fraction = 1.0 - dry;
+  // Wet and dry centroids balance about the centre: wet = (dry / wet) * dry_centroid, downwards.
+  const Vec3 down_unit = g / half_extent_m;
+  part.centroid_body_m = semi_axes_m.cwiseProduct(down_unit) * (dry / part.fraction * dry_centroid);
+  return part;
 }
 
 Vec6 buoyancyLoad(const Mat3& R_ned_body, const Vec3& r_cb_body_m, double buoyancy_n,

@@ -1,7 +1,8 @@
 // Hydrodynamic loads in the body frame (FRD, origin at CG), pure functions of the state.
-// Equation of motion (Fossen, thesis eq. 2.1 with current):
-//   (M_RB + M_A) nu' + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
-// with nu_r = nu - nu_current. These functions return the loads as they appear on the
+// Equation of motion (Fossen 2011 sec. 10.3, thesis eq. 2.1 with a uniform constant current):
+//   M_RB nu' + M_A nu_r' + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
+// with nu_r = nu - nu_current: the added mass acts on the acceleration relative to the water, so
+// a hull that moves with the current feels no force from it (nu_r' = nu' + omega x v_c). These functions return the loads as they appear on the
 // right-hand side (forces ON the body), so e.g. dampingLoad() returns -D(nu_r) nu_r.
 #pragma once
 
@@ -41,16 +42,24 @@ Mat6 addedMassCoriolisMatrix(const Vec6& added_mass, const Vec6& nu_r);
 // -C_A(nu_r) nu_r: the Munk moment and its force counterpart, as a load on the body.
 Vec6 addedMassCoriolisLoad(const Vec6& added_mass, const Vec6& nu_r);
 
-// Fraction of the hull volume below the surface, the hull taken as a horizontal circular
-// cylinder of diameter `diameter_m` whose axis is at depth `depth_axis_m` (positive down, 0 at
-// the surface): 0 when depth_axis_m <= -D/2, 1 when depth_axis_m >= D/2, otherwise the area
-// fraction of the circular segment below the waterline, (theta - sin theta) / (2 pi) with
-// theta = 2 acos(1 - 2 h / D) and h = depth_axis_m + D/2 the submerged height.
-double submergedFraction(double depth_axis_m, double diameter_m);
+// The part of the hull below the surface. The hull is the ellipsoid of length L (body x) and
+// diameter D centred on the CG; `R_ned_body` its attitude, `centre_depth_m` the CG's depth
+// (positive down, 0 at the surface). In the unit ball y = S^-1 x (S = diag(L/2, D/2, D/2)) the
+// surface is a plane at distance s = centre_depth_m / h_z from the centre, h_z = |S R^T e_down|
+// the hull's vertical half-extent, so the dry part is a spherical cap of height t = 1 - s:
+//   fraction = 1 - t^2 (3 - t) / 4                                  (0 for s <= -1, 1 for s >= 1)
+// and the cap's centroid lies 3 (2 - t)^2 / (4 (3 - t)) above the centre, which puts the wet
+// part's centroid (the shift of the centre of buoyancy) the other way, scaled by the volumes and
+// mapped back through S (an affine map keeps centroids). Exact for any depth and attitude.
+struct SubmergedPart {
+  double fraction = 1.0;                    // of the hull volume below the surface [0, 1]
+  Vec3 centroid_body_m = Vec3::Zero();      // of that volume, from the hull centre, body frame [m]
+};
+SubmergedPart submergedPart(const Mat3& R_ned_body, double centre_depth_m, double length_m, double diameter_m);
 
 // Buoyancy load on the body (force and moment about CG, body frame). The buoyant force
 // fraction * buoyancy_n acts straight up (-z of NED) at the centre of buoyancy `r_cb_body_m`
-// (relative to CG, body frame). `R_ned_body` rotates body vectors into NED.
+// (relative to CG, body frame; near the surface the vehicle's CB plus the wet part's centroid). `R_ned_body` rotates body vectors into NED.
 // Weight is not included: MuJoCo applies it at the CG.
 Vec6 buoyancyLoad(const Mat3& R_ned_body, const Vec3& r_cb_body_m, double buoyancy_n,
                   double fraction);

@@ -152,8 +152,8 @@ Vec6 HullSim::nuDotBody() const {
   return nudot;
 }
 
-double HullSim::submergedFraction() const {
-  return auvsim::submergedFraction(data_->qpos[2], cfg_.vehicle.diameter_m);
+SubmergedPart HullSim::submergedPart() const {
+  return auvsim::submergedPart(rotationNedBody(), data_->qpos[2], cfg_.vehicle.length_m, cfg_.vehicle.diameter_m);
 }
 
 double HullSim::kineticEnergy() const {
@@ -202,7 +202,9 @@ void HullSim::passive() {
   const Vec6& ma = cfg_.vehicle.added_mass;
   Vec6 load = dampingLoad(cfg_.vehicle.damping, nu_r);
   if (cfg_.vehicle.added_mass_coriolis) load += addedMassCoriolisLoad(ma, nu_r);
-  load += buoyancyLoad(R, cfg_.vehicle.r_cb_body_m, buoyancy_full_n_, submergedFraction());
+  // Near the surface the buoyancy shrinks with the wet volume and moves with its centroid.
+  const SubmergedPart wet = auvsim::submergedPart(R, d->qpos[2], cfg_.vehicle.length_m, cfg_.vehicle.diameter_m);
+  load += buoyancyLoad(R, cfg_.vehicle.r_cb_body_m + wet.centroid_body_m, buoyancy_full_n_, wet.fraction);
   for (const auto& t : thrusters_) {
     const Vec3 f = t.spec().direction_body * t.thrust();
     load.head<3>() += f;

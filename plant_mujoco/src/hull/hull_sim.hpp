@@ -12,6 +12,7 @@
 #include <mujoco/mujoco.h>
 #include <Eigen/Geometry>
 
+#include "core/hydrodynamics.hpp"
 #include "core/sensor.hpp"
 #include "core/thruster.hpp"
 #include "hull/vehicle_config.hpp"
@@ -57,7 +58,8 @@ class HullSim {
   Vec6 nuBody() const;                   // [u v w p q r] over ground, body frame
   Vec6 nuWaterBody() const;              // relative to the water
   Vec6 nuDotBody() const;                // time derivative of nuBody at the last step
-  double submergedFraction() const;
+  SubmergedPart submergedPart() const;  // the hull ellipsoid below the surface
+  double submergedFraction() const { return submergedPart().fraction; }
   // 0.5 nu_r^T (M_RB + M_A) nu_r with the rigid-body and added inertia of the config [J].
   double kineticEnergy() const;
 
