@@ -117,7 +117,8 @@ TEST(StaticThrust, Saturation) {
 
 // Round trip staticThrust(inverseStaticThrust(T)) == T over a grid of thrusts inside the range,
 // for every curve, with and without dead band and saturation; the inverse stays in [-1, 1].
-// Thrusts beyond the range map to +/-1, zero to 0. Tolerance 1e-9 N.
+// Thrusts beyond the curve map to +/-1, the saturation thrust to where the curve reaches it,
+// zero to 0. Tolerance 1e-9 N.
 TEST(InverseStaticThrust, RoundTripAllCurvesAndSaturatesOutside) {
   std::vector<ThrusterSpec> specs;
   for (const ThrusterSpec& base : {linearSpec(), quadraticSpec(), tableSpec()}) {
@@ -145,11 +146,24 @@ TEST(InverseStaticThrust, RoundTripAllCurvesAndSaturatesOutside) {
       EXPECT_NEAR(staticThrust(s, c), thrust_n, 1e-9) << thrust_n;
     }
     EXPECT_EQ(inverseStaticThrust(s, 0.0), 0.0);
-    EXPECT_EQ(inverseStaticThrust(s, t_max), 1.0);
-    EXPECT_EQ(inverseStaticThrust(s, 1.5 * t_max), 1.0);
-    EXPECT_EQ(inverseStaticThrust(s, 1e6), 1.0);
-    EXPECT_EQ(inverseStaticThrust(s, t_min), -1.0);
-    EXPECT_EQ(inverseStaticThrust(s, 1.5 * t_min), -1.0);
+    EXPECT_NEAR(staticThrust(s, inverseStaticThrust(s, t_max)), t_max, 1e-9);
+    EXPECT_NEAR(staticThrust(s, inverseStaticThrust(s, t_min)), t_min, 1e-9);
+    ThrusterSpec unsaturated = s;
+    unsaturated.max_thrust_n = 0.0;
+    // Held at the saturation: where the curve reaches it, short of full; else the curve's end.
+    if (staticThrust(unsaturated, 1.0) > t_max) {
+      EXPECT_LT(inverseStaticThrust(s, t_max), 1.0);
+    } else {
+      EXPECT_EQ(inverseStaticThrust(s, t_max), 1.0);
+      EXPECT_EQ(inverseStaticThrust(s, 1.5 * t_max), 1.0);
+    }
+    if (staticThrust(unsaturated, -1.0) < t_min) {
+      EXPECT_GT(inverseStaticThrust(s, t_min), -1.0);
+    } else {
+      EXPECT_EQ(inverseStaticThrust(s, t_min), -1.0);
+      EXPECT_EQ(inverseStaticThrust(s, 1.5 * t_min), -1.0);
+    }
+    EXPECT_EQ(inverseStaticThrust(s, 1e6), 1.0);  // beyond the curve
     EXPECT_EQ(inverseStaticThrust(s, -1e6), -1.0);
   }
 }
@@ -350,6 +364,20 @@ TEST(Thruster, ShaftSpeedWithDeadBandAndLag) {
     previous_rpm = lagged.shaftSpeedRpm();
   }
   EXPECT_NEAR(lagged.shaftSpeedRpm(), 1000.0, 1e-3);  // 20 tau: e^-20 ~ 2e-9 of the way left
+}
+
+// Saturated (max_thrust_n = 15 N on the 60 c|c| curve): full command delivers 15 N, which the
+// curve gives at c = 0.5, so the shaft turns at 1000 rpm, not at the 2000 rpm of the full
+// command: the speed follows the thrust. Tolerance 1e-9 rpm.
+TEST(Thruster, ShaftSpeedFollowsASaturatedThrust) {
+  ThrusterSpec spec = quadraticSpec();
+  spec.max_thrust_n = 15.0;
+  Thruster thruster(spec);
+  thruster.setCommand(1.0);
+  thruster.step(0.01);
+  EXPECT_NEAR(thruster.thrust(), 15.0, 1e-12);
+  EXPECT_NEAR(thruster.shaftSpeedRpm(), 1000.0, 1e-9);
+  EXPECT_NEAR(staticThrust(spec, inverseStaticThrust(spec, 15.0)), 15.0, 1e-12);
 }
 
 }  // namespace

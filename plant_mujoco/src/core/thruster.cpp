@@ -128,8 +128,10 @@ double staticThrust(const ThrusterSpec& spec, double command) {
 
 double inverseStaticThrust(const ThrusterSpec& spec, double thrust_n) {
   if (std::isnan(thrust_n) || thrust_n == 0.0) return 0.0;
-  const double max_forward_n = staticThrust(spec, 1.0);
-  const double max_backward_n = staticThrust(spec, -1.0);  // negative
+  // The curve's own ends, not the saturation's: a thrust held at max_thrust_n comes from the
+  // command where the curve reaches it (so the shaft speed follows the thrust, not the command).
+  const double max_forward_n = curveThrust(spec, 1.0);
+  const double max_backward_n = curveThrust(spec, -1.0);  // negative
   if (thrust_n >= max_forward_n) return 1.0;
   if (thrust_n <= max_backward_n) return -1.0;
   const double c_eff = std::clamp(curveCommand(spec, thrust_n), -1.0, 1.0);

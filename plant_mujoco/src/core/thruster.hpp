@@ -51,7 +51,8 @@ struct ThrusterSpec {
 double staticThrust(const ThrusterSpec& spec, double command);
 
 // Inverse of staticThrust: the command in [-1, 1] that gives `thrust_n` in steady state.
-// Thrust beyond what the curve can deliver maps to +/-1. Zero thrust maps to 0.
+// Thrust beyond what the curve can deliver maps to +/-1; a thrust held at max_thrust_n maps to
+// the command where the curve reaches it. Zero thrust maps to 0.
 // For thrusts inside the range, staticThrust(spec, inverseStaticThrust(spec, T)) == T.
 double inverseStaticThrust(const ThrusterSpec& spec, double thrust_n);
 
