@@ -340,7 +340,10 @@ class Clock(Strict):
     mode: Literal["lockstep", "realtime"] = "lockstep"
     control_period_s: PositiveFloat = 0.01
     physics_timestep_s: PositiveFloat = 0.005
-    integrator: Literal["RK4", "Euler"] = "RK4"
+    integrator: Literal["RK4", "Euler"] = Field(
+        "RK4", description="MuJoCo's integrator. RK4 is fourth order in the velocities, but MuJoCo 2.2 updates the "
+                           "attitude quaternion to second order: in 3-D rotation the error falls 4-fold per halved "
+                           "step (measured: about 7e-7 over 20 s at 5 ms). Euler is first order")
     realtime_factor: PositiveFloat = Field(1.0, description="real-time mode: simulated seconds per wall second")
     ack_timeout_s: PositiveFloat = Field(10.0, description="wall time a lockstep participant may take per tick")
     lockstep_cpus: Literal["one", "any"] = Field(

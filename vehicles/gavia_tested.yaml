@@ -35,7 +35,7 @@ damping:               # linear [kg/s | kg m^2/s], quadratic [kg/m | kg m^2], tu
 thruster_models:
   gavia_stern:         # Gavia stern propeller; its thrust-vs-RPM curve (fig. 3.7) is not in the text
     curve: quadratic   # ASSUMPTION: propeller law T = T_max c|c| (PHYSICS.md)
-    forward_max_n: 60.0    # ASSUMPTION: gives ~2.5 m/s top speed with the surge drag (PHYSICS.md)
+    forward_max_n: 60.0    # ASSUMPTION (PHYSICS.md). With the linear-only surge drag of table 5.3 (fitted at low speed) the top speed would be 60 / 9 = 6.7 m/s; the real Gavia's is about 2.5 m/s, which the case-study vehicle's C_D gives: keep this model to low speed
     backward_max_n: 30.0   # ASSUMPTION: half thrust astern
     lag: {type: second_order, omega_n_rad_s: 0.2, zeta: 1.0}  # table 5.2: (1/5)^2 / (s^2 + 2 (1/5) s + (1/5)^2)
     rated_thrust_n: 60.0
