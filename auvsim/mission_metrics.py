@@ -244,9 +244,11 @@ def unmet_criteria(metrics: dict, success) -> list[str]:
             unmet.append("coverage_min: no POI was mapped")
     if success.mapping_cross_track_rms_max_m is not None:
         rms = metrics.get("mapping_cross_track", {}).get("rms_m")
-        if rms is None or rms > success.mapping_cross_track_rms_max_m:
-            unmet.append(f"mapping cross-track RMS {rms if rms is None else round(rms, 3)} m > "
-                         f"{success.mapping_cross_track_rms_max_m} m")
+        if rms is None:
+            unmet.append(f"mapping cross-track RMS <= {success.mapping_cross_track_rms_max_m} m: no mapping lane "
+                         f"was flown")
+        elif rms > success.mapping_cross_track_rms_max_m:
+            unmet.append(f"mapping cross-track RMS {rms:.3f} m > {success.mapping_cross_track_rms_max_m} m")
     if success.tracking_rms_max is not None:
         tracking = metrics.get("tracking", {})
         for field, limit in success.tracking_rms_max.model_dump().items():
@@ -255,6 +257,8 @@ def unmet_criteria(metrics: dict, success) -> list[str]:
             dof, unit = field.rsplit("_", 1)
             rms = tracking.get(dof, {}).get("rms")
             value = None if rms is None else (math.degrees(rms) if unit == "deg" else rms)
-            if value is None or value > limit:
-                unmet.append(f"{dof} tracking RMS {value if value is None else round(value, 3)} {unit} > {limit} {unit}")
+            if value is None:
+                unmet.append(f"{dof} tracking RMS <= {limit} {unit}: the {dof} DOF was never controlled")
+            elif value > limit:
+                unmet.append(f"{dof} tracking RMS {value:.3f} {unit} > {limit} {unit}")
     return unmet

@@ -128,3 +128,15 @@ def test_average_power_is_the_energy_over_the_time_it_took(tmp_path):
     power = compute_metrics(path)["average_power_W"]
     assert power["total"] == pytest.approx(30.0, rel=1e-12)
     assert power["per_thruster"] == {"sway": pytest.approx(30.0, rel=1e-12)}
+
+
+def test_unmet_criteria_say_what_was_missing_when_there_is_no_figure():
+    from auvsim.mission_metrics import unmet_criteria
+    from auvsim.schema import Success
+
+    success = Success.model_validate({"mapping_cross_track_rms_max_m": 0.15, "tracking_rms_max": {"sway_m": 0.2}})
+    unmet = unmet_criteria({"mapping_cross_track": {"rms_m": None}, "tracking": {}}, success)
+    assert unmet == ["mapping cross-track RMS <= 0.15 m: no mapping lane was flown",
+                     "sway tracking RMS <= 0.2 m: the sway DOF was never controlled"]
+    unmet = unmet_criteria({"mapping_cross_track": {"rms_m": 0.5}, "tracking": {"sway": {"rms": 0.25}}}, success)
+    assert unmet == ["mapping cross-track RMS 0.500 m > 0.15 m", "sway tracking RMS 0.250 m > 0.2 m"]
