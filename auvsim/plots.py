@@ -21,6 +21,24 @@ def _degrees(series: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, 
     return None if series is None else (series[0], np.degrees(series[1]))
 
 
+def _unwrapped_deg(heading_rad: np.ndarray) -> np.ndarray:
+    """A heading without its +-180 deg jumps (gaps, NaN, kept) [deg]."""
+    out = np.full(heading_rad.shape, np.nan)
+    ok = np.isfinite(heading_rad)
+    out[ok] = np.degrees(np.unwrap(heading_rad[ok]))
+    return out
+
+
+def _beside(t_ref: np.ndarray, ref_deg: np.ndarray, t: np.ndarray, deg: np.ndarray) -> np.ndarray:
+    """Angles `deg` moved by whole turns to within 180 deg of the (unwrapped) `ref_deg` at the same
+    times: a heading and its reference then plot side by side, not a turn apart [deg]."""
+    ok = np.isfinite(ref_deg)
+    if not ok.any():
+        return deg
+    near = np.interp(t, t_ref[ok], ref_deg[ok])
+    return near + (deg - near + 180.0) % 360.0 - 180.0
+
+
 def _status_reference(status: list, dof: str) -> tuple[np.ndarray, np.ndarray] | None:
     """(time, reference) of one DOF of the autopilot status while it was enabled."""
     if not status or dof not in status[-1].dof_names:
@@ -60,16 +78,17 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
     primary = states or nav  # vehicle_state_t and nav_t share these field names
     t = np.array([s.utime for s in primary]) * 1e-6
     pos = np.array([s.position_ned for s in primary])
-    heading_deg = np.degrees(np.array([s.rpy[2] for s in primary]))
+    heading_rad = np.array([s.rpy[2] for s in primary])
     vel = np.array([s.velocity_body for s in primary])
     rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in primary]))
     if not states:  # navigation: its depth field, and what its validity bits leave out is a gap
         pos[:, 2] = [n.depth for n in nav]
         valid = np.array([n.valid for n in nav])
         for bits, values in ((_VALID_POSITION, pos[:, :2]), (_VALID_DEPTH, pos[:, 2:]),
-                             (_VALID_ATTITUDE, heading_deg[:, None]), (_VALID_VELOCITY, vel),
+                             (_VALID_ATTITUDE, heading_rad[:, None]), (_VALID_VELOCITY, vel),
                              (_VALID_ANGULAR_VELOCITY, rate_deg[:, None])):
             values[(valid & bits) == 0] = np.nan
+    heading_deg = _unwrapped_deg(heading_rad)
     thr = msgs.get("AUV_THRUSTER_STATE", [])
     status = msgs.get("AUV_AUTOPILOT_STATUS", [])
 
@@ -86,13 +105,16 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
          _degrees(_status_reference(status, "yaw"))),
     ]
     for ax, label, truth, measured, bit, ref in panels:
+        angle = ax is axes[1, 1]  # drawn beside the primary heading, whole turns apart or not
         if states:
             ax.plot(t, truth, label="truth", color="C0")
         if nav:
-            ax.plot(tn, [measured(n) if n.valid & bit else np.nan for n in nav], label="measured", color="C1",
+            values = np.array([measured(n) if n.valid & bit else np.nan for n in nav], dtype=float)
+            ax.plot(tn, _beside(t, truth, tn, values) if angle else values, label="measured", color="C1",
                     lw=0.8, alpha=0.8)
         if ref is not None:
-            ax.plot(ref[0], ref[1], "--", color="C3", label="reference")
+            ax.plot(ref[0], _beside(t, truth, ref[0], ref[1]) if angle else ref[1], "--", color="C3",
+                    label="reference")
         ax.set_ylabel(label)
         ax.legend(loc="best", fontsize=8)
     for i, name in enumerate(("u (surge)", "v (sway)", "w (heave)")):
