@@ -24,6 +24,10 @@ lcm_wrap_types(
   ${AUV_LCM_FILES})
 lcm_add_library(auv_lcmtypes CPP ${AUV_LCM_CPP_HEADERS})
 target_include_directories(auv_lcmtypes INTERFACE ${CMAKE_BINARY_DIR}/lcmtypes)
+# The bus every program joins when neither --lcm-url nor LCM_DEFAULT_URL says otherwise: the same
+# URL as the Python processes' (auvsim/bus.py DEFAULT_LCM_URL). TTL 0: nothing leaves the host.
+target_compile_definitions(auv_lcmtypes INTERFACE
+  AUVSIM_DEFAULT_LCM_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
 add_custom_target(auv_lcmtypes_python ALL DEPENDS ${AUV_LCM_PY_SOURCES})
 
 enable_testing()

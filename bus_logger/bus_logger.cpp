@@ -12,6 +12,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -31,6 +32,8 @@ void onSignal(int) { g_stop = 1; }
 const char* kUsage = R"(bus_logger: lockstep LCM event logger.
 
 usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAME] [--ack-every N]
+
+--lcm-url defaults to LCM_DEFAULT_URL, else )" AUVSIM_DEFAULT_LCM_URL R"(.
 
 Writes every message on the LCM network to FILE (lcm-logger format). Acks every N-th lockstep
 SIM_CLOCK tick (default 20; 1 = every tick) and the final one on SIM_ACK as participant NAME
@@ -194,6 +197,10 @@ int main(int argc, char** argv) {
   if (!log.good()) {
     std::cerr << "bus_logger: cannot write " << output << "\n";
     return 4;
+  }
+  if (url.empty()) {
+    const char* env = std::getenv("LCM_DEFAULT_URL");
+    url = env != nullptr && *env != '\0' ? env : AUVSIM_DEFAULT_LCM_URL;
   }
   BusLogger logger(url, prefix, name, ack_every, &log);
   if (!logger.good()) {

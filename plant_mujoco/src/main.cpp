@@ -1,5 +1,6 @@
 // plant_mujoco: the hull process. Thin main: arguments -> config -> node (or benchmark).
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -20,7 +21,7 @@ The config is the resolved plant config that `auvsim run` writes into the run fo
 (plant_config.json): vehicle, environment, initial state, sensors, clock, duration, seed.
 
 options:
-  --lcm-url URL            LCM provider URL (default: LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+  --lcm-url URL            LCM provider URL (default: LCM_DEFAULT_URL, else )" AUVSIM_DEFAULT_LCM_URL R"()
   --channel-prefix P       prefix for every channel name (default: none)
   --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits, from the tick each one
                            names in its last ack's next_seq on; an ack with end_run makes the next tick
@@ -135,6 +136,10 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   try {
     if (!cfg.clock.lockstep) auvsim::requestRealtimeScheduling();
+    if (options.lcm_url.empty()) {
+      const char* env = std::getenv("LCM_DEFAULT_URL");
+      options.lcm_url = env != nullptr && *env != '\0' ? env : AUVSIM_DEFAULT_LCM_URL;
+    }
     auvsim::PlantNode node(cfg, options);
     const int rc = node.run();
     if (!timing_out.empty()) std::ofstream(timing_out) << node.timingJson().dump(2) << "\n";

@@ -22,7 +22,7 @@
 namespace auvsim {
 
 struct NodeOptions {
-  std::string lcm_url;                    // empty: LCM's default (LCM_DEFAULT_URL)
+  std::string lcm_url;                    // the LCM provider URL (main resolves the default)
   std::string channel_prefix;             // prepended to every channel name
   std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
 };
