@@ -44,7 +44,7 @@ thruster_models:
     rated_power_w: 300.0
     max_rpm: 4000.0        # ASSUMPTION
   gavia_stern:         # Gavia stern propeller (sec. 6.1: all Gavias use it for surge)
-    curve: quadratic   # ASSUMPTION: T = T_max c|c| (PHYSICS.md)
+    curve: quadratic   # ASSUMPTION: propeller law T = T_max c|c|
     forward_max_n: 60.0
     backward_max_n: 30.0   # ASSUMPTION
     lag: {type: second_order, omega_n_rad_s: 0.2, zeta: 1.0}  # table 5.2

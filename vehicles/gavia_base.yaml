@@ -15,7 +15,7 @@ inertia_kgm2:
 centre_of_buoyancy_body_m: [0.0, 0.0, -0.02]  # ASSUMPTION: 2 cm above CG
 net_buoyancy_n: 0.0    # B - W [N]
 added_mass:
-  method: ellipse      # PHYSICS.md test vector: X_u' 1.195 kg, Y_v' 46.72 kg, N_r' 6.945 kg m^2
+  method: ellipse      # prolate spheroid (Fossen 2011): X_u' 1.195 kg, Y_v' 46.72 kg, N_r' 6.945 kg m^2
   coriolis: false
 damping:               # linear [kg/s | kg m^2/s]; quadratic from C_D (eq. 2.29); tuner [-]
   surge: {linear: 9.0, drag_coefficient: 0.37, tuner: 1.0}    # X_u table 5.3; C_D CFD (Hauksson), sec. 2.3.1
@@ -26,7 +26,7 @@ damping:               # linear [kg/s | kg m^2/s]; quadratic from C_D (eq. 2.29)
   yaw: {linear: 7.3, drag_coefficient: 0.55, tuner: 1.5}      # N_r ASSUMPTION: table 5.7 scaled by (1.8/2.3)^2; C_D sec. 2.3.4
 thruster_models:
   gavia_stern:
-    curve: quadratic   # ASSUMPTION: T = T_max c|c| (PHYSICS.md)
+    curve: quadratic   # ASSUMPTION: propeller law T = T_max c|c|
     forward_max_n: 60.0
     backward_max_n: 30.0   # ASSUMPTION
     lag: {type: second_order, omega_n_rad_s: 0.2, zeta: 1.0}  # table 5.2

@@ -6,7 +6,7 @@
 name: gavia_tested
 description: Gavia AUV as tested in the thesis (ch. 5), Seabotix pairs plus stern propeller
 hull:
-  length_m: 2.3        # L, thesis ch. 5 and PHYSICS.md
+  length_m: 2.3        # L, thesis ch. 5
   diameter_m: 0.2      # D
 mass_kg: 63.0          # m, table 5.3 / 5.5
 inertia_kgm2:          # principal moments of inertia about the CG, body axes
@@ -16,7 +16,7 @@ inertia_kgm2:          # principal moments of inertia about the CG, body axes
 centre_of_buoyancy_body_m: [0.0, 0.0, -0.02]  # CB relative to CG [m] ASSUMPTION: 2 cm above CG
 net_buoyancy_n: 0.0    # B - W [N]; the thesis trims the test vehicle neutral (sec. 5.4)
 added_mass:
-  method: table        # table | ellipse | strip (PHYSICS.md); table = the validated values below
+  method: table        # table | ellipse | strip (README: vehicle files); table = the validated values below
   coriolis: false      # C_A(nu_r) Munk terms off: the thesis's decoupled model neglects them
   table:               # magnitudes of -X_udot, -Y_vdot, ... [kg, kg m^2]
     surge: 0.05        # X_udot', table 5.3 (ellipse)
@@ -34,8 +34,8 @@ damping:               # linear [kg/s | kg m^2/s], quadratic [kg/m | kg m^2], tu
   yaw: {linear: 12.0, quadratic: 15.0, tuner: 1.5}     # N_r, N_r|r|, table 5.7
 thruster_models:
   gavia_stern:         # Gavia stern propeller; its thrust-vs-RPM curve (fig. 3.7) is not in the text
-    curve: quadratic   # ASSUMPTION: propeller law T = T_max c|c| (PHYSICS.md)
-    forward_max_n: 60.0    # ASSUMPTION (PHYSICS.md). With the linear-only surge drag of table 5.3 (fitted at low speed) the top speed would be 60 / 9 = 6.7 m/s; the real Gavia's is about 2.5 m/s, which the case-study vehicle's C_D gives: keep this model to low speed
+    curve: quadratic   # ASSUMPTION: propeller law T = T_max c|c|
+    forward_max_n: 60.0    # ASSUMPTION. With the linear-only surge drag of table 5.3 (fitted at low speed) the top speed would be 60 / 9 = 6.7 m/s; the real Gavia's is about 2.5 m/s, which the case-study vehicle's C_D gives: keep this model to low speed
     backward_max_n: 30.0   # ASSUMPTION: half thrust astern
     lag: {type: second_order, omega_n_rad_s: 0.2, zeta: 1.0}  # table 5.2: (1/5)^2 / (s^2 + 2 (1/5) s + (1/5)^2)
     rated_thrust_n: 60.0
