@@ -266,6 +266,9 @@ class VehicleRef(Strict):
     overrides: dict = Field({}, description="values merged over the vehicle file (same structure)")
 
 
+WATER_DENSITY_RANGE_KG_M3 = (900.0, 1300.0)  # any water a vehicle dives in, fresh (1000) to brine
+
+
 class Environment(Strict):
     water_density_kg_m3: PositiveFloat = 1000.0
     gravity_m_s2: PositiveFloat = 9.81
@@ -276,12 +279,31 @@ class Environment(Strict):
                          "slides over the flat seabed through MuJoCo's soft contact); ASSUMPTION: 0.5, a hull "
                          "on sand, not measured")
 
+    @model_validator(mode="after")
+    def _water(self) -> "Environment":
+        lo, hi = WATER_DENSITY_RANGE_KG_M3
+        if not lo <= self.water_density_kg_m3 <= hi:
+            raise FieldError("water_density_kg_m3",
+                             f"{self.water_density_kg_m3:g} kg/m^3 is not the density of water: expected "
+                             f"{lo:g} to {hi:g} kg/m^3 (fresh water about 1000, sea water about 1025; a value "
+                             f"near 1 is in g/cm^3 or t/m^3)")
+        return self
+
 
 class InitialState(Strict):
     position_ned_m: Vec3 = (0.0, 0.0, 0.0)
     rpy_deg: Vec3 = (0.0, 0.0, 0.0)
     velocity_body_m_s: Vec3 = (0.0, 0.0, 0.0)
     angular_velocity_body_rad_s: Vec3 = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _angles(self) -> "InitialState":
+        for i, (name, angle) in enumerate(zip(("roll", "pitch", "yaw"), self.rpy_deg)):
+            if abs(angle) > 360.0:
+                raise FieldError(f"rpy_deg.{i}", f"{name} {angle:g} deg is more than a turn: expected an angle "
+                                                 f"in degrees within -360 to 360 (as references' heading_deg); "
+                                                 f"more turns give the same attitude, so this is a typo")
+        return self
 
 
 class _Sensor(Strict):
@@ -336,6 +358,11 @@ class Sensors(Strict):
     angular_velocity: RateSensor = RateSensor()
 
 
+# MuJoCo's default contact time constant (solref) is 0.02 s, and MuJoCo needs it at least twice
+# the timestep (a shorter one is raised to 2 timesteps: a softer seabed). The plant's MJCF keeps it.
+MAX_PHYSICS_TIMESTEP_S = 0.01
+
+
 class Clock(Strict):
     mode: Literal["lockstep", "realtime"] = "lockstep"
     control_period_s: PositiveFloat = 0.01
@@ -354,10 +381,23 @@ class Clock(Strict):
 
     @model_validator(mode="after")
     def _multiple(self) -> "Clock":
+        if self.physics_timestep_s > MAX_PHYSICS_TIMESTEP_S * (1 + 1e-9):
+            raise FieldError("physics_timestep_s",
+                             f"{self.physics_timestep_s:g} s is too long a physics step: expected at most "
+                             f"{MAX_PHYSICS_TIMESTEP_S:g} s, half the time constant of MuJoCo's soft contact "
+                             f"(solref 0.02 s, which the plant keeps for the hull on the seabed; MuJoCo needs it "
+                             f"at least twice the step, else it softens the contact); the shipped scenarios use "
+                             f"0.005 s, MuJoCo's own default is 0.002 s")
         n = self.control_period_s / self.physics_timestep_s
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6:
             raise FieldError("control_period_s", f"must be a whole multiple of physics_timestep_s "
                                                  f"({self.physics_timestep_s:g} s)")
+        default = type(self).model_fields["realtime_factor"].default
+        if self.mode == "lockstep" and self.realtime_factor != default:
+            raise FieldError("realtime_factor", f"{self.realtime_factor:g} is unused: clock.mode is 'lockstep', "
+                                                f"which runs as fast as the participants answer, and only "
+                                                f"'realtime' paces the run by realtime_factor (set clock.mode: "
+                                                f"realtime, or remove realtime_factor)")
         return self
 
 
@@ -702,6 +742,23 @@ class Scenario(Strict):
             raise FieldError("open_loop", f"this section is unused: processes.commander is "
                                           f"'{self.processes.commander}', and only 'open_loop' plays its schedule "
                                           f"(set processes.commander: open_loop, or remove the section)")
+        if self.autopilot is not None and self.processes.commander in ("open_loop", "none"):
+            raise FieldError("autopilot", f"this section is unused: processes.commander is "
+                                          f"'{self.processes.commander}', and only 'autopilot' (or an 'external' "
+                                          f"commander) reads it (set processes.commander: autopilot, or remove "
+                                          f"the section)")
+        if self.processes.references == "scripted" and self.processes.commander not in ("autopilot", "external"):
+            raise FieldError("processes.commander", f"processes.references 'scripted' needs processes.commander "
+                                                    f"'autopilot' or 'external', not '{self.processes.commander}' "
+                                                    f"(something must follow its references)")
+        ticks = self.duration_s / self.clock.control_period_s
+        if abs(ticks - round(ticks)) > 1e-6 * max(1.0, ticks):
+            period, below = self.clock.control_period_s, math.floor(ticks)
+            nearest = " or ".join(f"{k * period:.10g} s" for k in (below, below + 1) if k > 0)
+            raise FieldError("duration_s", f"{self.duration_s:g} s is not a whole multiple of "
+                                           f"clock.control_period_s ({period:g} s): the run ends on a control "
+                                           f"tick, so it would be cut to {below * period:.10g} s; expected a "
+                                           f"multiple, the nearest being {nearest}")
         if self.processes.tick_on == "nav" and self.clock.mode != "realtime":
             raise FieldError("processes.tick_on", "'nav' needs clock.mode 'realtime' (lockstep ticks are the "
                                                   "plant's SIM_CLOCK, which the participants must answer)")

@@ -189,6 +189,38 @@ def _unknown_thruster_in_overrides(s):
     s["vehicle"]["overrides"]["thrusters"] = {"sway_mid": {"model": "seabotix_btd150"}}
 
 
+def _density_in_g_per_cm3(s):
+    s["environment"]["water_density_kg_m3"] = 1.025
+
+
+def _initial_roll_of_many_turns(s):
+    s["initial_state"]["rpy_deg"] = [0.0, 0.0, 720.5]
+
+
+def _physics_timestep_too_long(s):
+    s["clock"]["physics_timestep_s"] = 0.025
+    s["clock"]["control_period_s"] = 0.05
+
+
+def _duration_not_a_multiple_of_the_period(s):
+    s["duration_s"] = 1.005
+    s["clock"]["control_period_s"] = 0.01
+
+
+def _scripted_references_nothing_follows(s):
+    _closed_loop(s)
+    s["processes"]["commander"] = "none"
+    del s["autopilot"]
+
+
+def _unused_autopilot_section(s):
+    s["autopilot"] = {"dofs": {"sway": {"kp": 20.0}}}  # processes.commander is 'open_loop'
+
+
+def _realtime_factor_in_lockstep(s):
+    s["clock"]["realtime_factor"] = 5.0  # clock.mode is lockstep
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -232,6 +264,29 @@ CASES = {
     "heave_gains_without_vertical_thrusters": (_heave_gains_without_vertical_thrusters, "autopilot.dofs.heave", True),
     "yaw_gains_without_a_yaw_moment": (_yaw_gains_without_a_yaw_moment, "autopilot.dofs.yaw", True),
     "unknown_thruster_in_overrides": (_unknown_thruster_in_overrides, "vehicle.overrides.thrusters.sway_mid", True),
+    "density_in_g_per_cm3": (_density_in_g_per_cm3, "environment.water_density_kg_m3", False),
+    "initial_roll_of_many_turns": (_initial_roll_of_many_turns, "initial_state.rpy_deg.2", False),
+    "physics_timestep_too_long": (_physics_timestep_too_long, "clock.physics_timestep_s", False),
+    "duration_not_a_multiple_of_the_period": (_duration_not_a_multiple_of_the_period, "duration_s", False),
+    "scripted_references_nothing_follows": (_scripted_references_nothing_follows, "processes.commander", False),
+    "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
+    "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
+}
+
+# What the message of a case must say besides its field path: the key words of what was expected.
+EXPECTED = {
+    "density_in_g_per_cm3": ("1.025 kg/m^3 is not the density of water", "expected 900 to 1300 kg/m^3",
+                             "fresh water about 1000, sea water about 1025", "g/cm^3"),
+    "initial_roll_of_many_turns": ("yaw 720.5 deg is more than a turn", "within -360 to 360"),
+    "physics_timestep_too_long": ("0.025 s is too long a physics step", "expected at most 0.01 s",
+                                  "MuJoCo's soft contact", "0.005 s"),
+    "duration_not_a_multiple_of_the_period": ("1.005 s is not a whole multiple of clock.control_period_s (0.01 s)",
+                                              "cut to 1 s", "the nearest being 1 s or 1.01 s"),
+    "scripted_references_nothing_follows": ("processes.references 'scripted' needs processes.commander 'autopilot' "
+                                            "or 'external', not 'none'", "something must follow its references"),
+    "unused_autopilot_section": ("this section is unused: processes.commander is 'open_loop'",
+                                 "set processes.commander: autopilot, or remove the section"),
+    "realtime_factor_in_lockstep": ("5 is unused: clock.mode is 'lockstep'", "set clock.mode: realtime"),
 }
 
 
@@ -274,6 +329,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
             in p.stderr, p.stderr
     if case == "two_element_vector":
         assert "expected a list of 3 numbers" in p.stderr
+    for words in EXPECTED.get(case, ()):
+        assert words in p.stderr, p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
     assert p.stdout == ""
