@@ -58,10 +58,6 @@ def _set(data: dict, dotted: str, value) -> None:
             node = node[key] if isinstance(node, list) else node.setdefault(key, {})
 
 
-def _label(combo: dict) -> str:
-    return "__".join(f"{k.split('.')[-1]}={v}" for k, v in combo.items())
-
-
 def _sets_text(combo: dict) -> str:
     return " ".join(f"--set {k}={v}" for k, v in combo.items())
 
@@ -212,7 +208,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
     mission = any(r.scenario.processes.references == "planner" for _, r in resolved)  # mission columns
     rows = []
     for i, (combo, r) in enumerate(resolved, 1):
-        print(f"auvsim sweep: [{i}/{len(resolved)}] {_label(combo)}", file=sys.stderr)
+        print(f"auvsim sweep: [{i}/{len(resolved)}] {_sets_text(combo).replace('--set ', '')}", file=sys.stderr)
         result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
         rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
     (out_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
