@@ -15,3 +15,14 @@ def hull_bottom_depth_m(position_ned_m: Sequence[float], rpy_rad: Sequence[float
     r_z = (-math.sin(pitch), math.cos(pitch) * math.sin(roll), math.cos(pitch) * math.cos(roll))
     semi = (0.5 * length_m, 0.5 * diameter_m, 0.5 * diameter_m)
     return float(position_ned_m[2]) + math.sqrt(sum((r * a) ** 2 for r, a in zip(r_z, semi)))
+
+
+def hull_volume_m3(length_m: float, diameter_m: float) -> float:
+    """Volume of the hull ellipsoid: pi/6 L D^2."""
+    return math.pi / 6.0 * length_m * diameter_m ** 2
+
+
+def cylinder_volume_m3(length_m: float, diameter_m: float) -> float:
+    """Volume of the circular cylinder around the hull (L long, D across): pi/4 L D^2, an upper
+    bound of any hull of that length and diameter."""
+    return math.pi / 4.0 * length_m * diameter_m ** 2

@@ -13,9 +13,9 @@ from typing import Annotated, Literal, Optional
 
 import yaml
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, NonNegativeFloat, NonNegativeInt,
-                      PositiveFloat, ValidationError, field_validator, model_validator)
+                      PositiveFloat, ValidationError, ValidationInfo, field_validator, model_validator)
 
-from auvsim.hull import hull_bottom_depth_m
+from auvsim.hull import cylinder_volume_m3, hull_bottom_depth_m, hull_volume_m3
 
 
 def _numbers(n: int) -> BeforeValidator:
@@ -219,7 +219,8 @@ class Vehicle(Strict):
     thrusters: dict[str, ThrusterSite]
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Vehicle":
+    def _consistent(self, info: ValidationInfo) -> "Vehicle":
+        self._check_mass((info.context or {}).get("water_density_kg_m3"))
         for name, site in self.thrusters.items():
             if site.model is not None and site.model not in self.thruster_models:
                 raise FieldError(f"thrusters.{name}.model", f"'{site.model}' is not in thruster_models; expected one "
@@ -244,6 +245,26 @@ class Vehicle(Strict):
                              f"(body FRD: z is down): a submerged hull with its CB below its CG is unstable in roll "
                              f"and pitch; expected z <= 0 (negative: CB above the CG)")
         return self
+
+    def _check_mass(self, rho: Optional[float]) -> None:
+        """The mass must be near the water the hull displaces (a neutral vehicle's mass is that
+        water's): between half the hull ellipsoid's and twice its circumscribed cylinder's. A vehicle
+        file alone is checked in fresh water; in a scenario, in the scenario's water (the load
+        passes environment.water_density_kg_m3 as validation context)."""
+        where = "the scenario's environment.water_density_kg_m3" if rho is not None else \
+            "a vehicle file alone is checked in fresh water"
+        rho = 1000.0 if rho is None else rho
+        L, D = self.hull.length_m, self.hull.diameter_m
+        ellipsoid, cylinder = rho * hull_volume_m3(L, D), rho * cylinder_volume_m3(L, D)
+        if not 0.5 * ellipsoid <= self.mass_kg <= 2.0 * cylinder:
+            what = "less than half" if self.mass_kg < 0.5 * ellipsoid else "more than twice"
+            raise FieldError("mass_kg", f"{self.mass_kg:g} kg is {what} the water the hull displaces: hull "
+                                        f"{L:g} x {D:g} m (hull.length_m x hull.diameter_m) displaces "
+                                        f"{ellipsoid:.3g} kg as its ellipsoid (rho pi/6 L D^2) and {cylinder:.3g} kg "
+                                        f"as a cylinder (rho pi/4 L D^2) at rho = {rho:g} kg/m^3 ({where}); "
+                                        f"expected {0.5 * ellipsoid:.3g} to {2.0 * cylinder:.3g} kg (half the "
+                                        f"ellipsoid's to twice the cylinder's): is a hull size in cm or the mass "
+                                        f"in g?")
 
     def resolved_thrusters(self) -> list[Thruster]:
         out = []
@@ -812,6 +833,17 @@ class Scenario(Strict):
         if m.camera.altitude_m is not None and m.camera.altitude_m > seabed:
             raise FieldError("mission.camera.altitude_m", f"{m.camera.altitude_m:g} m is above the surface: the "
                                                           f"seabed is at {seabed:g} m")
+        tol = m.tolerances
+        for name, tolerance, sensor, resolution, unit in (
+                ("position_m", tol.position_m, "position.resolution_m", self.sensors.position.resolution_m, "m"),
+                ("depth_m", tol.depth_m, "depth.resolution_m", self.sensors.depth.resolution_m, "m"),
+                ("heading_deg", tol.heading_deg, "heading.resolution_deg", self.sensors.heading.resolution_deg,
+                 "deg")):
+            if tolerance < resolution:
+                raise FieldError(f"mission.tolerances.{name}",
+                                 f"{tolerance:g} {unit} is finer than the sensor's resolution (sensors.{sensor} = "
+                                 f"{resolution:g} {unit}): the measurement moves in {resolution:g} {unit} steps, so "
+                                 f"the leg's end may never read as reached; expected at least {resolution:g} {unit}")
         c = m.camera
         altitude = c.altitude_m if c.altitude_m is not None else seabed - c.depth_m
         if c.max_altitude_m is not None and c.max_altitude_m < altitude:
@@ -990,6 +1022,11 @@ def _check_hull_placement(path: Path, scenario: Scenario, vehicle: Vehicle) -> N
                             f"the whole hull is above the surface (depth 0, positive down); expected a start in the "
                             f"water: for a level hull a depth greater than -{0.5 * hull.diameter_m:g} m")
     for field, position, rpy in places:
+        step = scenario.references[int(field.split(".")[1])] if field.startswith("references.") else None
+        if step is not None and step.enable.heave and position[2] < 0.0:
+            raise ScenarioError(f"{path}: field '{field}': depth {position[2]:g} m is above the surface (depth 0, "
+                                f"positive down): expected a depth of at least 0 m (the autopilot's heave control "
+                                f"would push the hull out of the water for ever)")
         bottom = hull_bottom_depth_m(position, rpy, hull.length_m, hull.diameter_m)
         if bottom > seabed + 1e-9:
             raise ScenarioError(f"{path}: field '{field}': at depth {position[2]:g} m the hull reaches down to "
@@ -1021,7 +1058,8 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     vraw = deep_merge(vfile, scenario.vehicle.overrides)
     where = f"{vehicle_path} (with vehicle.overrides of {path})" if scenario.vehicle.overrides else str(vehicle_path)
     try:
-        vehicle = Vehicle.model_validate(vraw)
+        vehicle = Vehicle.model_validate(vraw, context={
+            "water_density_kg_m3": scenario.environment.water_density_kg_m3})
         thrusters = vehicle.resolved_thrusters()
     except ValidationError as e:
         raise ScenarioError(_format(Path(where), e, model=Vehicle)) from None

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 from auvsim.schema import ScenarioError, load_scenario
-from conftest import VEHICLE_FILE, auvsim_command, scenario
+from conftest import VEHICLE_FILE, auvsim_command, scenario, shipped
 
 
 def good() -> dict:
@@ -221,6 +221,37 @@ def _realtime_factor_in_lockstep(s):
     s["clock"]["realtime_factor"] = 5.0  # clock.mode is lockstep
 
 
+def _mass_in_grams(s):
+    s["vehicle"]["overrides"]["mass_kg"] = 63000.0
+
+
+def _hull_size_in_cm(s):
+    s["vehicle"]["overrides"]["hull"] = {"length_m": 230.0, "diameter_m": 20.0}
+
+
+def _reference_above_the_surface(s):
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, -1.0]}])
+
+
+def _track_line_end_above_the_surface(s):
+    _closed_loop(s, references=[_track_line(line_end_ned_m=[10.0, 2.0, -2.0])])
+
+
+def _mission(s):
+    s.clear()
+    s.update(shipped("poi_survey"))
+
+
+def _position_tolerance_below_the_resolution(s):
+    _mission(s)
+    s["mission"]["tolerances"]["position_m"] = 0.05  # sensors.position.resolution_m is 0.1
+
+
+def _heading_tolerance_below_the_resolution(s):
+    _mission(s)
+    s["mission"]["tolerances"]["heading_deg"] = 0.5  # sensors.heading.resolution_deg is 0.6
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
@@ -271,6 +302,14 @@ CASES = {
     "scripted_references_nothing_follows": (_scripted_references_nothing_follows, "processes.commander", False),
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
+    "mass_in_grams": (_mass_in_grams, "mass_kg", True),
+    "hull_size_in_cm": (_hull_size_in_cm, "mass_kg", True),
+    "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
+    "track_line_end_above_the_surface": (_track_line_end_above_the_surface, "references.0.line_end_ned_m", False),
+    "position_tolerance_below_the_resolution": (_position_tolerance_below_the_resolution,
+                                                "mission.tolerances.position_m", False),
+    "heading_tolerance_below_the_resolution": (_heading_tolerance_below_the_resolution,
+                                               "mission.tolerances.heading_deg", False),
 }
 
 # What the message of a case must say besides its field path: the key words of what was expected.
@@ -287,6 +326,19 @@ EXPECTED = {
     "unused_autopilot_section": ("this section is unused: processes.commander is 'open_loop'",
                                  "set processes.commander: autopilot, or remove the section"),
     "realtime_factor_in_lockstep": ("5 is unused: clock.mode is 'lockstep'", "set clock.mode: realtime"),
+    # gavia_tested, 2.3 x 0.2 m, in the scenario's water (1000 kg/m^3): 48.2 kg as an ellipsoid, 72.3 as a cylinder
+    "mass_in_grams": ("63000 kg is more than twice the water the hull displaces", "hull 2.3 x 0.2 m",
+                      "48.2 kg as its ellipsoid", "72.3 kg as a cylinder", "rho = 1000 kg/m^3 (the scenario's "
+                      "environment.water_density_kg_m3)", "expected 24.1 to 145 kg"),
+    "hull_size_in_cm": ("63 kg is less than half the water the hull displaces", "hull 230 x 20 m",
+                        "hull size in cm"),
+    "reference_above_the_surface": ("depth -1 m is above the surface", "expected a depth of at least 0 m"),
+    "track_line_end_above_the_surface": ("depth -2 m is above the surface", "expected a depth of at least 0 m"),
+    "position_tolerance_below_the_resolution": ("0.05 m is finer than the sensor's resolution "
+                                                "(sensors.position.resolution_m = 0.1 m)", "never read as reached",
+                                                "expected at least 0.1 m"),
+    "heading_tolerance_below_the_resolution": ("sensors.heading.resolution_deg = 0.6 deg",
+                                               "expected at least 0.6 deg"),
 }
 
 
@@ -372,6 +424,40 @@ def test_schema_accepts_schedule_commands_at_the_limits(runner, command):
     spec = good()
     spec["open_loop"]["schedule"][0]["commands"]["sway_aft"] = command
     assert load_scenario(runner.write(spec)).scenario.open_loop.schedule[0].commands["sway_aft"] == command
+
+
+def test_depth_above_the_surface_is_fine_without_heave_control(runner):
+    """A reference's depth is read only with heave enabled; an unused one is not checked."""
+    spec = good_closed_loop()
+    spec["references"][0].update(pose_ned_m=[0.0, 0.5, -1.0], enable={"heave": False})
+    assert load_scenario(runner.write(spec)).scenario.references[0].pose_ned_m[2] == -1.0
+
+
+def test_tolerances_at_the_resolution_are_accepted(runner):
+    spec = shipped("poi_survey")
+    spec["mission"]["tolerances"].update(position_m=0.1, depth_m=0.1, heading_deg=0.6)
+    assert load_scenario(runner.write(spec)).scenario.mission.tolerances.position_m == 0.1
+
+
+def test_a_vehicle_file_alone_is_checked_for_its_mass_in_fresh_water(runner):
+    bad = runner.tmp_path / "grams.yaml"
+    bad.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: 63000.0", 1))
+    p = subprocess.run([*auvsim_command(), "validate", str(bad)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert f"{bad}: field 'mass_kg': 63000 kg is more than twice the water the hull displaces" in p.stderr, p.stderr
+    assert "rho = 1000 kg/m^3 (a vehicle file alone is checked in fresh water)" in p.stderr, p.stderr
+
+
+def test_the_mass_check_uses_the_scenarios_water(runner):
+    """Brine at 1300 kg/m^3: gavia_tested's ellipsoid displaces 62.6 kg, half of it is 31.3 kg."""
+    spec = good()
+    spec["environment"]["water_density_kg_m3"] = 1300.0
+    spec["vehicle"]["overrides"]["mass_kg"] = 30.0
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(runner.write(spec))
+    assert "30 kg is less than half" in str(e.value) and "rho = 1300 kg/m^3" in str(e.value), e.value
+    spec["vehicle"]["overrides"]["mass_kg"] = 32.0
+    assert load_scenario(runner.write(spec)).vehicle.mass_kg == 32.0
 
 
 def test_a_key_given_twice_is_rejected_with_its_line(runner):
