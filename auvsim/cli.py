@@ -36,12 +36,20 @@ def _cmd_run(args) -> int:
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
-    from auvsim.launcher import Launcher, RunOptions  # imports lcm bindings: only when running
-    result = Launcher(resolved, RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url,
-                                           channel_prefix=args.channel_prefix, wall_timeout_s=args.wall_timeout_s,
-                                           quiet=args.quiet,
-                                           recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
-                                           spawn_viewer=args.spawn_viewer)).run()
+    from auvsim.launcher import Launcher, RunOptions, RunRefused, check_run  # imports lcm bindings
+    options = RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url, channel_prefix=args.channel_prefix,
+                         wall_timeout_s=args.wall_timeout_s, quiet=args.quiet,
+                         recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
+                         spawn_viewer=args.spawn_viewer)
+    try:
+        problem = check_run(resolved, options)
+        if problem:
+            raise RunRefused(problem)
+        result = Launcher(resolved, options).run()
+    except RunRefused as e:
+        print(f"auvsim: {e}", file=sys.stderr)
+        print("auvsim: nothing was started", file=sys.stderr)
+        return 2
     if args.print_run_dir:
         print(result.run_dir)
     return 0 if result.status == "ok" else 1
@@ -84,11 +92,14 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("run", help="run a scenario into a new run folder",
                        description="Validate SCENARIO, then run it on an isolated bus into runs/<name>-<timestamp>/: "
                                    "bus.lcmlog, logs/, metrics.json, summary.png, model.xml. Exit 0 ok, 1 failed, "
-                                   "2 bad input (nothing started).")
+                                   "2 bad input (nothing started). Ctrl-C stops the run; once it has ended, a "
+                                   "Ctrl-C skips the summary plot and the recording (metrics.json is always "
+                                   "written).")
     p.add_argument("scenario")
     p.add_argument("--runs-dir", default="runs", help="parent folder of run folders (default: %(default)s)")
     p.add_argument("--lcm-url", default=None,
-                   help="join this existing LCM network instead of an isolated one (real links, lcm-spy)")
+                   help="join this existing LCM network instead of an isolated one (real links, lcm-spy; needed for "
+                        "external roles, whose processes cannot join the isolated bus)")
     p.add_argument("--channel-prefix", default="", help="prefix of every channel name")
     p.add_argument("--wall-timeout-s", type=float, default=3600.0, help="stop the run after this wall time")
     p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
@@ -115,7 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("replay", help="build a Rerun recording from a run folder or any LCM event log",
                        description="Build recording.rrd (same layout as a live recording) from a run folder's "
                                    "bus.lcmlog, or from a log recorded off a real vehicle link (only the channels "
-                                   "present are drawn). Open it with .venv/bin/rerun FILE.")
+                                   "present are drawn). Open it with .venv/bin/rerun FILE. Exit 0 written, 1 the log holds "
+                                   "none of the recorded channels (e.g. a prefixed log without --channel-prefix; "
+                                   "nothing written), 2 no such file or not an LCM event log.")
     p.add_argument("source", help="run folder or event log")
     p.add_argument("--out", help="output .rrd (default: recording.rrd beside the log)")
     p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")

@@ -4,7 +4,8 @@ Order of events: validate (nothing starts on error) -> run folder with the resol
 isolate the bus -> start the bus logger and wait until it records -> start the lockstep
 participants and wait for their heartbeats -> start the plant -> supervise until the plant
 finishes, a process fails, the wall-time limit or Ctrl-C -> stop everything in order (the logger
-last, so the log is complete and closed) -> metrics.json and the summary plot.
+last, so the log is complete and closed) -> metrics.json, then the summary plot, then the recording
+from the log (a Ctrl-C or SIGTERM in this wrap-up skips what is left after metrics.json).
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import ctypes
 import fcntl
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -76,6 +78,106 @@ def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
             continue
         return {cpu}, claim
     return None, None
+
+
+def signal_name(sig: int) -> str:
+    """'SIGTERM' for 15; the number for a signal Python does not name."""
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+
+
+def ended_text(status: int) -> str:
+    """How a child ended, from its Popen return code: 'exited with status 3', or 'was killed by
+    SIGKILL' for a negative one (the signal that ended it)."""
+    return f"was killed by {signal_name(-status)}" if status < 0 else f"exited with status {status}"
+
+
+def interrupted_text(sig_name: str) -> str:
+    """The reason of a run stopped by a signal to the launcher."""
+    if sig_name == "SIGINT":
+        return "interrupted by the user (SIGINT)"
+    return f"interrupted by {sig_name} (the launcher was asked to stop)"
+
+
+# The plant's words when a lockstep participant let a tick's ack wait past clock.ack_timeout_s
+# (plant_mujoco/src/node/plant_node.cpp, PlantNode::run; exit status kExitParticipantTimeout).
+PLANT_ACK_TIMEOUT_STATUS = 3
+_ACK_TIMEOUT_RE = re.compile(r"lockstep participant\(s\)\s+(?P<who>.+?)\s+did not answer tick\s+(?P<tick>\d+)"
+                             r"\s+within\s+(?P<secs>[0-9.eE+-]+)\s*s")
+
+
+def plant_exit_reason(status: int, log_text: str) -> tuple[str, list[str]]:
+    """The reason of a run whose plant ended with a non-zero status, and the participants it
+    names: for an ack timeout (status 3) the one(s) that did not answer and the tick, read from
+    the last such line of the plant's log, so the culprit is named rather than the plant."""
+    if status == PLANT_ACK_TIMEOUT_STATUS:
+        matches = list(_ACK_TIMEOUT_RE.finditer(log_text))
+        if matches:
+            m = matches[-1]
+            who = [w.strip() for w in m.group("who").split(",") if w.strip()]
+            try:
+                secs = f"{float(m.group('secs')):g}"
+            except ValueError:
+                secs = m.group("secs")
+            return (f"{', '.join(who)} did not answer tick {m.group('tick')} within {secs} s: "
+                    f"the plant stopped the run (exit {status})"), who
+        return (f"a lockstep participant did not answer a tick in time: the plant stopped the run "
+                f"(exit {status}; its log does not say which participant)"), []
+    return f"plant {ended_text(status)}", []
+
+
+def failure_report(reason: str, procs: list["Proc"]) -> str:
+    """What stderr gets about a failed run: the reason and the last lines of each log involved
+    ('(its log is empty)' rather than an empty block)."""
+    text = f"\nauvsim: {reason}"
+    for p in procs:
+        tail = p.tail()
+        if tail.strip():
+            text += f"\n--- last lines of {p.log_path} ---\n{tail}\n---"
+        else:
+            text += f"\n  {p.name}: {p.log_path} (its log is empty)"
+    return text
+
+
+def success_criteria(success) -> list[str]:
+    """The scenario's success criteria as 'field <= / >= limit' texts (auvsim.schema.Success)."""
+    out = []
+    for key, value in success.model_dump(exclude_none=True).items():
+        items = value.items() if isinstance(value, dict) else [(None, value)]
+        for sub, limit in items:
+            if limit is None:
+                continue
+            name = key if sub is None else f"{key}.{sub}"
+            out.append(f"{name}: {'>=' if key.endswith('_min') else '<='} {limit:g}")
+    return out
+
+
+class RunRefused(ValueError):
+    """A run that must not start (bad options for this scenario); nothing was started."""
+
+
+def check_run(resolved: ResolvedScenario, options: "RunOptions") -> Optional[str]:
+    """Why this run cannot work with these options, before anything starts; None if it can."""
+    s = resolved.scenario
+    roles = [role for role in ("plant", "commander", "references") if getattr(s.processes, role) == "external"]
+    if roles and not options.lcm_url:
+        listed = ", ".join(f"processes.{r}: external" for r in roles)
+        return (f"{resolved.path}: {listed}, but without --lcm-url the run gets a bus of its own in a private "
+                f"network namespace, and the external process cannot join it. Give --lcm-url with the URL your "
+                f"process uses, e.g. --lcm-url '{busdef.DEFAULT_LCM_URL}' (see README: External roles)")
+    runs_dir = Path(options.runs_dir)
+    if runs_dir.exists() and not runs_dir.is_dir():
+        return f"--runs-dir {runs_dir}: is a file, not a folder (give a folder; a missing one is created)"
+    existing = runs_dir
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        return f"--runs-dir {runs_dir}: {existing} is a file, not a folder"
+    if existing.is_dir() and not os.access(existing, os.W_OK | os.X_OK):
+        return f"--runs-dir {runs_dir}: cannot create folders in {existing} (permission denied)"
+    return None
 
 
 @dataclass
@@ -153,7 +255,10 @@ class Launcher:
         self.o = options
         self.procs: list[Proc] = []
         self.cpus: Optional[set[int]] = None  # lockstep: the CPUs the processes are confined to
-        self.interrupted = False
+        self.interrupted: Optional[str] = None  # the signal that stopped the run ('SIGINT', 'SIGTERM')
+        self.spawn_viewer = options.spawn_viewer  # run(): off where no viewer can open
+        self.wrap_up = ""                         # "" running; "metrics", "extras", "done": after the run
+        self.skip_signal: Optional[str] = None    # the signal that cut the wrap-up short
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
         self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
@@ -227,7 +332,7 @@ class Launcher:
                                      logs / "autopilot.log", participant=True))
         if self.o.recorder == "live":
             participants.append(Proc("recorder", [sys.executable, "-m", "viz", "--run-dir", str(run_dir), *bus_args,
-                                                  *tick_args, *(["--spawn"] if self.o.spawn_viewer else [])],
+                                                  *tick_args, *(["--spawn"] if self.spawn_viewer else [])],
                                      logs / "recorder.log", participant=True))
         plant = None
         # External lockstep participants (an autopilot or planner of your own) ack under their role name.
@@ -254,10 +359,10 @@ class Launcher:
         deadline = time.monotonic() + timeout_s
         while not cond():
             if self.interrupted:
-                raise _Abort("interrupted by the user (SIGINT)")
+                raise _Abort(interrupted_text(self.interrupted))
             for p in self.procs:
                 if p.poll() is not None:
-                    raise _Abort(f"{p.name} exited with status {p.exit_status} while waiting for {what}", p)
+                    raise _Abort(f"{p.name} {ended_text(p.exit_status)} while waiting for {what}", p)
             if time.monotonic() > deadline:
                 raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
             if tick:
@@ -278,7 +383,7 @@ class Launcher:
         done_since = None
         while True:
             if self.interrupted:
-                raise _Abort("interrupted by the user (SIGINT)")
+                raise _Abort(interrupted_text(self.interrupted))
             lc.handle_timeout(100)
             now = time.monotonic()
             hb = self.heartbeats.get("plant")
@@ -293,7 +398,7 @@ class Launcher:
                 raise _Abort(self._external_plant_stalled(silence_s, now))
             for p in [logger, *participants]:
                 if p.poll() is not None and p.exit_status != 0:
-                    raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+                    raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
             if participants and all(p.poll() is not None for p in participants):
                 return False  # they end on the external plant's final tick
             if hb is not None and hb.state == heartbeat_t.STATE_DONE:
@@ -337,8 +442,22 @@ class Launcher:
 
     # ------------------------------------------------------------------ main
     def run(self) -> RunResult:
-        run_dir = self._make_run_dir()
+        """Runs the scenario; RunRefused (nothing started) when check_run finds a problem."""
+        problem = check_run(self.r, self.o)
+        if problem:
+            raise RunRefused(problem)
+        try:
+            run_dir = self._make_run_dir()
+        except OSError as e:
+            raise RunRefused(f"--runs-dir {self.o.runs_dir}: cannot create the run folder: {e}") from None
         self._write_inputs(run_dir)
+        self.spawn_viewer = self.o.spawn_viewer
+        if self.o.spawn_viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            # The viewer would die at once: warn, and record to the file only.
+            print(f"auvsim: warning: --spawn-viewer, but neither DISPLAY nor WAYLAND_DISPLAY is set, so no viewer "
+                  f"can open here; the run goes on with the live recorder, which writes "
+                  f"{run_dir / 'recording.rrd'} (open it where there is a display: rerun FILE)", file=sys.stderr)
+            self.spawn_viewer = False
         if self.o.lcm_url:
             url, how = self.o.lcm_url, "joined an existing LCM network"
         else:
@@ -351,8 +470,8 @@ class Launcher:
                       f"receive buffer and a busy run can lose datagrams; ours is {busdef.DEFAULT_LCM_URL}",
                       file=sys.stderr)
 
-        old_int = signal.signal(signal.SIGINT, self._on_sigint)
-        old_term = signal.signal(signal.SIGTERM, self._on_sigint)
+        old_int = signal.signal(signal.SIGINT, self._on_signal)
+        old_term = signal.signal(signal.SIGTERM, self._on_signal)
         lc = lcm.LCM(url)
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         logger, participants, plant = self._processes(run_dir, url)
@@ -364,7 +483,7 @@ class Launcher:
         if not self.o.quiet and batch and self.s.clock.lockstep_cpus == "one":
             print(f"  lockstep on CPU {', '.join(map(str, sorted(cpus)))}" if cpus else
                   "  lockstep on any CPU (every CPU is taken by another run)", file=sys.stderr)
-        status, reason, failed = "ok", "", None
+        status, reason, failed = "ok", "", []
         wall_start = time.monotonic()
         try:
             self.procs = [logger]
@@ -402,22 +521,23 @@ class Launcher:
             last_progress = 0.0
             while plant is not None:
                 if self.interrupted:
-                    raise _Abort("interrupted by the user (SIGINT)")
+                    raise _Abort(interrupted_text(self.interrupted))
                 try:
                     plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
                 except subprocess.TimeoutExpired:
                     pass
                 if plant.poll() is not None:
                     if plant.exit_status != 0:
-                        raise _Abort(f"plant exited with status {plant.exit_status}", plant)
+                        why, culprits = plant_exit_reason(plant.exit_status, plant.tail(40))
+                        raise _Abort(why, *[p for p in participants if p.name in culprits], plant)
                     break
                 self._mission_end_seen(plant)
                 now = time.monotonic()
                 for p in participants:
                     if p.poll() is not None and p.exit_status != 0:
-                        raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+                        raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
                 if logger.poll() is not None:
-                    raise _Abort(f"logger exited with status {logger.exit_status}", logger)
+                    raise _Abort(f"logger {ended_text(logger.exit_status)}", logger)
                 if now - wall_start > self.o.wall_timeout_s:
                     raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
                 if now - last_progress >= 1.0:
@@ -434,12 +554,15 @@ class Launcher:
                     p.stop()
                     raise _Abort(f"{p.name} did not exit after the final tick", p)
                 if p.exit_status != 0:
-                    raise _Abort(f"{p.name} exited with status {p.exit_status}", p)
+                    raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
             if self.done_file is not None:
                 status, reason = self._mission_outcome()
         except _Abort as e:
-            status, reason, failed = "failed", e.reason, e.proc
+            status, reason, failed = "failed", e.reason, e.procs
         finally:
+            # The wrap-up from here on: a signal no longer stops the run, it skips the plot and
+            # the recording (see _on_signal), and only once metrics.json is written.
+            self.wrap_up = "metrics"
             wall_time = time.monotonic() - wall_start
             # The plant first: on SIGTERM it publishes a final tick, on which the participants end
             # by themselves; whoever is still there after a grace period is stopped; the logger last.
@@ -454,16 +577,35 @@ class Launcher:
             logger.stop(signal.SIGINT)
             if cpu_claim is not None:
                 cpu_claim.close()  # the CPU is free for the next run
+
+        try:
+            if failed and not self.o.quiet:
+                print(failure_report(reason, failed), file=sys.stderr)
+            metrics = self._finish(run_dir, status, reason, wall_time)
+        finally:
+            self.wrap_up = "done"
             signal.signal(signal.SIGINT, old_int)
             signal.signal(signal.SIGTERM, old_term)
-
-        if failed is not None and not self.o.quiet:
-            print(f"\nauvsim: {reason}\n--- last lines of {failed.log_path} ---\n{failed.tail()}\n---", file=sys.stderr)
-        metrics = self._finish(run_dir, status, reason, wall_time)
         return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
 
-    def _on_sigint(self, _sig, _frm) -> None:
-        self.interrupted = True
+    def _on_signal(self, sig, _frm) -> None:
+        """SIGINT / SIGTERM. While the run goes: stop it (the loops check self.interrupted).
+        In the wrap-up: the first one skips what is left after metrics.json: deferred while the
+        metrics are computed and written, at once (_SkipRest) in the plot and the recording."""
+        name = signal_name(sig)
+        if not self.wrap_up:
+            self.interrupted = self.interrupted or name
+            return
+        if self.wrap_up == "done" or self.skip_signal is not None:
+            return
+        self.skip_signal = name
+        if not self.o.quiet:  # os.write: no re-entry into sys.stderr's buffer from a handler
+            os.write(2, (f"\nauvsim: {name}: " + ("skipping the rest of the wrap-up (metrics.json is written)"
+                                                  if self.wrap_up == "extras" else
+                                                  "writing metrics.json first, then skipping the plot and the "
+                                                  "recording") + "\n").encode())
+        if self.wrap_up == "extras":
+            raise _SkipRest(name)
 
     # ------------------------------------------------------------------ missions
     def _mission_json(self) -> dict:
@@ -516,16 +658,30 @@ class Launcher:
             for key in ("max_step_ms", "max_planning_step_ms"):
                 if key in self.mission_end:
                     metrics["mission"][f"planner_{key}"] = self.mission_end[key]
-        if metrics["status"] == "ok" and self.s.success is not None:
+        if self.s.success is not None:
+            checked = success_criteria(self.s.success)
+            if metrics["status"] != "ok":
+                metrics["success"] = {"checked": [], "unmet": [], "criteria": checked,
+                                      "not_checked": "the run failed before its success criteria could count"}
+                return metrics["status"], metrics["reason"]
             from auvsim.mission_metrics import unmet_criteria
             unmet = unmet_criteria(metrics, self.s.success)
+            metrics["success"] = {"checked": checked, "unmet": unmet, "met": not unmet}
             if unmet:
                 metrics["status"] = "failed"
                 metrics["reason"] = "success criteria not met: " + "; ".join(unmet)
         return metrics["status"], metrics["reason"]
 
     def _finish(self, run_dir: Path, status: str, reason: str, wall_time: float) -> dict:
+        """The wrap-up after the run: metrics.json, then the summary plot, then the recording
+        from the log; a signal skips what is left after metrics.json (see _on_signal)."""
         log = run_dir / "bus.lcmlog"
+        rrd = run_dir / "recording.rrd"
+        build_rrd = log.exists() and self.o.recorder != "none" and not rrd.exists()
+        if not self.o.quiet:
+            extras = ["plot"] + (["recording"] if build_rrd else [])
+            print(f"auvsim: the run has ended; writing metrics, {' and '.join(extras)} "
+                  f"(Ctrl-C skips the {' and '.join(extras)})", file=sys.stderr, flush=True)
         m: dict = {}
         if log.exists():
             try:
@@ -560,21 +716,39 @@ class Launcher:
             except ValueError:
                 pass
         status, reason = self._judge(metrics)
-        (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        if log.exists():
-            try:
-                summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}",
-                             self.o.channel_prefix)
-            except Exception as e:  # noqa: BLE001
-                print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
-        rrd = run_dir / "recording.rrd"
-        if log.exists() and self.o.recorder != "none" and not rrd.exists():
-            # Recording after the run (or the live recorder did not get to write one): same layout.
-            try:
-                from viz.replay import build_recording
-                build_recording(run_dir, rrd, channel_prefix=self.o.channel_prefix)
-            except Exception as e:  # noqa: BLE001
-                print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
+        tmp = run_dir / "metrics.json.tmp"
+        tmp.write_text(json.dumps(metrics, indent=2))
+        tmp.replace(run_dir / "metrics.json")  # whole or not at all
+        pending = (["summary plot"] if log.exists() else []) + (["recording"] if build_rrd else [])
+        try:
+            self.wrap_up = "extras"
+            if self.skip_signal is not None:
+                raise _SkipRest(self.skip_signal)
+            if log.exists():
+                try:
+                    summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}",
+                                 self.o.channel_prefix)
+                except Exception as e:  # noqa: BLE001
+                    print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
+                pending.remove("summary plot")
+            if build_rrd:
+                # Recording after the run (or the live recorder did not get to write one): same layout.
+                try:
+                    from viz.replay import build_recording
+                    build_recording(run_dir, rrd, channel_prefix=self.o.channel_prefix)
+                except Exception as e:  # noqa: BLE001
+                    print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
+                pending.remove("recording")
+        except _SkipRest:
+            self.wrap_up = "done"  # no further signal interrupts the clean-up below
+            for part, path in (("summary plot", run_dir / "summary.png"), ("recording", rrd)):
+                if part in pending:
+                    path.unlink(missing_ok=True)  # a partial file is no file
+            if pending:
+                print(f"auvsim: {self.skip_signal}: skipped the {' and '.join(pending)}; metrics.json is complete",
+                      file=sys.stderr)
+        finally:
+            self.wrap_up = "done"
         if not self.o.quiet:
             self._progress(sim_time, wall_time, final=True)
             e = metrics.get("energy_J", {}).get("total", 0.0)
@@ -612,7 +786,12 @@ def _last_progress(log_path: Path) -> Optional[float]:
 
 
 class _Abort(Exception):
-    def __init__(self, reason: str, proc: Optional[Proc] = None) -> None:
+    def __init__(self, reason: str, *procs: Proc) -> None:
         super().__init__(reason)
         self.reason = reason
-        self.proc = proc
+        self.procs = list(procs)  # whose logs tell more
+
+
+class _SkipRest(BaseException):
+    """Raised by the signal handler in the plot and recording part of the wrap-up: skip the rest.
+    Not an Exception, so no `except Exception` on the way swallows it."""
