@@ -6,8 +6,11 @@ names and the overrides it gives, and returns a validated `ResolvedScenario`, or
 """
 from __future__ import annotations
 
+import difflib
 import math
 import re
+import types
+import typing
 from pathlib import Path
 from typing import Annotated, Literal, Optional
 
@@ -864,9 +867,66 @@ class _PathError(Exception):
         self.error = error
 
 
-def _format(file: Path, error: ValidationError, prefix: str = "", model: type[BaseModel] | None = None) -> str:
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> Optional[list[str]]:
+    """The keys a section at `loc` (field names, list indices, dict keys) inside `model` allows,
+    or None if that place is not a section of fixed keys."""
+    t: object = model
+    for part in loc:
+        while True:  # unwrap Optional[...], Annotated[...]
+            origin = typing.get_origin(t)
+            if origin is Annotated:
+                t = typing.get_args(t)[0]
+            elif origin in (typing.Union, types.UnionType):
+                t = next((a for a in typing.get_args(t) if a is not type(None)), None)
+            else:
+                break
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            if part not in t.model_fields:
+                return None
+            t = t.model_fields[part].annotation
+        elif typing.get_origin(t) in (list, tuple) and isinstance(part, int):
+            t = typing.get_args(t)[0]
+        elif typing.get_origin(t) is dict:
+            t = typing.get_args(t)[1]
+        else:
+            return None
+    while typing.get_origin(t) in (Annotated, typing.Union, types.UnionType):
+        t = next(a for a in typing.get_args(t) if a is not type(None))
+    return list(t.model_fields) if isinstance(t, type) and issubclass(t, BaseModel) else None
+
+
+def _unknown_key(key: object, allowed: Optional[list[str]]) -> str:
+    """The message of an unknown key: the closest allowed keys, and all of them when few."""
+    msg = "unknown key (not in the schema; check the spelling)"
+    if not allowed:
+        return msg
+    close = difflib.get_close_matches(str(key), allowed, n=3, cutoff=0.6)
+    if close:
+        msg += "; did you mean " + " or ".join(f"'{k}'" for k in close) + "?"
+    if len(allowed) <= 12:
+        msg += f" (allowed here: {', '.join(allowed)})"
+    return msg
+
+
+def _in_overrides(overrides: dict, path: str) -> bool:
+    """Whether a vehicle field path ("inertia_kgm2.yaw", "thrusters.aft.lag.type") is set by
+    `vehicle.overrides`: its keys lead to it, or to a value that replaces the part holding it."""
+    node: object = overrides
+    for part in path.split("."):
+        if not isinstance(node, dict):
+            return True  # the overrides give a whole value (a list, a number) that holds this field
+        if part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def _format(file: Path, error: ValidationError, prefix: str = "", model: type[BaseModel] | None = None,
+            overrides: tuple[Path, dict] | None = None) -> str:
     """One line per error: file, field path, what was expected. A model validator's FieldError
-    adds its field to the path; pydantic's "Value error, " prefix is dropped."""
+    adds its field to the path; pydantic's "Value error, " prefix is dropped. With `overrides`
+    (the scenario file and its vehicle.overrides), an error in a field the overrides set names the
+    scenario file and the path vehicle.overrides.<field>, and the vehicle file they apply to."""
     lines = []
     for e in error.errors():
         loc = ".".join(str(p) for p in e["loc"] if p not in ("function-after",))
@@ -882,13 +942,22 @@ def _format(file: Path, error: ValidationError, prefix: str = "", model: type[Ba
             else:
                 path = "(top level)"
         if e["type"] == "extra_forbidden":
-            msg = "unknown key (not in the schema; check the spelling)"
+            raw_loc = tuple(p for p in e["loc"] if p != "function-after")
+            base = Thruster if prefix.startswith("thrusters.") else (model or Scenario)
+            msg = _unknown_key(raw_loc[-1] if raw_loc else "", _allowed_keys(base, raw_loc[:-1]))
         elif e["type"] == "missing":
             msg = "missing required field"
         elif e["type"] == "finite_number":
             msg = "expected a finite number (.inf and .nan are not allowed)"
-        lines.append(f"{file}: field '{path}': {msg}" + (f" (got {e['input']!r})" if e["type"] not in (
-            "missing", "extra_forbidden") and not isinstance(e.get("input"), dict) else ""))
+        got = f" (got {e['input']!r})" if e["type"] not in ("missing", "extra_forbidden") and \
+            not isinstance(e.get("input"), dict) else ""
+        if overrides is not None and overrides[1] and _in_overrides(overrides[1], path):
+            lines.append(f"{overrides[0]}: field 'vehicle.overrides.{path}': {msg}{got} (merged over the vehicle "
+                         f"file {file})")
+        elif overrides is not None and overrides[1]:
+            lines.append(f"{file} (with vehicle.overrides of {overrides[0]}): field '{path}': {msg}{got}")
+        else:
+            lines.append(f"{file}: field '{path}': {msg}{got}")
     return "\n".join(lines)
 
 
@@ -925,13 +994,22 @@ def read_yaml(path: Path) -> dict:
         text = path.read_text()
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    loader = _UniqueKeyLoader(text)
+    loader.name = str(path)  # the marks of its errors name the file, not "<unicode string>"
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        data = loader.get_single_data()
     except _DuplicateKey as e:
         raise ScenarioError(f"{path}: line {e.line}: key '{e.key}' is given twice in one mapping (first on line "
                             f"{e.first_line}); each key may appear once") from None
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        context = f" ({e.context} on line {e.context_mark.line + 1})" if e.context and e.context_mark else ""
+        raise ScenarioError(f"{path}: {where}not valid YAML: {e.problem or e.context}{context}") from None
     except yaml.YAMLError as e:
         raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    finally:
+        loader.dispose()
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a mapping of fields at the top level")
     return data
@@ -1056,15 +1134,15 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
                 raise ScenarioError(f"{path}: field 'vehicle.overrides.thrusters.{name}': unknown thruster; the "
                                     f"vehicle ({vehicle_path}) has {', '.join(map(str, known))}")
     vraw = deep_merge(vfile, scenario.vehicle.overrides)
-    where = f"{vehicle_path} (with vehicle.overrides of {path})" if scenario.vehicle.overrides else str(vehicle_path)
+    over = (path, scenario.vehicle.overrides)
     try:
         vehicle = Vehicle.model_validate(vraw, context={
             "water_density_kg_m3": scenario.environment.water_density_kg_m3})
         thrusters = vehicle.resolved_thrusters()
     except ValidationError as e:
-        raise ScenarioError(_format(Path(where), e, model=Vehicle)) from None
+        raise ScenarioError(_format(vehicle_path, e, model=Vehicle, overrides=over)) from None
     except _PathError as e:
-        raise ScenarioError(_format(Path(where), e.error, e.prefix)) from None
+        raise ScenarioError(_format(vehicle_path, e.error, e.prefix, overrides=over)) from None
 
     if scenario.autopilot is not None:
         _check_actuated(path, vehicle_path, scenario.autopilot, thrusters)

@@ -252,11 +252,25 @@ def _heading_tolerance_below_the_resolution(s):
     s["mission"]["tolerances"]["heading_deg"] = 0.5  # sensors.heading.resolution_deg is 0.6
 
 
+def _misspelt_track_line_field(s):
+    _closed_loop(s, references=[_track_line()])
+    s["references"][0]["start_ned_m"] = s["references"][0].pop("line_start_ned_m")
+
+
+def _gains_for_a_dof_the_autopilot_has_not(s):
+    _closed_loop(s)
+    s["autopilot"]["dofs"]["roll"] = {"kp": 5.0}
+
+
+def _misspelt_key_in_overrides(s):
+    s["vehicle"]["overrides"]["inertia_kgm2"]["yaww"] = 28.5
+
+
 # (mutation, field path stderr must name, whether the vehicle file is named too)
 CASES = {
     "unknown_key": (_unknown_key, "clock.control_perod_s", False),
     "missing_required_field": (_missing_duration, "duration_s", False),
-    "negative_mass_in_overrides": (_negative_mass, "mass_kg", True),
+    "negative_mass_in_overrides": (_negative_mass, "vehicle.overrides.mass_kg", True),
     "zero_duration": (_zero_duration, "duration_s", False),
     "negative_duration": (_negative_duration, "duration_s", False),
     "unknown_thruster_in_schedule": (_unknown_thruster, "open_loop.schedule.0.commands.bow_thruster", False),
@@ -267,11 +281,12 @@ CASES = {
     "nav_ticks_in_lockstep": (_nav_ticks_in_lockstep, "processes.tick_on", False),
     "infinite_duration": (_infinite_duration, "duration_s", False),
     "nan_in_a_vector": (_nan_in_a_vector, "initial_state.position_ned_m.1", False),
-    "infinite_mass_in_overrides": (_infinite_mass_in_overrides, "mass_kg", True),
+    "infinite_mass_in_overrides": (_infinite_mass_in_overrides, "vehicle.overrides.mass_kg", True),
     "two_element_vector": (_two_element_vector, "initial_state.position_ned_m", False),
-    "unknown_thruster_model_in_overrides": (_unknown_thruster_model_in_overrides, "thrusters.sway_fore.model", True),
-    "impossible_inertia": (_impossible_inertia, "inertia_kgm2.yaw", True),
-    "zero_inertia": (_zero_inertia, "inertia_kgm2.roll", True),
+    "unknown_thruster_model_in_overrides": (_unknown_thruster_model_in_overrides,
+                                            "vehicle.overrides.thrusters.sway_fore.model", True),
+    "impossible_inertia": (_impossible_inertia, "vehicle.overrides.inertia_kgm2.yaw", True),
+    "zero_inertia": (_zero_inertia, "vehicle.overrides.inertia_kgm2.roll", True),
     "unused_open_loop_section": (_unused_open_loop_section, "open_loop", False),
     "unused_references": (_unused_references, "references", False),
     "schedule_entry_at_the_end": (_schedule_entry_at_the_end, "open_loop.schedule.1.t_s", False),
@@ -288,10 +303,11 @@ CASES = {
                                            False),
     "heading_of_many_turns": (_heading_of_many_turns, "references.0.heading_deg", False),
     "weight_for_an_unknown_thruster": (_weight_for_an_unknown_thruster, "autopilot.thruster_weights.sway_mid", True),
-    "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise, "thrusters.sway_fore.position_body_m",
-                                         True),
-    "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially, "thrusters.heave_aft.position_body_m", True),
-    "cb_below_cg": (_cb_below_cg, "centre_of_buoyancy_body_m", True),
+    "thruster_off_the_hull_lengthwise": (_thruster_off_the_hull_lengthwise,
+                                         "vehicle.overrides.thrusters.sway_fore.position_body_m", True),
+    "thruster_off_the_hull_radially": (_thruster_off_the_hull_radially,
+                                       "vehicle.overrides.thrusters.heave_aft.position_body_m", True),
+    "cb_below_cg": (_cb_below_cg, "vehicle.overrides.centre_of_buoyancy_body_m", True),
     "heave_gains_without_vertical_thrusters": (_heave_gains_without_vertical_thrusters, "autopilot.dofs.heave", True),
     "yaw_gains_without_a_yaw_moment": (_yaw_gains_without_a_yaw_moment, "autopilot.dofs.yaw", True),
     "unknown_thruster_in_overrides": (_unknown_thruster_in_overrides, "vehicle.overrides.thrusters.sway_mid", True),
@@ -302,14 +318,17 @@ CASES = {
     "scripted_references_nothing_follows": (_scripted_references_nothing_follows, "processes.commander", False),
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
-    "mass_in_grams": (_mass_in_grams, "mass_kg", True),
-    "hull_size_in_cm": (_hull_size_in_cm, "mass_kg", True),
+    "mass_in_grams": (_mass_in_grams, "vehicle.overrides.mass_kg", True),
+    "hull_size_in_cm": (_hull_size_in_cm, "vehicle.overrides.mass_kg", True),
     "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
     "track_line_end_above_the_surface": (_track_line_end_above_the_surface, "references.0.line_end_ned_m", False),
     "position_tolerance_below_the_resolution": (_position_tolerance_below_the_resolution,
                                                 "mission.tolerances.position_m", False),
     "heading_tolerance_below_the_resolution": (_heading_tolerance_below_the_resolution,
                                                "mission.tolerances.heading_deg", False),
+    "misspelt_track_line_field": (_misspelt_track_line_field, "references.0.start_ned_m", False),
+    "gains_for_a_dof_the_autopilot_has_not": (_gains_for_a_dof_the_autopilot_has_not, "autopilot.dofs.roll", False),
+    "misspelt_key_in_overrides": (_misspelt_key_in_overrides, "vehicle.overrides.inertia_kgm2.yaww", True),
 }
 
 # What the message of a case must say besides its field path: the key words of what was expected.
@@ -339,6 +358,11 @@ EXPECTED = {
                                                 "expected at least 0.1 m"),
     "heading_tolerance_below_the_resolution": ("sensors.heading.resolution_deg = 0.6 deg",
                                                "expected at least 0.6 deg"),
+    "misspelt_track_line_field": ("unknown key", "did you mean 'line_start_ned_m'", "allowed here: t_s, mode, "),
+    "gains_for_a_dof_the_autopilot_has_not": ("unknown key", "allowed here: surge, sway, heave, yaw, surge_speed"),
+    "misspelt_key_in_overrides": ("did you mean 'yaw'?", "allowed here: roll, pitch, yaw",
+                                  f"(merged over the vehicle file {VEHICLE_FILE})"),
+    "negative_mass_in_overrides": ("Input should be greater than 0", f"(merged over the vehicle file {VEHICLE_FILE})"),
 }
 
 
@@ -383,6 +407,8 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
         assert "expected a list of 3 numbers" in p.stderr
     for words in EXPECTED.get(case, ()):
         assert words in p.stderr, p.stderr
+    if "vehicle.overrides." in field_path:  # the scenario file, where the overrides are, leads the line
+        assert f"{path}: field '{field_path}'" in p.stderr, p.stderr
     assert "Value error" not in p.stderr and "(top level)" not in p.stderr, p.stderr
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
     assert p.stdout == ""
@@ -474,6 +500,31 @@ def test_a_key_given_twice_is_rejected_with_its_line(runner):
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
 
 
+def test_a_yaml_syntax_error_names_the_file_and_the_line(runner):
+    path = runner.write(good())
+    path.write_text(path.read_text() + "extra: [1.0, 2.0\n")
+    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{path}: line "), p.stderr
+    assert "not valid YAML: expected ',' or ']'" in p.stderr, p.stderr
+    assert "<unicode string>" not in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_an_error_in_the_vehicle_file_itself_names_the_vehicle_file_and_the_overrides(runner):
+    """Only what the overrides set is reported against the scenario file."""
+    vehicle = runner.tmp_path / "vehicle.yaml"
+    vehicle.write_text(VEHICLE_FILE.read_text().replace("description:", "descripton:", 1))
+    spec = good()
+    spec["vehicle"]["file"] = str(vehicle)
+    path = runner.write(spec)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{vehicle} (with vehicle.overrides of {path}): field 'descripton': unknown key "
+                                   f"(not in the schema; check the spelling); did you mean 'description'? (allowed "
+                                   f"here: name, description, hull, mass_kg, "), e.value
+
+
 def test_a_key_given_twice_in_the_vehicle_file_is_rejected(runner):
     vehicle = runner.tmp_path / "vehicle.yaml"
     vehicle.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: 63.0\nmass_kg: 70.0", 1))
@@ -546,7 +597,7 @@ def test_sweep_names_the_source_scenario_and_the_set_values_of_a_bad_variant(run
     assert p.returncode == 2, p.stderr
     named = f"{path} (with --set vehicle.overrides.net_buoyancy_n=abc --set seed=3)"
     assert f"auvsim sweep: {named} is invalid" in p.stderr, p.stderr
-    assert f"(with vehicle.overrides of {named}): field 'net_buoyancy_n'" in p.stderr
+    assert f"{named}: field 'vehicle.overrides.net_buoyancy_n'" in p.stderr, p.stderr
     assert "auvsim-sweep-" not in p.stderr  # not the scratch copy the variant was checked in
     assert not runner.runs_dir.exists(), "a sweep folder was created"
 
