@@ -77,7 +77,8 @@ def _cmd_replay(args) -> int:
 
 
 def _cmd_schema(args) -> int:
-    text = json.dumps(json_schema(), indent=2)
+    from auvsim.schema import Vehicle
+    text = json.dumps(Vehicle.model_json_schema() if args.vehicle else json_schema(), indent=2)
     if args.output:
         Path(args.output).write_text(text + "\n")
     else:
@@ -98,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario")
     p.add_argument("--runs-dir", default="runs", help="parent folder of run folders (default: %(default)s)")
     p.add_argument("--lcm-url", default=None,
-                   help="join this existing LCM network instead of an isolated one (real links, lcm-spy; needed for "
+                   help="join this existing LCM network instead of an isolated one (real links, your own tools; needed for "
                         "external roles, whose processes cannot join the isolated bus)")
     p.add_argument("--channel-prefix", default="", help="prefix of every channel name")
     p.add_argument("--wall-timeout-s", type=float, default=3600.0, help="stop the run after this wall time")
@@ -140,8 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("files", nargs="+", metavar="FILE")
     p.set_defaults(func=_cmd_validate)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")
+    p = sub.add_parser("schema", help="print the JSON Schema of scenario files, or of vehicle files (for editors)")
     p.add_argument("-o", "--output", help="write to this file instead of stdout")
+    p.add_argument("--vehicle", action="store_true", help="the schema of vehicle files (vehicles/*.yaml)")
     p.set_defaults(func=_cmd_schema)
 
     args = parser.parse_args(argv)

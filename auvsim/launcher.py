@@ -726,7 +726,7 @@ class Launcher:
                 raise _SkipRest(self.skip_signal)
             if log.exists():
                 try:
-                    summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}",
+                    summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}" if self.s.description else self.s.name,
                                  self.o.channel_prefix)
                 except Exception as e:  # noqa: BLE001
                     print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
