@@ -766,11 +766,6 @@ class Scenario(Strict):
             raise FieldError("open_loop", f"this section is unused: processes.commander is "
                                           f"'{self.processes.commander}', and only 'open_loop' plays its schedule "
                                           f"(set processes.commander: open_loop, or remove the section)")
-        if self.autopilot is not None and self.processes.commander in ("open_loop", "none"):
-            raise FieldError("autopilot", f"this section is unused: processes.commander is "
-                                          f"'{self.processes.commander}', and only 'autopilot' (or an 'external' "
-                                          f"commander) reads it (set processes.commander: autopilot, or remove "
-                                          f"the section)")
         if self.processes.references == "scripted" and self.processes.commander not in ("autopilot", "external"):
             raise FieldError("processes.commander", f"processes.references 'scripted' needs processes.commander "
                                                     f"'autopilot' or 'external', not '{self.processes.commander}' "
@@ -817,6 +812,12 @@ class Scenario(Strict):
         if refs == "planner" and self.processes.commander not in ("autopilot", "external"):
             raise FieldError("processes.commander", "processes.references 'planner' needs processes.commander "
                                                     "'autopilot' or 'external' (something must follow its references)")
+        # after the check that something follows the references, the more telling error
+        if self.autopilot is not None and self.processes.commander in ("open_loop", "none"):
+            raise FieldError("autopilot", f"this section is unused: processes.commander is "
+                                          f"'{self.processes.commander}', and only 'autopilot' (or an 'external' "
+                                          f"commander) reads it (set processes.commander: autopilot, or remove "
+                                          f"the section)")
         if self.success is not None and self.success.mapping_cross_track_rms_max_m is not None and m is None:
             raise FieldError("success.mapping_cross_track_rms_max_m", "needs a 'mission' section")
         if self.success is not None and self.success.coverage_min is not None and m is None:
