@@ -43,12 +43,14 @@ class Launched:
         return any(text in line for line in list(self.lines))
 
     def finish(self, timeout_s: float = RUN_TIMEOUT_S) -> int:
+        # Not communicate(): it would read stderr too, and take lines from under the reader.
         try:
-            self.out, _ = self.proc.communicate(timeout=timeout_s)
+            self.proc.wait(timeout=timeout_s)
         finally:
             if self.proc.poll() is None:
                 self.proc.kill()
-                self.proc.communicate()
+                self.proc.wait()
+        self.out = self.proc.stdout.read()  # a line or two: the pipe never filled
         self._reader.join(10.0)
         return self.proc.returncode
 
@@ -83,29 +85,40 @@ def plant_progress(runner: ScenarioRunner) -> bool:
 
 def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_json(runner):
     """Once the plant has ended the launcher says it is writing metrics, plot and recording. A
-    SIGINT then (during the metrics) is deferred until metrics.json is written, and skips the
-    plot and the recording; a second SIGINT changes nothing. No traceback, metrics.json whole,
-    exit status that of the run (ok: 0)."""
+    SIGINT then skips what is not written yet but metrics.json (deferred until it is written when
+    it comes during the metrics); a second SIGINT changes nothing. No traceback, metrics.json
+    whole, exit status that of the run (ok: 0). The launcher is held (SIGSTOP) while the test
+    looks at what the wrap-up has written and signals it, so what the SIGINT finds is known."""
     spec = scenario("wrapup", 120.0, commands={**SWAY_PAIR, "stern": 0.3}, control_period_s=0.01)
     run = Launched(run_argv(runner, spec, quiet=False))
     try:
         wait_for(lambda: run.saw("writing metrics"), RUN_TIMEOUT_S, "the wrap-up message", run.proc)
-        run.proc.send_signal(signal.SIGINT)
+        os.kill(run.proc.pid, signal.SIGSTOP)
+        folder = next(runner.runs_dir.glob("wrapup-*"))
+        written = {name: (folder / name).exists() for name in ("metrics.json", "summary.png", "recording.rrd")}
+        os.kill(run.proc.pid, signal.SIGINT)  # pending until it runs on
+        os.kill(run.proc.pid, signal.SIGCONT)
         wait_for(lambda: run.saw("SIGINT:"), 30.0, "the answer to the first SIGINT", run.proc)
         if run.proc.poll() is None:
             run.proc.send_signal(signal.SIGINT)
     finally:
+        if run.proc.poll() is None:
+            os.kill(run.proc.pid, signal.SIGCONT)  # never leave it stopped
         rc = run.finish()
     err = run.stderr
+    assert not written["recording.rrd"], "the wrap-up was over before the test could signal it"
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert rc == 0, err
     assert "(Ctrl-C skips the plot and recording)" in err
+    if not written["metrics.json"]:
+        assert "SIGINT: writing metrics.json first, then skipping the plot and the recording" in err, err
     assert re.search(r"SIGINT: skipped the (summary plot and )?recording; metrics.json is complete", err), err
     run_dir = run.run_dir()
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["sim_time_s"] == pytest.approx(120.0)
     assert "tracking" in metrics or "energy_J" in metrics
     assert not (run_dir / "recording.rrd").exists()
+    assert (run_dir / "summary.png").exists() == written["summary.png"]  # a plot begun is not finished
     assert not (run_dir / "metrics.json.tmp").exists()
 
 
