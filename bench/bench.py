@@ -4,13 +4,15 @@
 2. Open-loop scenario of 600 s through the launcher in lockstep: wall time, real-time factor,
    at the scenario's 10 Hz control and at 100 Hz.
 3. The plant's peak resident memory over a 600 s lockstep run.
-4. The lockstep floor: a round trip C++ plant -> Python participant -> plant per tick, and
-   plant + autopilot at 100 Hz control for 120 s, on one CPU (the default) and spread, and the
-   autopilot's control step alone.
+4. The lockstep floor: a round trip C++ plant -> Python participant -> plant per tick; the bus
+   cost of a Python commander (bench/null_commander.py: takes AUV_NAV, publishes a fixed command
+   and status, no control); plant + autopilot at 100 Hz control for 120 s, on one CPU (the
+   default) and spread; and the autopilot's control step alone.
 """
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -33,6 +35,7 @@ def run_scenario(path: Path, runs: Path) -> dict:
 
 
 def variant(src: Path, tmp: Path, name: str, changes: dict) -> Path:
+    """A copy of scenario `src` with dotted keys set (a value None removes the key)."""
     data = yaml.safe_load(src.read_text())
     data["vehicle"]["file"] = str((src.parent / data["vehicle"]["file"]).resolve())
     for dotted, value in changes.items():
@@ -40,11 +43,33 @@ def variant(src: Path, tmp: Path, name: str, changes: dict) -> Path:
         *head, last = dotted.split(".")
         for k in head:
             node = node.setdefault(k, {})
-        node[last] = value
+        if value is None:
+            node.pop(last, None)
+        else:
+            node[last] = value
     data["name"] = name
     out = tmp / f"{name}.yaml"
     out.write_text(yaml.safe_dump(data))
     return out
+
+
+def null_commander_run(path: Path, runs: Path) -> dict:
+    """A run of `path` (commander: external) with bench/null_commander.py as the commander, the two
+    on one CPU in a private network namespace of their own."""
+    data = yaml.safe_load(path.read_text())
+    names = ",".join(yaml.safe_load(Path(data["vehicle"]["file"]).read_text())["thrusters"])
+    url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+    cpu = max(os.sched_getaffinity(0))
+    shell = (f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && "
+             f"{{ {sys.executable} {REPO / 'bench' / 'null_commander.py'} --lcm-url '{url}' --thrusters {names} & }} && "
+             f"exec {' '.join(AUVSIM)} run {path} --runs-dir {runs} --quiet --print-run-dir --recorder none "
+             f"--lcm-url '{url}'")
+    out = subprocess.run(["taskset", "-c", str(cpu), "unshare", "-n", "sh", "-c", shell], capture_output=True,
+                         text=True, timeout=600)
+    if out.returncode != 0:
+        raise SystemExit(f"run of {path} with the null commander failed:\n{out.stderr}")
+    run_dir = Path(out.stdout.strip().splitlines()[-1])
+    return json.loads((run_dir / "metrics.json").read_text())
 
 
 def autopilot_step_us(run_dir: str, steps: int = 5000) -> float:
@@ -115,6 +140,11 @@ def main() -> int:
     print(f"  plant + logger + one Python participant doing nothing but ack: "
           f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time at 100 Hz")
     cs1 = REPO / "scenarios" / "cs1_sway_100mm.yaml"
+    m = null_commander_run(variant(cs1, tmp, "bench_null_commander_100hz", {
+        "duration_s": 120.0, "processes": {"commander": "external", "references": "none"}, "references": None,
+        "autopilot": None}), runs)
+    print(f"  plant + logger + a commander without control (takes AUV_NAV, publishes a fixed command and status): "
+          f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time at 100 Hz")
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz", {"duration_s": 120.0}), runs)
     print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
           f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time "

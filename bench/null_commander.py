@@ -1,0 +1,47 @@
+"""A commander with no control in it, for `bench.py`: the bus cost of any Python autopilot.
+
+It plays the external `commander` role (README: External roles) as participant `autopilot`: it
+decodes every AUV_NAV and, each tick, publishes a fixed AUV_THRUSTER_CMD (all thrusters at 0)
+and a fixed AUV_AUTOPILOT_STATUS of the same sizes as the autopilot's, then acks. What a tick
+costs with it, against the autopilot's tick, is what the control itself costs.
+
+    python bench/null_commander.py --lcm-url URL --thrusters stern,sway_fore,...
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from auv import autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
+from auvsim.bus import AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_THRUSTER_CMD, BusConfig, LockstepParticipant
+
+DOF_NAMES = ("surge", "sway", "heave", "yaw")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lcm-url", required=True)
+    parser.add_argument("--thrusters", required=True, help="comma-separated thruster names")
+    args = parser.parse_args()
+    names = args.thrusters.split(",")
+
+    def on_tick(clock: sim_clock_t) -> None:
+        cmd = thruster_command_t()
+        cmd.utime, cmd.seq = clock.utime, clock.seq
+        cmd.names, cmd.command, cmd.num_thrusters = list(names), [0.0] * len(names), len(names)
+        participant.publish(AUV_THRUSTER_CMD, cmd)
+        status = autopilot_status_t()
+        status.utime, status.num_dofs, status.dof_names = clock.utime, len(DOF_NAMES), list(DOF_NAMES)
+        status.enabled, status.saturated = [True] * len(DOF_NAMES), [False] * len(DOF_NAMES)
+        status.reference = status.reference_rate = status.measured = [0.0] * len(DOF_NAMES)
+        status.error = status.demand = [0.0] * len(DOF_NAMES)
+        status.fault, status.fault_text = 0, ""
+        participant.publish(AUV_AUTOPILOT_STATUS, status)
+
+    participant = LockstepParticipant("autopilot", BusConfig(args.lcm_url), on_tick)
+    participant.subscribe(AUV_NAV, nav_t, lambda _nav: None)
+    return participant.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
