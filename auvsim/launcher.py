@@ -726,8 +726,8 @@ class Launcher:
                 raise _SkipRest(self.skip_signal)
             if log.exists():
                 try:
-                    summary_plot(log, run_dir / "summary.png", f"{self.s.name}: {self.s.description}" if self.s.description else self.s.name,
-                                 self.o.channel_prefix)
+                    title = f"{self.s.name}: {self.s.description}" if self.s.description else self.s.name
+                    summary_plot(log, run_dir / "summary.png", title, self.o.channel_prefix)
                 except Exception as e:  # noqa: BLE001
                     print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
                 pending.remove("summary plot")
