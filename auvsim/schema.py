@@ -333,42 +333,49 @@ class InitialState(Strict):
 class _Sensor(Strict):
     sample_period_s: NonNegativeFloat = Field(0.0, description="zero-order hold period [s]; 0 = every physics step")
     delay_s: NonNegativeFloat = Field(0.0, description="transport delay [s]")
+    enabled: bool = Field(True, description="false: the vehicle has no such sensor (its AUV_NAV valid bit stays "
+                                            "clear; the autopilot differentiates position where it lacks rates)")
+
+    def si(self) -> dict:
+        """The plant's sensor config, SI units."""
+        resolution, noise_std = self._resolution_and_noise_si()
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s, enabled=self.enabled,
+                    resolution=resolution, noise_std=noise_std)
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        raise NotImplementedError
 
 
 class LinearSensor(_Sensor):
     resolution_m: NonNegativeFloat = 0.0
     noise_std_m: NonNegativeFloat = 0.0
 
-    def si(self) -> dict:
-        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
-                    resolution=self.resolution_m, noise_std=self.noise_std_m)
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return self.resolution_m, self.noise_std_m
 
 
 class AngleSensor(_Sensor):
     resolution_deg: NonNegativeFloat = 0.0
     noise_std_deg: NonNegativeFloat = 0.0
 
-    def si(self) -> dict:
-        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
-                    resolution=math.radians(self.resolution_deg), noise_std=math.radians(self.noise_std_deg))
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return math.radians(self.resolution_deg), math.radians(self.noise_std_deg)
 
 
 class VelocitySensor(_Sensor):
     resolution_m_s: NonNegativeFloat = 0.0
     noise_std_m_s: NonNegativeFloat = 0.0
 
-    def si(self) -> dict:
-        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
-                    resolution=self.resolution_m_s, noise_std=self.noise_std_m_s)
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return self.resolution_m_s, self.noise_std_m_s
 
 
 class RateSensor(_Sensor):
     resolution_deg_s: NonNegativeFloat = 0.0
     noise_std_deg_s: NonNegativeFloat = 0.0
 
-    def si(self) -> dict:
-        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s,
-                    resolution=math.radians(self.resolution_deg_s), noise_std=math.radians(self.noise_std_deg_s))
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return math.radians(self.resolution_deg_s), math.radians(self.noise_std_deg_s)
 
 
 class Sensors(Strict):
@@ -778,6 +785,14 @@ class Scenario(Strict):
                                            f"clock.control_period_s ({period:g} s): the run ends on a control "
                                            f"tick, so it would be cut to {below * period:.10g} s; expected a "
                                            f"multiple, the nearest being {nearest}")
+        for name in Sensors.model_fields:
+            sensor = getattr(self.sensors, name)
+            if sensor.enabled and sensor.delay_s >= self.duration_s:
+                raise FieldError(f"sensors.{name}.delay_s", f"{sensor.delay_s:g} s is not shorter than duration_s "
+                                                            f"({self.duration_s:g} s): the sensor would never report "
+                                                            f"in the run; expected a delay in seconds (table 6.3: "
+                                                            f"0.25 s), or sensors.{name}.enabled: false for a "
+                                                            f"vehicle without it")
         if self.processes.tick_on == "nav" and self.clock.mode != "realtime":
             raise FieldError("processes.tick_on", "'nav' needs clock.mode 'realtime' (lockstep ticks are the "
                                                   "plant's SIM_CLOCK, which the participants must answer)")

@@ -255,6 +255,23 @@ TEST(SensorChannel, NoNoiseLeavesGeneratorUntouched) {
   EXPECT_EQ(rng, before);
 }
 
+// A disabled sensor (a vehicle without it) is never valid, holds nothing and, noisy or not,
+// never draws from the shared generator, so it cannot shift another channel's noise.
+TEST(SensorChannel, DisabledNeverReportsNorDrawsNoise) {
+  SensorSpec spec;
+  spec.noise_std = 0.1;
+  spec.enabled = false;
+  SensorChannel channel(spec);
+  std::mt19937_64 rng(5);
+  const std::mt19937_64 before = rng;
+  for (int i = 0; i <= 500; ++i) {
+    channel.offer(i * 0.001, 1.0, rng);
+    EXPECT_FALSE(channel.valid(i * 0.001));
+  }
+  EXPECT_EQ(channel.bufferedSampleCount(), 0u);
+  EXPECT_EQ(rng, before);
+}
+
 // Memory stays bounded: 100 s at 1 ms with 10 ms sampling and 0.25 s delay keeps at most
 // delay/period + 2 = 27 samples, and the delayed reading is still right at the end (1e-9 s).
 TEST(SensorChannel, BufferStaysBounded) {

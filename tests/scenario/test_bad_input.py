@@ -217,6 +217,10 @@ def _unused_autopilot_section(s):
     s["autopilot"] = {"dofs": {"sway": {"kp": 20.0}}}  # processes.commander is 'open_loop'
 
 
+def _sensor_delay_in_milliseconds(s):
+    s["sensors"] = {"position": {"delay_s": 250.0}}  # ms typed as s, in a run shorter than that
+
+
 def _realtime_factor_in_lockstep(s):
     s["clock"]["realtime_factor"] = 5.0  # clock.mode is lockstep
 
@@ -318,6 +322,7 @@ CASES = {
     "scripted_references_nothing_follows": (_scripted_references_nothing_follows, "processes.commander", False),
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
+    "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
     "mass_in_grams": (_mass_in_grams, "vehicle.overrides.mass_kg", True),
     "hull_size_in_cm": (_hull_size_in_cm, "vehicle.overrides.mass_kg", True),
     "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
@@ -345,6 +350,8 @@ EXPECTED = {
     "unused_autopilot_section": ("this section is unused: processes.commander is 'open_loop'",
                                  "set processes.commander: autopilot, or remove the section"),
     "realtime_factor_in_lockstep": ("5 is unused: clock.mode is 'lockstep'", "set clock.mode: realtime"),
+    "sensor_delay_in_milliseconds": ("250 s is not shorter than duration_s", "would never report",
+                                     "sensors.position.enabled: false"),
     # gavia_tested, 2.3 x 0.2 m, in the scenario's water (1000 kg/m^3): 48.2 kg as an ellipsoid, 72.3 as a cylinder
     "mass_in_grams": ("63000 kg is more than twice the water the hull displaces", "hull 2.3 x 0.2 m",
                       "48.2 kg as its ellipsoid", "72.3 kg as a cylinder", "rho = 1000 kg/m^3 (the scenario's "

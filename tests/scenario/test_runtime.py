@@ -368,3 +368,25 @@ def test_on_the_seabed_friction_holds_a_push_below_mu_n_and_brakes_one_above_it(
         tau_s = (vehicle.mass_kg + vehicle.added_mass[0]) / 9.0
         friction_n = 20.0 - 9.0 * u / (1.0 - math.exp(-45.0 / tau_s))
         assert 0.9 * 5.0 <= friction_n <= 5.0 + 1e-6, friction_n
+
+
+def test_a_vehicle_without_a_dvl_never_reports_velocity_and_everything_else_as_before(runner):
+    """sensors.velocity.enabled: false (a vehicle without a DVL): no AUV_NAV of the run has the
+    velocity bit, every other bit is as with the DVL, and the other measurements are the same
+    bit for bit (the DVL's noise came from the shared generator: here it has none)."""
+    from auv import nav_t
+
+    def nav(enabled: bool) -> list:
+        spec = scenario(f"dvl_{enabled}", 2.0, commands={"sway_fore": 0.5, "sway_aft": 0.5},
+                        sensors={"velocity": {"enabled": enabled}, "position": {"noise_std_m": 0.05}})
+        return [nav_t.decode(b) for b in runner.run(spec).raw("AUV_NAV")]
+
+    with_dvl, without = nav(True), nav(False)
+    assert len(with_dvl) == len(without) > 0
+    velocity_bit = nav_t.VALID_VELOCITY
+    assert all(m.valid & velocity_bit for m in with_dvl)
+    assert not any(m.valid & velocity_bit for m in without)
+    for a, b in zip(with_dvl, without):
+        assert a.valid & ~velocity_bit == b.valid
+        assert (a.utime, a.position_ned, a.depth, a.rpy, a.angular_velocity_body) == \
+               (b.utime, b.position_ned, b.depth, b.rpy, b.angular_velocity_body)

@@ -27,6 +27,7 @@ double wrapAngle(double angle_rad) {
 SensorChannel::SensorChannel(SensorSpec spec) : spec_(spec) {}
 
 void SensorChannel::offer(double t_s, double truth, std::mt19937_64& rng) {
+  if (!spec_.enabled) return;  // no samples, and no noise drawn
   const double period_s = std::max(0.0, spec_.sample_period_s);
   if (period_s > 0.0) {
     const double reached = std::floor((t_s + kTimeEps_s) / period_s);

@@ -16,6 +16,7 @@ struct SensorSpec {
   double resolution = 0.0;        // quantizer step in the quantity's unit (0.1 m, 0.6 deg in rad); 0 = none
   double noise_std = 0.0;         // standard deviation of additive Gaussian noise; 0 = none
   bool wrap_angle = false;        // result wrapped into (-pi, pi] (headings)
+  bool enabled = true;            // false: the vehicle has no such sensor; never valid
 };
 
 class SensorChannel {
@@ -29,7 +30,7 @@ class SensorChannel {
   // so memory stays bounded (at most about delay_s / sample_period_s + 2 samples).
   void offer(double t_s, double truth, std::mt19937_64& rng);
 
-  // True once a sample taken at or before t_s - delay_s exists.
+  // True once a sample taken at or before t_s - delay_s exists (never for a disabled sensor).
   bool valid(double t_s) const;
   // The newest sample taken at or before t_s - delay_s (0 if none yet, see valid()).
   // Meant for t_s at or after the last offered time: older samples may have been pruned.

@@ -82,6 +82,7 @@ SensorSpec readSensor(const Reader& r, bool wrap) {
   s.delay_s = r.nonNegative("delay_s", 0.0);
   s.resolution = r.nonNegative("resolution", 0.0);
   s.noise_std = r.nonNegative("noise_std", 0.0);
+  s.enabled = r.boolean("enabled", true);
   s.wrap_angle = wrap;
   return s;
 }
