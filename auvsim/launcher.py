@@ -104,6 +104,8 @@ def interrupted_text(sig_name: str) -> str:
 # The plant's words when a lockstep participant let a tick's ack wait past clock.ack_timeout_s
 # (plant_mujoco/src/node/plant_node.cpp, PlantNode::run; exit status kExitParticipantTimeout).
 PLANT_ACK_TIMEOUT_STATUS = 3
+PLANT_DIVERGED_STATUS = 5  # kExitDiverged: MuJoCo found NaN/Inf in the accelerations
+_DIVERGED_RE = re.compile(r"plant_mujoco: (?P<what>the simulation diverged[^\n]*)")
 _ACK_TIMEOUT_RE = re.compile(r"lockstep participant\(s\)\s+(?P<who>.+?)\s+did not answer tick\s+(?P<tick>\d+)"
                              r"\s+within\s+(?P<secs>[0-9.eE+-]+)\s*s")
 
@@ -125,6 +127,10 @@ def plant_exit_reason(status: int, log_text: str) -> tuple[str, list[str]]:
                     f"the plant stopped the run (exit {status})"), who
         return (f"a lockstep participant did not answer a tick in time: the plant stopped the run "
                 f"(exit {status}; its log does not say which participant)"), []
+    if status == PLANT_DIVERGED_STATUS:
+        found = list(_DIVERGED_RE.finditer(log_text))
+        what = found[-1].group("what") if found else "the simulation diverged"
+        return f"{what} (the plant stopped: exit {status})", []
     return f"plant {ended_text(status)}", []
 
 
@@ -658,6 +664,12 @@ class Launcher:
             for key in ("max_step_ms", "max_planning_step_ms"):
                 if key in self.mission_end:
                     metrics["mission"][f"planner_{key}"] = self.mission_end[key]
+        period_s = self.s.clock.control_period_s
+        if (metrics["status"] == "ok" and self.s.processes.plant == "internal" and self.done_file is None
+                and metrics.get("sim_time_s", 0.0) < self.s.duration_s - 0.5 * period_s):
+            metrics["status"] = "failed"  # our plant runs to duration_s unless a mission ends the run
+            metrics["reason"] = (f"the plant ended at t = {metrics.get('sim_time_s', 0.0):g} s, before duration_s "
+                                 f"= {self.s.duration_s:g} s (see logs/plant.log)")
         if self.s.success is not None:
             checked = success_criteria(self.s.success)
             if metrics["status"] != "ok":

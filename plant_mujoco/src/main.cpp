@@ -144,6 +144,9 @@ int main(int argc, char** argv) {
     const int rc = node.run();
     if (!timing_out.empty()) std::ofstream(timing_out) << node.timingJson().dump(2) << "\n";
     return rc;
+  } catch (const auvsim::SimulationDiverged& e) {
+    std::cerr << "plant_mujoco: " << e.what() << "\n";
+    return auvsim::kExitDiverged;
   } catch (const std::exception& e) {
     std::cerr << "plant_mujoco: " << e.what() << "\n";
     return auvsim::kExitBusError;

@@ -119,5 +119,17 @@ TEST(HullSim, SwayStepOnYawedHullMatchesClosedForm) {
   }
 }
 
+// A step in which MuJoCo finds a huge acceleration (here 1e300 N of thrust: beyond its 1e10
+// limit) resets MuJoCo's state; the step says so instead of going on from the reset state.
+TEST(HullSim, DivergedStepThrows) {
+  PlantConfig c = gaviaConfig();
+  c.vehicle.thrusters[0].forward_max_n = 1e300;
+  c.vehicle.thrusters[0].rated_thrust_n = 1e300;
+  HullSim sim(c);
+  sim.step();  // a quiet step first
+  sim.setThrusterCommands({1.0});
+  EXPECT_THROW(sim.step(), SimulationDiverged);
+}
+
 }  // namespace
 }  // namespace auvsim

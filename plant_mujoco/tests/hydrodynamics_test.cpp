@@ -303,6 +303,20 @@ TEST(SubmergedPart, MatchesACountOfTheWetVolume) {
   }
 }
 
+// A hull that just dips into the water (its bottom 5e-10 m under the surface): a wet share of the
+// order of (5e-9)^2 and a finite centroid at the bottom, so the buoyancy load stays finite (the
+// form 1 - dry rounded that share to 0 and divided by it).
+TEST(SubmergedPart, JustDippingInIsFinite) {
+  const SubmergedPart part = submergedPart(Mat3::Identity(), -(0.1 - 5e-10), kLength, kDiameter);
+  EXPECT_GT(part.fraction, 0.0);
+  EXPECT_LT(part.fraction, 1e-15);
+  EXPECT_TRUE(part.centroid_body_m.allFinite());
+  EXPECT_NEAR(part.centroid_body_m.z(), 0.1, 1e-8);  // at the bottom of the hull
+  const Vec6 load = buoyancyLoad(Mat3::Identity(), Vec3(0.0, 0.0, -0.02) + part.centroid_body_m, 620.0,
+                                 part.fraction);
+  EXPECT_TRUE(load.allFinite());
+}
+
 // The ellipsoid is symmetric about its centre: the wet part at depth d and at -d make the whole
 // hull, for any attitude; the fraction never decreases with depth. Tolerance 1e-12.
 TEST(SubmergedPart, MonotonicAndSymmetric) {

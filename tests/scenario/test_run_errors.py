@@ -198,6 +198,11 @@ def test_the_plant_ack_timeout_line_is_parsed():
     assert plant_exit_reason(3, "garbled")[0].startswith("a lockstep participant did not answer")
     assert plant_exit_reason(2, "") == ("plant exited with status 2", [])
     assert plant_exit_reason(-11, "") == ("plant was killed by SIGSEGV", [])
+    diverged = ("plant_mujoco: the simulation diverged in the step from t = 2.5 s: MuJoCo found NaN, Inf or a "
+                "huge value in the accelerations (mjWARN_BADQACC) and reset the state; look for ...\n")
+    assert plant_exit_reason(5, diverged) == (
+        "the simulation diverged in the step from t = 2.5 s: MuJoCo found NaN, Inf or a huge value in the "
+        "accelerations (mjWARN_BADQACC) and reset the state; look for ... (the plant stopped: exit 5)", [])
 
 
 # ----------------------------------------------------------------------------- refused before the start
@@ -306,3 +311,16 @@ def test_metrics_record_which_success_criteria_were_checked(tmp_path):
     failed = {"status": "failed", "reason": "plant exited with status 4"}
     launcher._judge(failed)
     assert failed["success"]["checked"] == [] and "not_checked" in failed["success"]
+
+
+def test_a_diverged_simulation_fails_the_run_and_says_why(runner):
+    """A thrust of 1e300 N (beyond MuJoCo's 1e10 limit on accelerations): MuJoCo resets its state;
+    the plant stops instead of going on from there, and the run fails with the plant's words."""
+    spec = scenario("diverges", 2.0, commands={"sway_fore": 1.0})
+    spec["vehicle"]["overrides"]["thruster_models"]["seabotix_btd150"].update(
+        forward_max_n=1e300, backward_max_n=1e300, rated_thrust_n=1e300)
+    run = runner.run_file(runner.write(spec))
+    assert run.returncode == 1 and run.run_dir is not None, run.stderr
+    assert run.metrics["status"] == "failed"
+    assert run.metrics["reason"].startswith("the simulation diverged in the step from t = 0 s: MuJoCo found NaN")
+    assert run.metrics["reason"].endswith("(the plant stopped: exit 5)")

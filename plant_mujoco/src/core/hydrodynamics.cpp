@@ -72,13 +72,13 @@ SubmergedPart submergedPart(const Mat3& R_ned_body, double centre_depth_m, doubl
     part.fraction = 0.0;
     return part;
   }
-  const double t = 1.0 - s;                                      // height of the dry cap, (0, 2)
-  const double dry = t * t * (3.0 - t) / 4.0;                    // its share of the volume
-  const double dry_centroid = 3.0 * (2.0 - t) * (2.0 - t) / (4.0 * (3.0 - t));  // above the centre
-  part.fraction = 1.0 - dry;
-  // Wet and dry centroids balance about the centre: wet = (dry / wet) * dry_centroid, downwards.
-  const Vec3 down_unit = g / half_extent_m;
-  part.centroid_body_m = semi_axes_m.cwiseProduct(down_unit) * (dry / part.fraction * dry_centroid);
+  // The wet part is the cap below the plane, of height w = 1 + s in (0, 2): its share of the
+  // volume and its centroid's distance below the centre follow without dividing by anything
+  // that can vanish (a hull that just dips into the water has a tiny wet share, not 0 / 0).
+  const double w = 1.0 + s;
+  part.fraction = w * w * (3.0 - w) / 4.0;
+  const double wet_centroid = 3.0 * (2.0 - w) * (2.0 - w) / (4.0 * (3.0 - w));
+  part.centroid_body_m = semi_axes_m.cwiseProduct(g / half_extent_m) * wet_centroid;
   return part;
 }
 

@@ -46,11 +46,11 @@ Vec6 addedMassCoriolisLoad(const Vec6& added_mass, const Vec6& nu_r);
 // diameter D centred on the CG; `R_ned_body` its attitude, `centre_depth_m` the CG's depth
 // (positive down, 0 at the surface). In the unit ball y = S^-1 x (S = diag(L/2, D/2, D/2)) the
 // surface is a plane at distance s = centre_depth_m / h_z from the centre, h_z = |S R^T e_down|
-// the hull's vertical half-extent, so the dry part is a spherical cap of height t = 1 - s:
-//   fraction = 1 - t^2 (3 - t) / 4                                  (0 for s <= -1, 1 for s >= 1)
-// and the cap's centroid lies 3 (2 - t)^2 / (4 (3 - t)) above the centre, which puts the wet
-// part's centroid (the shift of the centre of buoyancy) the other way, scaled by the volumes and
-// mapped back through S (an affine map keeps centroids). Exact for any depth and attitude.
+// the hull's vertical half-extent, so the wet part is a spherical cap of height w = 1 + s:
+//   fraction = w^2 (3 - w) / 4                                      (0 for s <= -1, 1 for s >= 1)
+// and its centroid lies 3 (2 - w)^2 / (4 (3 - w)) below the centre; mapped back through S (an
+// affine map keeps centroids) that is the shift of the centre of buoyancy. Exact for any depth
+// and attitude.
 struct SubmergedPart {
   double fraction = 1.0;                    // of the hull volume below the surface [0, 1]
   Vec3 centroid_body_m = Vec3::Zero();      // of that volume, from the hull centre, body frame [m]

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 
 #include "core/hydrodynamics.hpp"
@@ -108,7 +109,16 @@ void HullSim::setThrusterCommands(const std::vector<double>& commands) {
 
 void HullSim::step() {
   for (auto& t : thrusters_) t.step(model_->opt.timestep);
+  const double t_s = data_->time;
+  const int bad_before = data_->warning[mjWARN_BADQACC].number;
   mj_step(model_, data_);
+  if (data_->warning[mjWARN_BADQACC].number != bad_before) {
+    std::ostringstream text;
+    text << "the simulation diverged in the step from t = " << t_s
+         << " s: MuJoCo found NaN, Inf or a huge value in the accelerations (mjWARN_BADQACC) and reset the "
+            "state; look for a hull at the surface or the seabed, an extreme thrust or a vehicle file's units";
+    throw SimulationDiverged(text.str());
+  }
   sampleSensors();
 }
 

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,13 @@ struct NavMeasurement {
   Vec3 rpy_rad = Vec3::Zero();
   Vec3 velocity_body_m_s = Vec3::Zero();
   Vec3 angular_velocity_body_rad_s = Vec3::Zero();
+};
+
+// The physics produced NaN, Inf or a huge acceleration: MuJoCo then resets the state, so the
+// run cannot go on as if nothing happened.
+class SimulationDiverged : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 class HullSim {

@@ -31,7 +31,9 @@ struct NodeOptions {
 constexpr int kQueueCapacity = 10000;
 
 // Exit codes of the plant process.
-enum ExitCode : int { kExitOk = 0, kExitBadConfig = 2, kExitParticipantTimeout = 3, kExitBusError = 4 };
+enum ExitCode : int {
+  kExitOk = 0, kExitBadConfig = 2, kExitParticipantTimeout = 3, kExitBusError = 4, kExitDiverged = 5
+};
 
 class PlantNode {
  public:
