@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -31,8 +32,14 @@ void passiveCallback(const mjModel* m, mjData* d) {
   }
 }
 
+// MuJoCo's own warning handler also appends to MUJOCO_LOG.TXT in the working folder (wherever
+// the user ran auvsim); ours says it on stderr only, which the plant's log keeps. A handler
+// someone else installed is left alone.
+void warnOnStderr(const char* text) { std::fprintf(stderr, "plant_mujoco: MuJoCo warning: %s\n", text); }
+
 void registerSim(const mjData* d, HullSim* sim) {
   std::lock_guard<std::mutex> lock(g_mutex);
+  if (mju_user_warning == nullptr) mju_user_warning = warnOnStderr;
   if (g_sims.empty()) {
     g_previous_passive = mjcb_passive;
     mjcb_passive = passiveCallback;
