@@ -36,16 +36,13 @@ def _cmd_run(args) -> int:
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
-    from auvsim.launcher import Launcher, RunOptions, RunRefused, check_run  # imports lcm bindings
+    from auvsim.launcher import Launcher, RunOptions, RunRefused  # imports lcm bindings
     options = RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url, channel_prefix=args.channel_prefix,
                          wall_timeout_s=args.wall_timeout_s, quiet=args.quiet,
                          recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
                          spawn_viewer=args.spawn_viewer)
     try:
-        problem = check_run(resolved, options)
-        if problem:
-            raise RunRefused(problem)
-        result = Launcher(resolved, options).run()
+        result = Launcher(resolved, options).run()  # RunRefused before it starts anything
     except RunRefused as e:
         print(f"auvsim: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)

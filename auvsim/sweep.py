@@ -201,7 +201,17 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
         print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
-    from auvsim.launcher import Launcher, RunOptions, RunRefused  # imports lcm bindings: only when running
+    from auvsim.launcher import Launcher, RunOptions, check_run  # imports lcm bindings: only when running
+    # Every variant as the launcher will take it (an external role, the runs folder), before the
+    # sweep's folder is made: a sweep runs all of its variants or none.
+    with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
+        for combo, data in checked:
+            path = _write(data, Path(tmp))
+            problem = check_run(load_scenario(path), RunOptions(runs_dir=runs_dir, quiet=quiet))
+            if problem:
+                named = f"{scenario} (with {_sets_text(combo)})"
+                print(f"auvsim sweep: {problem.replace(str(path), named)}\nauvsim: nothing was started", file=sys.stderr)
+                return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
     resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]
@@ -209,11 +219,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
     rows = []
     for i, (combo, r) in enumerate(resolved, 1):
         print(f"auvsim sweep: [{i}/{len(resolved)}] {_sets_text(combo).replace('--set ', '')}", file=sys.stderr)
-        try:
-            result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
-        except RunRefused as e:  # the same for every variant: nothing of the sweep can run
-            print(f"auvsim sweep: {e}\nauvsim: nothing was started", file=sys.stderr)
-            return 2
+        result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
         rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
     (out_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
     write_csv(rows, out_dir / "sweep.csv")

@@ -324,3 +324,24 @@ def test_a_diverged_simulation_fails_the_run_and_says_why(runner):
     assert run.metrics["status"] == "failed"
     assert run.metrics["reason"].startswith("the simulation diverged in the step from t = 0 s: MuJoCo found NaN")
     assert run.metrics["reason"].endswith("(the plant stopped: exit 5)")
+
+
+def test_a_sweep_that_cannot_run_every_variant_runs_none(runner, tmp_path):
+    """`auvsim sweep` checks every variant as the launcher will (an external role without --lcm-url,
+    a runs folder that is a file) before it makes its folder: exit 2, nothing run or written."""
+    spec = scenario("sweep_refused", 1.0, autopilot={"dofs": {"sway": {"kp": 20.0}}},
+                    references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0]}])
+    spec["processes"] = {"commander": "autopilot", "references": "scripted"}
+    path = runner.write(spec)
+    sweep = [*auvsim_command(), "sweep", str(path)]
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    p = subprocess.run([*sweep, "--set", "seed=1,2", "--runs-dir", str(a_file)], capture_output=True, text=True,
+                       timeout=120, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2 and "is a file, not a folder" in p.stderr and "nothing was started" in p.stderr
+    runs = tmp_path / "sweep_runs"
+    p = subprocess.run([*sweep, "--set", "processes.commander=autopilot,external", "--runs-dir", str(runs)],
+                       capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2, p.stderr
+    assert "(with --set processes.commander=external)" in p.stderr and "without --lcm-url" in p.stderr
+    assert not runs.exists()  # not even the first variant ran
