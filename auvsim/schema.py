@@ -205,6 +205,7 @@ class Thruster(Strict):
         return self.model_dump(mode="json")
 
 
+MASS_BAND = (0.1, 2.0)  # mass_kg within (x ellipsoid's water, x cylinder's water): see Vehicle._check_mass
 THRUSTER_MARGIN_M = 0.5  # how far outside the hull (brackets, a stern propeller) a thruster may sit
 
 
@@ -250,24 +251,26 @@ class Vehicle(Strict):
         return self
 
     def _check_mass(self, rho: Optional[float]) -> None:
-        """The mass must be near the water the hull displaces (a neutral vehicle's mass is that
-        water's): between half the hull ellipsoid's and twice its circumscribed cylinder's. A vehicle
-        file alone is checked in fresh water; in a scenario, in the scenario's water (the load
-        passes environment.water_density_kg_m3 as validation context)."""
+        """The mass must be of the order of the water the hull displaces, to catch a unit typed
+        wrong (a hull size in cm: 10^4-10^6 times the volume; a mass in g: 1000 times): between a
+        tenth of the hull ellipsoid's water (an open-frame vehicle's L x D is its envelope: a
+        Girona 500, 1.5 x 1.0 m, weighs 140 kg against 785 kg) and twice its circumscribed
+        cylinder's. A vehicle file alone is checked in fresh water; in a scenario, in the
+        scenario's water (the load passes environment.water_density_kg_m3 as validation context)."""
         where = "the scenario's environment.water_density_kg_m3" if rho is not None else \
             "a vehicle file alone is checked in fresh water"
         rho = 1000.0 if rho is None else rho
         L, D = self.hull.length_m, self.hull.diameter_m
         ellipsoid, cylinder = rho * hull_volume_m3(L, D), rho * cylinder_volume_m3(L, D)
-        if not 0.5 * ellipsoid <= self.mass_kg <= 2.0 * cylinder:
-            what = "less than half" if self.mass_kg < 0.5 * ellipsoid else "more than twice"
+        low, high = MASS_BAND[0] * ellipsoid, MASS_BAND[1] * cylinder
+        if not low <= self.mass_kg <= high:
+            what = "less than a tenth of" if self.mass_kg < low else "more than twice"
             raise FieldError("mass_kg", f"{self.mass_kg:g} kg is {what} the water the hull displaces: hull "
                                         f"{L:g} x {D:g} m (hull.length_m x hull.diameter_m) displaces "
                                         f"{ellipsoid:.3g} kg as its ellipsoid (rho pi/6 L D^2) and {cylinder:.3g} kg "
                                         f"as a cylinder (rho pi/4 L D^2) at rho = {rho:g} kg/m^3 ({where}); "
-                                        f"expected {0.5 * ellipsoid:.3g} to {2.0 * cylinder:.3g} kg (half the "
-                                        f"ellipsoid's to twice the cylinder's): is a hull size in cm or the mass "
-                                        f"in g?")
+                                        f"expected {low:.3g} to {high:.3g} kg (a tenth of the ellipsoid's to twice "
+                                        f"the cylinder's): is a hull size in cm or the mass in g?")
 
     def resolved_thrusters(self) -> list[Thruster]:
         out = []

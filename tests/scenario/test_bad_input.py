@@ -355,8 +355,8 @@ EXPECTED = {
     # gavia_tested, 2.3 x 0.2 m, in the scenario's water (1000 kg/m^3): 48.2 kg as an ellipsoid, 72.3 as a cylinder
     "mass_in_grams": ("63000 kg is more than twice the water the hull displaces", "hull 2.3 x 0.2 m",
                       "48.2 kg as its ellipsoid", "72.3 kg as a cylinder", "rho = 1000 kg/m^3 (the scenario's "
-                      "environment.water_density_kg_m3)", "expected 24.1 to 145 kg"),
-    "hull_size_in_cm": ("63 kg is less than half the water the hull displaces", "hull 230 x 20 m",
+                      "environment.water_density_kg_m3)", "expected 4.82 to 145 kg"),
+    "hull_size_in_cm": ("63 kg is less than a tenth of the water the hull displaces", "hull 230 x 20 m",
                         "hull size in cm"),
     "reference_above_the_surface": ("depth -1 m is above the surface", "expected a depth of at least 0 m"),
     "track_line_end_above_the_surface": ("depth -2 m is above the surface", "expected a depth of at least 0 m"),
@@ -482,15 +482,24 @@ def test_a_vehicle_file_alone_is_checked_for_its_mass_in_fresh_water(runner):
 
 
 def test_the_mass_check_uses_the_scenarios_water(runner):
-    """Brine at 1300 kg/m^3: gavia_tested's ellipsoid displaces 62.6 kg, half of it is 31.3 kg."""
+    """Brine at 1300 kg/m^3: gavia_tested's ellipsoid displaces 62.6 kg, a tenth of it is 6.26 kg."""
     spec = good()
     spec["environment"]["water_density_kg_m3"] = 1300.0
-    spec["vehicle"]["overrides"]["mass_kg"] = 30.0
+    spec["vehicle"]["overrides"]["mass_kg"] = 6.0
     with pytest.raises(ScenarioError) as e:
         load_scenario(runner.write(spec))
-    assert "30 kg is less than half" in str(e.value) and "rho = 1300 kg/m^3" in str(e.value), e.value
-    spec["vehicle"]["overrides"]["mass_kg"] = 32.0
-    assert load_scenario(runner.write(spec)).vehicle.mass_kg == 32.0
+    assert "6 kg is less than a tenth of" in str(e.value) and "rho = 1300 kg/m^3" in str(e.value), e.value
+    spec["vehicle"]["overrides"]["mass_kg"] = 6.5
+    assert load_scenario(runner.write(spec)).vehicle.mass_kg == 6.5
+
+
+def test_the_mass_check_takes_an_open_frame_vehicle(runner):
+    """A Girona 500-like hovering vehicle: envelope 1.5 x 1.0 m, 140 kg, where the ellipsoid of that
+    envelope would displace 785 kg: above a tenth of it, so accepted."""
+    spec = good()
+    spec["vehicle"]["overrides"].update(mass_kg=140.0, hull={"length_m": 1.5, "diameter_m": 1.0},
+                                        inertia_kgm2={"roll": 10.0, "pitch": 15.0, "yaw": 15.0})
+    assert load_scenario(runner.write(spec)).vehicle.mass_kg == 140.0
 
 
 def test_a_key_given_twice_is_rejected_with_its_line(runner):
