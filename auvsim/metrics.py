@@ -57,19 +57,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
                            "clamped": last.commands_clamped}
     else:
         out["energy_J"] = {"total": 0.0, "per_thruster": {}}
-    tracking = {}
-    if status:
-        names = list(status[-1].dof_names)
-        err = np.array([m.error for m in status])
-        enabled = np.array([m.enabled for m in status], dtype=bool)
-        for i, name in enumerate(names):
-            e = err[enabled[:, i], i]
-            if name == "yaw":
-                e = _wrap(e)
-            if e.size:
-                tracking[name] = {"rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.max(np.abs(e))),
-                                  "unit": "rad" if name == "yaw" else "m"}
-    out["tracking"] = tracking
+    out["tracking"] = _tracking(status, msgs.get("AUV_REFERENCE", []))
     if seabed is not None:
         out["seabed_contact"] = seabed_contact(states, seabed["depth_m"], seabed["hull_length_m"],
                                                seabed["hull_diameter_m"])
@@ -78,6 +66,37 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     out["step_response_measured"] = _measured_step_responses(status, reference)
     out.update(mission_metrics(msgs, mission, mission_outcome))
     return out
+
+
+def _tracking(status: list, references: list) -> dict:
+    """RMS and max of the autopilot's error per DOF over the ticks it controlled the DOF. The surge
+    error is a distance, but a speed [m/s] under a surge-speed reference: those ticks count apart,
+    as `surge_speed` (the reference a tick answers is the newest one stamped before it)."""
+    if not status:
+        return {}
+    names = list(status[-1].dof_names)
+    err = np.array([m.error for m in status])
+    enabled = np.array([m.enabled for m in status], dtype=bool)
+    speed = np.zeros(len(status), dtype=bool)
+    if references:
+        ref_ut = np.array([r.utime for r in references], dtype=np.int64)
+        ref_mode = np.array([r.mode for r in references])
+        k = np.searchsorted(ref_ut, np.array([m.utime for m in status], dtype=np.int64), side="left") - 1
+        speed = (k >= 0) & (ref_mode[np.clip(k, 0, None)] == autopilot_reference_t.MODE_SURGE_SPEED)
+    groups = []
+    for i, name in enumerate(names):
+        if name == "surge":
+            groups += [("surge", i, enabled[:, i] & ~speed, "m"), ("surge_speed", i, enabled[:, i] & speed, "m/s")]
+        else:
+            groups.append((name, i, enabled[:, i], "rad" if name == "yaw" else "m"))
+    tracking = {}
+    for name, i, rows, unit in groups:
+        e = err[rows, i]
+        if name == "yaw":
+            e = _wrap(e)
+        if e.size:
+            tracking[name] = {"rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.max(np.abs(e))), "unit": unit}
+    return tracking
 
 
 def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diameter_m: float) -> dict:

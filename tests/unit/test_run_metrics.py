@@ -140,3 +140,33 @@ def test_unmet_criteria_say_what_was_missing_when_there_is_no_figure():
                      "sway tracking RMS <= 0.2 m: the sway DOF was never controlled"]
     unmet = unmet_criteria({"mapping_cross_track": {"rms_m": 0.5}, "tracking": {"sway": {"rms": 0.25}}}, success)
     assert unmet == ["mapping cross-track RMS 0.500 m > 0.15 m", "sway tracking RMS 0.250 m > 0.2 m"]
+
+
+def test_surge_tracking_under_a_speed_reference_counts_apart_in_m_per_s(tmp_path):
+    """A hold-pose reference at t = 0 and a surge-speed one at t = 0.5 s: the surge errors of the
+    ticks before 0.6 s (the first tick after the speed reference answers it) are distances, 0.2 m;
+    those after are speeds, 0.05 m/s; sway is a distance throughout."""
+    import lcm
+
+    from auv import autopilot_reference_t, autopilot_status_t
+    from auvsim.metrics import compute_metrics
+
+    path = tmp_path / "bus.lcmlog"
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for utime, mode in ((0, autopilot_reference_t.MODE_HOLD_POSE), (500_000, autopilot_reference_t.MODE_SURGE_SPEED)):
+        r = autopilot_reference_t()
+        r.utime, r.mode = utime, mode
+        log.write_event(utime, "AUV_REFERENCE", r.encode())
+    for k in range(1, 11):
+        s = autopilot_status_t()
+        s.utime, s.num_dofs, s.dof_names = k * 100_000, 2, ["surge", "sway"]
+        s.enabled, s.saturated = [True, True], [False, False]
+        s.reference = s.reference_rate = s.measured = s.demand = [0.0, 0.0]
+        s.error = [0.2 if k <= 5 else 0.05, 0.1]
+        s.fault, s.fault_text = 0, ""
+        log.write_event(k * 100_000, "AUV_AUTOPILOT_STATUS", s.encode())
+    log.close()
+    tracking = compute_metrics(path)["tracking"]
+    assert tracking["surge"] == {"rms": pytest.approx(0.2), "max": pytest.approx(0.2), "unit": "m"}
+    assert tracking["surge_speed"] == {"rms": pytest.approx(0.05), "max": pytest.approx(0.05), "unit": "m/s"}
+    assert tracking["sway"]["unit"] == "m" and tracking["sway"]["rms"] == pytest.approx(0.1)
