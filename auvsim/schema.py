@@ -855,17 +855,21 @@ class Scenario(Strict):
         if m.camera.altitude_m is not None and m.camera.altitude_m > seabed:
             raise FieldError("mission.camera.altitude_m", f"{m.camera.altitude_m:g} m is above the surface: the "
                                                           f"seabed is at {seabed:g} m")
+        # The sensors round to the nearest step, so the reading nearest a leg's end can be half a
+        # step from it on each axis: res / 2 in depth and heading, res / sqrt(2) in the horizontal.
         tol = m.tolerances
-        for name, tolerance, sensor, resolution, unit in (
-                ("position_m", tol.position_m, "position.resolution_m", self.sensors.position.resolution_m, "m"),
-                ("depth_m", tol.depth_m, "depth.resolution_m", self.sensors.depth.resolution_m, "m"),
+        for name, tolerance, sensor, resolution, unit, axes in (
+                ("position_m", tol.position_m, "position.resolution_m", self.sensors.position.resolution_m, "m", 2),
+                ("depth_m", tol.depth_m, "depth.resolution_m", self.sensors.depth.resolution_m, "m", 1),
                 ("heading_deg", tol.heading_deg, "heading.resolution_deg", self.sensors.heading.resolution_deg,
-                 "deg")):
-            if tolerance < resolution:
+                 "deg", 1)):
+            nearest = 0.5 * resolution * math.sqrt(axes)
+            if tolerance < nearest:
                 raise FieldError(f"mission.tolerances.{name}",
-                                 f"{tolerance:g} {unit} is finer than the sensor's resolution (sensors.{sensor} = "
+                                 f"{tolerance:g} {unit} is finer than the sensor can tell (sensors.{sensor} = "
                                  f"{resolution:g} {unit}): the measurement moves in {resolution:g} {unit} steps, so "
-                                 f"the leg's end may never read as reached; expected at least {resolution:g} {unit}")
+                                 f"the reading nearest the leg's end can be {nearest:.3g} {unit} from it and the end "
+                                 f"may never read as reached; expected at least {nearest:.3g} {unit}")
         c = m.camera
         altitude = c.altitude_m if c.altitude_m is not None else seabed - c.depth_m
         if c.max_altitude_m is not None and c.max_altitude_m < altitude:

@@ -253,7 +253,7 @@ def _position_tolerance_below_the_resolution(s):
 
 def _heading_tolerance_below_the_resolution(s):
     _mission(s)
-    s["mission"]["tolerances"]["heading_deg"] = 0.5  # sensors.heading.resolution_deg is 0.6
+    s["mission"]["tolerances"]["heading_deg"] = 0.25  # sensors.heading.resolution_deg is 0.6: 0.3 deg at best
 
 
 def _misspelt_track_line_field(s):
@@ -360,11 +360,11 @@ EXPECTED = {
                         "hull size in cm"),
     "reference_above_the_surface": ("depth -1 m is above the surface", "expected a depth of at least 0 m"),
     "track_line_end_above_the_surface": ("depth -2 m is above the surface", "expected a depth of at least 0 m"),
-    "position_tolerance_below_the_resolution": ("0.05 m is finer than the sensor's resolution "
-                                                "(sensors.position.resolution_m = 0.1 m)", "never read as reached",
-                                                "expected at least 0.1 m"),
+    "position_tolerance_below_the_resolution": ("0.05 m is finer than the sensor can tell "
+                                                "(sensors.position.resolution_m = 0.1 m)", "0.0707 m from it",
+                                                "never read as reached", "expected at least 0.0707 m"),
     "heading_tolerance_below_the_resolution": ("sensors.heading.resolution_deg = 0.6 deg",
-                                               "expected at least 0.6 deg"),
+                                               "expected at least 0.3 deg"),
     "misspelt_track_line_field": ("unknown key", "did you mean 'line_start_ned_m'", "allowed here: t_s, mode, "),
     "gains_for_a_dof_the_autopilot_has_not": ("unknown key", "allowed here: surge, sway, heave, yaw, surge_speed"),
     "misspelt_key_in_overrides": ("did you mean 'yaw'?", "allowed here: roll, pitch, yaw",
@@ -466,10 +466,12 @@ def test_depth_above_the_surface_is_fine_without_heave_control(runner):
     assert load_scenario(runner.write(spec)).scenario.references[0].pose_ned_m[2] == -1.0
 
 
-def test_tolerances_at_the_resolution_are_accepted(runner):
+def test_tolerances_the_rounding_sensors_can_meet_are_accepted(runner):
+    """The demo's sensors round to 0.1 m and 0.6 deg: half a step (0.05 m, 0.3 deg), and 0.1 / sqrt(2)
+    = 0.0707 m in the horizontal, can always be read."""
     spec = shipped("poi_survey")
-    spec["mission"]["tolerances"].update(position_m=0.1, depth_m=0.1, heading_deg=0.6)
-    assert load_scenario(runner.write(spec)).scenario.mission.tolerances.position_m == 0.1
+    spec["mission"]["tolerances"].update(position_m=0.071, depth_m=0.05, heading_deg=0.3)
+    assert load_scenario(runner.write(spec)).scenario.mission.tolerances.position_m == 0.071
 
 
 def test_a_vehicle_file_alone_is_checked_for_its_mass_in_fresh_water(runner):
