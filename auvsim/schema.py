@@ -781,7 +781,7 @@ class Scenario(Strict):
                                                     f"'autopilot' or 'external', not '{self.processes.commander}' "
                                                     f"(something must follow its references)")
         ticks = self.duration_s / self.clock.control_period_s
-        if abs(ticks - round(ticks)) > 1e-6 * max(1.0, ticks):
+        if abs(ticks - round(ticks)) > 1e-6:  # the division's own error is ~1e-16 x ticks
             period, below = self.clock.control_period_s, math.floor(ticks)
             nearest = " or ".join(f"{k * period:.10g} s" for k in (below, below + 1) if k > 0)
             raise FieldError("duration_s", f"{self.duration_s:g} s is not a whole multiple of "

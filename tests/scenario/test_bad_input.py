@@ -466,6 +466,19 @@ def test_depth_above_the_surface_is_fine_without_heave_control(runner):
     assert load_scenario(runner.write(spec)).scenario.references[0].pose_ned_m[2] == -1.0
 
 
+def test_a_long_run_is_held_to_whole_control_periods_too(runner):
+    """100 000.004 s at 0.1 s is 1 000 000.04 periods: refused, though the fraction is small
+    against the number of periods; 100 000 s is accepted."""
+    spec = good()
+    spec["clock"]["control_period_s"] = 0.1
+    spec["duration_s"] = 100000.004
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(runner.write(spec))
+    assert "field 'duration_s'" in str(e.value) and "not a whole multiple" in str(e.value)
+    spec["duration_s"] = 100000.0
+    assert load_scenario(runner.write(spec)).scenario.duration_s == 100000.0
+
+
 def test_tolerances_the_rounding_sensors_can_meet_are_accepted(runner):
     """The demo's sensors round to 0.1 m and 0.6 deg: half a step (0.05 m, 0.3 deg), and 0.1 / sqrt(2)
     = 0.0707 m in the horizontal, can always be read."""
