@@ -567,8 +567,12 @@ class Launcher:
             status, reason, failed = "failed", e.reason, e.procs
         finally:
             # The wrap-up from here on: a signal no longer stops the run, it skips the plot and
-            # the recording (see _on_signal), and only once metrics.json is written.
+            # the recording (see _on_signal), and only once metrics.json is written. One that came
+            # after the plant had ended, while the participants ended, did not stop the run either:
+            # it counts as the first signal of the wrap-up.
             self.wrap_up = "metrics"
+            if self.interrupted and status == "ok" and self.skip_signal is None:
+                self.skip_signal = self.interrupted
             wall_time = time.monotonic() - wall_start
             # The plant first: on SIGTERM it publishes a final tick, on which the participants end
             # by themselves; whoever is still there after a grace period is stopped; the logger last.

@@ -64,14 +64,12 @@ def _interval(utimes: np.ndarray, mask: np.ndarray) -> Optional[tuple[int, int]]
 
 def _poi_state(poi_id: int, failed: bool, mapped: bool, last, end_s: float) -> tuple[str, str]:
     """(state, reason) of one POI at the end of the log: "failed" (its legs timed out), "done"
-    (mapped: the planner left it, or the mission ended DONE), "mapping" / "transit" (the run
-    ended while the planner was at it), "pending" (not visited)."""
+    (it had MAPPING ticks and the planner left it: a POI is left only mapped or failed),
+    "mapping" / "transit" (the run ended while the planner was at it), "pending" (not visited)."""
     if failed:
         return "failed", poi_reason(last.reason, poi_id)
-    if last.done and not last.failed:
-        return "done", ""
     at_it = last.current_poi == poi_id and last.phase in (PHASE_TRANSIT, PHASE_MAPPING)
-    if not at_it and mapped:
+    if mapped and not at_it:
         return "done", ""
     why = f"the mission failed ({last.reason})" if last.failed else f"the run ended at {end_s:.2f} s"
     if at_it:

@@ -51,11 +51,6 @@ def resolve_log(run_dir_or_log: Path) -> tuple[Path, Optional[Path]]:
     return p, p.parent if (p.parent / "scenario.resolved.yaml").exists() else None
 
 
-def channels_in(log: Path, channel_prefix: str = "") -> set[str]:
-    """The recorded channels that occur in a log (a pass without decoding)."""
-    return {ch for ch, _ in iter_events(log, channel_prefix) if ch in RECORDED_CHANNELS}
-
-
 def all_channels(log: Path) -> Counter:
     """Events per channel name (prefix included) of an LCM event log; ReplayInputError (2) for a
     file that is not one (LCM's reader skips what is not an event, so a text file reads as

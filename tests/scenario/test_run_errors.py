@@ -86,7 +86,7 @@ def plant_progress(runner: ScenarioRunner) -> bool:
 def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_json(runner):
     """Once the plant has ended the launcher says it is writing metrics, plot and recording. A
     SIGINT then skips what is not written yet but metrics.json (deferred until it is written when
-    it comes during the metrics); a second SIGINT changes nothing. No traceback, metrics.json
+    it comes during the metrics); a second signal (SIGTERM) changes nothing. No traceback, metrics.json
     whole, exit status that of the run (ok: 0). The launcher is held (SIGSTOP) while the test
     looks at what the wrap-up has written and signals it, so what the SIGINT finds is known."""
     spec = scenario("wrapup", 120.0, commands={**SWAY_PAIR, "stern": 0.3}, control_period_s=0.01)
@@ -96,11 +96,11 @@ def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_
         os.kill(run.proc.pid, signal.SIGSTOP)
         folder = next(runner.runs_dir.glob("wrapup-*"))
         written = {name: (folder / name).exists() for name in ("metrics.json", "summary.png", "recording.rrd")}
-        os.kill(run.proc.pid, signal.SIGINT)  # pending until it runs on
+        # Both pending until it runs on (two SIGINTs would merge into one); Linux delivers the
+        # lower-numbered SIGINT first, so SIGTERM is the second signal of the wrap-up.
+        os.kill(run.proc.pid, signal.SIGINT)
+        os.kill(run.proc.pid, signal.SIGTERM)
         os.kill(run.proc.pid, signal.SIGCONT)
-        wait_for(lambda: run.saw("SIGINT:"), 30.0, "the answer to the first SIGINT", run.proc)
-        if run.proc.poll() is None:
-            run.proc.send_signal(signal.SIGINT)
     finally:
         if run.proc.poll() is None:
             os.kill(run.proc.pid, signal.SIGCONT)  # never leave it stopped
@@ -113,6 +113,7 @@ def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_
     if not written["metrics.json"]:
         assert "SIGINT: writing metrics.json first, then skipping the plot and the recording" in err, err
     assert re.search(r"SIGINT: skipped the (summary plot and )?recording; metrics.json is complete", err), err
+    assert "SIGTERM" not in err  # the second signal changed nothing
     run_dir = run.run_dir()
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["sim_time_s"] == pytest.approx(120.0)

@@ -62,11 +62,11 @@ def test_states_of_a_failed_mission_and_of_a_failed_poi():
     assert pois[0]["reason"] == f"not visited: the mission failed ({reason})"
 
     poi_reason = "POI 1: transit leg 3 timed out after 97.6 s"
-    statuses = [status(100_000, MAPPING, 0), status(200_000, TRANSIT, 1),
-                status(300_000, DONE, -1, failed=(False, True, False), done=True,
-                       reason=f"2 of 3 POIs mapped; failed POIs [1]; {poi_reason}")]
+    statuses = [status(100_000, MAPPING, 0), status(200_000, TRANSIT, 1), status(300_000, TRANSIT, 2),
+                status(400_000, MAPPING, 2), status(500_000, DONE, -1, failed=(False, True, False), done=True,
+                                                   reason=f"2 of 3 POIs mapped; failed POIs [1]; {poi_reason}")]
     pois = by_id(mission_metrics({"AUV_MISSION_STATUS": statuses, "AUV_MISSION_PLAN": [plan()]}))
-    assert [pois[i]["state"] for i in POIS] == ["done", "failed", "done"]  # the mission ended DONE
+    assert [pois[i]["state"] for i in POIS] == ["done", "failed", "done"]
     assert pois[1]["reason"] == poi_reason and pois[1]["failed"]
 
 

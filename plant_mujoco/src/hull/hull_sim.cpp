@@ -80,7 +80,8 @@ HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
   if (model_->nv != 6) throw std::runtime_error("hull model must have exactly one free joint");
   // MuJoCo marks DOFs whose body inertial frame coincides with the body frame as "simple" and
   // then ignores off-diagonal mass-matrix entries in mj_factorM / mj_solveLD / mj_mulM. The
-  // rotated added-mass block has off-diagonal entries, so clear the flag (PHYSICS.md).
+  // rotated added-mass block has off-diagonal entries, so clear the flag (test
+  //  HullSim.MassMatrixHoldsRotatedAddedMass).
   for (int i = 0; i < model_->nv; ++i) model_->dof_simplenum[i] = 0;
   data_ = mj_makeData(model_);
   // Initial velocity: linear DOFs are world-frame, angular DOFs body-frame.
@@ -220,7 +221,7 @@ void HullSim::passive() {
   Vec6 load = dampingLoad(cfg_.vehicle.damping, nu_r);
   if (cfg_.vehicle.added_mass_coriolis) load += addedMassCoriolisLoad(ma, nu_r);
   // Near the surface the buoyancy shrinks with the wet volume and moves with its centroid.
-  const SubmergedPart wet = auvsim::submergedPart(R, d->qpos[2], cfg_.vehicle.length_m, cfg_.vehicle.diameter_m);
+  const SubmergedPart wet = submergedPart();
   load += buoyancyLoad(R, cfg_.vehicle.r_cb_body_m + wet.centroid_body_m, buoyancy_full_n_, wet.fraction);
   for (const auto& t : thrusters_) {
     const Vec3 f = t.spec().direction_body * t.thrust();
@@ -228,7 +229,8 @@ void HullSim::passive() {
     load.tail<3>() += t.spec().position_body_m.cross(f);
   }
   // 3. The linear DOFs are world-frame, so qM's R M_A R^T v_world' misses the rotation of the
-  //    body-frame added momentum: add R M_A,lin (omega x nu_r,lin) (PHYSICS.md). This is needed
+  //    body-frame added momentum: add R M_A,lin (omega x nu_r,lin) (d/dt of R p_body is
+  //    R (p_body' + omega x p_body)). This is needed
   //    whether or not the C_A (Munk) terms are on.
   const Vec3 frame_term = ma.head<3>().asDiagonal() * omega.cross(Vec3(nu_r.head<3>()));
   const Vec3 f_world = R * (load.head<3>() + frame_term);

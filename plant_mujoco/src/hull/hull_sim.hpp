@@ -1,7 +1,8 @@
 // The hull in MuJoCo 2.2 with our hydrodynamics (no LCM): rigid-body dynamics and gravity are
 // MuJoCo's; added mass goes into the joint-space inertia matrix inside mjcb_passive so the
 // solve is implicit; damping, buoyancy at CB, the added-mass frame terms and thrust go into
-// qfrc_passive (PHYSICS.md). One HullSim owns one mjModel / mjData.
+// qfrc_passive (as a force -M_A v' from the last step the added mass would be explicit and
+// diverge once it exceeds the rigid mass, as Y_v' does). One HullSim owns one mjModel / mjData.
 #pragma once
 
 #include <memory>
