@@ -509,9 +509,10 @@ class Autopilot(Strict):
         False, description="track_line: feed the moving target point's velocity forward to the reference models, "
                            "so the reference follows the point without lag and the D term no longer brakes against "
                            "the motion (without it, and without integral action, the vehicle trails the point by "
-                           "about (kd * speed + drag) / kp; with it by drag / kp); the point then slows down to "
-                           "stop at the end of the line, no harder than the surge and sway reference models' "
-                           "max_acceleration")
+                           "about (kd * speed + drag) / kp plus the reference model's own lag; with it by drag / "
+                           "kp); the point then slows down to stop at the end of the line, no harder than the surge "
+                           "and sway reference models' max_acceleration and, near the end, in proportion to the "
+                           "distance left, so that the reference does not run past the end")
 
 
 class DofEnables(Strict):
@@ -788,6 +789,14 @@ class Scenario(Strict):
                                            f"clock.control_period_s ({period:g} s): the run ends on a control "
                                            f"tick, so it would be cut to {below * period:.10g} s; expected a "
                                            f"multiple, the nearest being {nearest}")
+        if self.references is not None and self.autopilot is not None and self.processes.commander == "autopilot":
+            speed = self.autopilot.dofs.surge_speed
+            for i, step in enumerate(self.references):
+                if step.mode == "surge_speed" and step.enable.surge and speed.kp == speed.ki == speed.kd == 0.0:
+                    raise FieldError(f"references.{i}.mode", "surge_speed needs the surge speed loop's gains, "
+                                                             "autopilot.dofs.surge_speed (kp [N/(m/s)], ki, kd): "
+                                                             "without them it gives no thrust and the vehicle "
+                                                             "never moves")
         for name in Sensors.model_fields:
             sensor = getattr(self.sensors, name)
             if sensor.enabled and sensor.delay_s >= self.duration_s:

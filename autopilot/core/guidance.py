@@ -211,10 +211,14 @@ class Guidance:
         self._yaw: ReferenceModel = config.yaw.build(angle=True)
         self._surge_speed: ReferenceModel = config.surge_speed.build()
         # With line_feedforward a tracked line's point slows down to stop at the end no harder
-        # than the horizontal reference models may accelerate (their limit, where they have one).
-        self._line_stop_acceleration = min(
-            [m.max_acceleration for m in (config.surge, config.sway) if m.kind == "second_order"] + [math.inf]
-        )
+        # than the horizontal reference models may accelerate (their limit, where they have one),
+        # and, near the end, with its speed in proportion to the distance left at half the slowest
+        # second-order model's omega_n: a point braking at a constant a would leave such a model
+        # a / omega_n^2 behind its deceleration, and so past the end when the point stops (0.2 m
+        # at 0.1 m/s^2 and 0.5 rad/s); slowing exponentially, the point lets it stop at the end.
+        second_order = [m for m in (config.surge, config.sway) if m.kind == "second_order"]
+        self._line_stop_acceleration = min([m.max_acceleration for m in second_order] + [math.inf])
+        self._line_stop_rate_per_s = min([0.5 * m.omega_n_rad_s for m in second_order] + [math.inf])
         self.reset()
 
     def reset(self) -> None:
@@ -324,9 +328,12 @@ class Guidance:
         point_speed = 0.0
         if moving:  # the point runs on at `speed` (with feed-forward slowing down to stop at the end)
             point_speed = max(reference.speed_m_s, 0.0)
-            if self.config.line_feedforward and not math.isinf(self._line_stop_acceleration):
+            if self.config.line_feedforward and not math.isinf(self._line_stop_rate_per_s):
                 remaining_m = max(geometry.length_m - self._line_progress_m, 0.0)
-                point_speed = min(point_speed, math.sqrt(2.0 * self._line_stop_acceleration * remaining_m))
+                # (never below 1 % of the speed, so the point does reach the end)
+                point_speed = min(point_speed, max(self._line_stop_rate_per_s * remaining_m, 0.01 * point_speed))
+                if not math.isinf(self._line_stop_acceleration):
+                    point_speed = min(point_speed, math.sqrt(2.0 * self._line_stop_acceleration * remaining_m))
             self._line_progress_m = min(self._line_progress_m + point_speed * max(dt_s, 0.0), geometry.length_m)
         if geometry.length_m > _MIN_LINE_LENGTH_M:
             fraction = self._line_progress_m / geometry.length_m

@@ -217,6 +217,10 @@ def _unused_autopilot_section(s):
     s["autopilot"] = {"dofs": {"sway": {"kp": 20.0}}}  # processes.commander is 'open_loop'
 
 
+def _surge_speed_without_its_gains(s):
+    _closed_loop(s, references=[{"t_s": 0.0, "mode": "surge_speed", "speed_m_s": 0.3, "pose_ned_m": [0.0, 0.0, 5.0]}])
+
+
 def _sensor_delay_in_milliseconds(s):
     s["sensors"] = {"position": {"delay_s": 250.0}}  # ms typed as s, in a run shorter than that
 
@@ -323,6 +327,7 @@ CASES = {
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
     "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
+    "surge_speed_without_its_gains": (_surge_speed_without_its_gains, "references.0.mode", False),
     "mass_in_grams": (_mass_in_grams, "vehicle.overrides.mass_kg", True),
     "hull_size_in_cm": (_hull_size_in_cm, "vehicle.overrides.mass_kg", True),
     "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
@@ -352,6 +357,8 @@ EXPECTED = {
     "realtime_factor_in_lockstep": ("5 is unused: clock.mode is 'lockstep'", "set clock.mode: realtime"),
     "sensor_delay_in_milliseconds": ("250 s is not shorter than duration_s", "would never report",
                                      "sensors.position.enabled: false"),
+    "surge_speed_without_its_gains": ("surge_speed needs the surge speed loop's gains, autopilot.dofs.surge_speed",
+                                      "the vehicle never moves"),
     # gavia_tested, 2.3 x 0.2 m, in the scenario's water (1000 kg/m^3): 48.2 kg as an ellipsoid, 72.3 as a cylinder
     "mass_in_grams": ("63000 kg is more than twice the water the hull displaces", "hull 2.3 x 0.2 m",
                       "48.2 kg as its ellipsoid", "72.3 kg as a cylinder", "rho = 1000 kg/m^3 (the scenario's "
@@ -437,6 +444,7 @@ def test_the_good_scenarios_of_these_cases_validate(runner):
 def test_references_that_look_odd_but_work_are_accepted(runner, reference):
     spec = good_closed_loop()
     spec["references"] = [reference]
+    spec["autopilot"]["dofs"]["surge_speed"] = {"kp": 50.0}  # what surge_speed needs
     assert load_scenario(runner.write(spec)).scenario.references[0].t_s == reference["t_s"]
 
 

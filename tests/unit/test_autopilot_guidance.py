@@ -291,3 +291,21 @@ def test_with_feedforward_the_point_stops_at_the_end_within_the_reference_accele
         else:
             running = remaining > 0.5 * 0.1 + 1e-9  # more than one period's run left
             np.testing.assert_allclose(speeds[running], 0.5, atol=1e-9)
+
+
+def test_with_feedforward_a_settled_second_order_reference_does_not_run_past_the_end():
+    """A 30 m line at 0.3 m/s, second-order models (omega_n 0.5 rad/s, zeta 1, 0.1 m/s^2), long
+    enough for the model to settle on the point. A point braking at a constant a would leave the
+    model a / omega_n^2 = 0.4 m behind its deceleration, and it ran 0.21 m past the end; slowing in
+    proportion to the distance left (at omega_n / 2), the point lets it stop at the end. Bound: the
+    1 % speed floor near the end, 0.003 m/s, times the model's lag 2 zeta / omega_n = 4 s: 0.012 m."""
+    limited = ReferenceModelSpec("second_order", omega_n_rad_s=0.5, zeta=1.0, max_acceleration=0.1)
+    config = GuidanceConfig(surge=limited, sway=limited, heave=STEP, yaw=STEP, surge_speed=STEP,
+                            line_feedforward=True)
+    reference = Reference(Mode.TRACK_LINE, line_start_ned_m=(0.0, 0.0, 1.0), line_end_ned_m=(30.0, 0.0, 1.0),
+                          speed_m_s=0.3, heading_policy=HeadingPolicy.HOLD)
+    guidance = Guidance(config)
+    outs = [guidance.update(nav(0.0, 0.0, 1.0), reference, 0.05) for _ in range(6000)]
+    along = np.array([o.dofs[SURGE].reference for o in outs])
+    assert along.max() - 30.0 < 0.012
+    assert outs[-1].line_progress_m == pytest.approx(30.0, abs=1e-12) and along[-1] == pytest.approx(30.0, abs=1e-6)
