@@ -11,7 +11,9 @@ interpolated linearly between samples. Definitions (Ogata, Modern Control Engine
   last time (it stays inside until the end of the record); the band is `band_fraction` of the
   step (default 5 %) or `band_abs` in the signal's unit;
 - steady-state error: mean of (target - y) over the last `window_s` seconds.
-A quantity that the record does not show (never rose, never settled) is NaN.
+A quantity that the record does not show (never rose, never settled) is NaN. In `step_metrics`
+a signal that entered the band for good less than `window_s` before the end of the record has
+not been seen settled (it may be swinging through the band): its settling time is None too.
 """
 from __future__ import annotations
 
@@ -132,12 +134,16 @@ def step_metrics(t, y, target: float, start: Optional[float] = None,
     def clean(x: float) -> Optional[float]:
         return None if math.isnan(x) else float(x)
 
+    settled = settling_time(t, y, target, start, band_fraction, band_abs)
+    if float(t[-1] - t[0]) - settled < window_s:  # in the band for less than the steady-state window
+        settled = math.nan
+
     return {
         "start": start,
         "target": float(target),
         "overshoot": overshoot(t, y, target, start),
         "rise_time_s": clean(rise_time(t, y, target, start)),
-        "settling_time_s": clean(settling_time(t, y, target, start, band_fraction, band_abs)),
+        "settling_time_s": clean(settled),
         "settling_band": settling_band(target, start, band_fraction, band_abs),
         "steady_state_error": steady_state_error(t, y, target, window_s),
         "steady_state_window_s": float(window_s),

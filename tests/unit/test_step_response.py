@@ -77,6 +77,17 @@ def test_not_settled_and_not_risen_are_nan():
     assert metrics["settling_time_s"] is None and metrics["rise_time_s"] is None
 
 
+def test_a_signal_that_enters_the_band_just_before_the_end_is_not_reported_settled():
+    """A first-order rise with T = 2 s enters the 5 % band at 2 ln 20 = 5.99 s: in a 7 s record
+    that is 1 s before the end, less than the 5 s steady-state window, so step_metrics does not
+    call it settled (it may be swinging through the band); in a 12 s record it does, at 5.99 s."""
+    for duration_s, settled in ((7.0, None), (12.0, 2.0 * math.log(20.0))):
+        t = np.arange(0.0, duration_s + DT_S / 2, DT_S)
+        y = 1.0 - np.exp(-t / 2.0)
+        ts = step_metrics(t, y, target=1.0)["settling_time_s"]
+        assert ts is None if settled is None else ts == pytest.approx(settled, abs=DT_S)
+
+
 def test_always_inside_the_band_settles_at_once():
     t = np.arange(0.0, 1.0, DT_S)
     assert settling_time(t, np.full_like(t, 1.0), target=1.0, start=0.0) == 0.0
