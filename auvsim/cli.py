@@ -15,14 +15,19 @@ def _cmd_validate(args) -> int:
         try:
             if is_vehicle_file(path):
                 vehicle, thrusters = load_vehicle(path)
-                print(f"{path}: ok (vehicle file: {vehicle.name}, {len(thrusters)} thrusters)")
+                print(f"{path}: ok (vehicle file: {vehicle.name}, {len(thrusters)} "
+                      f"thruster{'s' if len(thrusters) != 1 else ''})")
                 continue
             r = load_scenario(path)
         except ScenarioError as e:
             print(e, file=sys.stderr)
             bad += 1
             continue
-        print(f"{path}: ok (vehicle {r.vehicle.name}, {len(r.thrusters)} thrusters, {r.scenario.duration_s:g} s)")
+        n = len(r.thrusters)
+        external = [role for role in ("plant", "commander", "references") if getattr(r.scenario.processes, role) == "external"]
+        note = f"; {', '.join(external)} external: run it with --lcm-url" if external else ""
+        print(f"{path}: ok (vehicle {r.vehicle.name}, {n} thruster{'s' if n != 1 else ''}, "
+              f"{r.scenario.duration_s:g} s{note})")
     return 2 if bad else 0
 
 

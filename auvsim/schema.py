@@ -1023,9 +1023,12 @@ def read_yaml(path: Path) -> dict:
     """A YAML file as a mapping; ScenarioError (naming the file) if unreadable, invalid, not a mapping,
     or holding a key twice."""
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte 0x{e.object[e.start]:02x} at offset {e.start}): expected a "
+                            f"YAML file in UTF-8") from None
     loader = _UniqueKeyLoader(text)
     loader.name = str(path)  # the marks of its errors name the file, not "<unicode string>"
     try:
@@ -1156,9 +1159,13 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
 
     vehicle_path = (path.parent / scenario.vehicle.file)
     if not vehicle_path.is_file():
-        raise ScenarioError(f"{path}: field 'vehicle.file': no vehicle file at '{scenario.vehicle.file}' "
-                            f"(relative to the scenario file)")
+        what = "is a folder, not a vehicle file" if vehicle_path.is_dir() else "no vehicle file there"
+        raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' (relative to the scenario "
+                            f"file): {what}")
     vfile = read_yaml(vehicle_path)
+    if not is_vehicle_file(vehicle_path):
+        raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' is a scenario, not a vehicle "
+                            f"file (expected one like vehicles/*.yaml: hull, mass_kg, thrusters, ...)")
     over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
     if isinstance(over, dict) and isinstance(known, dict):
         for name in over:

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 from auvsim.schema import ScenarioError, load_scenario
-from conftest import VEHICLE_FILE, auvsim_command, scenario, shipped
+from conftest import REPO, VEHICLE_FILE, auvsim_command, scenario, shipped
 
 
 def good() -> dict:
@@ -647,3 +647,26 @@ def test_two_sweeps_in_the_same_second_get_their_own_folders(tmp_path):
     assert (first.name, second.name, third.name) == ("s-sweep-20240101-120000", "s-sweep-20240101-120000-2",
                                                      "s-sweep-20240101-120000-3")
     assert all(d.is_dir() for d in (first, second, third))
+
+
+def test_files_that_are_not_text_or_point_at_the_wrong_thing_are_refused_and_validate_goes_on(runner):
+    """A file that is not UTF-8 (random bytes, a Latin-1 description), a vehicle.file that is a folder
+    or a scenario: each refused with its own line naming file and field; validate checks every file
+    it is given and exits 2 when any is bad."""
+    tmp = runner.tmp_path
+    (tmp / "bytes.yaml").write_bytes(bytes(range(128, 256)))
+    (tmp / "latin1.yaml").write_bytes("name: x\ndescription: caf\u00e9\n".encode("latin-1"))
+    (tmp / "a_folder").mkdir()
+    folder = good()
+    folder["vehicle"]["file"] = str(tmp / "a_folder")
+    scenario_as_vehicle = good()
+    scenario_as_vehicle["vehicle"]["file"] = str(REPO / "scenarios" / "cs1_sway_50mm.yaml")
+    files = [tmp / "bytes.yaml", tmp / "latin1.yaml", runner.write(folder, "folder.yaml"),
+             runner.write(scenario_as_vehicle, "scenario_as_vehicle.yaml"), runner.write(good(), "fine.yaml")]
+    p = subprocess.run([*auvsim_command(), "validate", *map(str, files)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    assert f"{files[0]}: not UTF-8 text (byte 0x80 at offset 0)" in p.stderr
+    assert f"{files[1]}: not UTF-8 text (byte 0xe9 at offset 24)" in p.stderr
+    assert f"{files[2]}: field 'vehicle.file'" in p.stderr and "is a folder, not a vehicle file" in p.stderr
+    assert f"{files[3]}: field 'vehicle.file'" in p.stderr and "is a scenario, not a vehicle file" in p.stderr
+    assert f"{files[4]}: ok" in p.stdout
