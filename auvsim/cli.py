@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("run", help="run a scenario into a new run folder",
                        description="Validate SCENARIO, then run it on an isolated bus into runs/<name>-<timestamp>/: "
-                                   "bus.lcmlog, logs/, metrics.json, summary.png, model.xml. Exit 0 ok, 1 failed, "
+                                   "bus.lcmlog, logs/, metrics.json, summary.png, recording.rrd, model.xml. Exit 0 ok, 1 failed, "
                                    "2 bad input (nothing started). Ctrl-C stops the run; once it has ended, a "
                                    "Ctrl-C skips the summary plot and the recording (metrics.json is always "
                                    "written).")
@@ -149,7 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_schema)
 
     args = parser.parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:  # before a run has its handlers (start-up), or between a sweep's runs
+        print("\nauvsim: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -98,6 +98,8 @@ def interrupted_text(sig_name: str) -> str:
     """The reason of a run stopped by a signal to the launcher."""
     if sig_name == "SIGINT":
         return "interrupted by the user (SIGINT)"
+    if sig_name == "SIGHUP":
+        return "interrupted by SIGHUP (the terminal or session closed)"
     return f"interrupted by {sig_name} (the launcher was asked to stop)"
 
 
@@ -478,6 +480,7 @@ class Launcher:
 
         old_int = signal.signal(signal.SIGINT, self._on_signal)
         old_term = signal.signal(signal.SIGTERM, self._on_signal)
+        old_hup = signal.signal(signal.SIGHUP, self._on_signal)  # a closed terminal: as SIGTERM
         lc = lcm.LCM(url)
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         logger, participants, plant = self._processes(run_dir, url)
@@ -596,6 +599,7 @@ class Launcher:
             self.wrap_up = "done"
             signal.signal(signal.SIGINT, old_int)
             signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGHUP, old_hup)
         return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
 
     def _on_signal(self, sig, _frm) -> None:
@@ -749,9 +753,15 @@ class Launcher:
                 pending.remove("summary plot")
             if build_rrd:
                 # Recording after the run (or the live recorder did not get to write one): same layout.
+                from viz.replay import ReplayInputError, build_recording
                 try:
-                    from viz.replay import build_recording
                     build_recording(run_dir, rrd, channel_prefix=self.o.channel_prefix)
+                except ReplayInputError as e:
+                    if e.exit_code == 1:  # the run ended before the plant published anything
+                        print("auvsim: no recording: the log holds none of the recorded channels (the run ended "
+                              "before the plant published)", file=sys.stderr)
+                    else:
+                        print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
                 except Exception as e:  # noqa: BLE001
                     print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
                 pending.remove("recording")
@@ -763,6 +773,9 @@ class Launcher:
             if pending:
                 print(f"auvsim: {self.skip_signal}: skipped the {' and '.join(pending)}; metrics.json is complete",
                       file=sys.stderr)
+                metrics["skipped"] = {"parts": pending, "by": self.skip_signal}  # said in metrics.json too
+                tmp.write_text(json.dumps(metrics, indent=2))
+                tmp.replace(run_dir / "metrics.json")
         finally:
             self.wrap_up = "done"
         if not self.o.quiet:

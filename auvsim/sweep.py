@@ -217,12 +217,23 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
     resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]
     mission = any(r.scenario.processes.references == "planner" for _, r in resolved)  # mission columns
     rows = []
+    stopped = ""
     for i, (combo, r) in enumerate(resolved, 1):
         print(f"auvsim sweep: [{i}/{len(resolved)}] {_sets_text(combo).replace('--set ', '')}", file=sys.stderr)
-        result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
+        try:
+            result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
+        except KeyboardInterrupt:  # between two runs, where no run's handler takes it
+            stopped = "interrupted (Ctrl-C)"
+            break
         rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
+        if result.reason.startswith("interrupted by"):  # the user stopped this run: the sweep too
+            stopped = result.reason
+            break
+    if stopped:
+        print(f"auvsim sweep: {stopped}: stopped after {len(rows)} of {len(resolved)} runs; the table has those",
+              file=sys.stderr)
     (out_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
     write_csv(rows, out_dir / "sweep.csv")
     print(table(rows))
     print(f"auvsim sweep: {out_dir / 'sweep.csv'}", file=sys.stderr)
-    return 0 if all(r["status"] == "ok" for r in rows) else 1
+    return 1 if stopped or not all(r["status"] == "ok" for r in rows) else 0

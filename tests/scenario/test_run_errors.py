@@ -118,23 +118,27 @@ def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["sim_time_s"] == pytest.approx(120.0)
     assert "tracking" in metrics or "energy_J" in metrics
+    assert metrics["skipped"]["by"] == "SIGINT" and "recording" in metrics["skipped"]["parts"]
     assert not (run_dir / "recording.rrd").exists()
     assert (run_dir / "summary.png").exists() == written["summary.png"]  # a plot begun is not finished
     assert not (run_dir / "metrics.json.tmp").exists()
 
 
-def test_sigterm_to_the_launcher_is_named_in_the_reason(runner):
+@pytest.mark.parametrize("sig, reason", [(signal.SIGTERM, "interrupted by SIGTERM (the launcher was asked to stop)"),
+                                         (signal.SIGHUP, "interrupted by SIGHUP (the terminal or session closed)")])
+def test_sigterm_or_sighup_to_the_launcher_is_named_in_the_reason(runner, sig, reason):
+    """A SIGHUP (the terminal closed) stops the run as SIGTERM does: metrics.json says which."""
     spec = scenario("sigterm", 1800.0, commands=SWAY_PAIR, control_period_s=0.01)
     run = Launched(run_argv(runner, spec))
     try:
         wait_for(lambda: plant_progress(runner), 60.0, "the plant's progress line", run.proc)
-        run.proc.send_signal(signal.SIGTERM)
+        run.proc.send_signal(sig)
     finally:
         rc = run.finish(60.0)
     assert rc == 1
     metrics = json.loads((run.run_dir() / "metrics.json").read_text())
     assert metrics["status"] == "failed"
-    assert metrics["reason"] == "interrupted by SIGTERM (the launcher was asked to stop)"
+    assert metrics["reason"] == reason
 
 
 # ----------------------------------------------------------------------------- participants
@@ -351,3 +355,24 @@ def test_a_sweep_that_cannot_run_every_variant_runs_none(runner, tmp_path):
     assert p.returncode == 2, p.stderr
     assert "(with --set processes.commander=external)" in p.stderr and "without --lcm-url" in p.stderr
     assert not runs.exists()  # not even the first variant ran
+
+
+def test_ctrl_c_in_a_sweep_stops_the_sweep_and_keeps_the_table_of_what_ran(runner, tmp_path):
+    """SIGINT while a sweep's first run goes: that run ends interrupted, no other run starts, and
+    sweep.csv holds the one row; exit 1."""
+    spec = scenario("sweep_ctrl_c", 1800.0, commands=SWAY_PAIR, control_period_s=0.01)
+    runs = tmp_path / "sweep_runs"
+    argv = [*auvsim_command(), "sweep", str(runner.write(spec)), "--set", "seed=1,2,3", "--runs-dir", str(runs)]
+    run = Launched(argv)
+    try:
+        wait_for(lambda: any("plant: progress t = " in p.read_text(errors="replace")
+                             for p in runs.glob("*/*/logs/plant.log")), 60.0, "the first run's progress", run.proc)
+        run.proc.send_signal(signal.SIGINT)
+    finally:
+        rc = run.finish(60.0)
+    assert rc == 1, run.stderr
+    assert "stopped after 1 of 3 runs" in run.stderr
+    (table,) = runs.glob("*/sweep.csv")
+    lines = table.read_text().splitlines()
+    assert len(lines) == 2 and "interrupted by the user (SIGINT)" in lines[1]
+    assert len([d for d in table.parent.iterdir() if d.is_dir()]) == 1  # no second run folder
