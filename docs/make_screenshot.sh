@@ -10,12 +10,18 @@
 #
 # Usage (from anywhere):
 #   docs/make_screenshot.sh              # runs $SCENARIO into a temporary folder, renders it
+#   (paths given relative are relative to where you call it)
 #   docs/make_screenshot.sh RUN_DIR      # renders RUN_DIR/recording.rrd of an existing run
 # Environment: SCENARIO (default scenarios/cs1_sway_100mm.yaml), TIME_S (default 3: the sway pair
 # still pushes hard and the path has begun), OUT (default docs/recording.png).
 # The viewer listens on 127.0.0.1 only (a free port) and is ended when the picture is taken;
 # Rerun's analytics stay off (the viz package runs `rerun analytics disable` if they are on).
 set -euo pipefail
+# RUN_DIR, OUT and SCENARIO given relative are taken from where the script is called.
+abspath() { case "$1" in /*) printf '%s' "$1" ;; *) printf '%s/%s' "$PWD" "$1" ;; esac; }
+[ $# -ge 1 ] && set -- "$(abspath "$1")"
+[ -n "${OUT:-}" ] && OUT=$(abspath "$OUT")
+[ -n "${SCENARIO:-}" ] && SCENARIO=$(abspath "$SCENARIO")
 cd "$(dirname "$0")/.."
 
 SCENARIO=${SCENARIO:-scenarios/cs1_sway_100mm.yaml}
