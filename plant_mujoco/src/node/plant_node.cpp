@@ -389,8 +389,10 @@ int PlantNode::run() {
     publishTick(final_tick);
     if (cfg_.clock.lockstep) {
       if (!waitForAcks()) {
-        const std::string text = "lockstep participant(s) " + missing_text_ + " did not answer tick " +
-                                 std::to_string(seq_) + " within " + std::to_string(cfg_.clock.ack_timeout_s) + " s";
+        std::ostringstream out;
+        out << "lockstep participant(s) " << missing_text_ << " did not answer tick " << seq_ << " within "
+            << cfg_.clock.ack_timeout_s << " s";
+        const std::string text = out.str();
         std::cerr << "plant: " << text << "\n";
         publishHeartbeat(auv::heartbeat_t::STATE_FAULT, text);
         return kExitParticipantTimeout;
