@@ -221,6 +221,11 @@ def _surge_speed_without_its_gains(s):
     _closed_loop(s, references=[{"t_s": 0.0, "mode": "surge_speed", "speed_m_s": 0.3, "pose_ned_m": [0.0, 0.0, 5.0]}])
 
 
+def _poi_out_of_reach(s):
+    _mission(s)
+    s["mission"]["pois"] = [{"id": 0, "position_ne_m": [1.0e6, 0.0]}]  # km typed as m, or a typo
+
+
 def _sensor_delay_in_milliseconds(s):
     s["sensors"] = {"position": {"delay_s": 250.0}}  # ms typed as s, in a run shorter than that
 
@@ -328,6 +333,7 @@ CASES = {
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
     "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
     "surge_speed_without_its_gains": (_surge_speed_without_its_gains, "references.0.mode", False),
+    "poi_out_of_reach": (_poi_out_of_reach, "mission.pois.0.position_ne_m", False),
     "mass_in_grams": (_mass_in_grams, "vehicle.overrides.mass_kg", True),
     "hull_size_in_cm": (_hull_size_in_cm, "vehicle.overrides.mass_kg", True),
     "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
@@ -359,6 +365,8 @@ EXPECTED = {
                                      "sensors.position.enabled: false"),
     "surge_speed_without_its_gains": ("surge_speed needs the surge speed loop's gains, autopilot.dofs.surge_speed",
                                       "the vehicle never moves"),
+    "poi_out_of_reach": ("1e+06 m from the start", "the transit alone", "not less than duration_s",
+                         "expected a point the run can reach"),
     # gavia_tested, 2.3 x 0.2 m, in the scenario's water (1000 kg/m^3): 48.2 kg as an ellipsoid, 72.3 as a cylinder
     "mass_in_grams": ("63000 kg is more than twice the water the hull displaces", "hull 2.3 x 0.2 m",
                       "48.2 kg as its ellipsoid", "72.3 kg as a cylinder", "rho = 1000 kg/m^3 (the scenario's "
