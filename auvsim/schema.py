@@ -864,12 +864,14 @@ class Scenario(Strict):
         if m.camera.altitude_m is not None and m.camera.altitude_m > seabed:
             raise FieldError("mission.camera.altitude_m", f"{m.camera.altitude_m:g} m is above the surface: the "
                                                           f"seabed is at {seabed:g} m")
+        start_n, start_e = self.initial_state.position_ned_m[:2]
         for i, poi in enumerate(m.pois):  # a known point the run cannot even reach
-            transit_s = math.hypot(*poi.position_ne_m) / m.transit.speed_m_s
+            distance_m = math.hypot(poi.position_ne_m[0] - start_n, poi.position_ne_m[1] - start_e)
+            transit_s = distance_m / m.transit.speed_m_s
             if transit_s >= self.duration_s:
                 raise FieldError(f"mission.pois.{i}.position_ne_m",
                                  f"({poi.position_ne_m[0]:g}, {poi.position_ne_m[1]:g}) m is "
-                                 f"{math.hypot(*poi.position_ne_m):.4g} m from the start: the transit alone, at "
+                                 f"{distance_m:.4g} m from the start: the transit alone, at "
                                  f"mission.transit.speed_m_s = {m.transit.speed_m_s:g} m/s, takes {transit_s:.4g} s, "
                                  f"not less than duration_s = {self.duration_s:g} s; expected a point the run can "
                                  f"reach (or a longer duration_s)")
