@@ -1174,7 +1174,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
         raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' (relative to the scenario "
                             f"file): {what}")
     vfile = read_yaml(vehicle_path)
-    if not is_vehicle_file(vehicle_path):
+    if not _vehicle_keys(vfile):
         raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' is a scenario, not a vehicle "
                             f"file (expected one like vehicles/*.yaml: hull, mass_kg, thrusters, ...)")
     over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
@@ -1222,7 +1222,12 @@ def load_vehicle(path: str | Path) -> tuple[Vehicle, list[Thruster]]:
 
 def is_vehicle_file(path: str | Path) -> bool:
     """Whether a file's top-level keys fit a vehicle file better than a scenario (ties: a scenario)."""
-    keys = set(read_yaml(Path(path)))
+    return _vehicle_keys(read_yaml(Path(path)))
+
+
+def _vehicle_keys(data: dict) -> bool:
+    """Whether a file's mapping has more of a vehicle file's top-level keys than of a scenario's."""
+    keys = set(data)
     common = Vehicle.model_fields.keys() & Scenario.model_fields.keys()  # name, description
     return len(keys & (Vehicle.model_fields.keys() - common)) > len(keys & (Scenario.model_fields.keys() - common))
 

@@ -19,10 +19,11 @@ import sys
 import tempfile
 from datetime import datetime
 from pathlib import Path
+from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import ScenarioError, read_yaml, load_scenario
+from auvsim.schema import ResolvedScenario, ScenarioError, load_scenario, read_yaml
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -88,19 +89,24 @@ def _write(variant: dict, out_dir: Path) -> Path:
     return path
 
 
-def check_variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
-    """Every variant, validated before anything starts; ValueError (a --set the scenario cannot
-    take) or ScenarioError naming the source scenario and the --set values of the bad variant."""
+def check_variants(scenario: Path, sets: list[tuple[str, list]],
+                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None) -> list[tuple[dict, dict]]:
+    """Every variant, validated before anything starts, and passed to `check` (what the launcher
+    would refuse: auvsim.launcher.check_run); ValueError (a --set the scenario cannot take) or
+    ScenarioError naming the source scenario and the --set values of the bad variant."""
     out = variants(scenario, sets)
     with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
         for combo, data in out:
             path = _write(data, Path(tmp))
+            named = f"{scenario} (with {_sets_text(combo)})"
             try:
-                load_scenario(path)
+                resolved = load_scenario(path)
             except ScenarioError as e:
-                named = f"{scenario} (with {_sets_text(combo)})"
                 raise ScenarioError(f"auvsim sweep: {named} is invalid:\n" + str(e).replace(str(path), named)) \
                     from None
+            problem = check(resolved) if check is not None else None
+            if problem:
+                raise ScenarioError(f"auvsim sweep: {problem.replace(str(path), named)}")
     return out
 
 
@@ -195,23 +201,15 @@ def table(rows: list[dict]) -> str:
 
 
 def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool) -> int:
+    from auvsim.launcher import Launcher, RunOptions, check_run  # imports lcm bindings: only when running
     try:
-        checked = check_variants(scenario, sets)
+        # Every variant as the launcher will take it too (an external role, the runs folder), before
+        # the sweep's folder is made: a sweep runs all of its variants or none.
+        checked = check_variants(scenario, sets, lambda r: check_run(r, RunOptions(runs_dir=runs_dir, quiet=quiet)))
     except (ValueError, ScenarioError) as e:
         print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
-    from auvsim.launcher import Launcher, RunOptions, check_run  # imports lcm bindings: only when running
-    # Every variant as the launcher will take it (an external role, the runs folder), before the
-    # sweep's folder is made: a sweep runs all of its variants or none.
-    with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
-        for combo, data in checked:
-            path = _write(data, Path(tmp))
-            problem = check_run(load_scenario(path), RunOptions(runs_dir=runs_dir, quiet=quiet))
-            if problem:
-                named = f"{scenario} (with {_sets_text(combo)})"
-                print(f"auvsim sweep: {problem.replace(str(path), named)}\nauvsim: nothing was started", file=sys.stderr)
-                return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
     resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]

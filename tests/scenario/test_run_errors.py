@@ -81,6 +81,12 @@ def plant_progress(runner: ScenarioRunner) -> bool:
     return any("plant: progress t = " in p.read_text(errors="replace") for p in runner.runs_dir.glob("*/logs/plant.log"))
 
 
+def running_open_loop(runner: ScenarioRunner, run: Launched) -> int:
+    """The pid of a run's open_loop process, once the plant is under way."""
+    wait_for(lambda: plant_progress(runner), 60.0, "the plant's progress line", run.proc)
+    return wait_for(lambda: child_pid(run.proc.pid, "open_loop"), 30.0, "the open_loop process", run.proc)
+
+
 # ----------------------------------------------------------------------------- signals
 
 def test_ctrl_c_twice_in_the_wrap_up_skips_plot_and_recording_and_keeps_metrics_json(runner):
@@ -151,8 +157,7 @@ def test_a_participant_that_hangs_is_named_not_the_plant(runner):
     run = Launched(run_argv(runner, spec))
     pid = None
     try:
-        wait_for(lambda: plant_progress(runner), 60.0, "the plant's progress line", run.proc)
-        pid = wait_for(lambda: child_pid(run.proc.pid, "open_loop"), 30.0, "the open_loop process", run.proc)
+        pid = running_open_loop(runner, run)
         os.kill(pid, signal.SIGSTOP)
     finally:
         rc = run.finish(60.0)
@@ -169,9 +174,7 @@ def test_a_participant_killed_by_a_signal_is_named_with_the_signal(runner):
     spec = scenario("killed", 1800.0, commands=SWAY_PAIR, control_period_s=0.01)
     run = Launched(run_argv(runner, spec, quiet=False))
     try:
-        wait_for(lambda: plant_progress(runner), 60.0, "the plant's progress line", run.proc)
-        pid = wait_for(lambda: child_pid(run.proc.pid, "open_loop"), 30.0, "the open_loop process", run.proc)
-        os.kill(pid, signal.SIGKILL)
+        os.kill(running_open_loop(runner, run), signal.SIGKILL)
     finally:
         rc = run.finish(60.0)
     assert rc == 1

@@ -170,8 +170,8 @@ Vec6 HullSim::nuDotBody() const {
   return nudot;
 }
 
-SubmergedPart HullSim::submergedPart() const {
-  return auvsim::submergedPart(rotationNedBody(), data_->qpos[2], cfg_.vehicle.length_m, cfg_.vehicle.diameter_m);
+SubmergedPart HullSim::submergedPart(const Mat3& R_ned_body) const {
+  return auvsim::submergedPart(R_ned_body, data_->qpos[2], cfg_.vehicle.length_m, cfg_.vehicle.diameter_m);
 }
 
 double HullSim::kineticEnergy() const {
@@ -221,7 +221,7 @@ void HullSim::passive() {
   Vec6 load = dampingLoad(cfg_.vehicle.damping, nu_r);
   if (cfg_.vehicle.added_mass_coriolis) load += addedMassCoriolisLoad(ma, nu_r);
   // Near the surface the buoyancy shrinks with the wet volume and moves with its centroid.
-  const SubmergedPart wet = submergedPart();
+  const SubmergedPart wet = submergedPart(R);
   load += buoyancyLoad(R, cfg_.vehicle.r_cb_body_m + wet.centroid_body_m, buoyancy_full_n_, wet.fraction);
   for (const auto& t : thrusters_) {
     const Vec3 f = t.spec().direction_body * t.thrust();

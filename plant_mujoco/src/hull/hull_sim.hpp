@@ -67,7 +67,7 @@ class HullSim {
   Vec6 nuBody() const;                   // [u v w p q r] over ground, body frame
   Vec6 nuWaterBody() const;              // relative to the water
   Vec6 nuDotBody() const;                // time derivative of nuBody at the last step
-  SubmergedPart submergedPart() const;  // the hull ellipsoid below the surface
+  SubmergedPart submergedPart() const { return submergedPart(rotationNedBody()); }  // hull below the surface
   double submergedFraction() const { return submergedPart().fraction; }
   // 0.5 nu_r^T (M_RB + M_A) nu_r with the rigid-body and added inertia of the config [J].
   double kineticEnergy() const;
@@ -81,6 +81,8 @@ class HullSim {
   void passive();
 
  private:
+  SubmergedPart submergedPart(const Mat3& R_ned_body) const;  // the same for an attitude already at hand
+
   void sampleSensors();
 
   PlantConfig cfg_;
