@@ -110,7 +110,7 @@ def seabed_contact(states: list, seabed_depth_m: float, length_m: float, diamete
 
 
 # A DOF whose final target is closer than this to where it started took no step (it was held).
-MIN_STEP = {"surge": 0.01, "sway": 0.01, "heave": 0.01, "yaw": 0.01}  # [m, or rad for yaw, or m/s for speed]
+MIN_STEP = 0.01  # the smallest step a DOF's final reference must make [m, rad for yaw, m/s for surge speed]
 _STEP_MODES = (autopilot_reference_t.MODE_HOLD_POSE, autopilot_reference_t.MODE_SURGE_SPEED)  # a target to step to
 
 
@@ -161,7 +161,7 @@ def _true_step_responses(states: list, reference) -> dict:
         if name not in signals:
             continue
         enabled, y, target, unit = signals[name]
-        if enabled and abs(target - y[0]) >= MIN_STEP[name]:
+        if enabled and abs(target - y[0]) >= MIN_STEP:
             out[name] = {**step_metrics(t, y, float(target)), "unit": unit}
     return out
 
@@ -190,7 +190,7 @@ def _measured_step_responses(status: list, reference) -> dict:
         if name == "yaw":  # continuous heading: the reference unwrapped, measured within pi of it
             r = np.unwrap(r)
             y = r - _wrap(r - y)
-        if abs(r[-1] - y[0]) < MIN_STEP.get(name, 0.0):
+        if abs(r[-1] - y[0]) < MIN_STEP:
             continue  # no step to speak of
         speed = name == "surge" and ref.mode == autopilot_reference_t.MODE_SURGE_SPEED
         unit = "rad" if name == "yaw" else "m/s" if speed else "m"

@@ -11,10 +11,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from auv import nav_t  # noqa: E402
 from auvsim.logs import read_log  # noqa: E402
 
 # nav_t validity bits of the plotted fields
-_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE, _VALID_VELOCITY, _VALID_ANGULAR_VELOCITY = 1, 2, 8, 16, 32
+_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE, _VALID_VELOCITY, _VALID_ANGULAR_VELOCITY = (
+    nav_t.VALID_POSITION, nav_t.VALID_DEPTH, nav_t.VALID_ATTITUDE, nav_t.VALID_VELOCITY, nav_t.VALID_ANGULAR_VELOCITY)
 
 
 def _degrees(series: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -81,11 +83,10 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
     heading_rad = np.array([s.rpy[2] for s in primary])
     vel = np.array([s.velocity_body for s in primary])
     rate_deg = np.degrees(np.array([s.angular_velocity_body[2] for s in primary]))
-    if not states:  # navigation: its depth field, and what its validity bits leave out is a gap
-        pos[:, 2] = [n.depth for n in nav]
+    if not states:  # navigation: what its validity bits leave out is a gap (the position panels
+        # draw the measured line alone, masked there)
         valid = np.array([n.valid for n in nav])
-        for bits, values in ((_VALID_POSITION, pos[:, :2]), (_VALID_DEPTH, pos[:, 2:]),
-                             (_VALID_ATTITUDE, heading_rad[:, None]), (_VALID_VELOCITY, vel),
+        for bits, values in ((_VALID_ATTITUDE, heading_rad[:, None]), (_VALID_VELOCITY, vel),
                              (_VALID_ANGULAR_VELOCITY, rate_deg[:, None])):
             values[(valid & bits) == 0] = np.nan
     heading_deg = _unwrapped_deg(heading_rad)

@@ -822,10 +822,6 @@ class Scenario(Strict):
                     raise FieldError(f"{where}.{i}.t_s", f"{step.t_s:g} s is not before the end of the run "
                                                          f"(duration_s = {self.duration_s:g} s), so this entry "
                                                          f"would never take effect: remove it or lengthen duration_s")
-        if self.initial_state.position_ned_m[2] >= self.environment.seabed_depth_m:
-            raise FieldError("initial_state.position_ned_m", "the start depth must be above the seabed "
-                                                             f"(environment.seabed_depth_m = "
-                                                             f"{self.environment.seabed_depth_m:g} m)")
         return self
 
     @model_validator(mode="after")

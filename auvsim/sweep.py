@@ -90,13 +90,15 @@ def _write(variant: dict, out_dir: Path) -> Path:
 
 
 def check_variants(scenario: Path, sets: list[tuple[str, list]],
-                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None) -> list[tuple[dict, dict]]:
+                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None
+                   ) -> list[tuple[dict, dict, ResolvedScenario]]:
     """Every variant, validated before anything starts, and passed to `check` (what the launcher
     would refuse: auvsim.launcher.check_run); ValueError (a --set the scenario cannot take) or
-    ScenarioError naming the source scenario and the --set values of the bad variant."""
-    out = variants(scenario, sets)
+    ScenarioError naming the source scenario and the --set values of the bad variant. Each comes
+    with its resolved scenario (its path a temporary file's: `run_sweep` writes it where it runs)."""
+    out = []
     with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
-        for combo, data in out:
+        for combo, data in variants(scenario, sets):
             path = _write(data, Path(tmp))
             named = f"{scenario} (with {_sets_text(combo)})"
             try:
@@ -107,6 +109,7 @@ def check_variants(scenario: Path, sets: list[tuple[str, list]],
             problem = check(resolved) if check is not None else None
             if problem:
                 raise ScenarioError(f"auvsim sweep: {problem.replace(str(path), named)}")
+            out.append((combo, data, resolved))
     return out
 
 
@@ -212,7 +215,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
-    resolved = [(combo, load_scenario(_write(data, out_dir))) for combo, data in checked]
+    resolved = [(combo, r.model_copy(update={"path": _write(data, out_dir)})) for combo, data, r in checked]
     mission = any(r.scenario.processes.references == "planner" for _, r in resolved)  # mission columns
     rows = []
     stopped = ""

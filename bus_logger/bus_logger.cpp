@@ -120,7 +120,7 @@ class BusLogger {
       }
       if (clock.utime > last_utime_) last_utime_ = clock.utime;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
-      if (acked_ && clock.seq == last_ack_.seq) {  // sent again: the plant did not get our ack
+      if (clock.seq == last_ack_.seq) {  // sent again: the plant did not get our ack
         lcm_.publish(prefix_ + "SIM_ACK", &last_ack_);
         return;
       }
@@ -134,7 +134,6 @@ class BusLogger {
       lcm_.publish(prefix_ + "SIM_ACK", &ack);
       next_answer_ = ack.next_seq;
       last_ack_ = ack;
-      acked_ = true;
     }
   }
 
@@ -143,8 +142,11 @@ class BusLogger {
   std::string name_;
   int ack_every_;
   int64_t next_answer_ = 0;  // the next tick to answer
-  auv::sim_ack_t last_ack_{};
-  bool acked_ = false;
+  auv::sim_ack_t last_ack_ = [] {  // seq -1: no tick acked yet (ticks count from 0)
+    auv::sim_ack_t a{};
+    a.seq = -1;
+    return a;
+  }();
   int64_t last_utime_ = -1;   // newest SIM_CLOCK utime (heartbeat)
   int64_t received_ = 0;      // every message, its own heartbeats included
   int64_t dropped_ = 0;       // SIM_CLOCK that did not decode
