@@ -14,6 +14,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Literal, Optional
 
+import numpy as np
 import yaml
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, NonNegativeFloat, NonNegativeInt,
                       PositiveFloat, ValidationError, ValidationInfo, field_validator, model_validator)
@@ -1096,12 +1097,11 @@ class ResolvedScenario(BaseModel):
         }
 
 
-# What each autopilot DOF needs from at least one thruster: a force along a body axis, or a yaw moment.
-_ACTUATION = {"surge": ("a force along body x (forward)", lambda r, d: d[0]),
-              "surge_speed": ("a force along body x (forward)", lambda r, d: d[0]),
-              "sway": ("a force along body y (starboard)", lambda r, d: d[1]),
-              "heave": ("a force along body z (down)", lambda r, d: d[2]),
-              "yaw": ("a moment about body z", lambda r, d: r[0] * d[1] - r[1] * d[0])}
+# What each autopilot DOF needs from at least one thruster: its row of the allocation's
+# configuration matrix [X Y Z K M N] (autopilot.core.allocation.configuration_matrix) not zero.
+_ACTUATION = {"surge": ("a force along body x (forward)", 0), "surge_speed": ("a force along body x (forward)", 0),
+              "sway": ("a force along body y (starboard)", 1), "heave": ("a force along body z (down)", 2),
+              "yaw": ("a moment about body z", 5)}
 
 
 def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrusters: list[Thruster]) -> None:
@@ -1112,11 +1112,13 @@ def _check_actuated(path: Path, vehicle_path: Path, autopilot: Autopilot, thrust
         if name not in names:
             raise ScenarioError(f"{path}: field 'autopilot.thruster_weights.{name}': the vehicle has no thruster "
                                 f"'{name}'; expected one of: {', '.join(names)} ({vehicle_path})")
-    for dof, (what, component) in _ACTUATION.items():
+    from autopilot.core.allocation import configuration_matrix  # numpy only: no cycle with this module
+    matrix = configuration_matrix(thrusters) if thrusters else np.zeros((6, 1))
+    for dof, (what, axis) in _ACTUATION.items():
         g = getattr(autopilot.dofs, dof)
         if g.kp == 0.0 and g.ki == 0.0 and g.kd == 0.0:
             continue
-        if not any(abs(component(t.position_body_m, t.direction_body)) > 1e-6 for t in thrusters):
+        if not abs(matrix[axis]).max() > 1e-6:
             raise ScenarioError(f"{path}: field 'autopilot.dofs.{dof}': non-zero gains, but no thruster acts in "
                                 f"that direction: {dof} needs {what}, and none of the vehicle's thrusters gives it "
                                 f"({', '.join(t.name for t in thrusters)}; {vehicle_path}); set the {dof} gains to "
