@@ -180,10 +180,11 @@ class Allocator:
         self.has_null_space = np.linalg.matrix_rank(self._b) < len(self.thrusters)
         self._all_free = np.ones(len(self.thrusters), bool)
         self._solutions: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # free set -> _solution_matrices
-        self._pinv_all = self._pseudo_inverse_matrix(self._all_free)  # the common, unsaturated case
+        self._solutions[self._all_free.tobytes()] = self._solution_matrices(self._all_free)
+        pinv_all = self._solutions[self._all_free.tobytes()][0]  # the common, unsaturated case
         # The same matrices as plain rows: for a handful of thrusters, Python arithmetic is
         # several times faster than numpy's per-call overhead, and `allocate` runs every period.
-        self._pinv_rows = tuple(tuple(float(x) for x in row) for row in self._pinv_all)
+        self._pinv_rows = tuple(tuple(float(x) for x in row) for row in pinv_all)
         self._matrix_rows = tuple(tuple(float(x) for x in row) for row in self.matrix)
         margin = self.tolerance * np.maximum(np.abs(self._low_n), self._high_n)
         self._bounds = tuple((float(lo), float(hi), float(m)) for lo, hi, m in zip(self._low_n, self._high_n, margin))
@@ -252,17 +253,11 @@ class Allocator:
                 projector = projector - passive_gain @ c
         return w_inv_sqrt[:, None] * (projector @ a_pinv), w_inv_sqrt[:, None] * passive_gain
 
-    def _pseudo_inverse_matrix(self, free: np.ndarray) -> np.ndarray:
-        """P of `_solution_matrices`: the thrusts per unit controlled demand, roll/pitch target zero."""
-        return self._solution_matrices(free)[0]
-
     def _pseudo_inverse(self, tau: np.ndarray, free: np.ndarray,
                         passive_target: np.ndarray | None = None) -> np.ndarray:
         """Thrusts of the free thrusters solving B_c T = tau on the controlled axes (least
         squares where it has no solution) with roll and pitch nearest `passive_target` (zero by
         default), then the minimum weighted norm; the others zero."""
-        if free.all() and (passive_target is None or not passive_target.any()):
-            return self._pinv_all @ tau
         key = free.tobytes()  # at most 2^n sets of free thrusters: each solved once
         if key not in self._solutions:
             self._solutions[key] = self._solution_matrices(free)
