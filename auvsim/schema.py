@@ -1132,19 +1132,19 @@ def _check_hull_placement(path: Path, scenario: Scenario, vehicle: Vehicle) -> N
     in the seabed (the autopilot would push against the seabed for ever)."""
     seabed, hull = scenario.environment.seabed_depth_m, vehicle.hull
     s0 = scenario.initial_state
-    places = [("initial_state.position_ned_m", s0.position_ned_m, [math.radians(a) for a in s0.rpy_deg])]
+    # (field, position, attitude, the reference step it belongs to or None)
+    places = [("initial_state.position_ned_m", s0.position_ned_m, [math.radians(a) for a in s0.rpy_deg], None)]
     for i, step in enumerate(scenario.references or []):
         if step.mode in ("hold_pose", "surge_speed"):
-            places.append((f"references.{i}.pose_ned_m", step.pose_ned_m, (0.0, 0.0, 0.0)))
+            places.append((f"references.{i}.pose_ned_m", step.pose_ned_m, (0.0, 0.0, 0.0), step))
         elif step.mode == "track_line":
-            places += [(f"references.{i}.line_start_ned_m", step.line_start_ned_m, (0.0, 0.0, 0.0)),
-                       (f"references.{i}.line_end_ned_m", step.line_end_ned_m, (0.0, 0.0, 0.0))]
+            places += [(f"references.{i}.line_start_ned_m", step.line_start_ned_m, (0.0, 0.0, 0.0), step),
+                       (f"references.{i}.line_end_ned_m", step.line_end_ned_m, (0.0, 0.0, 0.0), step)]
     if hull_bottom_depth_m(s0.position_ned_m, places[0][2], hull.length_m, hull.diameter_m) <= 0.0:
         raise ScenarioError(f"{path}: field 'initial_state.position_ned_m': at depth {s0.position_ned_m[2]:g} m "
                             f"the whole hull is above the surface (depth 0, positive down); expected a start in the "
                             f"water: for a level hull a depth greater than -{0.5 * hull.diameter_m:g} m")
-    for field, position, rpy in places:
-        step = scenario.references[int(field.split(".")[1])] if field.startswith("references.") else None
+    for field, position, rpy, step in places:
         if step is not None and step.enable.heave and position[2] < 0.0:
             raise ScenarioError(f"{path}: field '{field}': depth {position[2]:g} m is above the surface (depth 0, "
                                 f"positive down): expected a depth of at least 0 m (the autopilot's heave control "
