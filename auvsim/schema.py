@@ -44,9 +44,58 @@ class FieldError(ValueError):
         self.path = path
 
 
+def _coerced_scalar(value, annotation) -> tuple[str, str] | None:
+    """(path below the field, what is wrong) for a `value` of a field of type `annotation` that
+    pydantic's lax mode would silently convert: a quoted number ("60"), a boolean for a number,
+    or anything but true/false for a boolean ("yes", 1). Looks into tuples, lists, dicts and
+    optionals (the path then names the item: "2", "stern"); None when fine (the type's own
+    validation does the rest)."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return _coerced_scalar(value, typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return None
+        problems = [_coerced_scalar(value, a) for a in typing.get_args(annotation) if a is not type(None)]
+        return None if not problems or None in problems else problems[0]
+    if annotation is bool:
+        return None if isinstance(value, bool) else ("", f"expected true or false, not {value!r}")
+    if annotation in (int, float):
+        if isinstance(value, bool):
+            return "", f"expected a number, not {str(value).lower()}"
+        if isinstance(value, str):
+            try:
+                float(value)
+            except ValueError:
+                return "", f"expected a number, not the text {value!r}"
+            return "", f"expected a number, not the text {value!r}: remove the quotes"
+        return None
+    args = typing.get_args(annotation)
+    items = []
+    if origin in (tuple, list) and isinstance(value, (list, tuple)) and args:
+        items = [(str(i), item, args[0] if origin is list or args[-1] is Ellipsis else args[min(i, len(args) - 1)])
+                 for i, item in enumerate(value)]
+    elif origin is dict and isinstance(value, dict) and len(args) == 2:
+        items = [(str(key), item, args[1]) for key, item in value.items()]
+    for where, item, item_type in items:
+        problem = _coerced_scalar(item, item_type)
+        if problem:
+            return ".".join(p for p in (where, problem[0]) if p), problem[1]
+    return None
+
+
 class Strict(BaseModel):
-    """Base of every file section: unknown keys and non-finite numbers (.inf, .nan) are errors."""
+    """Base of every file section: unknown keys, non-finite numbers (.inf, .nan) and values of the
+    wrong YAML type (a quoted number, "yes" for a boolean) are errors."""
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_coercion(cls, value, info: ValidationInfo):
+        problem = _coerced_scalar(value, cls.model_fields[info.field_name].annotation)
+        if problem:
+            raise FieldError(*problem)
+        return value
 
 
 # ----------------------------------------------------------------------------------- vehicle
@@ -1157,6 +1206,88 @@ def _check_hull_placement(path: Path, scenario: Scenario, vehicle: Vehicle) -> N
                                 f"{position[2] - (bottom - seabed):g} m, where the hull rests on the seabed")
 
 
+def quadratic_drag(vehicle: Vehicle, dof: str, rho_kg_m3: float) -> float:
+    """The quadratic damping coefficient of surge or sway the plant uses, tuner included [kg/m]:
+    `quadratic`, or 0.5 rho A C_D from `drag_coefficient` with A the frontal area pi D^2 / 4
+    (surge) or the lateral area L D (sway), as plant_mujoco's quadraticDragFromCd (eq. 2.29;
+    a test holds the two to the plant's coefficients.json)."""
+    d = getattr(vehicle.damping, dof)
+    if d.drag_coefficient is not None:
+        L, D = vehicle.hull.length_m, vehicle.hull.diameter_m
+        area_m2 = math.pi * D * D / 4.0 if dof == "surge" else L * D
+        return d.tuner * 0.5 * rho_kg_m3 * area_m2 * d.drag_coefficient
+    return d.tuner * (d.quadratic or 0.0)
+
+
+def top_speed_m_s(vehicle: Vehicle, thrusters: list[Thruster], dof: str, sign: float,
+                  rho_kg_m3: float) -> tuple[float, float]:
+    """(force [N], speed [m/s]): the most thrust every thruster together gives along body x
+    (surge) or y (sway) in the direction of `sign` (+1 forward or to starboard, -1 back or to
+    port), and the still-water speed at which the damping, linear u + quadratic u^2, takes all
+    of it (inf without damping). An upper bound: each thruster is taken at its most in that
+    direction, whatever else it has to do."""
+    from autopilot.core.allocation import Thruster as AllocatorThruster  # numpy only: no cycle
+    axis = 0 if dof == "surge" else 1
+    force_n = 0.0
+    for t in thrusters:
+        low_n, high_n = AllocatorThruster.from_dict(t.as_plant_dict()).thrust_limits_n
+        along = sign * t.direction_body[axis]
+        force_n += max(high_n * along, low_n * along)
+    linear, quadratic = getattr(vehicle.damping, dof).linear, quadratic_drag(vehicle, dof, rho_kg_m3)
+    if linear == 0.0 and quadratic == 0.0:
+        return force_n, math.inf
+    return force_n, 2.0 * force_n / (linear + math.sqrt(linear * linear + 4.0 * quadratic * force_n))
+
+
+def _check_speeds(path: Path, scenario: Scenario, vehicle: Vehicle, thrusters: list[Thruster]) -> None:
+    """A speed asked of the vehicle must not be beyond its top speed, plus the current (which at
+    best carries it along): a surge-speed reference's and a tracked line's (its body-frame parts,
+    the line against the held heading), a mission's transit and survey (flown by surge) and its
+    lanes (flown by surge or sway, transfers by sway)."""
+    rho = scenario.environment.water_density_kg_m3
+    current_m_s = math.hypot(*scenario.environment.current_ned_m_s[:2])
+    # (field, what, speed along body x, speed along body y); signed: + forward / starboard
+    asked: list[tuple[str, str, float, float]] = []
+    for i, step in enumerate(scenario.references or []):
+        field = f"references.{i}.speed_m_s"
+        if step.mode == "surge_speed" and step.enable.surge:
+            asked.append((field, "", step.speed_m_s, 0.0))
+        elif step.mode == "track_line" and step.heading_policy == "along_line":
+            asked.append((field, "", step.speed_m_s, 0.0))
+        elif step.mode == "track_line":  # heading held: the line's direction in the body frame
+            d_north = step.line_end_ned_m[0] - step.line_start_ned_m[0]
+            d_east = step.line_end_ned_m[1] - step.line_start_ned_m[1]
+            across = math.atan2(d_east, d_north) - math.radians(step.heading_deg)
+            asked.append((field, f" (the line at {math.degrees(across) % 360.0:.4g} deg to the held heading)",
+                          step.speed_m_s * math.cos(across), step.speed_m_s * math.sin(across)))
+    m = scenario.mission
+    if m is not None:
+        asked.append(("mission.transit.speed_m_s", "", m.transit.speed_m_s, 0.0))
+        if m.survey is not None and m.survey.speed_m_s is not None:
+            asked.append(("mission.survey.speed_m_s", "", m.survey.speed_m_s, 0.0))
+        if m.lanes.policy == "turn_on_spot":
+            asked.append(("mission.lanes.speed_m_s", " (lanes flown by surge)", m.lanes.speed_m_s, 0.0))
+        asked += [("mission.lanes.speed_m_s", " (lanes or transfers flown by sway)", 0.0, side * m.lanes.speed_m_s)
+                  for side in (1.0, -1.0)]
+    for field, what, along_x, along_y in asked:
+        for dof, speed_m_s in (("surge", along_x), ("sway", along_y)):
+            if abs(speed_m_s) <= current_m_s + 1e-9:
+                continue
+            sign = 1.0 if speed_m_s > 0.0 else -1.0
+            force_n, top_m_s = top_speed_m_s(vehicle, thrusters, dof, sign, rho)
+            if abs(speed_m_s) > top_m_s + current_m_s + 1e-9:
+                direction = {("surge", 1.0): "forward", ("surge", -1.0): "astern", ("sway", 1.0): "to starboard",
+                             ("sway", -1.0): "to port"}[(dof, sign)]
+                current = (f" and the current (environment.current_ned_m_s) adds at most {current_m_s:g} m/s"
+                           if current_m_s > 0.0 else "")
+                raise ScenarioError(
+                    f"{path}: field '{field}': {abs(speed_m_s):.4g} m/s {direction}{what} is beyond the vehicle's top "
+                    f"speed in {dof}: its thrusters give at most {force_n:.4g} N {direction}, which the {dof} "
+                    f"damping (linear {getattr(vehicle.damping, dof).linear:g} kg/s, quadratic "
+                    f"{quadratic_drag(vehicle, dof, rho):.4g} kg/m) balances at {top_m_s:.3g} m/s in still "
+                    f"water{current}; expected at most {top_m_s + current_m_s:.3g} m/s")
+
+
 def load_scenario(path: str | Path) -> ResolvedScenario:
     """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
     path = Path(path)
@@ -1195,6 +1326,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     if scenario.autopilot is not None:
         _check_actuated(path, vehicle_path, scenario.autopilot, thrusters)
     _check_hull_placement(path, scenario, vehicle)
+    _check_speeds(path, scenario, vehicle, thrusters)
     names = {t.name for t in thrusters}
     if scenario.open_loop is not None:
         for i, step in enumerate(scenario.open_loop.schedule):

@@ -2,6 +2,7 @@
 path on stderr, no run folder."""
 from __future__ import annotations
 
+import json
 import subprocess
 
 import pytest
@@ -61,6 +62,26 @@ def _wrong_type_nested(s):
 
 def _wrong_type(s):
     s["duration_s"] = "ten seconds"
+
+
+def _quoted_number(s):
+    s["duration_s"] = "1.0"  # YAML: duration_s: "1.0"
+
+
+def _quoted_number_in_a_vector(s):
+    s["initial_state"]["position_ned_m"] = [0.0, "1", 5.0]
+
+
+def _yes_for_a_boolean(s):
+    s["sensors"] = {"position": {"enabled": "no"}}  # YAML: enabled: "no" (quoted)
+
+
+def _number_for_a_boolean(s):
+    s["sensors"] = {"position": {"enabled": 0}}
+
+
+def _boolean_for_a_number(s):
+    s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = True
 
 
 def _command_out_of_range(s):
@@ -221,6 +242,22 @@ def _surge_speed_without_its_gains(s):
     _closed_loop(s, references=[{"t_s": 0.0, "mode": "surge_speed", "speed_m_s": 0.3, "pose_ned_m": [0.0, 0.0, 5.0]}])
 
 
+# The test vehicle's top speeds in still water (KnownVehicle, no quadratic damping): surge, the
+# 60 N stern propeller against 9 kg/s, 6.67 m/s; sway, the two 22 N tunnel thrusters against
+# 12 kg/s, 3.67 m/s.
+def _track_line_beyond_top_speed(s):
+    _closed_loop(s, references=[_track_line(speed_m_s=7.0, heading_policy="along_line")])
+
+
+def _track_line_across_the_heading_beyond_top_sway_speed(s):
+    _closed_loop(s, references=[_track_line(line_end_ned_m=[0.0, -10.0, 5.0], speed_m_s=4.0)])  # west, heading 0
+
+
+def _mission_lanes_beyond_top_sway_speed(s):
+    _mission(s)  # the case-study vehicle: 2 x 56 N of sway thrust against 18.3 kg/s + 189 kg/m: 0.723 m/s
+    s["mission"]["lanes"]["speed_m_s"] = 0.8
+
+
 def _poi_out_of_reach(s):
     _mission(s)
     s["mission"]["pois"] = [{"id": 0, "position_ne_m": [1.0e6, 0.0]}]  # km typed as m, or a typo
@@ -290,6 +327,11 @@ CASES = {
     "period_not_multiple_of_timestep": (_period_not_a_multiple, "clock.control_period_s", False),
     "wrong_type_nested": (_wrong_type_nested, "initial_state.position_ned_m.2", False),
     "wrong_type": (_wrong_type, "duration_s", False),
+    "quoted_number": (_quoted_number, "duration_s", False),
+    "quoted_number_in_a_vector": (_quoted_number_in_a_vector, "initial_state.position_ned_m.1", False),
+    "yes_for_a_boolean": (_yes_for_a_boolean, "sensors.position.enabled", False),
+    "number_for_a_boolean": (_number_for_a_boolean, "sensors.position.enabled", False),
+    "boolean_for_a_number": (_boolean_for_a_number, "open_loop.schedule.0.commands.sway_fore", False),
     "command_out_of_range": (_command_out_of_range, "open_loop.schedule.0.commands.sway_fore", False),
     "nav_ticks_in_lockstep": (_nav_ticks_in_lockstep, "processes.tick_on", False),
     "infinite_duration": (_infinite_duration, "duration_s", False),
@@ -334,6 +376,10 @@ CASES = {
     "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
     "surge_speed_without_its_gains": (_surge_speed_without_its_gains, "references.0.mode", False),
     "poi_out_of_reach": (_poi_out_of_reach, "mission.pois.0.position_ne_m", False),
+    "track_line_beyond_top_speed": (_track_line_beyond_top_speed, "references.0.speed_m_s", False),
+    "track_line_across_the_heading_beyond_top_sway_speed": (_track_line_across_the_heading_beyond_top_sway_speed,
+                                                            "references.0.speed_m_s", False),
+    "mission_lanes_beyond_top_sway_speed": (_mission_lanes_beyond_top_sway_speed, "mission.lanes.speed_m_s", False),
     "mass_in_grams": (_mass_in_grams, "vehicle.overrides.mass_kg", True),
     "hull_size_in_cm": (_hull_size_in_cm, "vehicle.overrides.mass_kg", True),
     "reference_above_the_surface": (_reference_above_the_surface, "references.0.pose_ned_m", False),
@@ -385,6 +431,22 @@ EXPECTED = {
     "misspelt_key_in_overrides": ("did you mean 'yaw'?", "allowed here: roll, pitch, yaw",
                                   f"(merged over the vehicle file {VEHICLE_FILE})"),
     "negative_mass_in_overrides": ("Input should be greater than 0", f"(merged over the vehicle file {VEHICLE_FILE})"),
+    # pydantic's lax mode would read these as 1.0, 1, False, False and 1.0
+    "quoted_number": ("expected a number, not the text '1.0': remove the quotes",),
+    "quoted_number_in_a_vector": ("expected a number, not the text '1': remove the quotes",),
+    "yes_for_a_boolean": ("expected true or false, not 'no'",),
+    "number_for_a_boolean": ("expected true or false, not 0",),
+    "boolean_for_a_number": ("expected a number, not true",),
+    "wrong_type_nested": ("expected a number, not the text 'deep'",),
+    "track_line_beyond_top_speed": ("7 m/s forward is beyond the vehicle's top speed in surge",
+                                    "at most 60 N forward", "linear 9 kg/s, quadratic 0 kg/m",
+                                    "balances at 6.67 m/s in still water", "expected at most 6.67 m/s"),
+    "track_line_across_the_heading_beyond_top_sway_speed": ("4 m/s to port (the line at 270 deg to the held heading)",
+                                                            "top speed in sway", "at most 44 N to port",
+                                                            "balances at 3.67 m/s"),
+    "mission_lanes_beyond_top_sway_speed": ("0.8 m/s to starboard (lanes or transfers flown by sway)",
+                                            "at most 112 N to starboard", "linear 18.3 kg/s, quadratic 189 kg/m",
+                                            "balances at 0.723 m/s"),
 }
 
 
@@ -448,7 +510,10 @@ def test_the_good_scenarios_of_these_cases_validate(runner):
     {"t_s": 0.0, "mode": "surge_speed", "speed_m_s": -0.2, "pose_ned_m": [0.0, 0.0, 5.0]},  # astern
     {"t_s": 0.0, "mode": "surge_speed", "speed_m_s": 0.0, "pose_ned_m": [0.0, 0.0, 5.0]},
     _track_line(line_start_ned_m=[0.0, 0.0, 5.0], line_end_ned_m=[0.0, 0.1, 5.0]),  # short, and not north
-], ids=["starts_late", "surge_speed_astern", "surge_speed_zero", "short_track_line"])
+    _track_line(speed_m_s=6.5, heading_policy="along_line"),  # just under the top speed, 6.67 m/s
+    _track_line(line_end_ned_m=[0.0, -10.0, 5.0], speed_m_s=3.5),  # by sway, under its 3.67 m/s
+], ids=["starts_late", "surge_speed_astern", "surge_speed_zero", "short_track_line", "near_top_speed",
+        "near_top_sway_speed"])
 def test_references_that_look_odd_but_work_are_accepted(runner, reference):
     spec = good_closed_loop()
     spec["references"] = [reference]
@@ -678,3 +743,25 @@ def test_files_that_are_not_text_or_point_at_the_wrong_thing_are_refused_and_val
     assert f"{files[2]}: field 'vehicle.file'" in p.stderr and "is a folder, not a vehicle file" in p.stderr
     assert f"{files[3]}: field 'vehicle.file'" in p.stderr and "is a scenario, not a vehicle file" in p.stderr
     assert f"{files[4]}: ok" in p.stdout
+
+
+@pytest.mark.parametrize("name", ["poi_survey", "poi_survey_gavia", "cs1_sway_100mm"])
+def test_the_top_speed_check_uses_the_plants_own_drag(tmp_path, name):
+    """The schema's quadratic surge and sway damping (auvsim.schema.quadratic_drag, for the top
+    speed) is what the plant resolves from drag_coefficient or quadratic, tuner included: its
+    --write-coefficients output, for the shipped vehicles in their scenarios' water."""
+    from auvsim.launcher import plant_binary
+    from auvsim.schema import quadratic_drag
+
+    resolved = load_scenario(REPO / "scenarios" / f"{name}.yaml")
+    config = tmp_path / "plant_config.json"
+    config.write_text(json.dumps(resolved.plant_config()))
+    out = tmp_path / "coefficients.json"
+    subprocess.run([str(plant_binary()), "--config", str(config), "--write-coefficients", str(out), "--bench", "1"],
+                   check=True, capture_output=True, timeout=60)
+    plant = json.loads(out.read_text())
+    rho = resolved.scenario.environment.water_density_kg_m3
+    for i, dof in enumerate(("surge", "sway")):
+        expected = plant["quadratic_tuner"][i] * plant["quadratic_damping"][i]
+        assert quadratic_drag(resolved.vehicle, dof, rho) == pytest.approx(expected, rel=1e-12), dof
+
