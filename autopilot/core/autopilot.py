@@ -3,8 +3,10 @@
 Inputs are the newest navigation and reference (plain dataclasses), outputs the per-thruster
 commands in [-1, 1] and the per-DOF status of autopilot_status_t. Navigation older than
 `nav_timeout_s`, or no reference yet, is a fault: every command is zero and the controllers
-restart from the measured state once it clears. Optional computational delay on the navigation
-(thesis table 6.3) and a command period (commands held between updates).
+restart from the measured state once it clears. A DOF the reference asks for whose navigation
+is not valid (nav_t valid bits) gets no demand and raises NAV_INVALID; the others are
+controlled. Optional computational delay on the navigation (thesis table 6.3) and a command
+period (commands held between updates).
 """
 
 from collections import deque
@@ -29,6 +31,7 @@ class Fault(IntEnum):
     NONE = 0
     STALE_NAV = 1  # navigation older than the limit: commands held at zero
     NO_REFERENCE = 2
+    NAV_INVALID = 3  # a DOF the reference asks for has no valid navigation: it gets no demand, the others do
 
 
 @dataclass(frozen=True)
@@ -253,8 +256,13 @@ class Autopilot:
             )
             for dof, (name, s) in enumerate(zip(DOF_NAMES, setpoints.dofs))
         )
+        fault, fault_text = Fault.NONE, ""
+        if setpoints.unmeasured:
+            fault = Fault.NAV_INVALID
+            fault_text = "not controlled for want of valid navigation: " + "; ".join(
+                f"{dof} (no {bits})" for dof, bits in setpoints.unmeasured)
         self._last_output = AutopilotOutput(
-            time_s, dict(allocation.commands), dofs, Fault.NONE, "", True, allocation
+            time_s, dict(allocation.commands), dofs, fault, fault_text, True, allocation
         )
         return self._last_output
 

@@ -153,6 +153,18 @@ def line_position(
     return LinePosition(length_m, path_angle_rad, along_m, cross_m)
 
 
+def _unmeasured(valid: int, wanted: tuple[tuple[str, bool, int], ...]) -> tuple[tuple[str, str], ...]:
+    """(DOF, the nav_t bits it lacks, by name) of each (DOF, asked for, bits it needs) asked for
+    without all of them."""
+    out = []
+    for dof, asked, needs in wanted:
+        missing = needs & ~valid
+        if asked and missing:
+            out.append((dof, ", ".join(flag.name.lower().replace("_", " ") for flag in NavValid
+                                       if flag != NavValid.ALL and flag & missing)))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class DofSetpoint:
     """One DOF for the controller, units m, m/s (surge speed) or rad."""
@@ -171,6 +183,9 @@ class GuidanceOutput:
     surge_is_speed: bool  # surge controls speed [m/s] instead of position [m]
     line: LinePosition | None  # measured position relative to the tracked line
     line_progress_m: float | None  # along-track position of the moving target point
+    # DOFs the reference asks for that the navigation cannot measure, each with the nav_t bits it
+    # lacks, e.g. ("sway", "position"): they get no demand (`active` False), the others go on
+    unmeasured: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -238,12 +253,18 @@ class Guidance:
         mode = reference.mode
         enable_surge, enable_sway, enable_heave, enable_yaw = reference.enables
         positional = mode in (Mode.HOLD_POSE, Mode.TRACK_LINE)
-        horizontal_ok = bool(valid & _POSITION) and bool(valid & _ATTITUDE)
-        surge_position = enable_surge and positional and horizontal_ok
-        surge_speed = enable_surge and mode == Mode.SURGE_SPEED and bool(valid & _VELOCITY)
-        sway = enable_sway and positional and horizontal_ok
-        heave = enable_heave and mode != Mode.IDLE and bool(valid & _DEPTH)
-        yaw = enable_yaw and mode != Mode.IDLE and bool(valid & _ATTITUDE)
+        # (DOF, asked for by the reference, the nav_t bits it is measured with): controlled when
+        # asked for and measured
+        wanted = (
+            ("surge", enable_surge and positional, _POSITION | _ATTITUDE),
+            ("surge", enable_surge and mode == Mode.SURGE_SPEED, _VELOCITY),
+            ("sway", enable_sway and positional, _POSITION | _ATTITUDE),
+            ("heave", enable_heave and mode != Mode.IDLE, _DEPTH),
+            ("yaw", enable_yaw and mode != Mode.IDLE, _ATTITUDE),
+        )
+        surge_position, surge_speed, sway, heave, yaw = (
+            asked and valid & bits == bits for _, asked, bits in wanted)
+        unmeasured = _unmeasured(valid, wanted)
 
         line, target_ne, target_depth_m, target_heading_rad, (target_ne_rate, target_depth_rate) = (
             self._targets(reference, measured, dt_s)
@@ -271,6 +292,7 @@ class Guidance:
             mode == Mode.SURGE_SPEED,
             line,
             self._line_progress_m if line is not None else None,
+            unmeasured,
         )
 
     def _measure(self, nav: Nav, dt_s: float) -> _Measured:

@@ -10,7 +10,7 @@ import yaml
 
 from autopilot.core.allocation import configuration_matrix
 from autopilot.core.autopilot import Autopilot, AutopilotConfig, DofControl, Fault, NavDelay
-from autopilot.core.guidance import Mode, Nav, Reference
+from autopilot.core.guidance import Mode, Nav, NavValid, Reference
 from autopilot.core.pid import PidGains
 from autopilot.core.reference_models import ReferenceModelSpec
 
@@ -67,6 +67,24 @@ def test_no_navigation_or_no_reference_is_a_fault_with_zero_commands():
     out = autopilot.step(0.0, Nav(time_s=0.0), None)
     assert out.fault == Fault.NO_REFERENCE
     assert set(out.commands.values()) == {0.0}
+
+
+def test_a_dof_without_valid_navigation_is_a_fault_that_leaves_the_others_controlled():
+    """No position fix (nav_t valid bit 1 clear): surge and sway get no demand and the status says
+    why (FAULT_NAV_INVALID), while heave and yaw are still controlled; the fix back clears it."""
+    autopilot = Autopilot(config(), gavia_thrusters())
+    no_fix = Nav(time_s=0.0, valid=int(NavValid.ALL & ~NavValid.POSITION))
+    out = autopilot.step(0.0, no_fix, FAR)
+    assert out.fault == Fault.NAV_INVALID
+    assert out.fault_text == ("not controlled for want of valid navigation: surge (no position); "
+                              "sway (no position)")
+    assert [d.enabled for d in out.dofs] == [False, False, True, True]
+    assert out.dofs[SURGE].demand == 0.0 and out.dofs[SWAY].demand == 0.0
+    assert out.dofs[HEAVE].demand != 0.0 and out.dofs[YAW].demand != 0.0
+    assert any(abs(c) > 0.01 for c in out.commands.values())
+    out = autopilot.step(0.1, Nav(time_s=0.1), FAR)
+    assert out.fault == Fault.NONE and out.fault_text == ""
+    assert all(d.enabled for d in out.dofs)
 
 
 def test_idle_gives_zero_commands_without_a_fault():

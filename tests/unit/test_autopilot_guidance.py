@@ -153,8 +153,28 @@ def test_invalid_measurements_disable_their_dofs():
     reference = Reference(Mode.HOLD_POSE, pose_ned_m=(5.0, 5.0, 5.0))
     out = guidance.update(nav(valid=NavValid.ALL & ~NavValid.POSITION), reference, 0.1)
     assert [d.active for d in out.dofs] == [False, False, True, True]
+    assert out.unmeasured == (("surge", "position"), ("sway", "position"))
     out = guidance.update(nav(valid=NavValid.ALL & ~NavValid.ATTITUDE), reference, 0.1)
     assert [d.active for d in out.dofs] == [False, False, True, False]
+    assert out.unmeasured == (("surge", "attitude"), ("sway", "attitude"), ("yaw", "attitude"))
+    out = guidance.update(nav(), reference, 0.1)
+    assert out.unmeasured == ()
+
+
+def test_only_the_dofs_a_reference_asks_for_count_as_unmeasured():
+    """No position fix matters for a held pose with sway, not for surge speed (sway unused there)
+    nor for a DOF the reference disables; surge speed needs the velocity instead."""
+    guidance = Guidance(STEPS)
+    no_position = nav(valid=NavValid.ALL & ~NavValid.POSITION)
+    speed = Reference(Mode.SURGE_SPEED, pose_ned_m=(0.0, 0.0, 2.0), speed_m_s=1.0)
+    assert guidance.update(no_position, speed, 0.1).unmeasured == ()
+    no_velocity = nav(valid=NavValid.ALL & ~NavValid.VELOCITY)
+    assert guidance.update(no_velocity, speed, 0.1).unmeasured == (("surge", "velocity"),)
+    sway_only = Reference(Mode.HOLD_POSE, pose_ned_m=(5.0, 5.0, 5.0), enable_surge=False, enable_heave=False,
+                          enable_yaw=False)
+    assert guidance.update(nav(valid=NavValid.ALL & ~NavValid.DEPTH), sway_only, 0.1).unmeasured == ()
+    assert guidance.update(no_position, sway_only, 0.1).unmeasured == (("sway", "position"),)
+    assert guidance.update(no_position, Reference(Mode.IDLE), 0.1).unmeasured == ()
 
 
 def test_surge_speed_mode_controls_speed_and_leaves_sway_alone():
