@@ -457,6 +457,12 @@ class Clock(Strict):
                            "step (measured: about 7e-7 over 20 s at 5 ms). Euler is first order")
     realtime_factor: PositiveFloat = Field(1.0, description="real-time mode: simulated seconds per wall second")
     ack_timeout_s: PositiveFloat = Field(10.0, description="wall time a lockstep participant may take per tick")
+    keep_cpu_awake: bool = Field(
+        True, description="real-time mode: pin the plant's tick loop to one CPU and keep that CPU from halting "
+                          "between ticks with a spinning SCHED_IDLE thread (the CPU shows 100 % busy). On a "
+                          "virtual machine a halted CPU may be run again tens of ms late, a missed tick (measured "
+                          "here, 10 min at 100 Hz: the longest period 163 ms without it, 33 and 63 ms in two runs "
+                          "with it; the rest is the hypervisor pausing the whole machine)")
     lockstep_cpus: Literal["one", "any"] = Field(
         "one", description="lockstep: run the plant, logger and participants on one CPU ('one') or wherever the "
                            "scheduler puts them ('any'). A lockstep tick is a ping-pong between the plant and the "
@@ -476,6 +482,9 @@ class Clock(Strict):
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6:
             raise FieldError("control_period_s", f"must be a whole multiple of physics_timestep_s "
                                                  f"({self.physics_timestep_s:g} s)")
+        if self.mode == "lockstep" and "keep_cpu_awake" in self.model_fields_set:
+            raise FieldError("keep_cpu_awake", "is unused: clock.mode is 'lockstep', and only 'realtime' sleeps "
+                                               "between ticks (set clock.mode: realtime, or remove keep_cpu_awake)")
         default = type(self).model_fields["realtime_factor"].default
         if self.mode == "lockstep" and self.realtime_factor != default:
             raise FieldError("realtime_factor", f"{self.realtime_factor:g} is unused: clock.mode is 'lockstep', "
@@ -1139,7 +1148,8 @@ class ResolvedScenario(BaseModel):
             "sensors": {name: getattr(s.sensors, name).si() for name in Sensors.model_fields},
             "physics": {"timestep_s": s.clock.physics_timestep_s, "integrator": s.clock.integrator},
             "clock": {"mode": s.clock.mode, "control_period_s": s.clock.control_period_s,
-                      "realtime_factor": s.clock.realtime_factor, "ack_timeout_s": s.clock.ack_timeout_s},
+                      "realtime_factor": s.clock.realtime_factor, "ack_timeout_s": s.clock.ack_timeout_s,
+                      "keep_cpu_awake": s.clock.keep_cpu_awake},
             "duration_s": s.duration_s,
             "watchdog_timeout_s": s.watchdog_timeout_s,
             "seed": s.seed,

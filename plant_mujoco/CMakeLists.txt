@@ -27,6 +27,7 @@ target_compile_options(auvsim_hull PRIVATE -Wall -Wextra)
 add_executable(plant_mujoco
   src/node/plant_node.cpp
   src/node/side_thread.cpp
+  src/node/keep_awake.cpp
   src/main.cpp)
 lcm_target_link_libraries(plant_mujoco auvsim_hull auv_lcmtypes lcm)
 target_compile_options(plant_mujoco PRIVATE -Wall -Wextra)

@@ -84,6 +84,10 @@ def _boolean_for_a_number(s):
     s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = True
 
 
+def _keep_cpu_awake_in_lockstep(s):
+    s["clock"]["keep_cpu_awake"] = False  # the clock is lockstep, which never sleeps between ticks
+
+
 def _command_out_of_range(s):
     s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = 1.5
 
@@ -373,6 +377,7 @@ CASES = {
     "scripted_references_nothing_follows": (_scripted_references_nothing_follows, "processes.commander", False),
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
+    "keep_cpu_awake_in_lockstep": (_keep_cpu_awake_in_lockstep, "clock.keep_cpu_awake", False),
     "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
     "surge_speed_without_its_gains": (_surge_speed_without_its_gains, "references.0.mode", False),
     "poi_out_of_reach": (_poi_out_of_reach, "mission.pois.0.position_ne_m", False),
@@ -447,6 +452,7 @@ EXPECTED = {
     "mission_lanes_beyond_top_sway_speed": ("0.8 m/s to starboard (lanes or transfers flown by sway)",
                                             "at most 112 N to starboard", "linear 18.3 kg/s, quadratic 189 kg/m",
                                             "balances at 0.723 m/s"),
+    "keep_cpu_awake_in_lockstep": ("is unused: clock.mode is 'lockstep'", "only 'realtime' sleeps between ticks"),
 }
 
 

@@ -208,6 +208,61 @@ def test_realtime_mode_is_paced_by_the_wall_clock(runner):
     assert 0 <= timing["missed_ticks_with_cpu_steal"] <= timing["missed_ticks"]
 
 
+def _plant_threads(parent_pid: int) -> dict[int, tuple[int, str]]:
+    """Thread id -> (scheduling policy, Cpus_allowed_list) of each thread of the plant_mujoco
+    child of a process; empty while there is none."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            if int(fields[1]) != parent_pid or not (stat.parent / "exe").resolve().name == "plant_mujoco":
+                continue
+            threads = {}
+            for task in (stat.parent / "task").iterdir():
+                policy = int((task / "stat").read_text().rsplit(")", 1)[1].split()[38])
+                status = (task / "status").read_text()
+                cpus = next(line.split()[1] for line in status.splitlines() if line.startswith("Cpus_allowed_list"))
+                threads[int(task.name)] = (policy, cpus)
+            return threads
+        except (OSError, IndexError, ValueError):
+            continue  # exited meanwhile
+    return {}
+
+
+@pytest.mark.parametrize("keep_awake", [True, False])
+def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
+    """clock.keep_cpu_awake (the default): the plant's tick loop is pinned to its highest allowed
+    CPU with a SCHED_IDLE thread there that keeps it from halting (seen in /proc while it runs),
+    and timing.json names that CPU; without it, no thread is pinned and none is SCHED_IDLE."""
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU only: every thread is on it")
+    spec = scenario(f"keep_awake_{keep_awake}", 3.0, commands={"stern": 0.2}, control_period_s=0.01)
+    spec["clock"].update({"mode": "realtime", "realtime_factor": 1.0, "keep_cpu_awake": keep_awake})
+    proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, text=True)
+    seen: dict[int, tuple[int, str]] = {}
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    try:
+        while proc.poll() is None and time.monotonic() < deadline:
+            seen.update(_plant_threads(proc.pid))
+            time.sleep(0.05)
+    finally:
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    timing = json.loads((Path(out.strip().splitlines()[-1]) / "timing.json").read_text())
+    assert timing["keep_cpu_awake"] is keep_awake
+    idle = [cpus for policy, cpus in seen.values() if policy == os.SCHED_IDLE]
+    allowed = sorted(os.sched_getaffinity(0))
+    if keep_awake:
+        assert timing["loop_cpu"] == allowed[-1]
+        assert idle == [str(allowed[-1])], seen
+        # and the tick loop (SCHED_FIFO where permitted) with it, alone among the other threads
+        pinned = [policy for policy, cpus in seen.values() if policy != os.SCHED_IDLE and cpus == str(allowed[-1])]
+        assert len(pinned) == 1, seen
+    else:
+        assert "loop_cpu" not in timing
+        assert idle == [], seen
+
+
 def test_summary_plot_is_written_and_not_blank(runner):
     """Every run leaves summary.png (thesis fig. 3.19 style): a real PNG with drawn content, not a
     blank canvas (many distinct colours, and a spread of pixel values)."""

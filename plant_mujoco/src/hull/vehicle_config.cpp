@@ -223,6 +223,7 @@ PlantConfig parsePlantConfig(const json& j, const std::string& source) {
   c.clock.control_period_s = clock.positive("control_period_s");
   c.clock.realtime_factor = clock.positive("realtime_factor");
   c.clock.ack_timeout_s = clock.positive("ack_timeout_s");
+  c.clock.keep_cpu_awake = clock.boolean("keep_cpu_awake", true);
   const double steps = c.clock.control_period_s / c.timestep_s;
   if (std::abs(steps - std::round(steps)) > 1e-9 || std::round(steps) < 1) {
     clock.fail("control_period_s", "a whole multiple of physics.timestep_s");

@@ -61,6 +61,7 @@ struct ClockParams {
   double control_period_s = 0.01;
   double realtime_factor = 1.0;     // real-time mode only
   double ack_timeout_s = 10.0;      // wall time a lockstep participant may take to answer
+  bool keep_cpu_awake = true;       // real-time mode: pin the loop to a CPU a spinner keeps from halting
 };
 
 struct PlantConfig {

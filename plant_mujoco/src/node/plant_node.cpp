@@ -325,6 +325,8 @@ nlohmann::json PlantNode::timingJson() const {
     abs_deviation.push_back(std::abs(deviation.back()));
   }
   j["realtime_factor"] = cfg_.clock.realtime_factor;
+  j["keep_cpu_awake"] = cfg_.clock.keep_cpu_awake;
+  if (loop_cpu_ >= 0) j["loop_cpu"] = loop_cpu_;
   j["wall_period_ms"] = period * 1e3;
   j["periods"] = deviation.size();
   j["period_deviation_ms"] = msJson(percentiles(abs_deviation));
@@ -378,6 +380,10 @@ int PlantNode::run() {
     // Reserved up front: no allocation in the tick loop.
     for (auto* v : {&tick_start_s_, &tick_late_s_, &tick_work_s_}) v->reserve(static_cast<std::size_t>(total_ticks) + 2);
     steal_start_s_ = cpuStealSeconds();
+    if (cfg_.clock.keep_cpu_awake) {  // after LCM started its receive thread, which stays unpinned
+      loop_cpu_ = pinToLastAllowedCpu();
+      if (loop_cpu_ >= 0) keep_awake_ = std::make_unique<KeepAwake>(loop_cpu_);
+    }
   }
   wall_start_s_ = wallSeconds();
   publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, "starting");
@@ -412,6 +418,7 @@ int PlantNode::run() {
     maybeHeartbeat();
   }
   const double wall = wallSeconds() - wall_start_s_;
+  keep_awake_.reset();
   if (!cfg_.clock.lockstep) steal_end_s_ = cpuStealSeconds();
   side_->stop();  // every queued line written before the final ones
   std::cerr << "plant: done at t = " << sim_.time() << " s after " << wall << " s wall ("

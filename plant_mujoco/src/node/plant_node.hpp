@@ -17,6 +17,7 @@
 #include "auv/sim_ack_t.hpp"
 #include "auv/thruster_command_t.hpp"
 #include "hull/hull_sim.hpp"
+#include "node/keep_awake.hpp"
 #include "node/side_thread.hpp"
 
 namespace auvsim {
@@ -93,6 +94,8 @@ class PlantNode {
   std::vector<double> tick_work_s_;    // ... and the loop's work in it (publish, bus, physics)
   double steal_start_s_ = -1.0, steal_end_s_ = -1.0;
   std::unique_ptr<SideThread> side_;   // stderr and steal sampling, off the tick loop
+  std::unique_ptr<KeepAwake> keep_awake_;  // real time (clock.keep_cpu_awake): the loop's CPU never halts
+  int loop_cpu_ = -1;                  // the CPU the real-time loop is pinned to, -1: not pinned
   static volatile std::sig_atomic_t stop_requested_;
 };
 
