@@ -53,9 +53,9 @@ class NavValid(IntFlag):
 
 # The bits as plain integers: the control loop tests them every period, and IntFlag operations
 # cost microseconds each.
-_POSITION, _DEPTH, _ATTITUDE, _VELOCITY, _ANGULAR_VELOCITY = (
+_POSITION, _DEPTH, _ATTITUDE, _VELOCITY, _ANGULAR_VELOCITY, _ALL = (
     int(NavValid.POSITION), int(NavValid.DEPTH), int(NavValid.ATTITUDE), int(NavValid.VELOCITY),
-    int(NavValid.ANGULAR_VELOCITY),
+    int(NavValid.ANGULAR_VELOCITY), int(NavValid.ALL),
 )
 
 
@@ -262,9 +262,9 @@ class Guidance:
             ("heave", enable_heave and mode != Mode.IDLE, _DEPTH),
             ("yaw", enable_yaw and mode != Mode.IDLE, _ATTITUDE),
         )
-        surge_position, surge_speed, sway, heave, yaw = (
-            asked and valid & bits == bits for _, asked, bits in wanted)
-        unmeasured = _unmeasured(valid, wanted)
+        surge_position, surge_speed, sway, heave, yaw = [
+            asked and valid & bits == bits for _, asked, bits in wanted]
+        unmeasured = _unmeasured(valid, wanted) if valid & _ALL != _ALL else ()
 
         line, target_ne, target_depth_m, target_heading_rad, (target_ne_rate, target_depth_rate) = (
             self._targets(reference, measured, dt_s)
