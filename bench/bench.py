@@ -7,7 +7,9 @@
 4. The lockstep floor: a round trip C++ plant -> Python participant -> plant per tick; the bus
    cost of a Python commander (bench/null_commander.py: takes AUV_NAV, publishes a fixed command
    and status, no control); plant + autopilot at 100 Hz control for 120 s, on one CPU (the
-   default) and spread; and the autopilot's control step alone.
+   default) and spread; the plant with the autopilot, and with the commander without control,
+   alone on their bus (bench/pair.py: no logger, no references process); and the autopilot's
+   control step alone.
 """
 from __future__ import annotations
 
@@ -72,23 +74,42 @@ def null_commander_run(path: Path, runs: Path) -> dict:
     return json.loads((run_dir / "metrics.json").read_text())
 
 
-def autopilot_step_us(run_dir: str, steps: int = 5000) -> float:
-    """Microseconds per Autopilot.step on a run's autopilot.json, navigation changing every step."""
+def pair_run(run_dir: str, which: str) -> dict:
+    """bench/pair.py on a run folder's plant and autopilot (or the null commander), on one CPU in
+    a private network namespace of their own: the plant and that commander, nothing else."""
+    cpu = max(os.sched_getaffinity(0))
+    shell = (f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && "
+             f"exec {sys.executable} {REPO / 'bench' / 'pair.py'} {run_dir} {which}")
+    out = subprocess.run(["taskset", "-c", str(cpu), "unshare", "-n", "sh", "-c", shell], capture_output=True,
+                         text=True, timeout=900)
+    if out.returncode != 0:
+        raise SystemExit(f"bench/pair.py {which} failed:\n{out.stderr}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def autopilot_step_us(run_dir: str) -> float:
+    """Microseconds per Autopilot.step, replaying a run's own navigation (AUV_NAV from its
+    bus.lcmlog) against its first reference, as the autopilot process converts them."""
     import time
 
+    import lcm
+
+    from auv import nav_t
     from auvsim.schema import Autopilot as AutopilotSection
     from autopilot.config import autopilot_config
     from autopilot.core.autopilot import Autopilot
-    from autopilot.core.guidance import Mode, Nav, Reference
+    from autopilot.node import nav_from_msg, reference_from_msg
+    from pair import first_reference
 
     cfg = json.loads((Path(run_dir) / "autopilot.json").read_text())
     core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
-    reference = Reference(mode=Mode.HOLD_POSE, pose_ned_m=(0.0, 1.0, 2.0))
+    reference = reference_from_msg(first_reference(Path(run_dir)))
+    navs = [nav_from_msg(nav_t.decode(e.data)) for e in lcm.EventLog(str(Path(run_dir) / "bus.lcmlog"))
+            if e.channel == "AUV_NAV"]
     start = time.perf_counter()
-    for k in range(steps):
-        t_s = 0.01 * k
-        core.step(t_s, Nav(time_s=t_s, position_ned_m=(0.0, 1e-3 * k, 2.0), depth_m=2.0), reference)
-    return 1e6 * (time.perf_counter() - start) / steps
+    for nav in navs:
+        core.step(nav.time_s, nav, reference)
+    return 1e6 * (time.perf_counter() - start) / len(navs)
 
 
 def main() -> int:
@@ -149,11 +170,17 @@ def main() -> int:
     print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
           f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time "
           f"(target >= 100x; processes on CPU {m['cpus']})")
+    for which, what in (("autopilot", "the autopilot"), ("null", "the commander without control")):
+        pair = pair_run(m["run_dir"], which)
+        print(f"  plant + {what} alone (no logger, no references process), 120 s at 100 Hz: "
+              f"{pair['us_per_tick']:.0f} us per tick, {pair['realtime_factor']:.0f}x real time"
+              + (" (target >= 100x)" if which == "autopilot" else ""))
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz_spread", {"duration_s": 120.0,
                                                                        "clock.lockstep_cpus": "any"}), runs)
     print(f"  the same spread over the CPUs (clock.lockstep_cpus: any): {m['wall_time_s']:.2f} s wall, "
           f"{m['realtime_factor']:.0f}x real time")
-    print(f"  the autopilot's control step alone (Python, cs1 vehicle, hold pose): {autopilot_step_us(m['run_dir']):.0f} us")
+    print(f"  the autopilot's control step alone (Python, replaying that run's navigation): "
+          f"{autopilot_step_us(m['run_dir']):.0f} us")
     print(f"(run folders under {runs})")
     return 0
 

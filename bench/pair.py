@@ -1,0 +1,84 @@
+"""Plant and one commander alone, for `bench.py`: the "plant plus autopilot" of issue 3's target,
+with no logger and no references process on the bus.
+
+Run inside a private network namespace (bench.py does: `unshare -n`). It starts the commander
+(the autopilot of a run folder, or bench/null_commander.py), waits for its heartbeat, publishes
+the run's first scripted reference once (utime -1, so the autopilot takes it from tick 0), runs
+the plant in lockstep with the commander as its only participant, and prints the plant's
+microseconds per tick and real-time factor as JSON.
+
+    python bench/pair.py RUN_DIR autopilot|null
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import lcm
+
+from auv import autopilot_reference_t, heartbeat_t
+from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL
+from autopilot.core.guidance import HeadingPolicy, Mode
+
+REPO = Path(__file__).resolve().parents[1]
+PLANT = REPO / "build" / "plant_mujoco" / "plant_mujoco"
+HEARTBEAT_TIMEOUT_S = 30.0
+
+
+def first_reference(run_dir: Path) -> autopilot_reference_t:
+    step = json.loads((run_dir / "references.json").read_text())[0]
+    m = autopilot_reference_t()
+    m.utime = -1
+    m.mode = Mode[step["mode"].upper()]
+    m.pose_ned = list(step["pose_ned_m"])
+    m.heading = math.radians(step["heading_deg"])
+    m.line_start_ned, m.line_end_ned = list(step["line_start_ned_m"]), list(step["line_end_ned_m"])
+    m.speed = step["speed_m_s"]
+    m.heading_policy = HeadingPolicy[step["heading_policy"].upper()]
+    for dof, on in step["enable"].items():
+        setattr(m, f"enable_{dof}", on)
+    return m
+
+
+def main() -> int:
+    run_dir, which = Path(sys.argv[1]), sys.argv[2]
+    plant_config = json.loads((run_dir / "plant_config.json").read_text())
+    if which == "autopilot":
+        commander = [sys.executable, "-m", "autopilot", "--config", str(run_dir / "autopilot.json")]
+    else:
+        names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
+        commander = [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names]
+    lc = lcm.LCM(DEFAULT_LCM_URL)
+    heard = []
+    subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
+    proc = subprocess.Popen([*commander, "--lcm-url", DEFAULT_LCM_URL], cwd=REPO, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + HEARTBEAT_TIMEOUT_S
+        while "autopilot" not in heard:
+            if time.monotonic() > deadline or proc.poll() is not None:
+                raise SystemExit(f"no heartbeat from the {which} commander within {HEARTBEAT_TIMEOUT_S:.0f} s")
+            lc.handle_timeout(100)
+        if which == "autopilot":
+            lc.publish(AUV_REFERENCE, first_reference(run_dir).encode())
+        lc.unsubscribe(subscription)
+        del lc  # leaves the bus: a third receiver of every message would slow the pair down
+        out = subprocess.run([str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", DEFAULT_LCM_URL,
+                              "--participants", "autopilot"], capture_output=True, text=True, timeout=600, check=True)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    done = re.search(r"done at t = (\S+) s after (\S+) s wall", out.stderr)
+    sim_s, wall_s = float(done.group(1)), float(done.group(2))
+    ticks = round(sim_s / plant_config["clock"]["control_period_s"]) + 1
+    print(json.dumps({"us_per_tick": 1e6 * wall_s / ticks, "realtime_factor": sim_s / wall_s}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
