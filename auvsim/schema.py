@@ -59,9 +59,9 @@ def _coerced_scalar(value, annotation) -> tuple[str, str] | None:
         problems = [_coerced_scalar(value, a) for a in typing.get_args(annotation) if a is not type(None)]
         return None if not problems or None in problems else problems[0]
     if annotation is bool:
-        return None if isinstance(value, bool) else ("", f"expected true or false, not {value!r}")
+        return None if isinstance(value, (bool, np.bool_)) else ("", f"expected true or false, not {value!r}")
     if annotation in (int, float):
-        if isinstance(value, bool):
+        if isinstance(value, (bool, np.bool_)):
             return "", f"expected a number, not {str(value).lower()}"
         if isinstance(value, str):
             try:
@@ -1079,6 +1079,17 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         super().flatten_mapping(node)
 
 
+# YAML 1.1 (PyYAML) reads a number with an exponent but no point, 1e-3, as text; YAML 1.2 and
+# every user read it as a number. The scenario loader (and --set values) take it as one.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
+
+
+def yaml_value(text: str):
+    """One value as scenario files read it (a --set value): YAML, numbers like 1e-3 included."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)
+
+
 class _DuplicateKey(Exception):
     def __init__(self, key, first_line: int, line: int):
         super().__init__(key)
@@ -1244,6 +1255,8 @@ def top_speed_m_s(vehicle: Vehicle, thrusters: list[Thruster], dof: str, sign: f
         along = sign * t.direction_body[axis]
         force_n += max(high_n * along, low_n * along)
     linear, quadratic = getattr(vehicle.damping, dof).linear, quadratic_drag(vehicle, dof, rho_kg_m3)
+    if force_n <= 0.0:
+        return force_n, 0.0  # no thrust that way: it does not move so, drag or none
     if linear == 0.0 and quadratic == 0.0:
         return force_n, math.inf
     return force_n, 2.0 * force_n / (linear + math.sqrt(linear * linear + 4.0 * quadratic * force_n))
@@ -1252,33 +1265,35 @@ def top_speed_m_s(vehicle: Vehicle, thrusters: list[Thruster], dof: str, sign: f
 def _check_speeds(path: Path, scenario: Scenario, vehicle: Vehicle, thrusters: list[Thruster]) -> None:
     """A speed asked of the vehicle must not be beyond its top speed, plus the current (which at
     best carries it along): a surge-speed reference's and a tracked line's (its body-frame parts,
-    the line against the held heading), a mission's transit and survey (flown by surge) and its
-    lanes (flown by surge or sway, transfers by sway)."""
+    the line against the held heading; a DOF the reference disables is not asked), a mission's
+    transit and survey (flown by surge) and its lane speed (lanes and the steps between them are
+    flown by surge and by sway, whichever the lane policy)."""
     rho = scenario.environment.water_density_kg_m3
     current_m_s = math.hypot(*scenario.environment.current_ned_m_s[:2])
     # (field, what, speed along body x, speed along body y); signed: + forward / starboard
     asked: list[tuple[str, str, float, float]] = []
     for i, step in enumerate(scenario.references or []):
         field = f"references.{i}.speed_m_s"
-        if step.mode == "surge_speed" and step.enable.surge:
-            asked.append((field, "", step.speed_m_s, 0.0))
+        surge, sway = float(step.enable.surge), float(step.enable.sway)
+        if step.mode == "surge_speed":
+            asked.append((field, "", surge * step.speed_m_s, 0.0))
         elif step.mode == "track_line" and step.heading_policy == "along_line":
-            asked.append((field, "", step.speed_m_s, 0.0))
+            asked.append((field, "", surge * step.speed_m_s, 0.0))
         elif step.mode == "track_line":  # heading held: the line's direction in the body frame
             d_north = step.line_end_ned_m[0] - step.line_start_ned_m[0]
             d_east = step.line_end_ned_m[1] - step.line_start_ned_m[1]
             across = math.atan2(d_east, d_north) - math.radians(step.heading_deg)
             asked.append((field, f" (the line at {math.degrees(across) % 360.0:.4g} deg to the held heading)",
-                          step.speed_m_s * math.cos(across), step.speed_m_s * math.sin(across)))
+                          surge * step.speed_m_s * math.cos(across), sway * step.speed_m_s * math.sin(across)))
     m = scenario.mission
     if m is not None:
         asked.append(("mission.transit.speed_m_s", "", m.transit.speed_m_s, 0.0))
         if m.survey is not None and m.survey.speed_m_s is not None:
             asked.append(("mission.survey.speed_m_s", "", m.survey.speed_m_s, 0.0))
-        if m.lanes.policy == "turn_on_spot":
-            asked.append(("mission.lanes.speed_m_s", " (lanes flown by surge)", m.lanes.speed_m_s, 0.0))
-        asked += [("mission.lanes.speed_m_s", " (lanes or transfers flown by sway)", 0.0, side * m.lanes.speed_m_s)
-                  for side in (1.0, -1.0)]
+        asked += [("mission.lanes.speed_m_s", " (lanes or the steps between them flown by surge)",
+                   m.lanes.speed_m_s, 0.0)]
+        asked += [("mission.lanes.speed_m_s", " (lanes or the steps between them flown by sway)", 0.0,
+                   side * m.lanes.speed_m_s) for side in (1.0, -1.0)]
     for field, what, along_x, along_y in asked:
         for dof, speed_m_s in (("surge", along_x), ("sway", along_y)):
             if abs(speed_m_s) <= current_m_s + 1e-9:

@@ -23,7 +23,7 @@ from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import ResolvedScenario, ScenarioError, load_scenario, read_yaml
+from auvsim.schema import ResolvedScenario, ScenarioError, load_scenario, read_yaml, yaml_value
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -31,7 +31,7 @@ def parse_set(text: str) -> tuple[str, list]:
         raise ValueError(f"--set '{text}': expected PATH=V1,V2,...")
     path, values = text.split("=", 1)
     try:
-        parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
+        parsed = [yaml_value(v) for v in values.split(",") if v.strip()]
     except yaml.YAMLError as e:
         raise ValueError(f"--set '{text}': a value is not valid YAML: {e}") from None
     if not path.strip() or not parsed or any(not k for k in path.strip().split(".")):

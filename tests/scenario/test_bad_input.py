@@ -3,6 +3,7 @@ path on stderr, no run folder."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 
 import pytest
@@ -449,7 +450,7 @@ EXPECTED = {
     "track_line_across_the_heading_beyond_top_sway_speed": ("4 m/s to port (the line at 270 deg to the held heading)",
                                                             "top speed in sway", "at most 44 N to port",
                                                             "balances at 3.67 m/s"),
-    "mission_lanes_beyond_top_sway_speed": ("0.8 m/s to starboard (lanes or transfers flown by sway)",
+    "mission_lanes_beyond_top_sway_speed": ("0.8 m/s to starboard (lanes or the steps between them flown by sway)",
                                             "at most 112 N to starboard", "linear 18.3 kg/s, quadratic 189 kg/m",
                                             "balances at 0.723 m/s"),
     "keep_cpu_awake_in_lockstep": ("is unused: clock.mode is 'lockstep'", "only 'realtime' sleeps between ticks"),
@@ -504,6 +505,18 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
     assert p.stdout == ""
 
 
+def test_numbers_with_an_exponent_and_no_point_are_numbers(runner):
+    """YAML 1.1 (PyYAML) reads 5e-3 as text; the scenario loader reads it as the number it is, in
+    a file and in a --set value alike."""
+    from auvsim.schema import yaml_value
+
+    path = runner.write(good(), "exponent.yaml")
+    path.write_text(path.read_text().replace("physics_timestep_s: 0.005", "physics_timestep_s: 5e-3"))
+    assert "5e-3" in path.read_text()
+    assert load_scenario(path).scenario.clock.physics_timestep_s == 0.005
+    assert yaml_value("1e3") == 1000.0 and yaml_value("-2E-1") == -0.2 and yaml_value("'1e3'") == "1e3"
+
+
 def test_the_good_scenarios_of_these_cases_validate(runner):
     """The cases above differ from a valid scenario by one change only."""
     p = subprocess.run([*auvsim_command(), "validate", str(runner.write(good())), str(runner.write(good_closed_loop()))],
@@ -518,8 +531,10 @@ def test_the_good_scenarios_of_these_cases_validate(runner):
     _track_line(line_start_ned_m=[0.0, 0.0, 5.0], line_end_ned_m=[0.0, 0.1, 5.0]),  # short, and not north
     _track_line(speed_m_s=6.5, heading_policy="along_line"),  # just under the top speed, 6.67 m/s
     _track_line(line_end_ned_m=[0.0, -10.0, 5.0], speed_m_s=3.5),  # by sway, under its 3.67 m/s
+    _track_line(line_end_ned_m=[0.0, -10.0, 5.0], speed_m_s=5.0,  # sideways, but sway is not asked
+                enable={"surge": True, "sway": False, "heave": True, "yaw": True}),
 ], ids=["starts_late", "surge_speed_astern", "surge_speed_zero", "short_track_line", "near_top_speed",
-        "near_top_sway_speed"])
+        "near_top_sway_speed", "fast_line_without_sway"])
 def test_references_that_look_odd_but_work_are_accepted(runner, reference):
     spec = good_closed_loop()
     spec["references"] = [reference]
@@ -770,4 +785,21 @@ def test_the_top_speed_check_uses_the_plants_own_drag(tmp_path, name):
     for i, dof in enumerate(("surge", "sway")):
         expected = plant["quadratic_tuner"][i] * plant["quadratic_damping"][i]
         assert quadratic_drag(resolved.vehicle, dof, rho) == pytest.approx(expected, rel=1e-12), dof
+
+
+def test_no_thrust_in_a_direction_is_a_top_speed_of_zero(tmp_path):
+    """gavia_base has no sway thrusters: its top sway speed is 0, with quadratic damping only too
+    (no 0/0), while its surge top speed is the stern thruster's against the surge damping."""
+    from auvsim.schema import load_vehicle, top_speed_m_s
+
+    text = (REPO / "vehicles" / "gavia_base.yaml").read_text()
+    vehicle, thrusters = load_vehicle(REPO / "vehicles" / "gavia_base.yaml")
+    assert top_speed_m_s(vehicle, thrusters, "sway", 1.0, 1000.0) == (0.0, 0.0)
+    path = tmp_path / "no_linear_sway.yaml"
+    sway_line = next(line for line in text.splitlines() if line.strip().startswith("sway:"))
+    path.write_text(text.replace(sway_line, "  sway: {linear: 0.0, quadratic: 100.0}"))
+    vehicle, thrusters = load_vehicle(path)
+    assert top_speed_m_s(vehicle, thrusters, "sway", -1.0, 1000.0) == (0.0, 0.0)
+    force_n, top_m_s = top_speed_m_s(vehicle, thrusters, "surge", 1.0, 1000.0)
+    assert force_n > 0.0 and 0.0 < top_m_s < math.inf
 
