@@ -58,11 +58,12 @@ def cpu_claim_path(cpu: int) -> Path:
 
 
 def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
-    """The CPUs a lockstep run's processes are confined to, and the claim to hold while it runs.
-    'one': the highest-numbered CPU this process may use (away from CPU 0, which serves most
-    interrupts) that no other run on the machine has claimed (an flock on a file per CPU in the
-    temporary directory, released when the holder exits), so runs side by side get a CPU each;
-    None (no confinement) for 'any', on a single CPU, or when every CPU is claimed."""
+    """The CPUs a lockstep run's processes are confined to (or the one CPU a real-time plant's
+    tick loop is pinned to), and the claim to hold while it runs. 'one': the highest-numbered CPU
+    this process may use (away from CPU 0, which serves most interrupts) that no other run on the
+    machine has claimed (an flock on a file per CPU in the temporary directory, released when the
+    holder exits), so runs side by side get a CPU each; None (no confinement) for 'any', on a
+    single CPU, or when every CPU is claimed."""
     allowed = os.sched_getaffinity(0)
     if setting != "one" or len(allowed) < 2:
         return None, None
@@ -489,6 +490,13 @@ class Launcher:
         batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
         cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
         self.cpus = cpus
+        if plant is not None and not batch and self.s.clock.keep_cpu_awake:
+            # Real time: the CPU the plant pins its tick loop to and keeps awake, not another run's.
+            loop_cpus, cpu_claim = claim_lockstep_cpu("one")
+            plant.argv += ["--loop-cpu", str(min(loop_cpus)) if loop_cpus else "none"]
+            if not loop_cpus and not self.o.quiet:
+                print("  real time: every CPU is claimed by another run, so the tick loop is not pinned",
+                      file=sys.stderr)
         if not self.o.quiet and batch and self.s.clock.lockstep_cpus == "one":
             print(f"  lockstep on CPU {', '.join(map(str, sorted(cpus)))}" if cpus else
                   "  lockstep on any CPU (every CPU is taken by another run)", file=sys.stderr)

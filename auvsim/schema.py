@@ -482,7 +482,9 @@ class Clock(Strict):
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6:
             raise FieldError("control_period_s", f"must be a whole multiple of physics_timestep_s "
                                                  f"({self.physics_timestep_s:g} s)")
-        if self.mode == "lockstep" and "keep_cpu_awake" in self.model_fields_set:
+        # Given means different from the default, as for realtime_factor below: a resolved
+        # scenario written back out lists every default.
+        if self.mode == "lockstep" and not self.keep_cpu_awake:
             raise FieldError("keep_cpu_awake", "is unused: clock.mode is 'lockstep', and only 'realtime' sleeps "
                                                "between ticks (set clock.mode: realtime, or remove keep_cpu_awake)")
         default = type(self).model_fields["realtime_factor"].default

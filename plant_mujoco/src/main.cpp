@@ -29,6 +29,8 @@ options:
   --write-model FILE       write the generated MJCF to FILE
   --write-coefficients F   write the resolved coefficients (JSON) to F
   --write-timing FILE      at exit, write clock timing (real-time mode: period jitter p50/p99/max, missed ticks)
+  --loop-cpu N|none        real time with clock.keep_cpu_awake: the CPU to pin the tick loop to and keep
+                           awake (default: the highest-numbered one allowed; none: do not pin)
   --bench [STEPS]          print microseconds per physics step, bare MuJoCo vs with hydrodynamics,
                            on the same model (default 200000 steps); no LCM
   --help                   this text
@@ -90,6 +92,18 @@ int main(int argc, char** argv) {
       options.channel_prefix = value("--channel-prefix");
     } else if (a == "--participants") {
       options.participants = splitCommas(value("--participants"));
+    } else if (a == "--loop-cpu") {
+      const std::string cpu = value("--loop-cpu");
+      char* end = nullptr;
+      const long n = std::strtol(cpu.c_str(), &end, 10);
+      if (cpu == "none") {
+        options.loop_cpu = auvsim::kNoLoopCpu;
+      } else if (!cpu.empty() && *end == '\0' && n >= 0 && n < 1024) {
+        options.loop_cpu = static_cast<int>(n);
+      } else {
+        std::cerr << "plant_mujoco: --loop-cpu '" << cpu << "': expected a CPU number or none\n" << kUsage;
+        return auvsim::kExitBadConfig;
+      }
     } else if (a == "--write-model") {
       model_out = value("--write-model");
     } else if (a == "--write-coefficients") {

@@ -259,8 +259,10 @@ def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
         pinned = [policy for policy, cpus in seen.values() if policy != os.SCHED_IDLE and cpus == str(allowed[-1])]
         assert len(pinned) == 1, seen
     else:
+        assert seen, "the plant's threads were never seen"
         assert "loop_cpu" not in timing
         assert idle == [], seen
+        assert all(_cpu_set(cpus) == set(allowed) for _, cpus in seen.values()), seen  # none pinned
 
 
 def test_summary_plot_is_written_and_not_blank(runner):
@@ -357,6 +359,31 @@ def test_runs_side_by_side_take_different_cpus(runner):
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
         run = runner.run(scenario("cpu_taken", 0.5, commands={"stern": 0.1}))
     assert run.metrics["cpus"] == [allowed[-2]]
+
+
+def test_a_realtime_run_keeps_a_cpu_no_other_run_has_claimed_awake(runner):
+    """With the highest CPU claimed (as by a run beside it), a real-time run pins its tick loop
+    to the next one; with every CPU claimed it pins nothing and keeps nothing awake."""
+    import fcntl
+
+    from auvsim.launcher import cpu_claim_path
+
+    allowed = sorted(os.sched_getaffinity(0))
+    if len(allowed) < 2:
+        pytest.skip("one CPU only: nothing to choose")
+    spec = scenario("realtime_cpu_taken", 0.5, commands={"stern": 0.1})
+    spec["clock"].update({"mode": "realtime", "realtime_factor": 5.0})
+    held = [open(cpu_claim_path(cpu), "a") for cpu in allowed]
+    try:
+        fcntl.flock(held[-1], fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
+        assert runner.run(spec).metrics["clock_timing"]["loop_cpu"] == allowed[-2]
+        for claim in held[:-1]:
+            fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        timing = runner.run(spec).metrics["clock_timing"]
+        assert "loop_cpu" not in timing and timing["keep_cpu_awake"] is False
+    finally:
+        for claim in held:
+            claim.close()
 
 
 def test_without_any_command_the_watchdog_trips_once_the_timeout_has_passed_since_the_start(runner):

@@ -325,7 +325,7 @@ nlohmann::json PlantNode::timingJson() const {
     abs_deviation.push_back(std::abs(deviation.back()));
   }
   j["realtime_factor"] = cfg_.clock.realtime_factor;
-  j["keep_cpu_awake"] = cfg_.clock.keep_cpu_awake;
+  j["keep_cpu_awake"] = kept_awake_;  // asked for (clock.keep_cpu_awake) and running
   if (loop_cpu_ >= 0) j["loop_cpu"] = loop_cpu_;
   j["wall_period_ms"] = period * 1e3;
   j["periods"] = deviation.size();
@@ -380,9 +380,17 @@ int PlantNode::run() {
     // Reserved up front: no allocation in the tick loop.
     for (auto* v : {&tick_start_s_, &tick_late_s_, &tick_work_s_}) v->reserve(static_cast<std::size_t>(total_ticks) + 2);
     steal_start_s_ = cpuStealSeconds();
-    if (cfg_.clock.keep_cpu_awake) {  // after LCM started its receive thread, which stays unpinned
-      loop_cpu_ = pinToLastAllowedCpu();
+    if (cfg_.clock.keep_cpu_awake && options_.loop_cpu != kNoLoopCpu) {
+      // After LCM started its receive thread, which stays unpinned.
+      loop_cpu_ = pinThreadToCpu(options_.loop_cpu);
       if (loop_cpu_ >= 0) keep_awake_ = std::make_unique<KeepAwake>(loop_cpu_);
+      if (loop_cpu_ < 0 || !keep_awake_->started()) {
+        side_->log("plant: real time: could not " + std::string(loop_cpu_ < 0 ? "pin the tick loop to a CPU"
+                                                                              : "start the thread keeping its CPU awake") +
+                   "; ticks may be late on a virtual machine");
+        keep_awake_.reset();
+      }
+      kept_awake_ = keep_awake_ != nullptr;
     }
   }
   wall_start_s_ = wallSeconds();

@@ -26,7 +26,11 @@ struct NodeOptions {
   std::string lcm_url;                    // the LCM provider URL (main resolves the default)
   std::string channel_prefix;             // prepended to every channel name
   std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
+  // Real time with clock.keep_cpu_awake: the CPU to pin the tick loop to and keep awake; -1 the
+  // highest-numbered one allowed, kNoLoopCpu none (every CPU is another run's).
+  int loop_cpu = -1;
 };
+constexpr int kNoLoopCpu = -2;
 
 // Messages one LCM subscription may hold unhandled before LCM discards more (as auvsim/bus.py).
 constexpr int kQueueCapacity = 10000;
@@ -96,6 +100,7 @@ class PlantNode {
   std::unique_ptr<SideThread> side_;   // stderr and steal sampling, off the tick loop
   std::unique_ptr<KeepAwake> keep_awake_;  // real time (clock.keep_cpu_awake): the loop's CPU never halts
   int loop_cpu_ = -1;                  // the CPU the real-time loop is pinned to, -1: not pinned
+  bool kept_awake_ = false;            // keep_awake_ ran during the run
   static volatile std::sig_atomic_t stop_requested_;
 };
 
