@@ -170,10 +170,11 @@ def main() -> int:
     print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
           f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time "
           f"(target >= 100x; processes on CPU {m['cpus']})")
-    for which, what in (("autopilot", "the autopilot"), ("null", "the commander without control")):
+    print("  alone on their bus (bench/pair.py: no logger, no references process), 120 s at 100 Hz:")
+    for which, what in (("plant", "the plant without participants"), ("ack", "plant + a participant that only acks"),
+                        ("null", "plant + the commander without control"), ("autopilot", "plant + autopilot")):
         pair = pair_run(m["run_dir"], which)
-        print(f"  plant + {what} alone (no logger, no references process), 120 s at 100 Hz: "
-              f"{pair['us_per_tick']:.0f} us per tick, {pair['realtime_factor']:.0f}x real time"
+        print(f"    {what}: {pair['us_per_tick']:.0f} us per tick, {pair['realtime_factor']:.0f}x real time"
               + (" (target >= 100x)" if which == "autopilot" else ""))
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz_spread", {"duration_s": 120.0,
                                                                        "clock.lockstep_cpus": "any"}), runs)

@@ -5,7 +5,7 @@ decodes every AUV_NAV and, each tick, publishes a fixed AUV_THRUSTER_CMD (all th
 and a fixed AUV_AUTOPILOT_STATUS of the same sizes as the autopilot's, then acks. What a tick
 costs with it, against the autopilot's tick, is what the control itself costs.
 
-    python bench/null_commander.py --lcm-url URL --thrusters stern,sway_fore,...
+    python bench/null_commander.py --lcm-url URL --thrusters stern,sway_fore,... [--ack-only]
 """
 from __future__ import annotations
 
@@ -22,10 +22,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lcm-url", required=True)
     parser.add_argument("--thrusters", required=True, help="comma-separated thruster names")
+    parser.add_argument("--ack-only", action="store_true", help="publish nothing but the acks (the lockstep floor)")
     args = parser.parse_args()
     names = args.thrusters.split(",")
 
     def on_tick(clock: sim_clock_t) -> None:
+        if args.ack_only:
+            return
         cmd = thruster_command_t()
         cmd.utime, cmd.seq = clock.utime, clock.seq
         cmd.names, cmd.command, cmd.num_thrusters = list(names), [0.0] * len(names), len(names)

@@ -2,12 +2,13 @@
 with no logger and no references process on the bus.
 
 Run inside a private network namespace (bench.py does: `unshare -n`). It starts the commander
-(the autopilot of a run folder, or bench/null_commander.py), waits for its heartbeat, publishes
-the run's first scripted reference once (utime -1, so the autopilot takes it from tick 0), runs
-the plant in lockstep with the commander as its only participant, and prints the plant's
-microseconds per tick and real-time factor as JSON.
+(the autopilot of a run folder, or bench/null_commander.py with or without --ack-only), waits
+for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
+takes it from tick 0), runs the plant in lockstep with the commander as its only participant
+(`plant`: the plant alone), and prints the plant's microseconds per tick and real-time factor as
+JSON.
 
-    python bench/pair.py RUN_DIR autopilot|null
+    python bench/pair.py RUN_DIR plant|ack|null|autopilot
 """
 from __future__ import annotations
 
@@ -48,30 +49,35 @@ def first_reference(run_dir: Path) -> autopilot_reference_t:
 def main() -> int:
     run_dir, which = Path(sys.argv[1]), sys.argv[2]
     plant_config = json.loads((run_dir / "plant_config.json").read_text())
-    if which == "autopilot":
-        commander = [sys.executable, "-m", "autopilot", "--config", str(run_dir / "autopilot.json")]
-    else:
-        names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
-        commander = [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names]
-    lc = lcm.LCM(DEFAULT_LCM_URL)
-    heard = []
-    subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
-    proc = subprocess.Popen([*commander, "--lcm-url", DEFAULT_LCM_URL], cwd=REPO, stderr=subprocess.DEVNULL)
+    names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
+    commander = {"autopilot": [sys.executable, "-m", "autopilot", "--config", str(run_dir / "autopilot.json")],
+                 "null": [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names],
+                 "ack": [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names,
+                         "--ack-only"],
+                 "plant": None}[which]
+    plant = [str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", DEFAULT_LCM_URL]
+    proc = None
     try:
-        deadline = time.monotonic() + HEARTBEAT_TIMEOUT_S
-        while "autopilot" not in heard:
-            if time.monotonic() > deadline or proc.poll() is not None:
-                raise SystemExit(f"no heartbeat from the {which} commander within {HEARTBEAT_TIMEOUT_S:.0f} s")
-            lc.handle_timeout(100)
-        if which == "autopilot":
-            lc.publish(AUV_REFERENCE, first_reference(run_dir).encode())
-        lc.unsubscribe(subscription)
-        del lc  # leaves the bus: a third receiver of every message would slow the pair down
-        out = subprocess.run([str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", DEFAULT_LCM_URL,
-                              "--participants", "autopilot"], capture_output=True, text=True, timeout=600, check=True)
-        proc.wait(timeout=30)
+        if commander is not None:
+            proc = subprocess.Popen([*commander, "--lcm-url", DEFAULT_LCM_URL], cwd=REPO, stderr=subprocess.DEVNULL)
+            lc = lcm.LCM(DEFAULT_LCM_URL)
+            heard = []
+            subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
+            deadline = time.monotonic() + HEARTBEAT_TIMEOUT_S
+            while "autopilot" not in heard:
+                if time.monotonic() > deadline or proc.poll() is not None:
+                    raise SystemExit(f"no heartbeat from the {which} commander within {HEARTBEAT_TIMEOUT_S:.0f} s")
+                lc.handle_timeout(100)
+            if which == "autopilot":
+                lc.publish(AUV_REFERENCE, first_reference(run_dir).encode())
+            lc.unsubscribe(subscription)
+            del lc  # leaves the bus: a third receiver of every message would slow the pair down
+            plant += ["--participants", "autopilot"]
+        out = subprocess.run(plant, capture_output=True, text=True, timeout=600, check=True)
+        if proc is not None:
+            proc.wait(timeout=30)
     finally:
-        if proc.poll() is None:
+        if proc is not None and proc.poll() is None:
             proc.kill()
     done = re.search(r"done at t = (\S+) s after (\S+) s wall", out.stderr)
     sim_s, wall_s = float(done.group(1)), float(done.group(2))

@@ -208,6 +208,23 @@ def test_realtime_mode_is_paced_by_the_wall_clock(runner):
     assert 0 <= timing["missed_ticks_with_cpu_steal"] <= timing["missed_ticks"]
 
 
+def _run_watching(runner, spec: dict, sample, period_s: float) -> tuple[Path, dict]:
+    """Runs `spec` (it must succeed) while collecting `sample(launcher pid)` (a dict) every
+    period_s: the run folder and everything sampled."""
+    proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, text=True)
+    seen: dict = {}
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    try:
+        while proc.poll() is None and time.monotonic() < deadline:
+            seen.update(sample(proc.pid))
+            time.sleep(period_s)
+    finally:
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    return Path(out.strip().splitlines()[-1]), seen
+
+
 def _plant_threads(parent_pid: int) -> dict[int, tuple[int, str]]:
     """Thread id -> (scheduling policy, Cpus_allowed_list) of each thread of the plant_mujoco
     child of a process; empty while there is none."""
@@ -237,18 +254,8 @@ def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
         pytest.skip("one CPU only: every thread is on it")
     spec = scenario(f"keep_awake_{keep_awake}", 3.0, commands={"stern": 0.2}, control_period_s=0.01)
     spec["clock"].update({"mode": "realtime", "realtime_factor": 1.0, "keep_cpu_awake": keep_awake})
-    proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            stdin=subprocess.DEVNULL, text=True)
-    seen: dict[int, tuple[int, str]] = {}
-    deadline = time.monotonic() + RUN_TIMEOUT_S
-    try:
-        while proc.poll() is None and time.monotonic() < deadline:
-            seen.update(_plant_threads(proc.pid))
-            time.sleep(0.05)
-    finally:
-        out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
-    timing = json.loads((Path(out.strip().splitlines()[-1]) / "timing.json").read_text())
+    run_dir, seen = _run_watching(runner, spec, _plant_threads, 0.05)
+    timing = json.loads((run_dir / "timing.json").read_text())
     assert timing["keep_cpu_awake"] is keep_awake
     idle = [cpus for policy, cpus in seen.values() if policy == os.SCHED_IDLE]
     allowed = sorted(os.sched_getaffinity(0))
@@ -309,24 +316,13 @@ def test_lockstep_processes_run_on_one_cpu(runner, setting):
         pytest.skip("one CPU only: nothing to confine")
     spec = scenario(f"cpus_{setting}", 30.0, commands={"stern": 0.1}, control_period_s=0.005)
     spec["clock"]["lockstep_cpus"] = setting
-    proc = subprocess.Popen(runner.argv(runner.write(spec)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            stdin=subprocess.DEVNULL, text=True)
-    seen: dict[str, tuple[str, int]] = {}
-    deadline = time.monotonic() + RUN_TIMEOUT_S
-    try:
-        while proc.poll() is None and time.monotonic() < deadline:
-            seen.update(_children_cpus(proc.pid))
-            time.sleep(0.01)
-    finally:
-        out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
+    run_dir, seen = _run_watching(runner, spec, _children_cpus, 0.01)
     # Only the run's programs: a child caught between fork and exec still shows the launcher's
     # command line and affinity.
     policies = {name: policy for name, (_, policy) in seen.items()}
     seen = {name: cpus for name, (cpus, _) in seen.items() if name in ("plant_mujoco", "bus_logger", "open_loop")}
     assert len(seen) == 3, seen
     assert all(policies[name] == os.SCHED_BATCH for name in seen), policies
-    run_dir = Path(out.strip().splitlines()[-1])
     cpus = json.loads((run_dir / "metrics.json").read_text())["cpus"]
     if setting == "one":
         assert set(seen.values()) == {str(allowed[-1])}, seen
