@@ -461,8 +461,8 @@ class Clock(Strict):
         True, description="real-time mode: pin the plant's tick loop to one CPU and keep that CPU from halting "
                           "between ticks with a spinning SCHED_IDLE thread (the CPU shows 100 % busy). On a "
                           "virtual machine a halted CPU may be run again tens of ms late, a missed tick (measured "
-                          "here, 10 min at 100 Hz: the longest period 163 ms without it, 33 and 63 ms in two runs "
-                          "with it; the rest is the hypervisor pausing the whole machine)")
+                          "here, 10 min at 100 Hz: the longest period 173 ms without it, 33 to 92 ms in three runs "
+                          "with it, the hypervisor pausing the whole machine)")
     lockstep_cpus: Literal["one", "any"] = Field(
         "one", description="lockstep: run the plant, logger and participants on one CPU ('one') or wherever the "
                            "scheduler puts them ('any'). A lockstep tick is a ping-pong between the plant and the "
