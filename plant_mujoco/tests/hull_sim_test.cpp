@@ -119,6 +119,35 @@ TEST(HullSim, SwayStepOnYawedHullMatchesClosedForm) {
   }
 }
 
+// A compass without an attitude sensor: the navigation's attitude is valid (the heading vouched
+// for) with roll and pitch 0, as the link bridge sends it; an attitude sensor without its first
+// delayed sample leaves it invalid until then. Ideal sensors otherwise; heading 30 deg, roll 10 deg.
+TEST(HullSim, HeadingAloneMakesAValidLevelAttitude) {
+  PlantConfig c = gaviaConfig();
+  c.initial.rpy_rad = Vec3(kPi / 18, 0.0, kPi / 6);
+  c.sensors.attitude.enabled = false;
+  HullSim compass(c);
+  NavMeasurement m = compass.measure();
+  EXPECT_TRUE(m.valid_mask & 8);
+  EXPECT_EQ(m.rpy_rad.x(), 0.0);
+  EXPECT_EQ(m.rpy_rad.y(), 0.0);
+  EXPECT_NEAR(m.rpy_rad.z(), kPi / 6, 1e-12);
+
+  c.sensors.attitude.enabled = true;
+  c.sensors.attitude.delay_s = 0.05;
+  HullSim ahrs(c);
+  EXPECT_FALSE(ahrs.measure().valid_mask & 8);  // roll and pitch not yet reported
+  for (int i = 0; i < 12; ++i) ahrs.step();     // 0.06 s
+  m = ahrs.measure();
+  EXPECT_TRUE(m.valid_mask & 8);
+  EXPECT_NEAR(m.rpy_rad.x(), kPi / 18, 1e-3);
+
+  c.sensors.heading.enabled = false;
+  HullSim no_heading(c);
+  for (int i = 0; i < 12; ++i) no_heading.step();
+  EXPECT_FALSE(no_heading.measure().valid_mask & 8);
+}
+
 // A step in which MuJoCo finds a huge acceleration (here 1e300 N of thrust: beyond its 1e10
 // limit) resets MuJoCo's state; the step says so instead of going on from the reset state.
 TEST(HullSim, DivergedStepThrows) {

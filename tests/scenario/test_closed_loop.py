@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pytest
 
+from auvsim.logs import read_log
 from auvsim.step_response import average_power, energy, overshoot, settling_time, steady_state_error
 from closed_loop_support import first_time, run_variants, shipped, variant, yaw_moment
 
@@ -67,6 +68,8 @@ def specs() -> list[dict]:
         variant("cs1_sway_50mm", "sway_50mm", duration_s=40, **sway),
         variant("cs1_yaw_0p5m", "yaw_0p5m", duration_s=15, **yaw),
         variant("cs1_yaw_1p0m", "yaw_1p0m", duration_s=15, **yaw),
+        # the same turn with a compass and no attitude sensor (the thesis's Gavia link: heading only)
+        variant("cs1_yaw_1p0m", "yaw_1p0m_compass", duration_s=15, **yaw, sensors__attitude__enabled=False),
         # the same turns with twice the P (P = 2): the pair stays saturated for over a second
         variant("cs1_yaw_0p5m", "yaw_0p5m_sat", duration_s=5, **yaw,
                 autopilot__dofs__yaw__kp=scaled_yaw_kp("cs1_yaw_0p5m", 2.0)),
@@ -112,6 +115,23 @@ def test_gavia_sway_settles_within_the_sensor_resolution(runs):
     assert ts <= 40.0, f"settling into +/-0.1 m took {ts} s (NaN: not settled in 60 s)"
     assert overshoot(run.t, east, 0.8) > 0.1
     assert abs(steady_state_error(run.t, east, 0.8, window_s=10.0)) <= SWAY_POSITION_RESOLUTION_M / 2
+
+
+def test_a_compass_without_an_attitude_sensor_still_steers(runs):
+    """sensors.attitude.enabled false: AUV_NAV's attitude is valid from the heading alone (roll
+    and pitch 0), so yaw is controlled and raises no FAULT_NAV_INVALID once the first delayed
+    heading arrives, and the turn is the one with the attitude sensor: a level hull turning
+    about its vertical axis has roll and pitch near 0 anyway (true heading within 0.5 deg)."""
+    compass, ahrs = runs["yaw_1p0m_compass"], runs["yaw_1p0m"]
+    delay_s = shipped("cs1_yaw_1p0m")["sensors"]["heading"]["delay_s"]
+    statuses = [m for m in compass.log["AUV_AUTOPILOT_STATUS"] if m.utime * 1e-6 > delay_s + 1e-9]
+    assert statuses and all(m.fault == 0 for m in statuses), {m.fault_text for m in statuses}
+    assert all(m.enabled[list(m.dof_names).index("yaw")] for m in statuses)
+    navs = read_log(compass.run_dir / "bus.lcmlog", ["AUV_NAV"])["AUV_NAV"]
+    assert navs
+    assert all(n.rpy[0] == 0.0 and n.rpy[1] == 0.0 for n in navs)
+    assert np.max(np.abs(compass.heading - ahrs.heading)) < math.radians(0.5)
+    assert compass.heading[-1] == pytest.approx(ahrs.heading[-1], abs=math.radians(0.5))
 
 
 def test_gavia_yaw_settles_and_saturates_at_the_backward_thrust(runs):

@@ -269,7 +269,11 @@ NavMeasurement HullSim::measure() const {
   if (s.north.valid(t) && s.east.valid(t)) n.valid_mask |= 1;
   if (s.depth.valid(t)) n.valid_mask |= 2;
   if (s.altitude.valid(t)) n.valid_mask |= 4;
-  if (s.roll.valid(t) && s.pitch.valid(t) && s.heading.valid(t)) n.valid_mask |= 8;
+  // VALID_ATTITUDE vouches for the heading. Without an attitude sensor (a compass alone, as the
+  // thesis's Gavia link gave), roll and pitch read 0, the passively level hull, as the
+  // navigation bridge does; with one, they must be valid too.
+  const bool roll_pitch = !cfg_.sensors.attitude.enabled || (s.roll.valid(t) && s.pitch.valid(t));
+  if (s.heading.valid(t) && roll_pitch) n.valid_mask |= 8;
   if (s.u.valid(t) && s.v.valid(t) && s.w.valid(t)) n.valid_mask |= 16;
   if (s.p.valid(t) && s.q.valid(t) && s.r.valid(t)) n.valid_mask |= 32;
   n.depth_m = s.depth.read(t);
