@@ -1081,10 +1081,12 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         super().flatten_mapping(node)
 
 
-# YAML 1.1 (PyYAML) reads a number with an exponent but no point, 1e-3, as text; YAML 1.2 and
-# every user read it as a number. The scenario loader (and --set values) take it as one.
+# YAML 1.1 (PyYAML) reads a number with an exponent but no point (1e-3) or no sign in the
+# exponent (2.5e1) as text; YAML 1.2 and every user read it as a number. The scenario loader
+# (and --set values) take it as one.
 _UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
 
 
 def yaml_value(text: str):

@@ -515,6 +515,7 @@ def test_numbers_with_an_exponent_and_no_point_are_numbers(runner):
     assert "5e-3" in path.read_text()
     assert load_scenario(path).scenario.clock.physics_timestep_s == 0.005
     assert yaml_value("1e3") == 1000.0 and yaml_value("-2E-1") == -0.2 and yaml_value("'1e3'") == "1e3"
+    assert [yaml_value(v) for v in ("2.5e1", "2.e1", ".2e2", "+20.0e0")] == [25.0, 20.0, 20.0, 20.0]
 
 
 def test_the_good_scenarios_of_these_cases_validate(runner):
