@@ -804,6 +804,14 @@ class Success(Strict):
     tracking_rms_max: Optional[TrackingLimits] = Field(None, description="autopilot error RMS per DOF")
 
 
+# The sensors each autopilot loop measures its DOF with (autopilot.core.guidance: the nav_t
+# bits it needs), by reference mode.
+MEASURED_BY = {"hold_pose": {"surge": ("position", "heading"), "sway": ("position", "heading"),
+                             "heave": ("depth",), "yaw": ("heading",)},
+               "surge_speed": {"surge_speed": ("velocity",), "heave": ("depth",), "yaw": ("heading",)}}
+MEASURED_BY["track_line"] = MEASURED_BY["hold_pose"]
+
+
 class Scenario(Strict):
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
@@ -858,6 +866,8 @@ class Scenario(Strict):
                                                              "autopilot.dofs.surge_speed (kp [N/(m/s)], ki, kd): "
                                                              "without them it gives no thrust and the vehicle "
                                                              "never moves")
+        if self.references is not None and self.autopilot is not None and self.processes.commander == "autopilot":
+            self._check_measured()
         for name in Sensors.model_fields:
             sensor = getattr(self.sensors, name)
             if sensor.enabled and sensor.delay_s >= self.duration_s:
@@ -884,6 +894,23 @@ class Scenario(Strict):
                                                          f"(duration_s = {self.duration_s:g} s), so this entry "
                                                          f"would never take effect: remove it or lengthen duration_s")
         return self
+
+    def _check_measured(self) -> None:
+        """A scripted reference must not ask the autopilot to control a DOF (one with gains) whose
+        sensor the vehicle does not have: it would never be controlled (FAULT_NAV_INVALID)."""
+        for i, step in enumerate(self.references or []):
+            for loop, sensors in MEASURED_BY.get(step.mode, {}).items():
+                dof = "surge" if loop == "surge_speed" else loop
+                g = getattr(self.autopilot.dofs, loop)
+                if not getattr(step.enable, dof) or g.kp == g.ki == g.kd == 0.0:
+                    continue
+                for sensor in sensors:
+                    if not getattr(self.sensors, sensor).enabled:
+                        raise FieldError(f"references.{i}.enable.{dof}",
+                                         f"{dof} is to be controlled ({step.mode}, autopilot.dofs.{loop} has "
+                                         f"gains), but sensors.{sensor}.enabled is false: the autopilot would "
+                                         f"never measure it (FAULT_NAV_INVALID); enable the sensor, or set "
+                                         f"references.{i}.enable.{dof}: false")
 
     @model_validator(mode="after")
     def _mission_consistent(self) -> "Scenario":

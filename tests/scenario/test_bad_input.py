@@ -89,6 +89,11 @@ def _keep_cpu_awake_in_lockstep(s):
     s["clock"]["keep_cpu_awake"] = False  # the clock is lockstep, which never sleeps between ticks
 
 
+def _controlled_dof_without_its_sensor(s):
+    _closed_loop(s)  # sway held by the autopilot (kp 20 N/m) ...
+    s["sensors"] = {"position": {"enabled": False}}  # ... on a vehicle without a position fix
+
+
 def _command_out_of_range(s):
     s["open_loop"]["schedule"][0]["commands"]["sway_fore"] = 1.5
 
@@ -379,6 +384,7 @@ CASES = {
     "unused_autopilot_section": (_unused_autopilot_section, "autopilot", False),
     "realtime_factor_in_lockstep": (_realtime_factor_in_lockstep, "clock.realtime_factor", False),
     "keep_cpu_awake_in_lockstep": (_keep_cpu_awake_in_lockstep, "clock.keep_cpu_awake", False),
+    "controlled_dof_without_its_sensor": (_controlled_dof_without_its_sensor, "references.0.enable.sway", False),
     "sensor_delay_in_milliseconds": (_sensor_delay_in_milliseconds, "sensors.position.delay_s", False),
     "surge_speed_without_its_gains": (_surge_speed_without_its_gains, "references.0.mode", False),
     "poi_out_of_reach": (_poi_out_of_reach, "mission.pois.0.position_ne_m", False),
@@ -454,6 +460,8 @@ EXPECTED = {
                                             "at most 112 N to starboard", "linear 18.3 kg/s, quadratic 189 kg/m",
                                             "balances at 0.723 m/s"),
     "keep_cpu_awake_in_lockstep": ("is unused: clock.mode is 'lockstep'", "only 'realtime' sleeps between ticks"),
+    "controlled_dof_without_its_sensor": ("sway is to be controlled (hold_pose, autopilot.dofs.sway has gains)",
+                                          "sensors.position.enabled is false", "never measure it"),
 }
 
 
