@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   try {
-    if (!cfg.clock.lockstep) auvsim::requestRealtimeScheduling();
+    if (!cfg.clock.lockstep) options.granted = auvsim::requestRealtimeScheduling();
     if (options.lcm_url.empty()) {
       const char* env = std::getenv("LCM_DEFAULT_URL");
       options.lcm_url = env != nullptr && *env != '\0' ? env : AUVSIM_DEFAULT_LCM_URL;

@@ -257,6 +257,10 @@ def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
     run_dir, seen = _run_watching(runner, spec, _plant_threads, 0.05)
     timing = json.loads((run_dir / "timing.json").read_text())
     assert timing["keep_cpu_awake"] is keep_awake
+    # what the plant was granted: as root, SCHED_FIFO and locked memory
+    assert {timing["sched_fifo"], timing["memory_locked"]} <= {True, False}
+    if os.geteuid() == 0:
+        assert timing["sched_fifo"] and timing["memory_locked"]
     idle = [cpus for policy, cpus in seen.values() if policy == os.SCHED_IDLE]
     allowed = sorted(os.sched_getaffinity(0))
     if keep_awake:
@@ -267,7 +271,7 @@ def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
         assert len(pinned) == 1, seen
     else:
         assert seen, "the plant's threads were never seen"
-        assert "loop_cpu" not in timing
+        assert timing["loop_cpu"] is None
         assert idle == [], seen
         assert all(_cpu_set(cpus) == set(allowed) for _, cpus in seen.values()), seen  # none pinned
 
@@ -376,7 +380,7 @@ def test_a_realtime_run_keeps_a_cpu_no_other_run_has_claimed_awake(runner):
         for claim in held[:-1]:
             fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
         timing = runner.run(spec).metrics["clock_timing"]
-        assert "loop_cpu" not in timing and timing["keep_cpu_awake"] is False
+        assert timing["loop_cpu"] is None and timing["keep_cpu_awake"] is False
     finally:
         for claim in held:
             claim.close()

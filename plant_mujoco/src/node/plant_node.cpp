@@ -326,7 +326,9 @@ nlohmann::json PlantNode::timingJson() const {
   }
   j["realtime_factor"] = cfg_.clock.realtime_factor;
   j["keep_cpu_awake"] = kept_awake_;  // asked for (clock.keep_cpu_awake) and running
-  if (loop_cpu_ >= 0) j["loop_cpu"] = loop_cpu_;
+  j["loop_cpu"] = loop_cpu_ >= 0 ? nlohmann::json(loop_cpu_) : nlohmann::json(nullptr);
+  j["sched_fifo"] = options_.granted.sched_fifo;        // what the plant was granted, which the
+  j["memory_locked"] = options_.granted.memory_locked;  // figures below depend on
   j["wall_period_ms"] = period * 1e3;
   j["periods"] = deviation.size();
   j["period_deviation_ms"] = msJson(percentiles(abs_deviation));
@@ -336,7 +338,9 @@ nlohmann::json PlantNode::timingJson() const {
   j["tick_work_ms"] = msJson(percentiles(tick_work_s_));
   static const std::vector<StealSample> no_samples;
   const auto& steal = side_ ? side_->stealSamples() : no_samples;
-  if (steal_start_s_ >= 0 && steal_end_s_ >= 0) j["cpu_steal_ms"] = (steal_end_s_ - steal_start_s_) * 1e3;
+  if (steal_start_s_ >= 0 && steal_end_s_ >= 0) {  // /proc/stat counts in 10 ms ticks
+    j["cpu_steal_ms"] = std::round((steal_end_s_ - steal_start_s_) * 1e3);
+  }
   long missed = 0, missed_with_steal = 0;
   nlohmann::json detail = nlohmann::json::array();
   const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
@@ -362,15 +366,17 @@ nlohmann::json PlantNode::timingJson() const {
 // loop simulator would, so other work on the machine cannot delay a tick. Without the privilege
 // the plant says so and runs at normal priority. Called before LCM starts its receive thread,
 // which inherits the class.
-void requestRealtimeScheduling() {
+RealtimeGrants requestRealtimeScheduling() {
+  RealtimeGrants granted;
   sched_param param{};
   param.sched_priority = 20;
-  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+  granted.sched_fifo = sched_setscheduler(0, SCHED_FIFO, &param) == 0;
+  if (!granted.sched_fifo) {
     std::cerr << "plant: real-time mode without SCHED_FIFO (not permitted): ticks may jitter under load\n";
   }
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    std::cerr << "plant: real-time mode without locked memory (not permitted)\n";
-  }
+  granted.memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  if (!granted.memory_locked) std::cerr << "plant: real-time mode without locked memory (not permitted)\n";
+  return granted;
 }
 
 int PlantNode::run() {

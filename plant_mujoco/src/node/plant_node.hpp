@@ -22,6 +22,12 @@
 
 namespace auvsim {
 
+// What real-time mode asked the kernel for and got (requestRealtimeScheduling).
+struct RealtimeGrants {
+  bool sched_fifo = false;
+  bool memory_locked = false;
+};
+
 struct NodeOptions {
   std::string lcm_url;                    // the LCM provider URL (main resolves the default)
   std::string channel_prefix;             // prepended to every channel name
@@ -29,6 +35,7 @@ struct NodeOptions {
   // Real time with clock.keep_cpu_awake: the CPU to pin the tick loop to and keep awake; -1 the
   // highest-numbered one allowed, kNoLoopCpu none (every CPU is another run's).
   int loop_cpu = -1;
+  RealtimeGrants granted;  // real time: set by main from requestRealtimeScheduling()
 };
 constexpr int kNoLoopCpu = -2;
 
@@ -108,6 +115,6 @@ double wallSeconds();
 
 // Real-time mode: SCHED_FIFO and locked memory when permitted (a note on stderr otherwise).
 // Call before the PlantNode is built so that LCM's receive thread inherits the class.
-void requestRealtimeScheduling();
+RealtimeGrants requestRealtimeScheduling();
 
 }  // namespace auvsim
