@@ -13,7 +13,6 @@ JSON.
 from __future__ import annotations
 
 import json
-import math
 import re
 import subprocess
 import sys
@@ -24,7 +23,8 @@ import lcm
 
 from auv import autopilot_reference_t, heartbeat_t
 from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL
-from autopilot.core.guidance import HeadingPolicy, Mode
+from auvsim.schema import ReferenceStep
+from open_loop.references import reference_msg
 
 REPO = Path(__file__).resolve().parents[1]
 PLANT = REPO / "build" / "plant_mujoco" / "plant_mujoco"
@@ -32,18 +32,8 @@ HEARTBEAT_TIMEOUT_S = 30.0
 
 
 def first_reference(run_dir: Path) -> autopilot_reference_t:
-    step = json.loads((run_dir / "references.json").read_text())[0]
-    m = autopilot_reference_t()
-    m.utime = -1
-    m.mode = Mode[step["mode"].upper()]
-    m.pose_ned = list(step["pose_ned_m"])
-    m.heading = math.radians(step["heading_deg"])
-    m.line_start_ned, m.line_end_ned = list(step["line_start_ned_m"]), list(step["line_end_ned_m"])
-    m.speed = step["speed_m_s"]
-    m.heading_policy = HeadingPolicy[step["heading_policy"].upper()]
-    for dof, on in step["enable"].items():
-        setattr(m, f"enable_{dof}", on)
-    return m
+    """The run's first scripted reference as the references process publishes it, stamped -1."""
+    return reference_msg(ReferenceStep.model_validate(json.loads((run_dir / "references.json").read_text())[0]), -1)
 
 
 def main() -> int:
