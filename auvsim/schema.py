@@ -804,12 +804,12 @@ class Success(Strict):
     tracking_rms_max: Optional[TrackingLimits] = Field(None, description="autopilot error RMS per DOF")
 
 
-# The sensors each autopilot loop measures its DOF with (autopilot.core.guidance: the nav_t
-# bits it needs), by reference mode.
-MEASURED_BY = {"hold_pose": {"surge": ("position", "heading"), "sway": ("position", "heading"),
-                             "heave": ("depth",), "yaw": ("heading",)},
-               "surge_speed": {"surge_speed": ("velocity",), "heave": ("depth",), "yaw": ("heading",)}}
-MEASURED_BY["track_line"] = MEASURED_BY["hold_pose"]
+# The autopilot loops each reference mode runs, and the scenario sensor behind each nav_t bit a
+# loop measures with (autopilot.core.guidance.MEASURED_WITH; the heading alone makes
+# VALID_ATTITUDE, roll and pitch being 0 without an attitude sensor).
+MODE_LOOPS = {"hold_pose": ("surge", "sway", "heave", "yaw"), "track_line": ("surge", "sway", "heave", "yaw"),
+              "surge_speed": ("surge_speed", "heave", "yaw")}
+SENSOR_OF_BIT = {1: "position", 2: "depth", 8: "heading", 16: "velocity"}  # nav_t VALID_* -> sensors.<name>
 
 
 class Scenario(Strict):
@@ -898,13 +898,14 @@ class Scenario(Strict):
     def _check_measured(self) -> None:
         """A scripted reference must not ask the autopilot to control a DOF (one with gains) whose
         sensor the vehicle does not have: it would never be controlled (FAULT_NAV_INVALID)."""
+        from autopilot.core.guidance import MEASURED_WITH  # no numpy, no cycle with this module
         for i, step in enumerate(self.references or []):
-            for loop, sensors in MEASURED_BY.get(step.mode, {}).items():
+            for loop in MODE_LOOPS.get(step.mode, ()):
                 dof = "surge" if loop == "surge_speed" else loop
                 g = getattr(self.autopilot.dofs, loop)
                 if not getattr(step.enable, dof) or g.kp == g.ki == g.kd == 0.0:
                     continue
-                for sensor in sensors:
+                for sensor in (name for bit, name in SENSOR_OF_BIT.items() if MEASURED_WITH[loop] & bit):
                     if not getattr(self.sensors, sensor).enabled:
                         raise FieldError(f"references.{i}.enable.{dof}",
                                          f"{dof} is to be controlled ({step.mode}, autopilot.dofs.{loop} has "

@@ -58,6 +58,11 @@ _POSITION, _DEPTH, _ATTITUDE, _VELOCITY, _ANGULAR_VELOCITY, _ALL = (
     int(NavValid.ANGULAR_VELOCITY), int(NavValid.ALL),
 )
 
+# The nav_t bits each control loop measures its DOF with (surge and sway: the position in the
+# heading's level axes; surge speed: the DVL; heave: the depth; yaw: the heading).
+MEASURED_WITH = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway": _POSITION | _ATTITUDE,
+                 "heave": _DEPTH, "yaw": _ATTITUDE}
+
 
 @dataclass(frozen=True)
 class Nav:
@@ -256,11 +261,11 @@ class Guidance:
         # (DOF, asked for by the reference, the nav_t bits it is measured with): controlled when
         # asked for and measured
         wanted = (
-            ("surge", enable_surge and positional, _POSITION | _ATTITUDE),
-            ("surge", enable_surge and mode == Mode.SURGE_SPEED, _VELOCITY),
-            ("sway", enable_sway and positional, _POSITION | _ATTITUDE),
-            ("heave", enable_heave and mode != Mode.IDLE, _DEPTH),
-            ("yaw", enable_yaw and mode != Mode.IDLE, _ATTITUDE),
+            ("surge", enable_surge and positional, MEASURED_WITH["surge"]),
+            ("surge", enable_surge and mode == Mode.SURGE_SPEED, MEASURED_WITH["surge_speed"]),
+            ("sway", enable_sway and positional, MEASURED_WITH["sway"]),
+            ("heave", enable_heave and mode != Mode.IDLE, MEASURED_WITH["heave"]),
+            ("yaw", enable_yaw and mode != Mode.IDLE, MEASURED_WITH["yaw"]),
         )
         surge_position, surge_speed, sway, heave, yaw = [
             asked and valid & bits == bits for _, asked, bits in wanted]
