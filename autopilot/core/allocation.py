@@ -137,7 +137,7 @@ def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
     return np.column_stack(columns)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class AllocationResult:
     thrust_n: np.ndarray  # per thruster, in the allocator's order [N]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]

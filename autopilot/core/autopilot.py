@@ -74,7 +74,7 @@ class AutopilotConfig:
             raise ValueError("nav_timeout_s must be > 0 and command_period_s >= 0")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class DofStatus:
     """One DOF of autopilot_status_t; units m, m/s (surge speed) or rad; demand N or N m."""
 
@@ -88,7 +88,7 @@ class DofStatus:
     saturated: bool  # the allocation could not deliver the demand in full
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class AutopilotOutput:
     time_s: float  # simulation time of this step [s]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]

@@ -64,7 +64,7 @@ MEASURED_WITH = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway
                  "heave": _DEPTH, "yaw": _ATTITUDE}
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Nav:
     """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
 
@@ -135,7 +135,7 @@ def heading_rate(rpy_rad: Vector3, angular_velocity_body_rad_s: Vector3) -> floa
     return (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class LinePosition:
     """A horizontal position relative to a line (start -> end)."""
 
@@ -170,7 +170,7 @@ def _unmeasured(valid: int, wanted: tuple[tuple[str, bool, int], ...]) -> tuple[
     return tuple(out)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class DofSetpoint:
     """One DOF for the controller, units m, m/s (surge speed) or rad."""
 
@@ -182,7 +182,7 @@ class DofSetpoint:
     error: float  # reference - measured (heading: wrapped)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class GuidanceOutput:
     dofs: tuple[DofSetpoint, DofSetpoint, DofSetpoint, DofSetpoint]  # surge, sway, heave, yaw
     surge_is_speed: bool  # surge controls speed [m/s] instead of position [m]
@@ -209,7 +209,7 @@ class GuidanceConfig:
     line_feedforward: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class _Measured:
     north_east_m: tuple[float, float]
     north_east_rate_m_s: tuple[float, float]

@@ -25,7 +25,7 @@ import numpy as np
 from .angles import wrap_angle
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ReferenceState:
     value: float  # reference [m, m/s or rad]
     rate: float  # its time derivative [m/s, m/s^2 or rad/s]
