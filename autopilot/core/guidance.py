@@ -392,43 +392,44 @@ class Guidance:
         if self._reference_ne is None:
             self._reference_ne = measured.north_east_m
             self._reference_ne_rate = measured.north_east_rate_m_s
-        frame = frame_heading_rad
-        reference = ned_to_level(*self._reference_ne, frame)
-        reference_rate = ned_to_level(*self._reference_ne_rate, frame)
-        value_meas = ned_to_level(*measured.north_east_m, frame)
-        rate_meas = ned_to_level(*measured.north_east_rate_m_s, frame)
-        target = ned_to_level(*target_ne, frame)
-        target_rate = ned_to_level(*target_ne_rate, frame)
-        new_value, new_rate = [0.0, 0.0], [0.0, 0.0]
-        axes = ((self._surge, surge_active), (self._sway, sway_active))
-        for axis, (model, active) in enumerate(axes):
-            if active:
-                model.reset(reference[axis], reference_rate[axis])
-                state = model.step(target[axis], dt_s, target_rate[axis])
-            else:
-                state = model.reset(value_meas[axis], rate_meas[axis])
-            new_value[axis], new_rate[axis] = state.value, state.rate
-        self._reference_ne = level_to_ned(new_value[0], new_value[1], frame)
-        self._reference_ne_rate = level_to_ned(new_rate[0], new_rate[1], frame)
+        # The rotations of ned_to_level / level_to_ned written out, with the cosine and sine of
+        # each heading taken once: this runs every period.
+        c, s = math.cos(frame_heading_rad), math.sin(frame_heading_rad)
+        north, east = self._reference_ne
+        north_rate, east_rate = self._reference_ne_rate
+        if surge_active:
+            self._surge.reset(c * north + s * east, c * north_rate + s * east_rate)
+            surge = self._surge.step(c * target_ne[0] + s * target_ne[1], dt_s,
+                                     c * target_ne_rate[0] + s * target_ne_rate[1])
+        else:
+            surge = self._surge.reset(c * measured.north_east_m[0] + s * measured.north_east_m[1],
+                                      c * measured.north_east_rate_m_s[0] + s * measured.north_east_rate_m_s[1])
+        if sway_active:
+            self._sway.reset(-s * north + c * east, -s * north_rate + c * east_rate)
+            sway = self._sway.step(-s * target_ne[0] + c * target_ne[1], dt_s,
+                                   -s * target_ne_rate[0] + c * target_ne_rate[1])
+        else:
+            sway = self._sway.reset(-s * measured.north_east_m[0] + c * measured.north_east_m[1],
+                                    -s * measured.north_east_rate_m_s[0] + c * measured.north_east_rate_m_s[1])
+        north, east = c * surge.value - s * sway.value, s * surge.value + c * sway.value
+        north_rate, east_rate = c * surge.rate - s * sway.rate, s * surge.rate + c * sway.rate
+        self._reference_ne, self._reference_ne_rate = (north, east), (north_rate, east_rate)
 
-        heading = measured.heading_rad
-        reference_body = ned_to_level(*self._reference_ne, heading)
-        reference_rate_body = ned_to_level(*self._reference_ne_rate, heading)
-        measured_body = ned_to_level(*measured.north_east_m, heading)
-        measured_rate_body = ned_to_level(*measured.north_east_rate_m_s, heading)
-        dofs = []
-        for axis, active in ((0, surge_active), (1, sway_active)):
-            if active:
-                dofs.append(DofSetpoint(
-                    True, reference_body[axis], reference_rate_body[axis], measured_body[axis],
-                    measured_rate_body[axis], reference_body[axis] - measured_body[axis],
-                ))
-            else:
-                dofs.append(DofSetpoint(
-                    False, measured_body[axis], measured_rate_body[axis], measured_body[axis],
-                    measured_rate_body[axis], 0.0,
-                ))
-        return dofs[0], dofs[1]
+        c, s = math.cos(measured.heading_rad), math.sin(measured.heading_rad)  # now the body's level axes
+        measured_north, measured_east = measured.north_east_m
+        measured_north_rate, measured_east_rate = measured.north_east_rate_m_s
+        values = (
+            (surge_active, c * north + s * east, c * north_rate + s * east_rate,
+             c * measured_north + s * measured_east, c * measured_north_rate + s * measured_east_rate),
+            (sway_active, -s * north + c * east, -s * north_rate + c * east_rate,
+             -s * measured_north + c * measured_east, -s * measured_north_rate + c * measured_east_rate),
+        )
+        surge_dof, sway_dof = [
+            DofSetpoint(True, reference, reference_rate, value, rate, reference - value) if active
+            else DofSetpoint(False, value, rate, value, rate, 0.0)
+            for active, reference, reference_rate, value, rate in values
+        ]
+        return surge_dof, sway_dof
 
     def _scalar(
         self,
