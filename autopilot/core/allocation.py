@@ -139,10 +139,10 @@ def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
 
 @dataclass(slots=True)
 class AllocationResult:
-    thrust_n: np.ndarray  # per thruster, in the allocator's order [N]
+    thrust_n: tuple[float, ...]  # per thruster, in the allocator's order [N]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]
-    demanded_wrench: np.ndarray  # [X Y Z K M N]: the controlled axes' demand, roll and pitch 0 [N, N m]
-    achieved_wrench: np.ndarray  # B @ thrust_n [N, N m]
+    demanded_wrench: tuple[float, ...]  # [X Y Z K M N]: the controlled axes' demand, roll and pitch 0 [N, N m]
+    achieved_wrench: tuple[float, ...]  # B @ thrust_n [N, N m]
     scale: float  # fraction of the demand delivered: 1 unless saturated [-]
     saturated: tuple[bool, ...]  # per controlled axis: demand not delivered in full
 
@@ -212,25 +212,28 @@ class Allocator:
         size = self.tolerance * (1.0 + np.abs(demanded).max())
         saturated = tuple(bool(abs(achieved[a] - demanded[a]) > size) for a in axes)
         commands = {t.name: t.command(float(f)) for t, f in zip(self.thrusters, thrust)}
-        return AllocationResult(thrust, commands, demanded, achieved, scale, saturated)
+        return AllocationResult(tuple(thrust.tolist()), commands, tuple(demanded.tolist()), tuple(achieved.tolist()),
+                                float(scale), saturated)
 
     def _allocate_unsaturated(self, wrench: Sequence[float]) -> AllocationResult | None:
         """`allocate` when the plain pseudo-inverse is within the thrust limits (the usual case),
         in plain Python; None otherwise."""
-        demanded = [0.0] * 6
-        for a in self.controlled_axes:
-            demanded[a] = float(wrench[a])
-        tau = [demanded[a] for a in self.controlled_axes]
-        thrust = [sum(map(mul, row, tau)) for row in self._pinv_rows]
-        for f, (low, high, margin) in zip(thrust, self._bounds):
+        axes = self.controlled_axes
+        tau = [float(wrench[a]) for a in axes]
+        thrust = []
+        for row, (low, high, margin) in zip(self._pinv_rows, self._bounds):
+            f = sum(map(mul, row, tau))
             if f < low - margin or f > high + margin:
                 return None
-        thrust = [min(max(f, low), high) for f, (low, high, _) in zip(thrust, self._bounds)]
-        achieved = [sum(map(mul, row, thrust)) for row in self._matrix_rows]
-        size = self.tolerance * (1.0 + max(abs(x) for x in demanded))
-        saturated = tuple(abs(achieved[a] - demanded[a]) > size for a in self.controlled_axes)
+            thrust.append(low if f < low else high if f > high else f)
+        achieved = tuple([sum(map(mul, row, thrust)) for row in self._matrix_rows])
+        demanded = [0.0] * 6
+        for a, f in zip(axes, tau):
+            demanded[a] = f
+        size = self.tolerance * (1.0 + max(map(abs, tau)))
+        saturated = tuple([abs(achieved[a] - demanded[a]) > size for a in axes])
         commands = {t.name: t.command(f) for t, f in zip(self.thrusters, thrust)}
-        return AllocationResult(np.array(thrust), commands, np.array(demanded), np.array(achieved), 1.0, saturated)
+        return AllocationResult(tuple(thrust), commands, tuple(demanded), achieved, 1.0, saturated)
 
     def _solution_matrices(self, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P, Q) with T_free = P tau + Q p for the free thrusters' columns, tau the controlled
