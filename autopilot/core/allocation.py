@@ -18,7 +18,6 @@ parallel to the demand. Thrust -> command through the inverse static thrust curv
 
 import functools
 import math
-from operator import mul
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -35,8 +34,8 @@ class Thruster:
     """One thruster, thruster-model fields resolved. Body FRD frame, origin at the CG."""
 
     name: str
-    position_body_m: tuple[float, float, float]
-    direction_body: tuple[float, float, float]  # unit vector of positive thrust
+    position_body_m: tuple[float, ...]  # x, y, z (checked)
+    direction_body: tuple[float, ...]  # unit vector of positive thrust
     curve: Literal["linear", "quadratic", "table"]
     forward_max_n: float  # thrust at command +1 (linear, quadratic)
     backward_max_n: float  # thrust magnitude at command -1 (linear, quadratic)
@@ -127,6 +126,14 @@ class Thruster:
         return self.thrust_n(-1.0), self.thrust_n(1.0)
 
 
+def _dot(row: tuple[float, ...], values: list[float]) -> float:
+    """sum(row[k] values[k]): an indexed loop, which mypyc compiles to float arithmetic."""
+    total = 0.0
+    for k in range(len(row)):
+        total += row[k] * values[k]
+    return total
+
+
 def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
     """B (6 x n): wrench [X Y Z K M N] about the CG per newton of each thruster's thrust."""
     columns = []
@@ -137,7 +144,6 @@ def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
     return np.column_stack(columns)
 
 
-@dataclass(slots=True)
 class AllocationResult:
     thrust_n: tuple[float, ...]  # per thruster, in the allocator's order [N]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]
@@ -145,6 +151,17 @@ class AllocationResult:
     achieved_wrench: tuple[float, ...]  # B @ thrust_n [N, N m]
     scale: float  # fraction of the demand delivered: 1 unless saturated [-]
     saturated: tuple[bool, ...]  # per controlled axis: demand not delivered in full
+
+    def __init__(
+        self, thrust_n: tuple[float, ...], commands: dict[str, float], demanded_wrench: tuple[float, ...],
+        achieved_wrench: tuple[float, ...], scale: float, saturated: tuple[bool, ...]
+    ) -> None:
+        self.thrust_n = thrust_n
+        self.commands = commands
+        self.demanded_wrench = demanded_wrench
+        self.achieved_wrench = achieved_wrench
+        self.scale = scale
+        self.saturated = saturated
 
 
 class Allocator:
@@ -188,10 +205,12 @@ class Allocator:
         self._matrix_rows = tuple(tuple(float(x) for x in row) for row in self.matrix)
         margin = self.tolerance * np.maximum(np.abs(self._low_n), self._high_n)
         self._bounds = tuple((float(lo), float(hi), float(m)) for lo, hi, m in zip(self._low_n, self._high_n, margin))
+        self.redistributions = 0  # redistribution solves the last `allocate` made (each fixes thrusters and re-solves)
 
     def allocate(self, wrench: Sequence[float]) -> AllocationResult:
         """Thrusts and commands for a demanded wrench [X Y Z K M N] [N, N m]; only the controlled
         axes are honoured, roll and pitch are kept as near zero as they allow."""
+        self.redistributions = 0
         fast = self._allocate_unsaturated(wrench)
         if fast is not None:
             return fast
@@ -222,11 +241,11 @@ class Allocator:
         tau = [float(wrench[a]) for a in axes]
         thrust = []
         for row, (low, high, margin) in zip(self._pinv_rows, self._bounds):
-            f = sum(map(mul, row, tau))
+            f = _dot(row, tau)
             if f < low - margin or f > high + margin:
                 return None
             thrust.append(low if f < low else high if f > high else f)
-        achieved = tuple([sum(map(mul, row, thrust)) for row in self._matrix_rows])
+        achieved = tuple([_dot(row, thrust) for row in self._matrix_rows])
         demanded = [0.0] * 6
         for a, f in zip(axes, tau):
             demanded[a] = f
@@ -285,6 +304,7 @@ class Allocator:
     def _redistribute(self, tau: np.ndarray) -> np.ndarray | None:
         """Fix thrusters that exceed a limit at it and re-solve the rest; None if tau is then
         still not delivered exactly within the limits."""
+        self.redistributions += 1
         n = len(self.thrusters)
         fixed = np.zeros(n, bool)
         thrust = np.zeros(n)
@@ -298,8 +318,8 @@ class Allocator:
                 break
             thrust[over] = np.clip(thrust[over], self._low_n[over], self._high_n[over])
             fixed |= over
-        residual = np.linalg.norm(self._b @ thrust - tau)
-        delivered = residual <= self.tolerance * (1.0 + np.abs(tau).max())
+        residual_n = float(np.linalg.norm(self._b @ thrust - tau))
+        delivered = residual_n <= self.tolerance * (1.0 + np.abs(tau).max())
         return thrust if delivered and self._feasible(thrust) else None
 
     def _redistribute_scaled(

@@ -11,7 +11,7 @@ period (commands held between updates).
 
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from enum import IntEnum
 
 from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
@@ -74,7 +74,6 @@ class AutopilotConfig:
             raise ValueError("nav_timeout_s must be > 0 and command_period_s >= 0")
 
 
-@dataclass(slots=True)
 class DofStatus:
     """One DOF of autopilot_status_t; units m, m/s (surge speed) or rad; demand N or N m."""
 
@@ -87,8 +86,20 @@ class DofStatus:
     demand: float  # PID output [N | N m]
     saturated: bool  # the allocation could not deliver the demand in full
 
+    def __init__(
+        self, name: str, enabled: bool, reference: float, reference_rate: float, measured: float, error: float,
+        demand: float, saturated: bool
+    ) -> None:
+        self.name = name
+        self.enabled = enabled
+        self.reference = reference
+        self.reference_rate = reference_rate
+        self.measured = measured
+        self.error = error
+        self.demand = demand
+        self.saturated = saturated
 
-@dataclass(slots=True)
+
 class AutopilotOutput:
     time_s: float  # simulation time of this step [s]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]
@@ -97,6 +108,18 @@ class AutopilotOutput:
     fault_text: str
     updated: bool  # False: commands held from the last update (command period)
     allocation: AllocationResult | None  # None on a fault
+
+    def __init__(
+        self, time_s: float, commands: dict[str, float], dofs: tuple[DofStatus, ...], fault: Fault, fault_text: str,
+        updated: bool, allocation: AllocationResult | None
+    ) -> None:
+        self.time_s = time_s
+        self.commands = commands
+        self.dofs = dofs
+        self.fault = fault
+        self.fault_text = fault_text
+        self.updated = updated
+        self.allocation = allocation
 
 
 class NavDelayLine:
@@ -217,7 +240,8 @@ class Autopilot:
         if self._last_output is not None and self._last_update_s is not None and (
             time_s - self._last_update_s < self.config.command_period_s - _TIME_EPSILON_S
         ):
-            return replace(self._last_output, time_s=time_s, updated=False)
+            held = self._last_output
+            return AutopilotOutput(time_s, held.commands, held.dofs, held.fault, held.fault_text, False, held.allocation)
 
         dt_s = 0.0 if self._last_update_s is None else time_s - self._last_update_s
         self._last_update_s = time_s
@@ -246,8 +270,9 @@ class Autopilot:
             wrench[axis] = demands[dof]
         allocation = self.allocator.allocate(wrench)
         for dof, axis in enumerate(CONTROLLED_AXES):
-            if controllers[dof] is not None:
-                controllers[dof].track_applied(float(allocation.achieved_wrench[axis]))
+            controller = controllers[dof]
+            if controller is not None:
+                controller.track_applied(float(allocation.achieved_wrench[axis]))
 
         dofs = tuple(
             DofStatus(

@@ -64,30 +64,47 @@ MEASURED_WITH = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway
                  "heave": _DEPTH, "yaw": _ATTITUDE}
 
 
-@dataclass(slots=True)
 class Nav:
     """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
 
     time_s: float  # simulation time of the measurement [s since the run started]
-    position_ned_m: Vector3 = (0.0, 0.0, 0.0)  # CG north, east, down
-    depth_m: float = 0.0  # CG depth below the surface, positive down
-    rpy_rad: Vector3 = (0.0, 0.0, 0.0)  # roll, pitch, heading (ZYX Euler)
-    velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0)  # u, v, w over ground (DVL)
-    angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0)  # p, q, r (gyro)
-    valid: int = NavValid.ALL  # NavValid bits (nav_t's int bit set); a cleared bit's fields are not used
+    position_ned_m: Vector3  # CG north, east, down
+    depth_m: float  # CG depth below the surface, positive down
+    rpy_rad: Vector3  # roll, pitch, heading (ZYX Euler)
+    velocity_body_m_s: Vector3  # u, v, w over ground (DVL)
+    angular_velocity_body_rad_s: Vector3  # p, q, r (gyro)
+    valid: int  # NavValid bits (nav_t's int bit set); a cleared bit's fields are not used
+
+    def __init__(
+        self,
+        time_s: float,
+        position_ned_m: Vector3 = (0.0, 0.0, 0.0),
+        depth_m: float = 0.0,
+        rpy_rad: Vector3 = (0.0, 0.0, 0.0),
+        velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0),
+        angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0),
+        valid: int = NavValid.ALL,
+    ) -> None:
+        self.time_s = time_s
+        self.position_ned_m = position_ned_m
+        self.depth_m = depth_m
+        self.rpy_rad = rpy_rad
+        self.velocity_body_m_s = velocity_body_m_s
+        self.angular_velocity_body_rad_s = angular_velocity_body_rad_s
+        self.valid = valid
 
 
 @dataclass(frozen=True)
 class Reference:
     """What the autopilot should do (autopilot_reference_t)."""
 
-    mode: Mode = Mode.IDLE
+    mode: Mode | int = Mode.IDLE  # an int (the message's) becomes a Mode
     pose_ned_m: Vector3 = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth
     heading_rad: float = 0.0  # heading to hold, from north clockwise
     line_start_ned_m: Vector3 = (0.0, 0.0, 0.0)
     line_end_ned_m: Vector3 = (0.0, 0.0, 0.0)
     speed_m_s: float = 0.0  # along-track speed (track line) or surge speed (surge speed)
-    heading_policy: HeadingPolicy = HeadingPolicy.HOLD
+    heading_policy: HeadingPolicy | int = HeadingPolicy.HOLD
     enable_surge: bool = True  # a disabled DOF gets no demand
     enable_sway: bool = True
     enable_heave: bool = True
@@ -135,7 +152,6 @@ def heading_rate(rpy_rad: Vector3, angular_velocity_body_rad_s: Vector3) -> floa
     return (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
 
 
-@dataclass(slots=True)
 class LinePosition:
     """A horizontal position relative to a line (start -> end)."""
 
@@ -143,6 +159,12 @@ class LinePosition:
     path_angle_rad: float  # direction start -> end, from north clockwise (0 for a point)
     along_track_m: float  # distance along the line from the start to the foot of the position
     cross_track_m: float  # signed distance from the line, positive to the right of travel
+
+    def __init__(self, length_m: float, path_angle_rad: float, along_track_m: float, cross_track_m: float) -> None:
+        self.length_m = length_m
+        self.path_angle_rad = path_angle_rad
+        self.along_track_m = along_track_m
+        self.cross_track_m = cross_track_m
 
 
 def line_position(
@@ -165,12 +187,11 @@ def _unmeasured(valid: int, wanted: tuple[tuple[str, bool, int], ...]) -> tuple[
     for dof, asked, needs in wanted:
         missing = needs & ~valid
         if asked and missing:
-            out.append((dof, ", ".join(flag.name.lower().replace("_", " ") for flag in NavValid
+            out.append((dof, ", ".join(str(flag.name).lower().replace("_", " ") for flag in NavValid
                                        if flag != NavValid.ALL and flag & missing)))
     return tuple(out)
 
 
-@dataclass(slots=True)
 class DofSetpoint:
     """One DOF for the controller, units m, m/s (surge speed) or rad."""
 
@@ -181,8 +202,18 @@ class DofSetpoint:
     measured_rate: float | None  # None: not measured, the controller differentiates `measured`
     error: float  # reference - measured (heading: wrapped)
 
+    def __init__(
+        self, active: bool, reference: float, reference_rate: float, measured: float, measured_rate: float | None,
+        error: float
+    ) -> None:
+        self.active = active
+        self.reference = reference
+        self.reference_rate = reference_rate
+        self.measured = measured
+        self.measured_rate = measured_rate
+        self.error = error
 
-@dataclass(slots=True)
+
 class GuidanceOutput:
     dofs: tuple[DofSetpoint, DofSetpoint, DofSetpoint, DofSetpoint]  # surge, sway, heave, yaw
     surge_is_speed: bool  # surge controls speed [m/s] instead of position [m]
@@ -190,7 +221,17 @@ class GuidanceOutput:
     line_progress_m: float | None  # along-track position of the moving target point
     # DOFs the reference asks for that the navigation cannot measure, each with the nav_t bits it
     # lacks, e.g. ("sway", "position"): they get no demand (`active` False), the others go on
-    unmeasured: tuple[tuple[str, str], ...] = ()
+    unmeasured: tuple[tuple[str, str], ...]
+
+    def __init__(
+        self, dofs: tuple[DofSetpoint, DofSetpoint, DofSetpoint, DofSetpoint], surge_is_speed: bool,
+        line: LinePosition | None, line_progress_m: float | None, unmeasured: tuple[tuple[str, str], ...] = ()
+    ) -> None:
+        self.dofs = dofs
+        self.surge_is_speed = surge_is_speed
+        self.line = line
+        self.line_progress_m = line_progress_m
+        self.unmeasured = unmeasured
 
 
 @dataclass(frozen=True)
@@ -209,7 +250,6 @@ class GuidanceConfig:
     line_feedforward: bool = False
 
 
-@dataclass(slots=True)
 class _Measured:
     north_east_m: tuple[float, float]
     north_east_rate_m_s: tuple[float, float]
@@ -218,6 +258,18 @@ class _Measured:
     heading_rad: float
     heading_rate_rad_s: float
     surge_speed_m_s: float
+
+    def __init__(
+        self, north_east_m: tuple[float, float], north_east_rate_m_s: tuple[float, float], depth_m: float,
+        depth_rate_m_s: float, heading_rad: float, heading_rate_rad_s: float, surge_speed_m_s: float
+    ) -> None:
+        self.north_east_m = north_east_m
+        self.north_east_rate_m_s = north_east_rate_m_s
+        self.depth_m = depth_m
+        self.depth_rate_m_s = depth_rate_m_s
+        self.heading_rad = heading_rad
+        self.heading_rate_rad_s = heading_rate_rad_s
+        self.surge_speed_m_s = surge_speed_m_s
 
 
 class Guidance:
@@ -344,7 +396,7 @@ class Guidance:
             pose = reference.pose_ned_m
             return None, (pose[0], pose[1]), pose[2], reference.heading_rad, rates
 
-        start, end = tuple(reference.line_start_ned_m), tuple(reference.line_end_ned_m)
+        start, end = reference.line_start_ned_m, reference.line_end_ned_m
         geometry = line_position(start, end, (*measured.north_east_m, 0.0))
         moving = self._line == (start, end)  # on a new line the point starts where the reference is
         if not moving:  # a new line: start from where the reference is

@@ -25,10 +25,13 @@ import numpy as np
 from .angles import wrap_angle
 
 
-@dataclass(slots=True)
 class ReferenceState:
     value: float  # reference [m, m/s or rad]
     rate: float  # its time derivative [m/s, m/s^2 or rad/s]
+
+    def __init__(self, value: float, rate: float) -> None:
+        self.value = value
+        self.rate = rate
 
 
 class ReferenceModel:

@@ -311,9 +311,6 @@ def test_a_pair_at_its_limits_together_scales_without_a_redistribution_search():
     that out with two redistribution attempts (the whole demand, then just beyond the plain
     fraction) instead of a 50-step bisection, which cost 1.8 ms per control period."""
     alloc = allocator(VEHICLES["case_study_0.5m"])
-    attempts = []
-    redistribute = alloc._redistribute
-    alloc._redistribute = lambda tau: attempts.append(tau) or redistribute(tau)
     result = alloc.allocate(wrench(z=150.0))
     assert result.scale == pytest.approx(112.0 / 150.0, abs=1e-12) and result.saturated[2]
-    assert len(attempts) == 2
+    assert alloc.redistributions == 2
