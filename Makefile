@@ -9,7 +9,7 @@ DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
 .PHONY: setup demo test bench bench-realtime clean
 
-setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
+setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed $(BUILD)/.stamp-autopilot-core
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
 	  cmake -S . -B $(BUILD) -G Ninja -DLCM_CMAKE_DIR="$$($(VPY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/lib/lcm/cmake"; \
 	fi
@@ -19,6 +19,11 @@ setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 $(BUILD)/.stamp-sysdeps: scripts/install_system_packages.sh
 	@bash scripts/install_system_packages.sh
 	@mkdir -p $(BUILD) && touch $@
+
+# The autopilot's control core as C extension modules (mypyc), from the same sources.
+$(BUILD)/.stamp-autopilot-core: $(wildcard autopilot/core/*.py) scripts/compile_autopilot_core.py $(VENV)/.stamp-installed $(BUILD)/.stamp-sysdeps
+	@$(VPY) scripts/compile_autopilot_core.py
+	@touch $@
 
 $(VENV)/.stamp-installed: requirements.txt pyproject.toml
 	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
@@ -40,4 +45,4 @@ bench-realtime: setup
 	$(VPY) bench/realtime_jitter.py
 
 clean:
-	rm -rf $(BUILD) $(VENV)
+	rm -rf $(BUILD) $(VENV) autopilot/core/*.so autopilot/core/compiled.json
