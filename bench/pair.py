@@ -1,7 +1,8 @@
 """Plant and one commander alone, for `bench.py`: the "plant plus autopilot" of issue 3's target,
 with no logger and no references process on the bus.
 
-Run inside a private network namespace (bench.py does: `unshare -n`). It starts the commander
+Run inside a private network namespace (bench.py does: `unshare -n`). Like `auvsim run` in
+lockstep, it runs both processes as SCHED_BATCH (no wake-up preemption). It starts the commander
 (the autopilot of a run folder, or bench/null_commander.py with or without --ack-only), waits
 for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
 takes it from tick 0), runs the plant in lockstep with the commander as its only participant
@@ -13,6 +14,7 @@ JSON.
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -38,6 +40,7 @@ def first_reference(run_dir: Path) -> autopilot_reference_t:
 
 def main() -> int:
     run_dir, which = Path(sys.argv[1]), sys.argv[2]
+    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # the children inherit it, as the launcher's do
     plant_config = json.loads((run_dir / "plant_config.json").read_text())
     names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
     commander = {"autopilot": [sys.executable, "-m", "autopilot", "--config", str(run_dir / "autopilot.json")],
