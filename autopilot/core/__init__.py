@@ -43,19 +43,24 @@ def _compiled_state() -> str:
 
 
 class _SourceFinder:
-    """Finds the core's modules as sources, ahead of their stale extension modules."""
+    """Finds the core's modules as sources, ahead of their stale extension modules (and says so
+    once, when the first is imported)."""
 
-    @staticmethod
-    def find_spec(fullname: str, path=None, target=None):
+    noted = False
+
+    @classmethod
+    def find_spec(cls, fullname: str, path=None, target=None):
         package, _, name = fullname.rpartition(".")
-        if package == __name__ and name in COMPILED_MODULES:
-            return importlib.util.spec_from_file_location(fullname, _HERE / f"{name}.py")
-        return None
+        if package != __name__ or name not in COMPILED_MODULES:
+            return None
+        if not cls.noted:
+            cls.noted = True
+            print("autopilot.core: the compiled modules were built from other sources; running the sources "
+                  "(`make setup` compiles them again)", file=sys.stderr)
+        return importlib.util.spec_from_file_location(fullname, _HERE / f"{name}.py")
 
 
 STATE = _compiled_state()  # "compiled", "sources" (none built) or "stale" (built from other sources)
 COMPILED = STATE == "compiled"
 if STATE == "stale":
     sys.meta_path.insert(0, _SourceFinder)
-    print("autopilot.core: the compiled modules were built from other sources; running the sources "
-          "(`make setup` compiles them again)", file=sys.stderr)
