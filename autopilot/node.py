@@ -8,7 +8,7 @@ from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, t
 from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
                         LockstepParticipant)
 from autopilot.core.autopilot import Autopilot, AutopilotOutput
-from autopilot.core.guidance import Nav, Reference
+from autopilot.core.guidance import Nav, Reference, nav_from_fields
 
 
 def _finite(values) -> bool:
@@ -16,12 +16,9 @@ def _finite(values) -> bool:
 
 
 def nav_from_msg(m: nav_t) -> Nav | None:
-    values = [*m.position_ned, m.depth, *m.rpy, *m.velocity_body, *m.angular_velocity_body]
-    if not _finite(values):
-        return None
-    return Nav(time_s=m.utime * 1e-6, position_ned_m=tuple(m.position_ned), depth_m=m.depth, rpy_rad=tuple(m.rpy),
-               velocity_body_m_s=tuple(m.velocity_body), angular_velocity_body_rad_s=tuple(m.angular_velocity_body),
-               valid=m.valid & 63)
+    """The message as the core's Nav, None if a value is not finite."""
+    return nav_from_fields(m.utime * 1e-6, m.position_ned, m.depth, m.rpy, m.velocity_body, m.angular_velocity_body,
+                           m.valid & 63)
 
 
 def reference_from_msg(m: autopilot_reference_t) -> Reference | None:
@@ -42,13 +39,8 @@ def status_msg(utime: int, out: AutopilotOutput) -> autopilot_status_t:
     s.utime = utime
     s.num_dofs = len(out.dofs)
     s.dof_names = [d.name for d in out.dofs]
-    s.enabled = [d.enabled for d in out.dofs]
-    s.reference = [d.reference for d in out.dofs]
-    s.reference_rate = [d.reference_rate for d in out.dofs]
-    s.measured = [d.measured for d in out.dofs]
-    s.error = [d.error for d in out.dofs]
-    s.demand = [d.demand for d in out.dofs]
-    s.saturated = [d.saturated for d in out.dofs]
+    (s.enabled, s.reference, s.reference_rate, s.measured, s.error, s.demand,
+     s.saturated) = out.status_columns()
     s.fault = int(out.fault)
     s.fault_text = out.fault_text
     return s

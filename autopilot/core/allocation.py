@@ -16,17 +16,16 @@ be met, the largest fraction s of it that can is delivered, so the achieved wren
 parallel to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
 """
 
-import functools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Final, Literal
 
 import numpy as np
 
 # A wrench is [X Y Z K M N]: force [N] along body x y z, moment [N m] about body x y z.
-CONTROLLED_AXES = (0, 1, 2, 5)  # surge, sway, heave, yaw as rows of the wrench
-_PASSIVE_AXES = (3, 4)  # roll, pitch: kept near zero, second to the controlled axes
+CONTROLLED_AXES: Final = (0, 1, 2, 5)  # surge, sway, heave, yaw as rows of the wrench
+_PASSIVE_AXES: Final = (3, 4)  # roll, pitch: kept near zero, second to the controlled axes
 
 
 @dataclass(frozen=True)
@@ -42,6 +41,8 @@ class Thruster:
     table_points: tuple[tuple[float, float], ...] = ()  # (c_eff, thrust [N]), table curve only
     dead_band: float = 0.0  # |c| below it gives no thrust [-]
     max_thrust_n: float = 0.0  # saturation of |thrust|; 0 = none
+    # (most negative, most positive) deliverable thrust [N], set once checked
+    thrust_limits_n: tuple[float, float] = field(init=False, repr=False, compare=False, default=(0.0, 0.0))
 
     def __post_init__(self) -> None:
         if len(self.position_body_m) != 3 or len(self.direction_body) != 3:
@@ -62,6 +63,7 @@ class Thruster:
                 raise ValueError(f"{self.name}: table_points must be strictly increasing")
             if not (c[0] <= 0.0 <= c[-1]) or abs(np.interp(0.0, c, t)) > 1e-12:
                 raise ValueError(f"{self.name}: table_points must pass through (0, 0)")
+        object.__setattr__(self, "thrust_limits_n", (self.thrust_n(-1.0), self.thrust_n(1.0)))
 
     @classmethod
     def from_dict(cls, spec: Mapping) -> "Thruster":
@@ -119,11 +121,6 @@ class Thruster:
             return 0.0
         c_eff = min(max(self._curve_command(thrust_n), -1.0), 1.0)
         return math.copysign(self.dead_band + abs(c_eff) * (1.0 - self.dead_band), c_eff)
-
-    @functools.cached_property
-    def thrust_limits_n(self) -> tuple[float, float]:
-        """(most negative, most positive) deliverable thrust [N]."""
-        return self.thrust_n(-1.0), self.thrust_n(1.0)
 
 
 def _dot(row: tuple[float, ...], values: list[float]) -> float:

@@ -13,16 +13,19 @@ from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Final
 
 from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
 from .guidance import DOF_NAMES, Guidance, GuidanceConfig, Nav, NavValid, Reference
 from .pid import Pid, PidGains
 from .reference_models import ReferenceModelSpec
 
-_TIME_EPSILON_S = 1e-9
-_POSITION, _VELOCITY = int(NavValid.POSITION), int(NavValid.VELOCITY)
-_DEPTH_ALTITUDE = int(NavValid.DEPTH | NavValid.ALTITUDE)
-_ATTITUDE_RATES = int(NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY)
+# Module constants are Final: mypyc then reads them as constants, not from the module's dict.
+_TIME_EPSILON_S: Final = 1e-9
+_POSITION: Final = int(NavValid.POSITION)
+_VELOCITY: Final = int(NavValid.VELOCITY)
+_DEPTH_ALTITUDE: Final = int(NavValid.DEPTH | NavValid.ALTITUDE)
+_ATTITUDE_RATES: Final = int(NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY)
 
 
 class Fault(IntEnum):
@@ -120,6 +123,15 @@ class AutopilotOutput:
         self.fault_text = fault_text
         self.updated = updated
         self.allocation = allocation
+
+    def status_columns(self) -> tuple[list[bool], list[float], list[float], list[float], list[float], list[float],
+                                      list[bool]]:
+        """The DOFs' fields as autopilot_status_t's arrays, in DOF order: enabled, reference,
+        reference_rate, measured, error, demand, saturated."""
+        dofs = self.dofs
+        return ([d.enabled for d in dofs], [d.reference for d in dofs], [d.reference_rate for d in dofs],
+                [d.measured for d in dofs], [d.error for d in dofs], [d.demand for d in dofs],
+                [d.saturated for d in dofs])
 
 
 class NavDelayLine:

@@ -12,15 +12,17 @@ taken out by sway (heading along the line) or surge (heading held across it).
 """
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum, IntFlag
+from typing import Final
 
 from .angles import wrap_angle
 from .reference_models import ReferenceModel, ReferenceModelSpec
 
-DOF_NAMES = ("surge", "sway", "heave", "yaw")
+DOF_NAMES: Final = ("surge", "sway", "heave", "yaw")
 Vector3 = tuple[float, float, float]
-_MIN_LINE_LENGTH_M = 1e-6
+_MIN_LINE_LENGTH_M: Final = 1e-6
 
 
 class Mode(IntEnum):
@@ -52,15 +54,17 @@ class NavValid(IntFlag):
 
 
 # The bits as plain integers: the control loop tests them every period, and IntFlag operations
-# cost microseconds each.
-_POSITION, _DEPTH, _ATTITUDE, _VELOCITY, _ANGULAR_VELOCITY, _ALL = (
-    int(NavValid.POSITION), int(NavValid.DEPTH), int(NavValid.ATTITUDE), int(NavValid.VELOCITY),
-    int(NavValid.ANGULAR_VELOCITY), int(NavValid.ALL),
-)
+# cost microseconds each. Module constants are Final: mypyc reads them as constants.
+_POSITION: Final = int(NavValid.POSITION)
+_DEPTH: Final = int(NavValid.DEPTH)
+_ATTITUDE: Final = int(NavValid.ATTITUDE)
+_VELOCITY: Final = int(NavValid.VELOCITY)
+_ANGULAR_VELOCITY: Final = int(NavValid.ANGULAR_VELOCITY)
+_ALL: Final = int(NavValid.ALL)
 
 # The nav_t bits each control loop measures its DOF with (surge and sway: the position in the
 # heading's level axes; surge speed: the DVL; heave: the depth; yaw: the heading).
-MEASURED_WITH = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway": _POSITION | _ATTITUDE,
+MEASURED_WITH: Final = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway": _POSITION | _ATTITUDE,
                  "heave": _DEPTH, "yaw": _ATTITUDE}
 
 
@@ -92,6 +96,31 @@ class Nav:
         self.velocity_body_m_s = velocity_body_m_s
         self.angular_velocity_body_rad_s = angular_velocity_body_rad_s
         self.valid = valid
+
+
+def nav_from_fields(
+    time_s: float,
+    position_ned_m: Sequence[float],
+    depth_m: float,
+    rpy_rad: Sequence[float],
+    velocity_body_m_s: Sequence[float],
+    angular_velocity_body_rad_s: Sequence[float],
+    valid: int,
+) -> Nav | None:
+    """A Nav from nav_t's fields (3-vectors as sequences), None if a value is not finite."""
+    vectors = (position_ned_m, rpy_rad, velocity_body_m_s, angular_velocity_body_rad_s)
+    if not math.isfinite(depth_m):
+        return None
+    for vector in vectors:
+        for value in vector:
+            if not math.isfinite(value):
+                return None
+    return Nav(time_s, _vector(position_ned_m), depth_m, _vector(rpy_rad), _vector(velocity_body_m_s),
+               _vector(angular_velocity_body_rad_s), valid)
+
+
+def _vector(values: Sequence[float]) -> Vector3:
+    return (float(values[0]), float(values[1]), float(values[2]))
 
 
 @dataclass(frozen=True)
