@@ -19,7 +19,7 @@ parallel to the demand. Thrust -> command through the inverse static thrust curv
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Final, Literal
+from typing import Final, Literal, Protocol
 
 import numpy as np
 
@@ -131,7 +131,17 @@ def _dot(row: tuple[float, ...], values: list[float]) -> float:
     return total
 
 
-def configuration_matrix(thrusters: Sequence[Thruster]) -> np.ndarray:
+class PlacedThruster(Protocol):
+    """What the configuration matrix needs of a thruster (a Thruster, or the schema's)."""
+
+    @property
+    def position_body_m(self) -> Sequence[float]: ...
+
+    @property
+    def direction_body(self) -> Sequence[float]: ...
+
+
+def configuration_matrix(thrusters: Sequence[PlacedThruster]) -> np.ndarray:
     """B (6 x n): wrench [X Y Z K M N] about the CG per newton of each thruster's thrust."""
     columns = []
     for thruster in thrusters:
