@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 
+import autopilot.core
 from auvsim.bus import bus_config, participant_parser, read_config
 from auvsim.schema import Autopilot as AutopilotSection
 from autopilot.config import autopilot_config
@@ -22,6 +23,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     cfg = read_config(args.config)
     core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
+    print(f"{args.name}: control core {'compiled (mypyc)' if autopilot.core.COMPILED else 'from the Python sources'}",
+          file=sys.stderr)
     return AutopilotNode(args.name, bus_config(args), core).run()
 
 

@@ -180,8 +180,11 @@ def main() -> int:
                                                                        "clock.lockstep_cpus": "any"}), runs)
     print(f"  the same spread over the CPUs (clock.lockstep_cpus: any): {m['wall_time_s']:.2f} s wall, "
           f"{m['realtime_factor']:.0f}x real time")
-    print(f"  the autopilot's control step alone (Python, replaying that run's navigation): "
-          f"{autopilot_step_us(m['run_dir']):.0f} us")
+    import autopilot.core
+
+    how = "compiled with mypyc" if autopilot.core.COMPILED else f"Python sources ({autopilot.core.STATE})"
+    print(f"  the autopilot's control step alone ({how}, replaying that run's navigation): "
+          f"{autopilot_step_us(m['run_dir']):.1f} us")
     print(f"(run folders under {runs})")
     return 0
 

@@ -2,9 +2,11 @@
 allocation, guidance and the per-period Autopilot that composes them.
 
 `make setup` compiles these modules with mypyc (scripts/compile_autopilot_core.py): the same
-typed sources as C extension modules, which take the control period from about 33 us to about
-half that and, more so, stay fast when the plant has pushed the Python interpreter's working set
-out of the CPU's caches between ticks. The extension modules are used only while they were built
+typed sources as C extension modules. They take a control step from about 28 us to about 5 us
+(`make bench`, replaying a run's navigation), and they suffer less than the interpreter when the
+plant has pushed the working set out of the CPU's caches between ticks. For mypyc's sake the
+per-period values are plain classes (a dataclass's generated __init__ would run interpreted) and
+module constants are Final. The extension modules are used only while they were built
 from the sources as they are now (RECORD holds the sources' digests); after an edit the sources
 are loaded until the next `make setup`, with a note on stderr, so an edit is never shadowed.
 """
