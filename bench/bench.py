@@ -25,6 +25,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 AUVSIM = [sys.executable, "-m", "auvsim.cli"]
 PLANT = REPO / "build" / "plant_mujoco" / "plant_mujoco"
+PAIR_RUNS = 3  # runs of each bench/pair.py configuration: the host's load moves them from run to run
 
 
 def run_scenario(path: Path, runs: Path) -> dict:
@@ -169,12 +170,14 @@ def main() -> int:
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz", {"duration_s": 120.0}), runs)
     print(f"  plant + logger + scripted references + autopilot, 120 s at 100 Hz: {m['wall_time_s']:.2f} s wall, "
           f"{1e6 * m['wall_time_s'] / m['ticks']:.0f} us per tick, {m['realtime_factor']:.0f}x real time "
-          f"(target >= 100x; processes on CPU {m['cpus']})")
+          f"(processes on CPU {m['cpus']}; the target is for plant + autopilot alone, below)")
     print("  alone on their bus (bench/pair.py: no logger, no references process), 120 s at 100 Hz:")
     for which, what in (("plant", "the plant without participants"), ("ack", "plant + a participant that only acks"),
                         ("null", "plant + the commander without control"), ("autopilot", "plant + autopilot")):
-        pair = pair_run(m["run_dir"], which)
-        print(f"    {what}: {pair['us_per_tick']:.0f} us per tick, {pair['realtime_factor']:.0f}x real time"
+        pairs = sorted((pair_run(m["run_dir"], which) for _ in range(PAIR_RUNS)), key=lambda p: p["us_per_tick"])
+        ticks_us = ", ".join(f"{p['us_per_tick']:.0f}" for p in pairs)
+        print(f"    {what}: {ticks_us} us per tick in {PAIR_RUNS} runs, median "
+              f"{pairs[len(pairs) // 2]['realtime_factor']:.0f}x real time"
               + (" (target >= 100x)" if which == "autopilot" else ""))
     m = run_scenario(variant(cs1, tmp, "bench_autopilot_100hz_spread", {"duration_s": 120.0,
                                                                        "clock.lockstep_cpus": "any"}), runs)
