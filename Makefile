@@ -9,21 +9,17 @@ DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
 .PHONY: setup demo test bench bench-realtime clean
 
-setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed $(BUILD)/.stamp-autopilot-core
+setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
 	  cmake -S . -B $(BUILD) -G Ninja -DLCM_CMAKE_DIR="$$($(VPY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/lib/lcm/cmake"; \
 	fi
 	@cmake --build $(BUILD)
 	@$(VPY) -c 'import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()["purelib"], "auvsim_lcmtypes.pth").write_text(str(pathlib.Path("$(BUILD)/lcmtypes").resolve()) + "\n")'
+	@$(VPY) scripts/compile_autopilot_core.py  # the autopilot core with mypyc; nothing to do while it is current
 
 $(BUILD)/.stamp-sysdeps: scripts/install_system_packages.sh
 	@bash scripts/install_system_packages.sh
 	@mkdir -p $(BUILD) && touch $@
-
-# The autopilot's control core as C extension modules (mypyc), from the same sources.
-$(BUILD)/.stamp-autopilot-core: $(wildcard autopilot/core/*.py) scripts/compile_autopilot_core.py $(VENV)/.stamp-installed $(BUILD)/.stamp-sysdeps
-	@$(VPY) scripts/compile_autopilot_core.py
-	@touch $@
 
 $(VENV)/.stamp-installed: requirements.txt pyproject.toml
 	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)

@@ -3,6 +3,7 @@ compute, and an edited source is run instead of the extension module built befor
 
 import importlib
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -16,9 +17,9 @@ PROBE = ("import autopilot.core as core, autopilot.core.guidance as g, autopilot
          "print(core.STATE, g.__file__, a.__file__)")
 
 
-def _probe(root: Path) -> tuple[list[str], str]:
+def _probe(root: Path, **env: str) -> tuple[list[str], str]:
     out = subprocess.run([sys.executable, "-c", PROBE], cwd=root, capture_output=True, text=True, timeout=60,
-                         check=True)
+                         check=True, env={**os.environ, **env})
     return out.stdout.split(), out.stderr
 
 
@@ -56,7 +57,36 @@ def test_a_missing_record_means_the_extension_modules_are_not_trusted(tmp_path):
     assert state == "stale" and guidance.endswith(".py")
 
 
+def test_a_missing_shared_library_means_the_extension_modules_are_not_trusted(tmp_path):
+    """mypyc puts the compiled code of all the modules in one shared library beside them."""
+    core = _copy_package(tmp_path)
+    (library,) = core.glob("compiled__mypyc.*")
+    library.unlink()
+    (state, guidance, _), stderr = _probe(tmp_path)
+    assert state == "stale" and guidance.endswith(".py") and "make setup" in stderr
+
+
+def test_asking_for_the_sources_runs_them_without_a_note(tmp_path):
+    _copy_package(tmp_path)
+    (state, guidance, _), stderr = _probe(tmp_path, AUVSIM_CORE_SOURCES="1")
+    assert state == "sources" and guidance.endswith(".py") and stderr == ""
+
+
+def test_the_compiled_core_computes_what_the_sources_compute():
+    """6000 control periods on both shipped thruster layouts, every mode and reference model, a nav
+    delay, a command period, cleared valid bits and saturated thrusters (tests/unit/core_sequence.py):
+    the outputs' repr is the same to the last digit."""
+    def run(**env: str) -> list[str]:
+        out = subprocess.run([sys.executable, str(REPO / "tests" / "unit" / "core_sequence.py")], cwd=REPO,
+                             capture_output=True, text=True, timeout=120, check=True, env={**os.environ, **env})
+        return out.stdout.split()
+
+    compiled, sources = run(), run(AUVSIM_CORE_SOURCES="1")
+    assert compiled[0] == "compiled" and sources[0] == "sources"
+    assert compiled[1] == sources[1]
+
+
 def test_the_record_holds_the_digests_of_the_compiled_sources():
-    record = json.loads((REPO / "autopilot" / "core" / "compiled.json").read_text())
-    assert record == autopilot.core.source_digests()
-    assert sorted(record) == sorted(COMPILED_MODULES)
+    record_path = REPO / "autopilot" / "core" / "compiled.json"
+    assert record_path.exists(), "the control core is not compiled: run `make setup`"
+    assert json.loads(record_path.read_text()) == autopilot.core.source_digests()
