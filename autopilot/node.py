@@ -2,17 +2,11 @@
 out, once per SIM_CLOCK tick. Uses measured navigation only, never AUV_STATE."""
 from __future__ import annotations
 
-import math
-
 from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
 from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
                         LockstepParticipant)
 from autopilot.core.autopilot import Autopilot, AutopilotOutput
-from autopilot.core.guidance import Nav, Reference, nav_from_fields
-
-
-def _finite(values) -> bool:
-    return all(math.isfinite(v) for v in values)
+from autopilot.core.guidance import Nav, Reference, all_finite, nav_from_fields
 
 
 def nav_from_msg(m: nav_t) -> Nav | None:
@@ -22,16 +16,22 @@ def nav_from_msg(m: nav_t) -> Nav | None:
 
 
 def reference_from_msg(m: autopilot_reference_t) -> Reference | None:
-    values = [*m.pose_ned, m.heading, *m.line_start_ned, *m.line_end_ned, m.speed]
-    if not _finite(values):
+    """The message as the core's Reference, None if a value is not finite or a mode unknown."""
+    if not all_finite(m.pose_ned, (m.heading,), m.line_start_ned, m.line_end_ned, (m.speed,)):
         return None
     try:
-        return Reference(mode=m.mode, pose_ned_m=tuple(m.pose_ned), heading_rad=m.heading,
-                         line_start_ned_m=tuple(m.line_start_ned), line_end_ned_m=tuple(m.line_end_ned),
-                         speed_m_s=m.speed, heading_policy=m.heading_policy, enable_surge=m.enable_surge,
-                         enable_sway=m.enable_sway, enable_heave=m.enable_heave, enable_yaw=m.enable_yaw)
+        return Reference(mode=int(m.mode), pose_ned_m=_vector(m.pose_ned), heading_rad=float(m.heading),
+                         line_start_ned_m=_vector(m.line_start_ned), line_end_ned_m=_vector(m.line_end_ned),
+                         speed_m_s=float(m.speed), heading_policy=int(m.heading_policy),
+                         enable_surge=bool(m.enable_surge), enable_sway=bool(m.enable_sway),
+                         enable_heave=bool(m.enable_heave), enable_yaw=bool(m.enable_yaw))
     except ValueError:
         return None
+
+
+def _vector(values) -> tuple[float, float, float]:
+    x, y, z = values
+    return float(x), float(y), float(z)
 
 
 def status_msg(utime: int, out: AutopilotOutput) -> autopilot_status_t:

@@ -256,7 +256,7 @@ class Allocator:
         demanded = [0.0] * 6
         for a, f in zip(axes, tau):
             demanded[a] = f
-        size = self.tolerance * (1.0 + max(map(abs, tau)))
+        size = self.tolerance * (1.0 + max(map(abs, tau), default=0.0))
         saturated = tuple([abs(achieved[a] - demanded[a]) > size for a in axes])
         commands = {t.name: t.command(f) for t, f in zip(self.thrusters, thrust)}
         return AllocationResult(tuple(thrust), commands, tuple(demanded), achieved, 1.0, saturated)

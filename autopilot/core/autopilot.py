@@ -1,6 +1,6 @@
 """Autopilot: one control period of guidance, a PID per DOF and thrust allocation.
 
-Inputs are the newest navigation and reference (plain dataclasses), outputs the per-thruster
+Inputs are the newest navigation and reference (Nav, Reference: no LCM), outputs the per-thruster
 commands in [-1, 1] and the per-DOF status of autopilot_status_t. Navigation older than
 `nav_timeout_s`, or no reference yet, is a fault: every command is zero and the controllers
 restart from the measured state once it clears. A DOF the reference asks for whose navigation

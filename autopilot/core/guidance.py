@@ -108,15 +108,19 @@ def nav_from_fields(
     valid: int,
 ) -> Nav | None:
     """A Nav from nav_t's fields (3-vectors as sequences), None if a value is not finite."""
-    vectors = (position_ned_m, rpy_rad, velocity_body_m_s, angular_velocity_body_rad_s)
-    if not math.isfinite(depth_m):
+    if not all_finite((depth_m,), position_ned_m, rpy_rad, velocity_body_m_s, angular_velocity_body_rad_s):
         return None
+    return Nav(time_s, _vector(position_ned_m), depth_m, _vector(rpy_rad), _vector(velocity_body_m_s),
+               _vector(angular_velocity_body_rad_s), valid)
+
+
+def all_finite(*vectors: Sequence[float]) -> bool:
+    """Whether no value of these sequences is NaN or infinite."""
     for vector in vectors:
         for value in vector:
             if not math.isfinite(value):
-                return None
-    return Nav(time_s, _vector(position_ned_m), depth_m, _vector(rpy_rad), _vector(velocity_body_m_s),
-               _vector(angular_velocity_body_rad_s), valid)
+                return False
+    return True
 
 
 def _vector(values: Sequence[float]) -> Vector3:
