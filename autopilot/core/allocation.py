@@ -151,6 +151,8 @@ def configuration_matrix(thrusters: Sequence[PlacedThruster]) -> np.ndarray:
     return np.column_stack(columns)
 
 
+# A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
+# __init__ (autopilot/core/__init__.py).
 class AllocationResult:
     thrust_n: tuple[float, ...]  # per thruster, in the allocator's order [N]
     commands: dict[str, float]  # per thruster name, normalized [-1, 1]

@@ -77,6 +77,8 @@ class AutopilotConfig:
             raise ValueError("nav_timeout_s must be > 0 and command_period_s >= 0")
 
 
+# A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
+# __init__ (autopilot/core/__init__.py).
 class DofStatus:
     """One DOF of autopilot_status_t; units m, m/s (surge speed) or rad; demand N or N m."""
 

@@ -68,6 +68,8 @@ MEASURED_WITH: Final = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY
                  "heave": _DEPTH, "yaw": _ATTITUDE}
 
 
+# A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
+# __init__ (autopilot/core/__init__.py).
 class Nav:
     """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
 

@@ -25,6 +25,8 @@ import numpy as np
 from .angles import wrap_angle
 
 
+# A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
+# __init__ (autopilot/core/__init__.py).
 class ReferenceState:
     value: float  # reference [m, m/s or rad]
     rate: float  # its time derivative [m/s, m/s^2 or rad/s]
