@@ -6,7 +6,7 @@ from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, t
 from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
                         LockstepParticipant)
 from autopilot.core.autopilot import Autopilot, AutopilotOutput
-from autopilot.core.guidance import Nav, Reference, all_finite, nav_from_fields
+from autopilot.core.guidance import Nav, Reference, all_finite, nav_from_fields, vector3
 
 
 def nav_from_msg(m: nav_t) -> Nav | None:
@@ -20,18 +20,13 @@ def reference_from_msg(m: autopilot_reference_t) -> Reference | None:
     if not all_finite(m.pose_ned, (m.heading,), m.line_start_ned, m.line_end_ned, (m.speed,)):
         return None
     try:
-        return Reference(mode=int(m.mode), pose_ned_m=_vector(m.pose_ned), heading_rad=float(m.heading),
-                         line_start_ned_m=_vector(m.line_start_ned), line_end_ned_m=_vector(m.line_end_ned),
+        return Reference(mode=int(m.mode), pose_ned_m=vector3(m.pose_ned), heading_rad=float(m.heading),
+                         line_start_ned_m=vector3(m.line_start_ned), line_end_ned_m=vector3(m.line_end_ned),
                          speed_m_s=float(m.speed), heading_policy=int(m.heading_policy),
                          enable_surge=bool(m.enable_surge), enable_sway=bool(m.enable_sway),
                          enable_heave=bool(m.enable_heave), enable_yaw=bool(m.enable_yaw))
-    except ValueError:
+    except (ValueError, IndexError):  # an unknown mode or heading policy; a vector short of 3 values
         return None
-
-
-def _vector(values) -> tuple[float, float, float]:
-    x, y, z = values
-    return float(x), float(y), float(z)
 
 
 def status_msg(utime: int, out: AutopilotOutput) -> autopilot_status_t:

@@ -112,8 +112,8 @@ def nav_from_fields(
     """A Nav from nav_t's fields (3-vectors as sequences), None if a value is not finite."""
     if not all_finite((depth_m,), position_ned_m, rpy_rad, velocity_body_m_s, angular_velocity_body_rad_s):
         return None
-    return Nav(time_s, _vector(position_ned_m), depth_m, _vector(rpy_rad), _vector(velocity_body_m_s),
-               _vector(angular_velocity_body_rad_s), valid)
+    return Nav(time_s, vector3(position_ned_m), depth_m, vector3(rpy_rad), vector3(velocity_body_m_s),
+               vector3(angular_velocity_body_rad_s), valid)
 
 
 def all_finite(*vectors: Sequence[float]) -> bool:
@@ -125,7 +125,8 @@ def all_finite(*vectors: Sequence[float]) -> bool:
     return True
 
 
-def _vector(values: Sequence[float]) -> Vector3:
+def vector3(values: Sequence[float]) -> Vector3:
+    """A 3-vector of floats from any sequence of three numbers."""
     return (float(values[0]), float(values[1]), float(values[2]))
 
 
