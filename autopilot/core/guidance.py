@@ -157,13 +157,21 @@ class Reference:
 
 def ned_to_level(north: float, east: float, heading_rad: float) -> tuple[float, float]:
     """A horizontal NED vector in the level axes (forward, starboard) of a heading."""
-    c, s = math.cos(heading_rad), math.sin(heading_rad)
-    return c * north + s * east, -s * north + c * east
+    return _to_level(math.cos(heading_rad), math.sin(heading_rad), north, east)
 
 
 def level_to_ned(forward: float, starboard: float, heading_rad: float) -> tuple[float, float]:
     """Inverse of `ned_to_level`."""
-    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    return _to_ned(math.cos(heading_rad), math.sin(heading_rad), forward, starboard)
+
+
+def _to_level(c: float, s: float, north: float, east: float) -> tuple[float, float]:
+    """`ned_to_level` for a heading whose cosine and sine are c and s (taken once per period)."""
+    return c * north + s * east, -s * north + c * east
+
+
+def _to_ned(c: float, s: float, forward: float, starboard: float) -> tuple[float, float]:
+    """`level_to_ned` for a heading whose cosine and sine are c and s."""
     return c * forward - s * starboard, s * forward + c * starboard
 
 
@@ -480,42 +488,38 @@ class Guidance:
         if self._reference_ne is None:
             self._reference_ne = measured.north_east_m
             self._reference_ne_rate = measured.north_east_rate_m_s
-        # The rotations of ned_to_level / level_to_ned written out, with the cosine and sine of
-        # each heading taken once: this runs every period.
+        # The cosine and sine of each heading are taken once: this runs every period.
         c, s = math.cos(frame_heading_rad), math.sin(frame_heading_rad)
-        north, east = self._reference_ne
-        north_rate, east_rate = self._reference_ne_rate
+        reference = _to_level(c, s, self._reference_ne[0], self._reference_ne[1])
+        reference_rate = _to_level(c, s, self._reference_ne_rate[0], self._reference_ne_rate[1])
+        target = _to_level(c, s, target_ne[0], target_ne[1])
+        target_rate = _to_level(c, s, target_ne_rate[0], target_ne_rate[1])
+        value_meas = _to_level(c, s, measured.north_east_m[0], measured.north_east_m[1])
+        rate_meas = _to_level(c, s, measured.north_east_rate_m_s[0], measured.north_east_rate_m_s[1])
         if surge_active:
-            self._surge.reset(c * north + s * east, c * north_rate + s * east_rate)
-            surge = self._surge.step(c * target_ne[0] + s * target_ne[1], dt_s,
-                                     c * target_ne_rate[0] + s * target_ne_rate[1])
+            self._surge.reset(reference[0], reference_rate[0])
+            surge = self._surge.step(target[0], dt_s, target_rate[0])
         else:
-            surge = self._surge.reset(c * measured.north_east_m[0] + s * measured.north_east_m[1],
-                                      c * measured.north_east_rate_m_s[0] + s * measured.north_east_rate_m_s[1])
+            surge = self._surge.reset(value_meas[0], rate_meas[0])
         if sway_active:
-            self._sway.reset(-s * north + c * east, -s * north_rate + c * east_rate)
-            sway = self._sway.step(-s * target_ne[0] + c * target_ne[1], dt_s,
-                                   -s * target_ne_rate[0] + c * target_ne_rate[1])
+            self._sway.reset(reference[1], reference_rate[1])
+            sway = self._sway.step(target[1], dt_s, target_rate[1])
         else:
-            sway = self._sway.reset(-s * measured.north_east_m[0] + c * measured.north_east_m[1],
-                                    -s * measured.north_east_rate_m_s[0] + c * measured.north_east_rate_m_s[1])
-        north, east = c * surge.value - s * sway.value, s * surge.value + c * sway.value
-        north_rate, east_rate = c * surge.rate - s * sway.rate, s * surge.rate + c * sway.rate
-        self._reference_ne, self._reference_ne_rate = (north, east), (north_rate, east_rate)
+            sway = self._sway.reset(value_meas[1], rate_meas[1])
+        self._reference_ne = _to_ned(c, s, surge.value, sway.value)
+        self._reference_ne_rate = _to_ned(c, s, surge.rate, sway.rate)
 
         c, s = math.cos(measured.heading_rad), math.sin(measured.heading_rad)  # now the body's level axes
-        measured_north, measured_east = measured.north_east_m
-        measured_north_rate, measured_east_rate = measured.north_east_rate_m_s
-        values = (
-            (surge_active, c * north + s * east, c * north_rate + s * east_rate,
-             c * measured_north + s * measured_east, c * measured_north_rate + s * measured_east_rate),
-            (sway_active, -s * north + c * east, -s * north_rate + c * east_rate,
-             -s * measured_north + c * measured_east, -s * measured_north_rate + c * measured_east_rate),
-        )
+        reference_body = _to_level(c, s, self._reference_ne[0], self._reference_ne[1])
+        reference_rate_body = _to_level(c, s, self._reference_ne_rate[0], self._reference_ne_rate[1])
+        measured_body = _to_level(c, s, measured.north_east_m[0], measured.north_east_m[1])
+        measured_rate_body = _to_level(c, s, measured.north_east_rate_m_s[0], measured.north_east_rate_m_s[1])
         surge_dof, sway_dof = [
-            DofSetpoint(True, reference, reference_rate, value, rate, reference - value) if active
-            else DofSetpoint(False, value, rate, value, rate, 0.0)
-            for active, reference, reference_rate, value, rate in values
+            DofSetpoint(True, reference_body[axis], reference_rate_body[axis], measured_body[axis],
+                        measured_rate_body[axis], reference_body[axis] - measured_body[axis]) if active
+            else DofSetpoint(False, measured_body[axis], measured_rate_body[axis], measured_body[axis],
+                             measured_rate_body[axis], 0.0)
+            for axis, active in ((0, surge_active), (1, sway_active))
         ]
         return surge_dof, sway_dof
 
