@@ -76,13 +76,11 @@ def null_commander_run(path: Path, runs: Path) -> dict:
 
 
 def pair_run(run_dir: str, which: str) -> dict:
-    """bench/pair.py on a run folder's plant and autopilot (or the null commander), on one CPU in
-    a private network namespace of their own: the plant and that commander, nothing else."""
+    """bench/pair.py on a run folder's plant and autopilot (or the null commander), on one CPU
+    (pair.py isolates their bus): the plant and that commander, nothing else."""
     cpu = max(os.sched_getaffinity(0))
-    shell = (f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && "
-             f"exec {sys.executable} {REPO / 'bench' / 'pair.py'} {run_dir} {which}")
-    out = subprocess.run(["taskset", "-c", str(cpu), "unshare", "-n", "sh", "-c", shell], capture_output=True,
-                         text=True, timeout=900)
+    out = subprocess.run(["taskset", "-c", str(cpu), sys.executable, str(REPO / "bench" / "pair.py"), run_dir, which],
+                         capture_output=True, text=True, timeout=900)
     if out.returncode != 0:
         raise SystemExit(f"bench/pair.py {which} failed:\n{out.stderr}")
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -1,8 +1,8 @@
 """Plant and one commander alone, for `bench.py`: the "plant plus autopilot" of issue 3's target,
 with no logger and no references process on the bus.
 
-Run inside a private network namespace (bench.py does: `unshare -n`). Like `auvsim run` in
-lockstep, it runs both processes as SCHED_BATCH (no wake-up preemption). It starts the commander
+It isolates its bus as a run does (auvsim.isolation: a private network namespace) and, like
+`auvsim run` in lockstep, runs both processes as SCHED_BATCH (no wake-up preemption). It starts the commander
 (the autopilot of a run folder, or bench/null_commander.py with or without --ack-only), waits
 for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
 takes it from tick 0), runs the plant in lockstep with the commander as its only participant
@@ -25,6 +25,7 @@ import lcm
 
 from auv import autopilot_reference_t, heartbeat_t
 from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL
+from auvsim.isolation import isolate
 from auvsim.schema import ReferenceStep
 from open_loop.references import reference_msg
 
@@ -40,6 +41,7 @@ def first_reference(run_dir: Path) -> autopilot_reference_t:
 
 def main() -> int:
     run_dir, which = Path(sys.argv[1]), sys.argv[2]
+    url, _ = isolate(DEFAULT_LCM_URL)  # before any thread; the children inherit the namespace
     os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # the children inherit it, as the launcher's do
     plant_config = json.loads((run_dir / "plant_config.json").read_text())
     names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
@@ -48,12 +50,12 @@ def main() -> int:
                  "ack": [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names,
                          "--ack-only"],
                  "plant": None}[which]
-    plant = [str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", DEFAULT_LCM_URL]
+    plant = [str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", url]
     proc = None
     try:
         if commander is not None:
-            proc = subprocess.Popen([*commander, "--lcm-url", DEFAULT_LCM_URL], cwd=REPO, stderr=subprocess.DEVNULL)
-            lc = lcm.LCM(DEFAULT_LCM_URL)
+            proc = subprocess.Popen([*commander, "--lcm-url", url], cwd=REPO, stderr=subprocess.DEVNULL)
+            lc = lcm.LCM(url)
             heard = []
             subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
             deadline = time.monotonic() + HEARTBEAT_TIMEOUT_S
