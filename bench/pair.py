@@ -2,9 +2,9 @@
 with no logger and no references process on the bus.
 
 It isolates its bus as a run does (auvsim.isolation: a private network namespace) and, like
-`auvsim run` in lockstep, runs both processes as SCHED_BATCH (no wake-up preemption). It starts the commander
-(the autopilot of a run folder, or bench/null_commander.py with or without --ack-only), waits
-for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
+`auvsim run` in lockstep, runs both processes as SCHED_BATCH (no wake-up preemption). It starts
+the commander (the autopilot of a run folder, or bench/null_commander.py with or without
+--ack-only), waits for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
 takes it from tick 0), runs the plant in lockstep with the commander as its only participant
 (`plant`: the plant alone), and prints the plant's microseconds per tick and real-time factor as
 JSON.
