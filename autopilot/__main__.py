@@ -23,8 +23,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     cfg = read_config(args.config)
     core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
-    print(f"{args.name}: control core {'compiled (mypyc)' if autopilot.core.COMPILED else 'from the Python sources'}",
-          file=sys.stderr)
+    which = "compiled (mypyc)" if autopilot.core.STATE == "compiled" else "from the Python sources"
+    print(f"{args.name}: control core {which}", file=sys.stderr)
     return AutopilotNode(args.name, bus_config(args), core).run()
 
 

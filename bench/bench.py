@@ -183,7 +183,7 @@ def main() -> int:
           f"{m['realtime_factor']:.0f}x real time")
     import autopilot.core
 
-    how = "compiled with mypyc" if autopilot.core.COMPILED else f"Python sources ({autopilot.core.STATE})"
+    how = "compiled with mypyc" if autopilot.core.STATE == "compiled" else f"Python sources ({autopilot.core.STATE})"
     print(f"  the autopilot's control step alone ({how}, replaying that run's navigation): "
           f"{autopilot_step_us(m['run_dir']):.1f} us")
     print(f"(run folders under {runs})")

@@ -76,7 +76,6 @@ class _SourceFinder:
 
 
 STATE = _compiled_state()  # "compiled", "sources" (none built, or AUVSIM_CORE_SOURCES=1) or "stale"
-COMPILED = STATE == "compiled"
-if not COMPILED:
+if STATE != "compiled":
     _SourceFinder.note = STATE == "stale"
     sys.meta_path.insert(0, _SourceFinder)
