@@ -22,6 +22,7 @@ CHANNEL_TYPES = {
     "AUV_MISSION_STATUS": auv.mission_status_t,
     "AUV_POI_DETECTION": auv.poi_detection_t,
     "AUV_HEARTBEAT": auv.heartbeat_t,
+    "AUVSIM_RUN": auv.run_info_t,
 }
 
 
