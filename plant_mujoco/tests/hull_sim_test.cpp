@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "hull/hull_sim.hpp"
@@ -98,6 +99,43 @@ void expectEnergyConserved(bool coriolis) {
 
 TEST(HullSim, KineticEnergyConservedWithoutDamping) { expectEnergyConserved(false); }
 TEST(HullSim, KineticEnergyConservedWithoutDampingWithMunkTerms) { expectEnergyConserved(true); }
+
+// In a constant, uniform current the equation of motion is the same in the water-relative
+// velocity nu_r (README "Physics"): M_RB nu_r' + M_A nu_r' + C_RB(nu_r) nu_r + C_A(nu_r) nu_r = 0
+// without damping, thrust or restoring loads, so 0.5 nu_r^T (M_RB + M_A) nu_r is the conserved
+// quantity, whatever the current. Tolerance 1e-6 relative over 20 s, the bound of the test without
+// a current above: the current changes nothing the integrator sees in nu_r (RK4, 5 ms, rates
+// below 0.6 rad/s), while an energy mixing ground and water velocities drifts by order one
+// (0.27 relative with this current).
+void expectEnergyConservedInACurrent(bool coriolis) {
+  PlantConfig c = gaviaConfig();
+  c.vehicle.added_mass_coriolis = coriolis;
+  c.environment.current_ned_m_s = Vec3(0.3, -0.2, 0.1);
+  c.initial.velocity_body_m_s = Vec3(0.5, 0.3, -0.2);
+  c.initial.angular_velocity_body_rad_s = Vec3(0.4, 0.2, -0.3);
+  HullSim sim(c);
+  const Vec6 nu_r0 = sim.nuWaterBody();
+  Vec6 m_total;
+  m_total << c.vehicle.mass_kg, c.vehicle.mass_kg, c.vehicle.mass_kg, c.vehicle.inertia_kgm2;
+  double expected = 0.0;
+  for (int i = 0; i < 6; ++i) expected += 0.5 * (m_total[i] + c.vehicle.added_mass[i]) * nu_r0[i] * nu_r0[i];
+  const double e0 = sim.kineticEnergy();
+  EXPECT_NEAR(e0, expected, 1e-12 * expected);  // the definition: water-relative, both inertias
+  double worst = 0.0;
+  for (int i = 0; i < 4000; ++i) {  // 20 s
+    sim.step();
+    worst = std::max(worst, std::abs(sim.kineticEnergy() - e0) / e0);
+  }
+  EXPECT_LT(worst, 1e-6) << "coriolis=" << coriolis;
+  {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", worst);
+    ::testing::Test::RecordProperty("worst_relative_drift", text);
+  }
+}
+
+TEST(HullSim, WaterRelativeKineticEnergyConservedInACurrent) { expectEnergyConservedInACurrent(false); }
+TEST(HullSim, WaterRelativeKineticEnergyConservedInACurrentWithMunkTerms) { expectEnergyConservedInACurrent(true); }
 
 // Constant sway force F with linear damping Y_v on a hull yawed 30 deg:
 // v(t) = F / Y_v (1 - exp(-Y_v t / (m + Y_vdot'))) in the body frame, whatever the heading.

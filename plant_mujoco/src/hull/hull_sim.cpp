@@ -178,11 +178,13 @@ double HullSim::kineticEnergy() const {
   Vec6 m_total;
   const VehicleParams& v = cfg_.vehicle;
   m_total << v.mass_kg, v.mass_kg, v.mass_kg, v.inertia_kgm2.x(), v.inertia_kgm2.y(), v.inertia_kgm2.z();
-  const Vec6 nu = nuBody();
-  // Rigid body over ground, added mass relative to the water.
+  // Relative to the water, rigid-body and added inertia alike: in a constant uniform current the
+  // equation of motion is the same in nu_r as in nu without a current (C_RB about the CG does not
+  // depend on the linear velocity), so this is the energy that is conserved without damping,
+  // thrust and restoring loads. (Rigid body over ground plus added mass over water is not.)
   const Vec6 nu_r = nuWaterBody();
   double e = 0.0;
-  for (int i = 0; i < 6; ++i) e += 0.5 * (m_total[i] * nu[i] * nu[i] + v.added_mass[i] * nu_r[i] * nu_r[i]);
+  for (int i = 0; i < 6; ++i) e += 0.5 * (m_total[i] + v.added_mass[i]) * nu_r[i] * nu_r[i];
   return e;
 }
 

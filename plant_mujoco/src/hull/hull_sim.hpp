@@ -69,7 +69,8 @@ class HullSim {
   Vec6 nuDotBody() const;                // time derivative of nuBody at the last step
   SubmergedPart submergedPart() const { return submergedPart(rotationNedBody()); }  // hull below the surface
   double submergedFraction() const { return submergedPart().fraction; }
-  // 0.5 nu_r^T (M_RB + M_A) nu_r with the rigid-body and added inertia of the config [J].
+  // 0.5 nu_r^T (M_RB + M_A) nu_r [J]: the water-relative velocity (nuWaterBody) for the rigid-body
+  // and the added inertia alike, the energy a constant current leaves conserved.
   double kineticEnergy() const;
 
   NavMeasurement measure() const;
