@@ -10,7 +10,10 @@ vehicle:
   overrides:
     net_buoyancy_n: 5.0
 environment:
-  seabed_depth_m: 60.0
+  # Deep enough for the whole table in free water: the hull rises to 4.2 m in the first 30 s, then
+  # sinks at the terminal heave speed of each step (about 0.24, 0.38, 0.46, 0.58 and 0.64 m/s, 40 s
+  # each, the last one 80 s) and is at 118.7 m at the final tick; at 60 m it landed at 176.3 s.
+  seabed_depth_m: 150.0
 initial_state:
   position_ned_m: [0.0, 0.0, 10.0]
 sensors:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import DOFS, G_M_S2, KnownVehicle, at_times, scenario, series, undamped
+from conftest import DOFS, G_M_S2, KnownVehicle, at_times, scenario, series, shipped, undamped
 
 REL = 0.005  # 0.5 % of the respective scale, the default tolerance of these tests
 SURGE, SWAY, HEAVE, ROLL, PITCH, YAW = range(6)
@@ -214,3 +214,17 @@ def test_constant_current_carries_the_hull(runner):
         assert s.velocity_water_body[SURGE] == pytest.approx(expected - current, abs=REL * current)
     for s in run.states:
         assert abs(s.velocity_body[SWAY]) < 1e-6 and abs(s.velocity_body[HEAVE]) < 1e-6
+
+
+def test_open_loop_heave_buoyant_flies_its_whole_table_in_free_water(runner):
+    """The shipped heave scenario (table 4.2 thrust values pushing the 5 N buoyant hull down, each
+    held 40 s) must fly every experiment of its schedule in free water: the hull never touches the
+    seabed (metrics.json seabed_contact) and never breaks the surface, up to the final tick."""
+    spec = shipped("open_loop_heave_buoyant")
+    run = runner.run(spec, timeout_s=240.0)
+    contact = run.metrics["seabed_contact"]
+    assert contact["ticks"] == 0, f"on the seabed from t = {contact['first_time_s']} s"
+    # The whole schedule was flown: the last entry's start is inside the run, and the log reaches the end.
+    last_entry_s = max(step["t_s"] for step in spec["open_loop"]["schedule"])
+    assert run.states[-1].utime * 1e-6 == pytest.approx(spec["duration_s"]) and last_entry_s < spec["duration_s"]
+    assert all(s.submerged_fraction == 1.0 for s in run.states)
