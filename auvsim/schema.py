@@ -566,6 +566,12 @@ class Autopilot(Strict):
     thruster_weights: dict[str, PositiveFloat] = Field(
         {}, description="allocation cost of thrust squared per thruster name (default 1): where thrusters can "
                         "share a demand (a null space), each takes a share in inverse proportion to its weight")
+    output: Literal["force", "command"] = Field(
+        "force", description="what a DOF's PID puts out: 'force' (a force [N] or moment [N m], allocated to the "
+                             "thrusters and turned into commands through their inverse thrust curves) or 'command' "
+                             "(the thesis's servo output, sec. 3.4.2: a normalized command, servo degrees / 90, sent "
+                             "to the thrusters acting in that DOF without inverting their thrust curves; gains are "
+                             "then per unit of command, e.g. kp [1/m] = the thesis's P / 90, and max_demand at most 1)")
     track_line_feedforward: bool = Field(
         False, description="track_line: feed the moving target point's velocity forward to the reference models, "
                            "so the reference follows the point without lag and the D term no longer brakes against "
@@ -574,6 +580,16 @@ class Autopilot(Strict):
                            "kp); the point then slows down to stop at the end of the line, no harder than the surge "
                            "and sway reference models' max_acceleration and, near the end, in proportion to the "
                            "distance left, so that the reference does not run past the end")
+
+    @model_validator(mode="after")
+    def _command_limits(self) -> "Autopilot":
+        if self.output == "command":
+            for dof in ("surge", "sway", "heave", "yaw", "surge_speed"):
+                limit = getattr(self.dofs, dof).max_demand
+                if limit is not None and limit > 1.0:
+                    raise FieldError(f"dofs.{dof}.max_demand", f"with output 'command' the demand is a normalized "
+                                     f"command: expected at most 1, got {limit:g}")
+        return self
 
 
 class DofEnables(Strict):
