@@ -10,11 +10,13 @@ from the log (a Ctrl-C or SIGTERM in this wrap-up skips what is left after metri
 from __future__ import annotations
 
 import ctypes
+import errno
 import fcntl
 import json
 import os
 import re
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -52,26 +54,82 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+class ClaimError(OSError):
+    """The folder or file of the CPU claims is not ours: the run must not start."""
+
+
+def _private_dir(path: Path) -> Path:
+    """`path` as a folder only this user can write: created with mode 0700 if missing, else
+    checked with lstat (not a symlink, a folder, owned by our effective uid, no group or other
+    write); ClaimError naming it and what to do otherwise."""
+    try:
+        os.mkdir(path, 0o700)
+    except FileExistsError:
+        pass
+    st = os.lstat(path)
+    euid = os.geteuid()
+    why = ("is a symbolic link" if stat.S_ISLNK(st.st_mode) else
+           "is not a folder" if not stat.S_ISDIR(st.st_mode) else
+           f"belongs to uid {st.st_uid}, not to you (uid {euid})" if st.st_uid != euid else
+           f"is writable by others (mode {stat.S_IMODE(st.st_mode):04o})" if st.st_mode & 0o022 else "")
+    if why:
+        raise ClaimError(f"{path}: the folder of the CPU claims {why}, so it cannot be trusted; remove it "
+                         f"(another user may have planted it) or set XDG_RUNTIME_DIR to a private folder of yours "
+                         f"(mode 0700)")
+    return path
+
+
+def cpu_claim_dir() -> Path:
+    """Where this user's CPU claims are: $XDG_RUNTIME_DIR/auvsim when XDG_RUNTIME_DIR is a folder
+    of ours with mode 0700 (as the login manager makes it), else auvsim-<euid> in the temporary
+    directory. Either is made 0700 and checked (_private_dir): only its owner can plant files in it.
+    Every run of one user uses the same folder, so concurrent runs see each other's claims."""
+    xdg = os.environ.get("XDG_RUNTIME_DIR")
+    if xdg and os.path.isabs(xdg):
+        try:
+            st = os.lstat(xdg)
+        except OSError:
+            st = None
+        if st is not None and stat.S_ISDIR(st.st_mode) and st.st_uid == os.geteuid() and \
+                stat.S_IMODE(st.st_mode) & 0o077 == 0:
+            return _private_dir(Path(xdg) / "auvsim")
+    return _private_dir(Path(tempfile.gettempdir()) / f"auvsim-{os.geteuid()}")
+
+
 def cpu_claim_path(cpu: int) -> Path:
-    """The file whose flock claims a CPU for one lockstep run."""
-    return Path(tempfile.gettempdir()) / f"auvsim-lockstep-cpu{cpu}.lock"
+    """The file whose flock claims a CPU for one run (lockstep processes, or a real-time tick loop)."""
+    return cpu_claim_dir() / f"lockstep-cpu{cpu}.lock"
+
+
+def open_cpu_claim(cpu: int) -> IO:
+    """The claim file of `cpu`, opened without following a symbolic link (O_NOFOLLOW) and created
+    0600 if missing; ClaimError if what is there is not a regular file of ours."""
+    path = cpu_claim_path(cpu)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o600)
+    except OSError as e:
+        what = "is a symbolic link" if e.errno == errno.ELOOP else f"cannot be opened ({e.strerror})"
+        raise ClaimError(f"{path}: the CPU claim file {what}; remove it (the folder should hold only "
+                         f"lockstep-cpu<N>.lock files of your runs)") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode) or st.st_uid != os.geteuid():
+        os.close(fd)
+        raise ClaimError(f"{path}: the CPU claim file is not a regular file of yours (uid {st.st_uid}); remove it")
+    return os.fdopen(fd, "rb")
 
 
 def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
     """The CPUs a lockstep run's processes are confined to (or the one CPU a real-time plant's
     tick loop is pinned to), and the claim to hold while it runs. 'one': the highest-numbered CPU
-    this process may use (away from CPU 0, which serves most interrupts) that no other run on the
-    machine has claimed (an flock on a file per CPU in the temporary directory, released when the
-    holder exits), so runs side by side get a CPU each; None (no confinement) for 'any', on a
-    single CPU, or when every CPU is claimed."""
+    this process may use (away from CPU 0, which serves most interrupts) that no other run of this
+    user has claimed (an flock on a file per CPU in cpu_claim_dir(), released when the holder
+    exits), so runs side by side get a CPU each; None (no confinement) for 'any', on a single CPU,
+    or when every CPU is claimed. ClaimError when a claim file or its folder is not ours."""
     allowed = os.sched_getaffinity(0)
     if setting != "one" or len(allowed) < 2:
         return None, None
     for cpu in sorted(allowed, reverse=True):
-        try:
-            claim = open(cpu_claim_path(cpu), "a")
-        except OSError:
-            continue  # e.g. another user's claim file: not ours to take
+        claim = open_cpu_claim(cpu)
         try:
             fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -455,9 +513,20 @@ class Launcher:
         problem = check_run(self.r, self.o)
         if problem:
             raise RunRefused(problem)
+        batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
+        try:
+            cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
+            loop_cpus: Optional[set[int]] = None
+            if self.s.processes.plant == "internal" and not batch and self.s.clock.keep_cpu_awake:
+                loop_cpus, cpu_claim = claim_lockstep_cpu("one")
+        except ClaimError as e:
+            raise RunRefused(str(e)) from None
+        self.cpus = cpus
         try:
             run_dir = self._make_run_dir()
         except OSError as e:
+            if cpu_claim is not None:
+                cpu_claim.close()
             raise RunRefused(f"--runs-dir {self.o.runs_dir}: cannot create the run folder: {e}") from None
         self._write_inputs(run_dir)
         self.spawn_viewer = self.o.spawn_viewer
@@ -487,12 +556,8 @@ class Launcher:
         logger, participants, plant = self._processes(run_dir, url)
         if not self.o.quiet and self.lockstep_participants:
             print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)
-        batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
-        cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
-        self.cpus = cpus
         if plant is not None and not batch and self.s.clock.keep_cpu_awake:
             # Real time: the CPU the plant pins its tick loop to and keeps awake, not another run's.
-            loop_cpus, cpu_claim = claim_lockstep_cpu("one")
             plant.argv += ["--loop-cpu", str(min(loop_cpus)) if loop_cpus else "none"]
             if not loop_cpus and not self.o.quiet:
                 print("  real time: every CPU is claimed by another run, so the tick loop is not pinned",

@@ -345,37 +345,46 @@ def _cpu_set(cpus_allowed_list: str) -> set[int]:
     return out
 
 
-def test_runs_side_by_side_take_different_cpus(runner):
+@pytest.fixture
+def own_claims(tmp_path, monkeypatch) -> None:
+    """CPU claims of this test alone: a private XDG_RUNTIME_DIR (the launcher it starts inherits
+    it), so runs of other tests on the machine neither take nor hold the CPUs it claims."""
+    xdg = tmp_path / "xdg"
+    xdg.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(xdg))
+
+
+def test_runs_side_by_side_take_different_cpus(runner, own_claims):
     """A lockstep run takes the highest CPU no other run has claimed: with the highest held (as
     by a run beside it), a run goes to the next one."""
     import fcntl
 
-    from auvsim.launcher import cpu_claim_path
+    from auvsim.launcher import open_cpu_claim
 
     allowed = sorted(os.sched_getaffinity(0))
     if len(allowed) < 2:
         pytest.skip("one CPU only: nothing to confine")
-    with open(cpu_claim_path(allowed[-1]), "a") as held:
-        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
+    with open_cpu_claim(allowed[-1]) as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
         run = runner.run(scenario("cpu_taken", 0.5, commands={"stern": 0.1}))
     assert run.metrics["cpus"] == [allowed[-2]]
 
 
-def test_a_realtime_run_keeps_a_cpu_no_other_run_has_claimed_awake(runner):
+def test_a_realtime_run_keeps_a_cpu_no_other_run_has_claimed_awake(runner, own_claims):
     """With the highest CPU claimed (as by a run beside it), a real-time run pins its tick loop
     to the next one; with every CPU claimed it pins nothing and keeps nothing awake."""
     import fcntl
 
-    from auvsim.launcher import cpu_claim_path
+    from auvsim.launcher import open_cpu_claim
 
     allowed = sorted(os.sched_getaffinity(0))
     if len(allowed) < 2:
         pytest.skip("one CPU only: nothing to choose")
     spec = scenario("realtime_cpu_taken", 0.5, commands={"stern": 0.1})
     spec["clock"].update({"mode": "realtime", "realtime_factor": 5.0})
-    held = [open(cpu_claim_path(cpu), "a") for cpu in allowed]
+    held = [open_cpu_claim(cpu) for cpu in allowed]
     try:
-        fcntl.flock(held[-1], fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails the test if a run is going on beside it
+        fcntl.flock(held[-1], fcntl.LOCK_EX | fcntl.LOCK_NB)
         assert runner.run(spec).metrics["clock_timing"]["loop_cpu"] == allowed[-2]
         for claim in held[:-1]:
             fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)

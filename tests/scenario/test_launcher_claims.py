@@ -1,0 +1,113 @@
+"""The CPU claims of runs (auvsim.launcher.claim_lockstep_cpu): a folder and files only their
+owner can write, opened without following links; what is there and is not ours is refused."""
+from __future__ import annotations
+
+import fcntl
+import os
+import stat
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from auvsim import launcher
+
+
+@pytest.fixture
+def claims_tmp(tmp_path, monkeypatch) -> Path:
+    """A temporary directory of this test's own instead of the machine's, and no XDG_RUNTIME_DIR:
+    the claims folder is then <tmp>/auvsim-<euid>, and no other run on the machine shares it."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.delenv("XDG_RUNTIME_DIR", raising=False)
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU only: no claim is taken")
+    return tmp_path
+
+
+def test_claims_live_in_a_private_folder_of_ours(claims_tmp):
+    cpus, claim = launcher.claim_lockstep_cpu("one")
+    try:
+        folder = claims_tmp / f"auvsim-{os.geteuid()}"
+        st = os.lstat(folder)
+        assert stat.S_ISDIR(st.st_mode) and st.st_uid == os.geteuid() and stat.S_IMODE(st.st_mode) == 0o700
+        path = launcher.cpu_claim_path(min(cpus))
+        assert path.parent == folder
+        fst = os.lstat(path)
+        assert stat.S_ISREG(fst.st_mode) and stat.S_IMODE(fst.st_mode) & 0o077 == 0
+        assert os.get_inheritable(claim.fileno()) is False  # O_CLOEXEC: no child holds the claim
+    finally:
+        claim.close()
+
+
+def test_a_private_xdg_runtime_dir_is_used(claims_tmp, monkeypatch):
+    xdg = claims_tmp / "xdg"
+    xdg.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(xdg))
+    assert launcher.cpu_claim_dir() == xdg / "auvsim"
+    xdg.chmod(0o755)  # not private (as no login manager makes it): the temporary folder instead
+    assert launcher.cpu_claim_dir() == claims_tmp / f"auvsim-{os.geteuid()}"
+
+
+def test_a_planted_symlink_is_not_followed_and_is_named(claims_tmp):
+    """A symbolic link at a claim path (planted by someone who could write there) must not make
+    us create or open its target."""
+    allowed = sorted(os.sched_getaffinity(0))
+    target = claims_tmp / "victim"
+    folder = launcher.cpu_claim_path(allowed[-1]).parent
+    link = folder / launcher.cpu_claim_path(allowed[-1]).name
+    link.symlink_to(target)
+    with pytest.raises(launcher.ClaimError) as e:
+        launcher.claim_lockstep_cpu("one")
+    assert str(link) in str(e.value) and "symbolic link" in str(e.value)
+    assert not target.exists() and not target.is_symlink()
+
+
+def test_a_symlinked_or_shared_folder_is_refused(claims_tmp):
+    folder = claims_tmp / f"auvsim-{os.geteuid()}"
+    elsewhere = claims_tmp / "elsewhere"
+    elsewhere.mkdir(mode=0o700)
+    folder.symlink_to(elsewhere)
+    with pytest.raises(launcher.ClaimError, match="symbolic link"):
+        launcher.claim_lockstep_cpu("one")
+    assert list(elsewhere.iterdir()) == []
+    folder.unlink()
+    folder.mkdir()
+    folder.chmod(0o777)  # anyone could plant a file in it
+    with pytest.raises(launcher.ClaimError, match="writable by others") as e:
+        launcher.claim_lockstep_cpu("one")
+    assert str(folder) in str(e.value)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="making a folder or file owned by another user needs root")
+def test_a_folder_or_file_of_another_user_is_refused(claims_tmp):
+    folder = claims_tmp / f"auvsim-{os.geteuid()}"
+    folder.mkdir(mode=0o700)
+    os.chown(folder, 65534, 65534)
+    with pytest.raises(launcher.ClaimError, match="belongs to uid 65534"):
+        launcher.claim_lockstep_cpu("one")
+    os.chown(folder, os.geteuid(), os.getegid())
+    path = launcher.cpu_claim_path(max(os.sched_getaffinity(0)))
+    path.write_text("")
+    os.chown(path, 65534, 65534)
+    with pytest.raises(launcher.ClaimError, match="not a regular file of yours") as e:
+        launcher.claim_lockstep_cpu("one")
+    assert str(path) in str(e.value)
+
+
+def test_runs_of_one_user_see_each_others_claims(claims_tmp):
+    """Two claims in one process stand for two runs side by side: the second gets the next CPU,
+    and with every CPU held no CPU at all (flock is per open file, so this holds across processes)."""
+    allowed = sorted(os.sched_getaffinity(0))
+    held = []
+    try:
+        for cpu in reversed(allowed):
+            cpus, claim = launcher.claim_lockstep_cpu("one")
+            assert cpus == {cpu}
+            held.append(claim)
+        assert launcher.claim_lockstep_cpu("one") == (None, None)
+        with launcher.open_cpu_claim(allowed[-1]) as other:  # another run's view of the first claim
+            with pytest.raises(OSError):
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    finally:
+        for claim in held:
+            claim.close()
