@@ -3,12 +3,18 @@ through full `auvsim run` runs. Expected values come from the formulas and the c
 test writes into its scenario, never from program output."""
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import DOFS, G_M_S2, KnownVehicle, at_times, scenario, series, shipped, undamped
+from auvsim.launcher import plant_binary
+from auvsim.schema import load_scenario
+from conftest import REPO, DOFS, G_M_S2, KnownVehicle, at_times, scenario, series, shipped, undamped
 
 REL = 0.005  # 0.5 % of the respective scale, the default tolerance of these tests
 SURGE, SWAY, HEAVE, ROLL, PITCH, YAW = range(6)
@@ -228,3 +234,43 @@ def test_open_loop_heave_buoyant_flies_its_whole_table_in_free_water(runner):
     last_entry_s = max(step["t_s"] for step in spec["open_loop"]["schedule"])
     assert run.states[-1].utime * 1e-6 == pytest.approx(spec["duration_s"]) and last_entry_s < spec["duration_s"]
     assert all(s.submerged_fraction == 1.0 for s in run.states)
+
+
+def _memory_kb(pid: int) -> dict:
+    """VmLck, VmRSS and VmSize of a process [kB] (/proc/PID/status)."""
+    fields = {}
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmLck", "VmRSS", "VmSize"):
+            fields[key] = int(value.split()[0])
+    return fields
+
+
+def _realtime_plant_memory_kb(tmp_path: Path, duration_s: float) -> dict:
+    """Memory of a real-time plant (10 Hz ticks, no CPU spinner) a second and a half after its start,
+    on an in-process bus (memq://: no network at all); killed by its pid afterwards."""
+    cfg = load_scenario(REPO / "scenarios" / "open_loop_sway.yaml").plant_config()
+    cfg["clock"].update(mode="realtime", control_period_s=0.1, keep_cpu_awake=False)
+    cfg["duration_s"] = duration_s
+    path = tmp_path / f"plant_config_{duration_s:g}.json"
+    path.write_text(json.dumps(cfg))
+    plant = subprocess.Popen([str(plant_binary()), "--config", str(path), "--lcm-url", "memq://"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.5)
+        assert plant.poll() is None, plant.communicate()[1]
+        return _memory_kb(plant.pid)
+    finally:
+        plant.kill()
+        plant.wait(timeout=10)
+
+
+def test_realtime_plant_memory_does_not_grow_with_duration(tmp_path):
+    """Nothing a scenario says may make the plant hold (or, as root under mlockall, lock) memory in
+    proportion to the run: a real-time plant told to run 1e6 s holds what one told to run 10 s
+    holds. Before, it reserved 24 bytes a tick for its timing up front: 240 MB for 1e7 ticks. The
+    bound, 8 MB, is far above the difference between two identical processes (under 1 MB: the
+    same model and buffers) and far below what a per-tick record of 1e7 ticks takes."""
+    short, long_ = _realtime_plant_memory_kb(tmp_path, 10.0), _realtime_plant_memory_kb(tmp_path, 1e6)
+    for key in ("VmLck", "VmRSS", "VmSize"):
+        assert long_[key] - short[key] < 8 * 1024, f"{key}: {long_[key]} kB against {short[key]} kB"

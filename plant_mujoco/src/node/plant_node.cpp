@@ -279,85 +279,70 @@ void PlantNode::paceToWallClock() {
 
 void PlantNode::recordTickStart() {
   tick_start_wall_s_ = wallSeconds();
-  tick_start_s_.push_back(tick_start_wall_s_);
-  tick_late_s_.push_back(tick_start_wall_s_ - (wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor));
-}
-
-void PlantNode::recordTickWorkDone() { tick_work_s_.push_back(wallSeconds() - tick_start_wall_s_); }
-
-namespace {
-struct Percentiles {
-  double p50, p99, max;
-};
-Percentiles percentiles(std::vector<double> v) {
-  if (v.empty()) return {0, 0, 0};
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5))]; };
-  return {at(0.50), at(0.99), v.back()};
-}
-nlohmann::json msJson(const Percentiles& p) { return {{"p50", p.p50 * 1e3}, {"p99", p.p99 * 1e3}, {"max", p.max * 1e3}}; }
-
-// Steal time on any CPU between two wall instants, from the side thread's samples bracketing
-// them; negative when the samples do not bracket the interval.
-double stealBetween(const std::vector<StealSample>& samples, double from_s, double to_s) {
-  const StealSample* before = nullptr;
-  const StealSample* after = nullptr;
-  for (const auto& s : samples) {
-    if (s.wall_s <= from_s) before = &s;
-    if (s.wall_s >= to_s) {
-      after = &s;
-      break;
+  start_late_s_.add(tick_start_wall_s_ - (wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor));
+  if (previous_tick_start_s_ >= 0.0) {
+    const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
+    const double deviation = tick_start_wall_s_ - previous_tick_start_s_ - period;
+    period_deviation_s_.add(std::abs(deviation));
+    if (deviation > period) {  // a tick later than a whole period
+      const int slot = missed_detail_.size() < static_cast<std::size_t>(SideThread::kDetailSlots)
+                           ? static_cast<int>(missed_detail_.size()) : -1;
+      if (slot >= 0) {
+        missed_detail_.push_back({tick_start_wall_s_ - wall_start_s_, deviation + period, previous_tick_work_s_});
+      }
+      ++missed_ticks_;
+      const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
+      side_->noteLateTick(previous_tick_start_s_ - window_s, tick_start_wall_s_ + window_s, slot);
     }
   }
-  if (!before || !after || before->steal_s < 0 || after->steal_s < 0) return -1.0;
-  return after->steal_s - before->steal_s;
+  previous_tick_start_s_ = tick_start_wall_s_;
+}
+
+void PlantNode::recordTickWorkDone() {
+  previous_tick_work_s_ = wallSeconds() - tick_start_wall_s_;
+  tick_work_s_.add(previous_tick_work_s_);
+}
+
+namespace {
+// p50 and p99 to within QuantileHistogram::resolution (max(0.5 us, 0.5 %)), max exact.
+nlohmann::json msJson(const QuantileHistogram& h) {
+  return {{"p50", h.quantile(0.50) * 1e3}, {"p99", h.quantile(0.99) * 1e3}, {"max", h.max() * 1e3}};
 }
 }  // namespace
 
 nlohmann::json PlantNode::timingJson() const {
   nlohmann::json j;
   j["mode"] = cfg_.clock.lockstep ? "lockstep" : "realtime";
-  if (cfg_.clock.lockstep || tick_start_s_.size() < 2) return j;
+  if (cfg_.clock.lockstep || period_deviation_s_.count() < 1) return j;
   const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
-  std::vector<double> deviation, abs_deviation;
-  for (std::size_t k = 1; k < tick_start_s_.size(); ++k) {
-    deviation.push_back(tick_start_s_[k] - tick_start_s_[k - 1] - period);
-    abs_deviation.push_back(std::abs(deviation.back()));
-  }
   j["realtime_factor"] = cfg_.clock.realtime_factor;
   j["keep_cpu_awake"] = kept_awake_;  // asked for (clock.keep_cpu_awake) and running
   j["loop_cpu"] = loop_cpu_ >= 0 ? nlohmann::json(loop_cpu_) : nlohmann::json(nullptr);
   j["sched_fifo"] = options_.granted.sched_fifo;        // what the plant was granted, which the
   j["memory_locked"] = options_.granted.memory_locked;  // figures below depend on
   j["wall_period_ms"] = period * 1e3;
-  j["periods"] = deviation.size();
-  j["period_deviation_ms"] = msJson(percentiles(abs_deviation));
+  j["periods"] = period_deviation_s_.count();
+  // Quantiles from fixed histograms (the memory does not grow with the run): within 0.5 us or
+  // 0.5 % of the value, whichever is larger; the maxima are exact.
+  j["quantile_resolution"] = {{"absolute_ms", 0.5 * QuantileHistogram::kLinearBinS * 1e3}, {"relative", 0.005}};
+  j["period_deviation_ms"] = msJson(period_deviation_s_);
   // How late each tick started against its target instant, and the loop's own work per tick:
   // a late tick after short work was a late wake-up (scheduler, hypervisor), not the loop.
-  j["start_late_ms"] = msJson(percentiles(tick_late_s_));
-  j["tick_work_ms"] = msJson(percentiles(tick_work_s_));
-  static const std::vector<StealSample> no_samples;
-  const auto& steal = side_ ? side_->stealSamples() : no_samples;
+  j["start_late_ms"] = msJson(start_late_s_);
+  j["tick_work_ms"] = msJson(tick_work_s_);
   if (steal_start_s_ >= 0 && steal_end_s_ >= 0) {  // /proc/stat counts in 10 ms ticks
     j["cpu_steal_ms"] = std::round((steal_end_s_ - steal_start_s_) * 1e3);
   }
-  long missed = 0, missed_with_steal = 0;
   nlohmann::json detail = nlohmann::json::array();
-  const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
-  for (std::size_t k = 0; k < deviation.size(); ++k) {
-    if (deviation[k] <= period) continue;  // a tick later than a whole period
-    ++missed;
-    const double stolen = stealBetween(steal, tick_start_s_[k] - window_s, tick_start_s_[k + 1] + window_s);
-    if (stolen > 0) ++missed_with_steal;
-    if (detail.size() < 50) {
-      detail.push_back({{"wall_since_start_s", tick_start_s_[k + 1] - wall_start_s_},
-                        {"period_ms", (deviation[k] + period) * 1e3},
-                        {"previous_tick_work_ms", k < tick_work_s_.size() ? tick_work_s_[k] * 1e3 : -1.0},
-                        {"cpu_steal_nearby_ms", stolen * 1e3}});
-    }
+  for (std::size_t k = 0; k < missed_detail_.size(); ++k) {
+    const MissedTick& m = missed_detail_[k];
+    detail.push_back({{"wall_since_start_s", m.wall_since_start_s},
+                      {"period_ms", m.period_s * 1e3},
+                      {"previous_tick_work_ms", m.previous_tick_work_s >= 0 ? m.previous_tick_work_s * 1e3 : -1.0},
+                      {"cpu_steal_nearby_ms", (side_ ? side_->stolenAround(static_cast<int>(k)) : -1.0) * 1e3}});
   }
-  j["missed_ticks"] = missed;
-  j["missed_ticks_with_cpu_steal"] = missed_with_steal;
+  j["missed_ticks"] = missed_ticks_;
+  j["missed_ticks_with_cpu_steal"] = side_ ? side_->lateTicksWithSteal() : 0;
   j["missed_tick_detail"] = detail;
   return j;
 }
@@ -383,8 +368,8 @@ int PlantNode::run() {
   const int64_t total_ticks = static_cast<int64_t>(std::llround(cfg_.duration_s / cfg_.clock.control_period_s));
   side_ = std::make_unique<SideThread>(cfg_.clock.lockstep ? 0.0 : 0.05);
   if (!cfg_.clock.lockstep) {
-    // Reserved up front: no allocation in the tick loop.
-    for (auto* v : {&tick_start_s_, &tick_late_s_, &tick_work_s_}) v->reserve(static_cast<std::size_t>(total_ticks) + 2);
+    // Reserved up front: no allocation in the tick loop (the statistics are fixed histograms).
+    missed_detail_.reserve(SideThread::kDetailSlots);
     steal_start_s_ = cpuStealSeconds();
     if (cfg_.clock.keep_cpu_awake && options_.loop_cpu != kNoLoopCpu) {
       // After LCM started its receive thread, which stays unpinned.

@@ -19,6 +19,7 @@
 #include "hull/hull_sim.hpp"
 #include "node/keep_awake.hpp"
 #include "node/side_thread.hpp"
+#include "node/timing_stats.hpp"
 
 namespace auvsim {
 
@@ -100,9 +101,17 @@ class PlantNode {
   double wall_start_s_ = 0.0;
   double last_heartbeat_wall_s_ = -1e9;
   double tick_start_wall_s_ = -1.0;
-  std::vector<double> tick_start_s_;   // real time: wall time each tick started
-  std::vector<double> tick_late_s_;    // ... minus its target instant
-  std::vector<double> tick_work_s_;    // ... and the loop's work in it (publish, bus, physics)
+  // Real time, in memory that does not grow with the run (timing_stats.hpp):
+  QuantileHistogram period_deviation_s_;  // |wall period between tick starts - nominal period|
+  QuantileHistogram start_late_s_;        // each tick's start minus its target instant
+  QuantileHistogram tick_work_s_;         // the loop's work in a tick (publish, bus, physics)
+  double previous_tick_start_s_ = -1.0;
+  double previous_tick_work_s_ = -1.0;
+  long missed_ticks_ = 0;                 // periods longer than twice the nominal one
+  struct MissedTick {
+    double wall_since_start_s, period_s, previous_tick_work_s;
+  };
+  std::vector<MissedTick> missed_detail_;  // the first SideThread::kDetailSlots (reserved up front)
   double steal_start_s_ = -1.0, steal_end_s_ = -1.0;
   std::unique_ptr<SideThread> side_;   // stderr and steal sampling, off the tick loop
   std::unique_ptr<KeepAwake> keep_awake_;  // real time (clock.keep_cpu_awake): the loop's CPU never halts

@@ -26,8 +26,41 @@ double cpuStealSeconds() {
   return static_cast<double>(v[7]) / ticks_per_s;
 }
 
+double stealBetween(const StealSample* first, const StealSample* last, double from_s, double to_s) {
+  const StealSample* before = nullptr;
+  const StealSample* after = nullptr;
+  for (const StealSample* s = first; s != last; ++s) {
+    if (s->wall_s <= from_s) before = s;
+    if (s->wall_s >= to_s) {
+      after = s;
+      break;
+    }
+  }
+  if (!before || !after || before->steal_s < 0 || after->steal_s < 0) return -1.0;
+  return after->steal_s - before->steal_s;
+}
+
 SideThread::SideThread(double steal_sample_period_s) : sample_period_s_(steal_sample_period_s) {
+  for (double& s : stolen_) s = -1.0;
   thread_ = std::thread([this] { loop(); });
+}
+
+void SideThread::noteLateTick(double from_s, double to_s, int slot) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (late_.size() < kLateTicksPending) late_.push_back({from_s, to_s, slot});
+}
+
+void SideThread::resolveLateTicks(bool final) {
+  if (late_.empty()) return;
+  const std::vector<StealSample> samples(steal_.begin(), steal_.end());
+  while (!late_.empty()) {
+    const LateTick t = late_.front();
+    if (!final && (samples.empty() || samples.back().wall_s < t.to_s)) return;  // its samples still to come
+    late_.pop_front();
+    const double stolen = samples.empty() ? -1.0 : stealBetween(&samples.front(), &samples.back() + 1, t.from_s, t.to_s);
+    if (stolen > 0) ++late_with_steal_;
+    if (t.slot >= 0 && t.slot < kDetailSlots) stolen_[t.slot] = stolen;
+  }
 }
 
 SideThread::~SideThread() { stop(); }
@@ -65,8 +98,13 @@ void SideThread::loop() {
     lock.unlock();
     for (const auto& l : batch) std::cerr << l << "\n";
     if (!batch.empty()) std::cerr << std::flush;
-    if (sample_period_s_ > 0) steal_.push_back({wallSeconds(), cpuStealSeconds()});
+    const StealSample sample{wallSeconds(), sample_period_s_ > 0 ? cpuStealSeconds() : -1.0};
     lock.lock();
+    if (sample_period_s_ > 0) {
+      steal_.push_back(sample);
+      if (steal_.size() > kSamplesKept) steal_.pop_front();
+      resolveLateTicks(stopping && lines_.empty());
+    }
     if (stopping && lines_.empty()) return;
   }
 }
