@@ -15,11 +15,21 @@ Without a simulation clock (a real vehicle, or a plant of your own that publishe
 in real time) a participant started with `--tick-on nav` takes every AUV_NAV newer than the last
 as a tick: a real-time clock stamped with the navigation's utime, handled after the process's
 own AUV_NAV handlers have seen that message.
+
+Run id (README, *The bus*): every run has a nonzero nonce that the plant stamps on SIM_CLOCK
+and the participants carry back on SIM_ACK, AUV_THRUSTER_CMD and AUV_REFERENCE. A process
+gets it from `--run-id` (default: the environment's AUVSIM_RUN_ID, which the launcher sets);
+one started without it adopts the run id of the first AUVSIM_RUN or SIM_CLOCK it hears. A
+SIM_CLOCK of another run id, or one whose seq the plant cannot have sent (see
+`LockstepParticipant.clock_verdict`), is ignored and counted in the heartbeat's
+messages_invalid. Until every side stamps its messages, run id 0 ("untagged") is accepted too
+(`ACCEPT_UNTAGGED_RUN_ID`).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -29,7 +39,21 @@ from typing import Callable, Generic, Optional, TypeVar
 
 import lcm
 
-from auv import heartbeat_t, nav_t, sim_ack_t, sim_clock_t
+from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t
+
+# Transition switch: while the plant, the launcher and the Python participants do not all stamp
+# run ids yet, a message with run_id 0 ("untagged") is accepted besides those of the run's own id.
+# Set to False once every side stamps them: then only the run's own id is accepted.
+ACCEPT_UNTAGGED_RUN_ID = True
+
+RUN_ID_ENV = "AUVSIM_RUN_ID"   # the run id the launcher gives every process it starts
+RUN_ID_MAX = 2**63 - 1         # run ids are positive int64 (the launcher draws 63 random bits)
+STARTING_REPLY_MIN_S = 0.1     # answers to a STARTING plant heartbeat: at most one per this wall time
+# Real time: the plant sends one tick per control period of wall time (divided by the factor) and
+# catches up at once after a late one; a seq further ahead than that, plus this much wall time of
+# slack, did not come from it (README: a hand-started plant may be late; nothing legitimately
+# skips more).
+REALTIME_SEQ_SLACK_S = 1.0
 
 # TTL 0: nothing leaves the host. A 4 MiB receive buffer absorbs bursts outside lockstep (the
 # kernel caps it at net.core.rmem_max).
@@ -48,6 +72,7 @@ AUV_MISSION_PLAN = "AUV_MISSION_PLAN"
 AUV_MISSION_STATUS = "AUV_MISSION_STATUS"
 AUV_POI_DETECTION = "AUV_POI_DETECTION"
 AUV_HEARTBEAT = "AUV_HEARTBEAT"
+AUVSIM_RUN = "AUVSIM_RUN"
 
 # Messages one subscription may hold unhandled before LCM discards more (LCM's default is 30).
 # A lockstep participant lags the plant by at most the ticks it skips (next_seq: up to 1 s of
@@ -64,9 +89,18 @@ class BusConfig:
     lcm_url: str = DEFAULT_LCM_URL
     channel_prefix: str = ""
     tick_on: str = "sim_clock"  # "sim_clock" (the plant's SIM_CLOCK) or "nav" (each new AUV_NAV)
+    run_id: int = 0  # the run's id; 0: not known yet (adopted from the first AUVSIM_RUN or SIM_CLOCK)
 
     def channel(self, name: str) -> str:
         return self.channel_prefix + name
+
+
+def run_id_accepted(own: int, run_id: int) -> bool:
+    """Whether a message stamped `run_id` belongs to the run of id `own` (0: not known yet, when any
+    tagged message is taken provisionally). Untagged (0) messages pass while ACCEPT_UNTAGGED_RUN_ID."""
+    if run_id == 0:
+        return ACCEPT_UNTAGGED_RUN_ID
+    return own == 0 or run_id == own
 
 
 class Latched(Generic[T]):
@@ -74,12 +108,17 @@ class Latched(Generic[T]):
 
     `offer` stores incoming messages; `at(utime)` returns the newest one whose utime is earlier
     than `utime`, so a value published by another participant during tick k is used from tick
-    k+1 on, whatever the arrival order within tick k.
+    k+1 on, whatever the arrival order within tick k. With `accept`, a message it refuses when its
+    tick comes (another run's, say: the run id is known by then) is dropped, `reject` is told, and
+    the newest accepted one stays current.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, accept: Optional[Callable[[T], bool]] = None,
+                 reject: Optional[Callable[[T], None]] = None) -> None:
         self._pending: list[T] = []
         self._current: Optional[T] = None
+        self._accept = accept
+        self._reject = reject
 
     def offer(self, msg: T) -> None:
         self._pending.append(msg)
@@ -88,6 +127,10 @@ class Latched(Generic[T]):
         keep = []
         for m in self._pending:
             if m.utime < utime:  # type: ignore[attr-defined]
+                if self._accept is not None and not self._accept(m):
+                    if self._reject is not None:
+                        self._reject(m)
+                    continue
                 if self._current is None or m.utime >= self._current.utime:  # type: ignore[attr-defined]
                     self._current = m
             else:
@@ -136,7 +179,7 @@ class Counters:
 
 
 class LockstepParticipant:
-    """Runs a process on the plant's clock, with heartbeats and decode-error counting."""
+    """Runs a process on the plant's clock, with heartbeats, decode-error counting and the run id."""
 
     def __init__(self, name: str, bus: BusConfig, on_tick: Callable[[sim_clock_t], None],
                  plant_silence_timeout_s: float = 30.0) -> None:
@@ -146,21 +189,31 @@ class LockstepParticipant:
         self.on_tick = on_tick
         self.plant_silence_timeout_s = plant_silence_timeout_s
         self.counters = Counters()
+        self.run_id = bus.run_id      # 0 until adopted from the first AUVSIM_RUN or SIM_CLOCK
+        self.run_id_source = "--run-id" if bus.run_id else ""
         self.last_seq = -1
         self.last_utime = -1
         self.finished = False
         self.status_text = ""
+        self.last_invalid_clock = ""  # why the last SIM_CLOCK was ignored (for the log)
         self._answer_next: Optional[int] = None  # set by the handler for the tick being handled
         self._end_run = False
         self._last_ack: Optional[sim_ack_t] = None  # its next_seq: the next tick the plant waits for
         self._skipping = False       # the plant honours next_seq (lockstep clock says so)
+        self._mode: Optional[int] = None  # the clock mode of the first tick handled: it does not change
         self._stop = False
         self._last_heartbeat = 0.0
+        self._last_starting_reply = -math.inf
+        self._last_tick_wall = time.monotonic()
+        self._last_clock_wall = time.monotonic()
         self._nav_handlers: list[Callable] = []  # tick_on nav: the process's own AUV_NAV handlers
         if bus.tick_on == "nav":
             self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw).set_queue_capacity(QUEUE_CAPACITY)
         else:
             self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw).set_queue_capacity(QUEUE_CAPACITY)
+        self.subscribe(AUV_HEARTBEAT, heartbeat_t, self._on_heartbeat)
+        if not self.run_id:
+            self.subscribe(AUVSIM_RUN, run_info_t, self._on_run_info)
 
     def subscribe(self, channel: str, msg_type, handler: Callable) -> None:
         """Subscribes `handler(msg)` to a prefixed channel; undecodable messages are counted."""
@@ -186,6 +239,31 @@ class LockstepParticipant:
     def publish(self, channel: str, msg) -> None:
         self.lc.publish(self.bus.channel(channel), msg.encode())
 
+    # -- run id
+    def adopt_run_id(self, run_id: int, source: str) -> None:
+        """Takes `run_id` as the run's, if none is known yet (the first AUVSIM_RUN or SIM_CLOCK heard)."""
+        if not self.run_id and 0 < run_id <= RUN_ID_MAX:
+            self.run_id, self.run_id_source = run_id, source
+            print(f"{self.name}: run id {run_id} (from the first {source} heard)", file=sys.stderr)
+
+    def accepts_run_id(self, run_id: int) -> bool:
+        """Whether a message stamped `run_id` is of this run (see `run_id_accepted`)."""
+        return run_id_accepted(self.run_id, run_id)
+
+    def _on_run_info(self, info: run_info_t) -> None:
+        self.adopt_run_id(int(info.run_id), AUVSIM_RUN)
+
+    # -- the handshake
+    def _on_heartbeat(self, hb: heartbeat_t) -> None:
+        """A plant waiting for its participants' heartbeats before tick 0 (state STARTING): answer at once,
+        at most once per STARTING_REPLY_MIN_S."""
+        if hb.name != "plant" or hb.state != heartbeat_t.STATE_STARTING or self.finished:
+            return
+        now = time.monotonic()
+        if now - self._last_starting_reply >= STARTING_REPLY_MIN_S:
+            self._last_starting_reply = now
+            self.heartbeat(heartbeat_t.STATE_STARTING if self.last_seq < 0 else heartbeat_t.STATE_RUNNING)
+
     def answer_next(self, seq: int) -> None:
         """From the tick handler: the next tick this participant has something to do in (it
         still sees every tick; the plant waits for it only from `seq` on, and on the final tick)."""
@@ -210,39 +288,92 @@ class LockstepParticipant:
         if nav.utime <= self.last_utime:
             return  # not newer: no tick
         clock = sim_clock_t()
-        clock.utime, clock.seq = nav.utime, self.last_seq + 1
+        clock.utime, clock.seq, clock.run_id = nav.utime, self.last_seq + 1, self.run_id
         clock.mode, clock.realtime_factor = sim_clock_t.MODE_REALTIME, 1.0
-        self._on_clock(clock)
+        self._last_clock_wall = time.monotonic()
+        self._tick(clock)
 
     def _on_clock_raw(self, _ch: str, data: bytes) -> None:
-        try:
-            clock = sim_clock_t.decode(data)
-        except Exception:  # noqa: BLE001
-            self.counters.dropped += 1
-            return
-        self._on_clock(clock)
+        clock = self._decode(sim_clock_t, data)
+        if clock is not None:
+            self._on_clock(clock)
+
+    def clock_verdict(self, clock: sim_clock_t) -> str:
+        """What a SIM_CLOCK is to this participant: "tick" (a new tick: handle it), "resend" (the tick
+        of its last ack again: the ack was lost), "old" (a tick already handled, sent again for someone
+        else: nothing to do) or, for one it ignores and counts as invalid, the reason.
+
+        Ticks only go forward, and never further than the plant can have gone: in lockstep the plant
+        cannot send a tick past the one our last ack named as the next we answer (`next_seq`, or seq + 1
+        when the plant waits for every tick), so it may skip the ticks in between (clocks of ticks we
+        were not awaited on, lost on the way) but not go beyond; before our first ack any seq is taken
+        (we cannot know where the plant is). In real time the plant sends one tick per control period
+        of wall time (divided by the factor) and catches up after a late one: a seq further ahead than
+        the wall time since our last tick allows, plus REALTIME_SEQ_SLACK_S, is refused. A clock of
+        the run's id is trusted otherwise (LCM has no authentication: README, *The bus*)."""
+        if not self.accepts_run_id(clock.run_id):
+            return f"run id {clock.run_id}, not this run's {self.run_id}"
+        if self._mode is not None and clock.mode != self._mode:
+            return f"mode {clock.mode} after ticks of mode {self._mode}"
+        if clock.seq <= self.last_seq:
+            if (clock.mode == sim_clock_t.MODE_LOCKSTEP and self._last_ack is not None
+                    and clock.seq == self._last_ack.seq):
+                return "resend"
+            return "old"
+        if self.last_seq < 0:
+            return "tick"
+        if clock.mode == sim_clock_t.MODE_LOCKSTEP:
+            if self._last_ack is None:
+                return "tick"
+            bound = self._last_ack.next_seq if self._skipping else self._last_ack.seq + 1
+            if clock.seq > bound:
+                return f"seq {clock.seq} past tick {bound}, which the plant waits for this participant's ack of"
+            return "tick"
+        if clock.control_period_us > 0 and clock.realtime_factor > 0.0:
+            wall_s = time.monotonic() - self._last_tick_wall + REALTIME_SEQ_SLACK_S
+            bound = self.last_seq + 1 + math.ceil(wall_s * clock.realtime_factor * 1e6 / clock.control_period_us)
+            if clock.seq > bound:
+                return f"seq {clock.seq} ahead of what real time allows (at most {bound})"
+        return "tick"
 
     def _on_clock(self, clock: sim_clock_t) -> None:
-        self._last_clock_wall = time.monotonic()
-        lockstep = clock.mode == sim_clock_t.MODE_LOCKSTEP
-        self._skipping = lockstep and clock.honours_next_seq
-        if clock.seq > self.last_seq:
-            self.last_seq = clock.seq
-            self.last_utime = clock.utime
-            self._answer_next = None
-            self.on_tick(clock)
-            if clock.final_tick:
-                self.finished = True
-            if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
-                self._last_ack = self._ack(clock, max(self._answer_next or 0, clock.seq + 1))
-        elif lockstep and self._last_ack is not None and clock.seq == self._last_ack.seq:
+        verdict = self.clock_verdict(clock)
+        if verdict == "tick":
+            self._last_clock_wall = time.monotonic()
+            if clock.run_id:
+                self.adopt_run_id(int(clock.run_id), SIM_CLOCK)
+            self._tick(clock)
+        elif verdict == "resend":
+            self._last_clock_wall = time.monotonic()
             self.publish(SIM_ACK, self._last_ack)  # the plant sent the tick again: our ack was lost
+        elif verdict == "old":
+            self._last_clock_wall = time.monotonic()
+        else:
+            self.counters.invalid += 1
+            if self.last_invalid_clock != verdict and self.counters.invalid <= 10:
+                print(f"{self.name}: SIM_CLOCK ignored: {verdict}", file=sys.stderr)
+            self.last_invalid_clock = verdict
+
+    def _tick(self, clock: sim_clock_t) -> None:
+        lockstep = clock.mode == sim_clock_t.MODE_LOCKSTEP
+        self._mode = clock.mode
+        self._skipping = lockstep and clock.honours_next_seq
+        self._last_tick_wall = time.monotonic()
+        self.last_seq = clock.seq
+        self.last_utime = clock.utime
+        self._answer_next = None
+        self.on_tick(clock)
+        if clock.final_tick:
+            self.finished = True
+        if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
+            self._last_ack = self._ack(clock, max(self._answer_next or 0, clock.seq + 1))
 
     def _ack(self, clock: sim_clock_t, next_seq: int) -> sim_ack_t:
         ack = sim_ack_t()
         ack.utime = clock.utime
         ack.seq = clock.seq
         ack.participant = self.name
+        ack.run_id = self.run_id
         ack.next_seq = next_seq
         ack.end_run, self._end_run = self._end_run, False  # asked once, on the tick that asks
         self.publish(SIM_ACK, ack)
@@ -272,11 +403,31 @@ class LockstepParticipant:
             if now - self._last_clock_wall > self.plant_silence_timeout_s:
                 what = "AUV_NAV" if self.bus.tick_on == "nav" else "SIM_CLOCK"
                 self.status_text = f"no {what} for {self.plant_silence_timeout_s:.0f} s"
+                if self.last_invalid_clock:
+                    self.status_text += f" of this run (the last one ignored: {self.last_invalid_clock})"
                 print(f"{self.name}: {self.status_text}; giving up", file=sys.stderr)
                 self.heartbeat(heartbeat_t.STATE_FAULT)
                 return 3
         self.heartbeat(heartbeat_t.STATE_DONE)
         return 0
+
+
+def run_id_argument(text: str) -> int:
+    """`--run-id` (or AUVSIM_RUN_ID): a positive 63-bit integer."""
+    try:
+        value = int(text, 0)
+    except ValueError:
+        value = 0
+    if not 0 < value <= RUN_ID_MAX:
+        raise argparse.ArgumentTypeError(
+            f"expected the run's id, an integer from 1 to 2^63-1 (from --run-id or ${RUN_ID_ENV}), got {text!r}")
+    return value
+
+
+def add_run_id_argument(parser) -> None:
+    parser.add_argument("--run-id", type=run_id_argument, default=os.environ.get(RUN_ID_ENV) or None,
+                        help=f"the run's id, stamped on acks, commands and references (default: ${RUN_ID_ENV}; "
+                             f"without either, the run id of the first AUVSIM_RUN or SIM_CLOCK heard)")
 
 
 def add_bus_arguments(parser, ticks: bool = True) -> None:
@@ -288,6 +439,7 @@ def add_bus_arguments(parser, ticks: bool = True) -> None:
         parser.add_argument("--tick-on", choices=("sim_clock", "nav"), default="sim_clock",
                             help="what makes a tick: the plant's SIM_CLOCK (default), or each new AUV_NAV (real "
                                  "time without a simulation clock: a real vehicle)")
+    add_run_id_argument(parser)
 
 
 def participant_parser(prog: str, description: str, name: str, config_help: str):
@@ -308,4 +460,5 @@ def read_config(path: str) -> dict:
 
 def bus_config(args) -> BusConfig:
     """The BusConfig of parsed `add_bus_arguments` options."""
-    return BusConfig(args.lcm_url, args.channel_prefix, getattr(args, "tick_on", "sim_clock"))
+    return BusConfig(args.lcm_url, args.channel_prefix, getattr(args, "tick_on", "sim_clock"),
+                     getattr(args, "run_id", None) or 0)

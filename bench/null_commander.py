@@ -5,7 +5,7 @@ decodes every AUV_NAV and, each tick, publishes a fixed AUV_THRUSTER_CMD (all th
 and a fixed AUV_AUTOPILOT_STATUS of the same sizes as the autopilot's, then acks. What a tick
 costs with it, against the autopilot's tick, is what the control itself costs.
 
-    python bench/null_commander.py --lcm-url URL --thrusters stern,sway_fore,... [--ack-only]
+    python bench/null_commander.py --lcm-url URL --thrusters stern,sway_fore,... [--ack-only] [--run-id N]
 """
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ import argparse
 import sys
 
 from auv import autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
-from auvsim.bus import AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_THRUSTER_CMD, BusConfig, LockstepParticipant
+from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_THRUSTER_CMD, BusConfig, LockstepParticipant,
+                        add_run_id_argument)
 
 DOF_NAMES = ("surge", "sway", "heave", "yaw")
 
@@ -23,6 +24,7 @@ def main() -> int:
     parser.add_argument("--lcm-url", required=True)
     parser.add_argument("--thrusters", required=True, help="comma-separated thruster names")
     parser.add_argument("--ack-only", action="store_true", help="publish nothing but the acks (the lockstep floor)")
+    add_run_id_argument(parser)
     args = parser.parse_args()
     names = args.thrusters.split(",")
 
@@ -30,7 +32,7 @@ def main() -> int:
         if args.ack_only:
             return
         cmd = thruster_command_t()
-        cmd.utime, cmd.seq = clock.utime, clock.seq
+        cmd.utime, cmd.seq, cmd.run_id = clock.utime, clock.seq, participant.run_id
         cmd.names, cmd.command, cmd.num_thrusters = list(names), [0.0] * len(names), len(names)
         participant.publish(AUV_THRUSTER_CMD, cmd)
         status = autopilot_status_t()
@@ -41,7 +43,7 @@ def main() -> int:
         status.fault, status.fault_text = 0, ""
         participant.publish(AUV_AUTOPILOT_STATUS, status)
 
-    participant = LockstepParticipant("autopilot", BusConfig(args.lcm_url), on_tick)
+    participant = LockstepParticipant("autopilot", BusConfig(args.lcm_url, run_id=args.run_id or 0), on_tick)
     participant.subscribe(AUV_NAV, nav_t, lambda _nav: None)
     return participant.run()
 

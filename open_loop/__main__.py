@@ -29,6 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         msg = thruster_command_t()
         msg.utime = clock.utime
         msg.seq = clock.seq
+        msg.run_id = node.run_id
         msg.num_thrusters = len(schedule.names)
         msg.names = schedule.names
         msg.command = commands

@@ -68,7 +68,9 @@ def main(argv: list[str] | None = None) -> int:
             return  # nothing falls due before the tick named in the last ack
         step = step_at(steps, clock.utime * 1e-6)
         if step is not None and (step is not last["step"] or clock.utime - last["utime"] >= repeat_us):
-            node.publish(AUV_REFERENCE, reference_msg(step, clock.utime))
+            msg = reference_msg(step, clock.utime)
+            msg.run_id = node.run_id
+            node.publish(AUV_REFERENCE, msg)
             last["step"], last["utime"] = step, clock.utime
         node.answer_next(next_tick(steps, last["utime"] + repeat_us if step is not None else None, clock))
 
