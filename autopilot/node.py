@@ -1,6 +1,14 @@
 """The autopilot on the bus: AUV_NAV + AUV_REFERENCE in, AUV_THRUSTER_CMD + AUV_AUTOPILOT_STATUS
-out, once per SIM_CLOCK tick. Uses measured navigation only, never AUV_STATE."""
+out, once per SIM_CLOCK tick. Uses measured navigation only, never AUV_STATE.
+
+Invalid input is dropped, counted in the heartbeat's messages_invalid, and the last valid one
+kept: a navigation message with a NaN/Inf value, a reference with a NaN/Inf value, an unknown
+mode or heading policy, a negative speed, or another run's id (README, *The bus*). A reference is
+checked when it arrives, so a bad one never replaces the reference the autopilot follows.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
 from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
@@ -16,8 +24,11 @@ def nav_from_msg(m: nav_t) -> Nav | None:
 
 
 def reference_from_msg(m: autopilot_reference_t) -> Reference | None:
-    """The message as the core's Reference, None if a value is not finite or a mode unknown."""
+    """The message as the core's Reference, None if a value is not finite or out of range (an
+    unknown mode or heading policy, a negative speed)."""
     if not all_finite(m.pose_ned, (m.heading,), m.line_start_ned, m.line_end_ned, (m.speed,)):
+        return None
+    if m.speed < 0.0:
         return None
     try:
         return Reference(mode=int(m.mode), pose_ned_m=vector3(m.pose_ned), heading_rad=float(m.heading),
@@ -41,16 +52,34 @@ def status_msg(utime: int, out: AutopilotOutput) -> autopilot_status_t:
     return s
 
 
+@dataclass(frozen=True)
+class ReceivedReference:
+    """A valid AUV_REFERENCE, converted on arrival (its run id is checked when its tick comes)."""
+    utime: int
+    run_id: int
+    reference: Reference
+
+
 class AutopilotNode:
     def __init__(self, name: str, bus: BusConfig, autopilot: Autopilot) -> None:
         self.autopilot = autopilot
         self.participant = LockstepParticipant(name, bus, self.on_tick)
         self.nav: Nav | None = None        # the plant publishes AUV_NAV before SIM_CLOCK: newest is this tick's
-        self.references: Latched = Latched()  # another participant's: use only those from earlier ticks
-        self._reference_msg: autopilot_reference_t | None = None  # the message `_reference` was made from
-        self._reference: Reference | None = None
+        # Another participant's: use only those from earlier ticks, and only of this run.
+        self.references: Latched[ReceivedReference] = Latched(
+            accept=lambda r: self.participant.accepts_run_id(r.run_id), reject=self._count_invalid)
         self.participant.subscribe(AUV_NAV, nav_t, self.on_nav)
-        self.participant.subscribe(AUV_REFERENCE, autopilot_reference_t, self.references.offer)
+        self.participant.subscribe(AUV_REFERENCE, autopilot_reference_t, self.on_reference)
+
+    def _count_invalid(self, _msg=None) -> None:
+        self.participant.counters.invalid += 1
+
+    def on_reference(self, m: autopilot_reference_t) -> None:
+        reference = reference_from_msg(m)
+        if reference is None:
+            self._count_invalid()
+            return
+        self.references.offer(ReceivedReference(int(m.utime), int(m.run_id), reference))
 
     def on_nav(self, m: nav_t) -> None:
         nav = nav_from_msg(m)
@@ -60,18 +89,14 @@ class AutopilotNode:
         self.nav = nav
 
     def on_tick(self, clock: sim_clock_t) -> None:
-        ref_msg = self.references.at(clock.utime)
-        if ref_msg is not self._reference_msg:  # converted once per message, not once per tick
-            self._reference_msg = ref_msg
-            self._reference = reference_from_msg(ref_msg) if ref_msg is not None else None
-            if ref_msg is not None and self._reference is None:
-                self.participant.counters.invalid += 1
-        reference = self._reference
+        received = self.references.at(clock.utime)
+        reference = received.reference if received is not None else None
         out = self.autopilot.step(clock.utime * 1e-6, self.nav, reference)
         self.nav = None
         cmd = thruster_command_t()
         cmd.utime = clock.utime
         cmd.seq = clock.seq
+        cmd.run_id = self.participant.run_id
         cmd.names = list(out.commands)
         cmd.command = [out.commands[n] for n in cmd.names]
         cmd.num_thrusters = len(cmd.names)

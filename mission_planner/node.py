@@ -8,6 +8,11 @@ Out, before the tick's ack: AUV_REFERENCE (when it changes and once per simulate
 AUV_MISSION_PLAN (when the plan changes), AUV_POI_DETECTION (per detection), AUV_MISSION_STATUS
 (every tick).
 
+Invalid input is dropped, counted in the heartbeat's messages_invalid, and the last valid one
+kept (README, *The bus*): an AUV_NAV with a NaN/Inf value (as the autopilot), an
+AUV_THRUSTER_STATE whose energy_total is NaN/Inf or negative. The AUV_REFERENCE it publishes
+carries the run id.
+
 End of the mission: on the tick the core reports DONE or FAILED the node publishes that tick's
 final status, then writes `done_file` (JSON: outcome, reason, per-POI results) atomically (a
 temporary file renamed into place), then acks with end_run set: the plant makes the next tick
@@ -35,8 +40,17 @@ from mission_planner.core.geometry import wrap_angle
 REFERENCE_REPEAT_US = 1_000_000  # the reference is re-sent at least once per simulated second
 
 
-def nav_from_msg(m: nav_t) -> Nav:
-    """nav_t -> the core's Nav; non-finite values are left to the core (it ignores them)."""
+def nav_valid(m: nav_t) -> bool:
+    """Whether every value of the message is finite: the autopilot drops a message with any NaN/Inf
+    (autopilot/node.py), and the planner drops the same ones."""
+    return all(math.isfinite(v) for v in (*m.position_ned, m.depth, m.altitude, *m.rpy, *m.velocity_body,
+                                          *m.angular_velocity_body))
+
+
+def nav_from_msg(m: nav_t) -> Optional[Nav]:
+    """nav_t -> the core's Nav; None when a value is NaN or infinite."""
+    if not nav_valid(m):
+        return None
     return Nav(position_ned_m=(float(m.position_ned[0]), float(m.position_ned[1]), float(m.position_ned[2])),
                depth_m=float(m.depth), heading_rad=float(m.rpy[2]), altitude_m=float(m.altitude),
                valid=int(m.valid) & 63)
@@ -148,10 +162,17 @@ class MissionPlannerNode:
         self.participant.subscribe(AUV_THRUSTER_STATE, thruster_state_t, self.on_thrusters)
 
     def on_nav(self, m: nav_t) -> None:
-        self.nav = nav_from_msg(m)
+        nav = nav_from_msg(m)
+        if nav is None:
+            self.participant.counters.invalid += 1
+            return  # the last valid one stays
+        self.nav = nav
 
     def on_thrusters(self, m: thruster_state_t) -> None:
-        self.energy_j = float(m.energy_total) if math.isfinite(m.energy_total) else None
+        if not math.isfinite(m.energy_total) or m.energy_total < 0.0:
+            self.participant.counters.invalid += 1
+            return  # the last valid energy stays
+        self.energy_j = float(m.energy_total)
 
     def on_tick(self, clock: sim_clock_t) -> None:
         if self.nav is None:  # nothing measured yet: nothing to plan from
@@ -171,6 +192,7 @@ class MissionPlannerNode:
                   f"({d.position_ned_m[0]:.2f}, {d.position_ned_m[1]:.2f}) m", file=sys.stderr)
             self.participant.publish(AUV_POI_DETECTION, detection_msg(d))
         ref = reference_msg(out.reference, clock.utime)
+        ref.run_id = self.participant.run_id
         key = (ref.mode, tuple(ref.pose_ned), ref.heading, tuple(ref.line_start_ned), tuple(ref.line_end_ned),
                ref.speed, ref.heading_policy, ref.enable_surge, ref.enable_sway, ref.enable_heave, ref.enable_yaw)
         if key != self.last_reference or clock.utime - self.last_reference_utime >= REFERENCE_REPEAT_US:
