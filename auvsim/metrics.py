@@ -22,14 +22,17 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None,
                     seabed: dict | None = None, mission_outcome: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
+    Messages that cannot be the run's (another run id, a NaN, the wrong shape: auvsim.logs.read_log)
+    are left out and counted in `log_messages_skipped`.
     With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
     is mission.json, for the camera model of the true-trajectory coverage and the hidden targets;
     `mission_outcome` the planner's mission_done.json, for the target each detected POI came from). A plant that publishes
     no AUV_STATE (a real vehicle, a nav-only plant of your own) is timed by its AUV_NAV. `seabed`
     ({"depth_m", "hull_length_m", "hull_diameter_m"}) adds `seabed_contact` (see `seabed_contact`)."""
+    skipped: dict = {}
     msgs = read_log(log_path, ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "SIM_CLOCK",
                                "AUV_REFERENCE", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION"],
-                    channel_prefix)
+                    channel_prefix, skipped=skipped)
     states = msgs.get("AUV_STATE", [])
     nav = msgs.get("AUV_NAV", [])
     thr = msgs.get("AUV_THRUSTER_STATE", [])
@@ -40,6 +43,8 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
         "sim_time_s": max(m.utime for m in timed) * 1e-6 if timed else 0.0,
         "ticks": len({c.seq for c in clocks}) if clocks else len(timed),  # a re-sent tick counts once
         "time_source": "AUV_STATE" if states else "AUV_NAV" if nav else "none",
+        # messages left out as not the run's own (auvsim.logs.read_log): {channel: {reason: count}}
+        "log_messages_skipped": skipped,
     }
     if thr:
         last = thr[-1]
@@ -54,6 +59,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
         out["peak_thrust_N"] = dict(zip(last.names, np.abs(np.array([m.thrust for m in thr])).max(axis=0).tolist()))
         out["watchdog_tripped_ticks"] = int(sum(1 for m in thr if m.watchdog_tripped))
         out["commands"] = {"accepted": last.commands_accepted, "invalid": last.commands_invalid,
+                           "foreign": last.commands_foreign,
                            "clamped": last.commands_clamped}
     else:
         out["energy_J"] = {"total": 0.0, "per_thruster": {}}

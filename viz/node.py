@@ -6,6 +6,11 @@ SIM_ACK has gone out (the send happens when the next message arrives), so the pl
 wait for it. After the final tick the node keeps listening until the bus has been quiet for
 `drain_quiet_s` (the other participants' outputs for the final tick come after the clock), then
 closes the file. SIGTERM/SIGINT close it too.
+
+A message that cannot be the run's own is not recorded, and is counted in the heartbeat's
+messages_invalid (README, *The bus*): one with a NaN/Inf value or an out-of-range field
+(auvsim.logs.message_problem), one of another run id, and one whose names differ from those the
+first message of its channel carried (the plant's thrusters, the autopilot's DOFs).
 """
 from __future__ import annotations
 
@@ -19,7 +24,7 @@ from typing import Optional
 
 from auv import sim_clock_t
 from auvsim.bus import BusConfig, LockstepParticipant
-from auvsim.logs import CHANNEL_TYPES
+from auvsim.logs import CHANNEL_TYPES, SHAPE_KEYS, message_problem
 from viz import _analytics
 from viz.recording import RECORDED_CHANNELS, Recorder
 
@@ -39,11 +44,30 @@ class RecorderNode:
         self.errors = 0
         self._flush_due = False
         self._last_flush_utime: Optional[int] = None
+        self._shapes: dict[str, tuple] = {}  # per SHAPE_KEYS channel: the names of its first valid message
         for ch in RECORDED_CHANNELS:
             self.participant.subscribe(ch, CHANNEL_TYPES[ch], self._handler(ch))
 
+    def valid(self, channel: str, msg) -> bool:
+        """Whether a message may be recorded (see the module's doc); a refused one is counted invalid."""
+        problem = message_problem(channel, msg)
+        if problem is None and hasattr(msg, "run_id") and not self.participant.accepts_run_id(msg.run_id):
+            problem = f"run id {msg.run_id}"
+        if problem is None and channel in SHAPE_KEYS:
+            shape = SHAPE_KEYS[channel](msg)
+            if self._shapes.setdefault(channel, shape) != shape:
+                problem = f"names {list(shape)}, not {list(self._shapes[channel])}"
+        if problem is None:
+            return True
+        self.participant.counters.invalid += 1
+        if self.participant.counters.invalid <= 5:
+            print(f"recorder: {channel} message not recorded: {problem}", file=sys.stderr)
+        return False
+
     def _handler(self, channel: str):
         def handle(msg) -> None:
+            if not self.valid(channel, msg):
+                return
             t0 = time.perf_counter()
             try:
                 if self._flush_due:

@@ -172,3 +172,46 @@ def test_the_planner_stamps_its_references_with_the_run_id():
     h.send("AUV_NAV", nav(0))
     h.send("SIM_CLOCK", clock(0))
     assert h.references and all(r.run_id == RUN for r in h.references)
+
+
+class FakeRecorder:
+    """Stands in for viz.recording.Recorder: what the node hands it."""
+
+    def __init__(self) -> None:
+        self.got: list[tuple[str, object]] = []
+        self.messages: dict[str, int] = {}
+
+    def on_message(self, channel: str, msg) -> None:
+        self.got.append((channel, msg))
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def test_the_recorder_drops_nan_foreign_and_misshapen_messages():
+    from viz.node import RecorderNode
+    node = RecorderNode(FakeRecorder(), BusConfig("memq://", run_id=RUN))
+    lc = node.participant.lc
+
+    def send(channel: str, msg) -> None:
+        lc.publish(channel, msg.encode())
+        while lc.handle_timeout(0) > 0:
+            pass
+
+    def thrusters(names):
+        m = thruster_state_t()
+        m.utime, m.num_thrusters, m.names = 0, len(names), list(names)
+        m.command_applied = m.thrust = m.shaft_speed = m.power = m.energy = [0.0] * len(names)
+        m.energy_total = 0.0
+        return m
+    send("AUV_NAV", nav(0))
+    send("AUV_NAV", nav(1, depth=math.nan))
+    send("AUV_REFERENCE", reference(0))
+    send("AUV_REFERENCE", reference(0, run_id=OTHER))
+    send("AUV_THRUSTER_STATE", thrusters(["a", "b"]))
+    send("AUV_THRUSTER_STATE", thrusters(["a"]))
+    assert [ch for ch, _ in node.recorder.got] == ["AUV_NAV", "AUV_REFERENCE", "AUV_THRUSTER_STATE"]
+    assert node.participant.counters.invalid == 3
