@@ -9,8 +9,11 @@ from autopilot.core.pid import PidGains
 from autopilot.core.reference_models import ReferenceModelSpec
 
 
-def _dof(g: DofGains) -> DofControl:
-    limit = g.max_demand if g.max_demand is not None else math.inf
+def _dof(g: DofGains, output: str) -> DofControl:
+    # A force or moment is limited by the thrusters (the allocation) unless max_demand says less;
+    # a normalized command (output "command") never exceeds 1.
+    unlimited = 1.0 if output == "command" else math.inf
+    limit = g.max_demand if g.max_demand is not None else unlimited
     r = g.reference
     return DofControl(
         gains=PidGains(kp=g.kp, ki=g.ki, kd=g.kd, derivative_filter_time_constant_s=g.derivative_filter_s,
@@ -25,9 +28,10 @@ def _dof(g: DofGains) -> DofControl:
 def autopilot_config(a: Autopilot) -> AutopilotConfig:
     d = a.dofs
     delay = a.computational_delay
+    out = a.output
     return AutopilotConfig(
-        surge=_dof(d.surge), sway=_dof(d.sway), heave=_dof(d.heave), yaw=_dof(d.yaw),
-        surge_speed=_dof(d.surge_speed), nav_timeout_s=a.nav_timeout_s,
+        surge=_dof(d.surge, out), sway=_dof(d.sway, out), heave=_dof(d.heave, out), yaw=_dof(d.yaw, out),
+        surge_speed=_dof(d.surge_speed, out), nav_timeout_s=a.nav_timeout_s, output=out,
         nav_delay=NavDelay(horizontal_s=delay.horizontal_s, vertical_s=delay.vertical_s, heading_s=delay.heading_s),
         command_period_s=a.command_period_s, track_line_feedforward=a.track_line_feedforward,
         thruster_weights=dict(a.thruster_weights))

@@ -14,6 +14,17 @@ When that violates a thrust limit, saturated thrusters are fixed at their limits
 re-solved (redistribution, only useful where B_c has a null space); if the demand still cannot
 be met, the largest fraction s of it that can is delivered, so the achieved wrench stays
 parallel to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
+
+CommandMixer is the other output law (`autopilot.output: command`, the thesis's own, sec. 3.4.2):
+each DOF's PID output is already a normalized command (servo degrees / 90), sent to the
+thrusters acting in that DOF without inverting their thrust curve. A thruster's share of a DOF
+is its entry in the allocator's column for that DOF (the thrusts per unit of that DOF's demand,
+roll and pitch kept near zero as above) divided by the column's largest entry, so the thruster
+that works hardest in the DOF gets the command itself: +1 for both thrusters of a sway or heave
+pair, +1 and -1 for a differential yaw pair, +1 for the stern propeller in surge. Commands of
+several DOFs add up; when a sum exceeds 1 in magnitude, every command is scaled by the same
+factor (the largest that keeps them all within [-1, 1]), so the commands keep the proportions
+the DOFs asked for and each DOF is told the fraction it got (for the integrators' anti-windup).
 """
 
 import math
@@ -354,3 +365,62 @@ class Allocator:
             else:
                 low, best = middle, candidate
         return best, low
+
+
+class CommandMixer:
+    """Command-valued output (see the module docstring): per-DOF normalized commands -> thruster
+    commands, without inverting the thrust curves. The result's thrust and achieved wrench are the
+    static thrusts (thrust curve, no lag) of the commands sent; its demanded wrench holds each
+    controlled DOF's command demand on its axis (normalized, not N or N m)."""
+
+    def __init__(self, allocator: Allocator) -> None:
+        self.thrusters = allocator.thrusters
+        self.controlled_axes = allocator.controlled_axes
+        self._matrix_rows = allocator._matrix_rows
+        pinv_rows = allocator._pinv_rows  # thruster x controlled axis: thrust per unit demand
+        shares: list[tuple[float, ...]] = []
+        for dof in range(len(self.controlled_axes)):
+            column = [row[dof] for row in pinv_rows]
+            largest = max([abs(x) for x in column])
+            # Round-off of the pseudo-inverse is taken out: an entry below 1e-9 of the largest is no
+            # share, and one within 1e-9 of the largest is a full one (both thrusters of a pair).
+            column_shares: list[float] = []
+            for x in column:
+                share = x / largest if largest > 0.0 else 0.0
+                if abs(share) < 1e-9:
+                    share = 0.0
+                elif abs(abs(share) - 1.0) < 1e-9:
+                    share = math.copysign(1.0, share)
+                column_shares.append(share)
+            shares.append(tuple(column_shares))
+        self.shares: tuple[tuple[float, ...], ...] = tuple(shares)  # per controlled DOF, per thruster [-]
+
+    def mix(self, demands: Sequence[float]) -> AllocationResult:
+        """Thruster commands for the controlled DOFs' command demands (surge, sway, heave, yaw), each
+        normalized: thruster i gets sum over the DOFs of share * demand, all scaled down together
+        when one would exceed 1 in magnitude."""
+        n = len(self.thrusters)
+        raw = [0.0] * n
+        for dof in range(len(self.controlled_axes)):
+            demand = float(demands[dof])
+            if demand != 0.0:
+                share = self.shares[dof]
+                for i in range(n):
+                    raw[i] += share[i] * demand
+        largest = max([abs(c) for c in raw])
+        scale = 1.0 / largest if largest > 1.0 else 1.0
+        commands: dict[str, float] = {}
+        thrust: list[float] = []
+        for i in range(n):
+            command = raw[i] * scale if scale < 1.0 else raw[i]
+            thruster = self.thrusters[i]
+            commands[thruster.name] = command
+            thrust.append(thruster.thrust_n(command))
+        achieved = tuple([_dot(row, thrust) for row in self._matrix_rows])
+        demanded = [0.0] * 6
+        saturated: list[bool] = []
+        for dof in range(len(self.controlled_axes)):
+            demand = float(demands[dof])
+            demanded[self.controlled_axes[dof]] = demand
+            saturated.append(scale < 1.0 and demand != 0.0 and any([x != 0.0 for x in self.shares[dof]]))
+        return AllocationResult(tuple(thrust), commands, tuple(demanded), achieved, scale, tuple(saturated))

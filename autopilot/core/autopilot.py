@@ -7,6 +7,13 @@ restart from the measured state once it clears. A DOF the reference asks for who
 is not valid (nav_t valid bits) gets no demand and raises NAV_INVALID; the others are
 controlled. Optional computational delay on the navigation (thesis table 6.3) and a command
 period (commands held between updates).
+
+Two output laws (`output`): "force" (default) makes each PID's output a force or moment, which
+the allocation turns into thrusts and, through the inverse thrust curves, into commands; "command"
+makes it the normalized command itself (the thesis's PID, whose output in servo degrees goes
+straight to the thrusters, sec. 3.4.2), which allocation.CommandMixer sends to the thrusters of
+its DOF without inverting their curves. Gains and demand limits are then per normalized command
+(1/m, 1/rad, ...), and every DOF's output is limited to 1.
 """
 
 from collections import deque
@@ -15,7 +22,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Final
 
-from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, Thruster
+from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, CommandMixer, Thruster
 from .guidance import DOF_NAMES, Guidance, GuidanceConfig, Nav, NavValid, Reference
 from .pid import Pid, PidGains
 from .reference_models import ReferenceModelSpec
@@ -26,6 +33,7 @@ _POSITION: Final = int(NavValid.POSITION)
 _VELOCITY: Final = int(NavValid.VELOCITY)
 _DEPTH_ALTITUDE: Final = int(NavValid.DEPTH | NavValid.ALTITUDE)
 _ATTITUDE_RATES: Final = int(NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY)
+OUTPUT_LAWS: Final = ("force", "command")  # AutopilotConfig.output
 
 
 class Fault(IntEnum):
@@ -71,10 +79,18 @@ class AutopilotConfig:
     command_period_s: float = 0.0  # time between command updates; 0 = every step
     track_line_feedforward: bool = False  # GuidanceConfig.line_feedforward
     thruster_weights: Mapping[str, float] = field(default_factory=dict)  # allocation weight by name (default 1)
+    output: str = "force"  # OUTPUT_LAWS: PID output a force/moment (allocated) or a normalized command (mixed)
 
     def __post_init__(self) -> None:
         if not self.nav_timeout_s > 0.0 or self.command_period_s < 0.0:
             raise ValueError("nav_timeout_s must be > 0 and command_period_s >= 0")
+        if self.output not in OUTPUT_LAWS:
+            raise ValueError(f"output must be one of {', '.join(OUTPUT_LAWS)}, not {self.output!r}")
+        if self.output == "command":
+            for dof in (self.surge, self.sway, self.heave, self.yaw, self.surge_speed):
+                if dof.gains.output_min < -1.0 or dof.gains.output_max > 1.0:
+                    raise ValueError("with output 'command' a DOF's output limits must lie within [-1, 1] "
+                                     "(a normalized command)")
 
 
 # A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
@@ -88,7 +104,7 @@ class DofStatus:
     reference_rate: float
     measured: float
     error: float  # reference - measured, body frame (surge, sway), heading wrapped (yaw)
-    demand: float  # PID output [N | N m]
+    demand: float  # PID output [N | N m], or a normalized command [-] with output "command"
     saturated: bool  # the allocation could not deliver the demand in full
 
     def __init__(
@@ -206,6 +222,7 @@ class Autopilot:
         if unknown:
             raise ValueError(f"thruster_weights name no thruster of the vehicle: {', '.join(sorted(unknown))}")
         self.allocator = Allocator(resolved, weights=[config.thruster_weights.get(t.name, 1.0) for t in resolved])
+        self.mixer: CommandMixer | None = CommandMixer(self.allocator) if config.output == "command" else None
         self.guidance = Guidance(GuidanceConfig(
             surge=config.surge.reference_model,
             sway=config.sway.reference_model,
@@ -279,14 +296,22 @@ class Autopilot:
             )
         self._engaged = controllers
 
-        wrench = [0.0] * 6
-        for dof, axis in enumerate(CONTROLLED_AXES):
-            wrench[axis] = demands[dof]
-        allocation = self.allocator.allocate(wrench)
-        for dof, axis in enumerate(CONTROLLED_AXES):
-            controller = controllers[dof]
-            if controller is not None:
-                controller.track_applied(float(allocation.achieved_wrench[axis]))
+        mixer = self.mixer
+        if mixer is not None:
+            allocation = mixer.mix(demands)
+            for dof in range(len(CONTROLLED_AXES)):
+                controller = controllers[dof]
+                if controller is not None:
+                    controller.track_applied(allocation.scale * demands[dof])
+        else:
+            wrench = [0.0] * 6
+            for dof, axis in enumerate(CONTROLLED_AXES):
+                wrench[axis] = demands[dof]
+            allocation = self.allocator.allocate(wrench)
+            for dof, axis in enumerate(CONTROLLED_AXES):
+                controller = controllers[dof]
+                if controller is not None:
+                    controller.track_applied(float(allocation.achieved_wrench[axis]))
 
         dofs = tuple(
             DofStatus(

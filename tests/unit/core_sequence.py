@@ -6,7 +6,8 @@ It drives both shipped thruster layouts (the Gavia test rig, the case-study vehi
 reference mode and heading policy, every reference-model kind (second order with and without
 limits, first order, step), thruster weights, a nav delay and a command period, navigation with
 valid bits cleared at random, and demands far beyond the thrusters (saturation, redistribution,
-scaling). It prints the core's state and a SHA-256 of the repr of every output.
+scaling), with both output laws (force allocated, normalized command mixed). It prints the
+core's state and a SHA-256 of the repr of every output.
 
     python tests/unit/core_sequence.py
 """
@@ -37,6 +38,13 @@ def thrusters(vehicle_file: str) -> list[dict]:
             for name, spec in vehicle["thrusters"].items()]
 
 
+def unit(gains: PidGains) -> PidGains:
+    """The same loop with its output a normalized command: gains over 100, limits +-1."""
+    return PidGains(kp=gains.kp / 100.0, ki=gains.ki / 100.0, kd=gains.kd / 100.0,
+                    derivative_filter_time_constant_s=gains.derivative_filter_time_constant_s,
+                    output_min=-1.0, output_max=1.0)
+
+
 def configs() -> list[tuple[str, AutopilotConfig]]:
     position = PidGains(kp=40.0, ki=4.0, kd=120.0, derivative_filter_time_constant_s=0.2,
                         output_min=-150.0, output_max=150.0)
@@ -54,6 +62,11 @@ def configs() -> list[tuple[str, AutopilotConfig]]:
             surge=DofControl(position, step), sway=DofControl(position, limited), heave=DofControl(position, plain),
             yaw=DofControl(heading, first), surge_speed=DofControl(speed, step),
             nav_delay=NavDelay(horizontal_s=0.3, vertical_s=0.1, heading_s=0.2), command_period_s=0.1)),
+        # the command-valued output (normalized commands mixed to the thrusters, limited to 1)
+        ("case_study.yaml", AutopilotConfig(
+            surge=DofControl(unit(position), step), sway=DofControl(unit(position), limited),
+            heave=DofControl(unit(position), plain), yaw=DofControl(unit(heading), first),
+            surge_speed=DofControl(unit(speed), step), output="command")),
     ]
 
 
