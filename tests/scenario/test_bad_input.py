@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
+import time
+from pathlib import Path
 
 import pytest
 
@@ -812,3 +815,195 @@ def test_no_thrust_in_a_direction_is_a_top_speed_of_zero(tmp_path):
     force_n, top_m_s = top_speed_m_s(vehicle, thrusters, "surge", 1.0, 1000.0)
     assert force_n > 0.0 and 0.0 < top_m_s < math.inf
 
+
+
+# ------------------------------------------------------------------ files the YAML loader must not choke on
+
+# A `validate` needs about 300 MB of address space (measured: it passes under RLIMIT_AS 300 MiB);
+# a YAML bomb expanding in memory passes 1 GiB within seconds and then fails (MemoryError, exit 1)
+# instead of growing the CI machine's memory, and a hang is cut by the wall limit.
+BOUNDED_ADDRESS_SPACE_BYTES = 1 << 30
+BOUNDED_WALL_S = 30.0  # a refusal takes about 2 s here (imports); a bomb or a FIFO never ends
+
+
+def _bounded(argv: list[str]) -> subprocess.CompletedProcess:
+    """Runs argv under a memory limit and a wall limit (TimeoutExpired fails the test)."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (BOUNDED_ADDRESS_SPACE_BYTES, BOUNDED_ADDRESS_SPACE_BYTES))
+    return subprocess.run(argv, capture_output=True, text=True, timeout=BOUNDED_WALL_S, preexec_fn=limit,
+                          stdin=subprocess.DEVNULL)
+
+
+def _laughs(levels: int = 9, width: int = 9) -> str:
+    """Billion laughs as a YAML flow list: level k holds `width` aliases of level k - 1, so the
+    last one expands to width^levels = 387 420 489 strings (9 levels of 9) from 90 nodes."""
+    rows = [f"&l0 [{', '.join(['lol'] * width)}]"]
+    rows += [f"&l{k} [{', '.join([f'*l{k - 1}'] * width)}]" for k in range(1, levels)]
+    return "[" + ", ".join(rows) + "]"
+
+
+def _with_placeholder(runner, where: str, text: str, filename: str) -> tuple[Path, int]:
+    """A valid scenario file whose `description` or `vehicle.overrides.description` is `text`;
+    returns the path and the line it is on."""
+    spec = good()
+    if where == "description":
+        spec["description"] = "PLACEHOLDER"
+    else:
+        spec["vehicle"]["overrides"]["description"] = "PLACEHOLDER"
+    path = runner.write(spec, filename)
+    lines = path.read_text().splitlines()
+    line = next(i for i, s in enumerate(lines, 1) if "PLACEHOLDER" in s)
+    path.write_text(path.read_text().replace("PLACEHOLDER", text))
+    return path, line
+
+
+@pytest.mark.parametrize("where", ["description", "vehicle.overrides"])
+def test_a_yaml_bomb_is_refused_at_once_with_bounded_memory(runner, where):
+    """Nested aliases expanding to 387 million nodes: refused while the file is composed, naming
+    the line of the alias that passes the budget; today's loader grew to GBs for minutes."""
+    path, line = _with_placeholder(runner, where, _laughs(), f"bomb_{where}.yaml")
+    t0 = time.monotonic()
+    p = _bounded(runner.argv(path))
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert time.monotonic() - t0 < 15.0
+    assert p.stderr.startswith(f"{path}: line {line}, column "), p.stderr[-2000:]
+    assert "aliases expand" in p.stderr and "expected at most 10000 nodes" in p.stderr, p.stderr[-2000:]
+    assert "Traceback" not in p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_aliases_a_scenario_may_use_are_fine(runner):
+    """An anchor reused a few times (one thruster model's fields for two thrusters) stays far under
+    the budget and loads to the same values as written out."""
+    spec = good()
+    spec["vehicle"]["overrides"]["thrusters"] = {"sway_fore": "PLACEHOLDER_A", "sway_aft": "PLACEHOLDER_B"}
+    path = runner.write(spec, "anchors.yaml")
+    text = path.read_text().replace("PLACEHOLDER_A", "&lag {lag: {type: first_order, time_constant_s: 0.2}}")
+    path.write_text(text.replace("PLACEHOLDER_B", "*lag"))
+    thrusters = {t.name: t for t in load_scenario(path).thrusters}
+    assert thrusters["sway_fore"].lag.time_constant_s == thrusters["sway_aft"].lag.time_constant_s == 0.2
+
+
+def _control_character(tmp, good_text):
+    path = tmp / "nul.yaml"
+    path.write_text(good_text.replace("name: bad_input\n", "name: bad_input\n# a comment\x00 with a NUL\n", 1))
+    return path, ("line 2, column 12: character 0x00 (NUL) is not allowed in a YAML file",
+                  "expected printable UTF-8 text")
+
+
+def _bell(tmp, good_text):
+    path = tmp / "bell.yaml"
+    path.write_text(good_text.replace("name: bad_input\n", "name: bad_input\ndescription: ding\x07\n", 1))
+    return path, ("line 2, column 18: character 0x07 is not allowed in a YAML file",)
+
+
+def _deep_flow(tmp, good_text):
+    path = tmp / "deep_flow.yaml"
+    path.write_text(good_text + "description: " + "[" * 5000 + "]" * 5000 + "\n")
+    line = len(good_text.splitlines()) + 1
+    # the top-level mapping is the first level: the 50th bracket (column 13 + 50) is the 51st
+    return path, (f"line {line}, column 63: nested deeper than 50 levels of mappings and lists",
+                  "expected at most 50")
+
+
+def _deep_block(tmp, good_text):
+    path = tmp / "deep_block.yaml"
+    path.write_text(good_text + "description:\n" + "".join("  " * k + "- \n" for k in range(1, 400)))  # 160 KB
+    return path, ("nested deeper than 50 levels",)
+
+
+def _empty(tmp, good_text):
+    path = tmp / "empty.yaml"
+    path.write_text("")
+    return path, ("the file is empty (or holds only comments): expected a mapping of fields at the top level",)
+
+
+def _comments_only(tmp, good_text):
+    path = tmp / "comments.yaml"
+    path.write_text("# nothing yet\n\n# still nothing\n")
+    return path, ("the file is empty (or holds only comments)",)
+
+
+def _over_the_size_limit(tmp, good_text):
+    """Valid but for 2 MiB of comments: refused by its size, before it is read."""
+    path = tmp / "big.yaml"
+    path.write_text(good_text + ("#" * 1023 + "\n") * 2048)
+    return path, (f"{path.stat().st_size} bytes is more than the 1 MiB (1048576 bytes) a scenario or vehicle "
+                  f"file may have", "expected a file of at most 1 MiB")
+
+
+def _a_folder(tmp, good_text):
+    path = tmp / "folder.yaml"
+    path.mkdir()
+    return path, ("is a folder, not a file: expected a YAML file",)
+
+
+def _a_fifo(tmp, good_text):
+    """Opening a FIFO for reading blocks until a writer comes: it must not even be opened."""
+    path = tmp / "fifo.yaml"
+    os.mkfifo(path)
+    return path, ("is a FIFO (named pipe), not a regular file: expected a YAML file",)
+
+
+def _a_device(tmp, good_text):
+    return Path("/dev/zero"), ("is a character device, not a regular file: expected a YAML file",)
+
+
+def _recursive_alias(tmp, good_text):
+    path = tmp / "recursive.yaml"
+    path.write_text(good_text + "description: &itself [1, *itself]\n")
+    line = len(good_text.splitlines()) + 1
+    return path, (f"line {line}, column 26: alias '*itself' refers to the list or mapping it is in",)
+
+
+LOADER_CASES = {f.__name__.lstrip("_"): f for f in (_control_character, _bell, _deep_flow, _deep_block,
+                                                   _recursive_alias, _empty, _comments_only, _over_the_size_limit,
+                                                   _a_folder, _a_fifo, _a_device)}
+
+
+@pytest.mark.parametrize("case", LOADER_CASES)
+def test_files_the_loader_cannot_take_are_refused_with_their_position(runner, case):
+    """Each refused with exit 2, the file (and line and column where there is one) and what was
+    expected, no traceback, nothing started; bounded in memory and time (a FIFO used to hang the
+    open, /dev/zero the read, deep nesting raised RecursionError, a NUL byte ReaderError)."""
+    good_text = runner.write(good(), "good.yaml").read_text()
+    path, expected = LOADER_CASES[case](runner.tmp_path, good_text)
+    p = _bounded(runner.argv(path))
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert p.stderr.startswith(f"{path}: "), p.stderr[-2000:]
+    for words in expected:
+        assert words in p.stderr, p.stderr[-2000:]
+    assert "Traceback" not in p.stderr, p.stderr[-2000:]
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_a_file_of_exactly_the_size_limit_is_read(runner):
+    """The limit is inclusive: a valid scenario padded with comments to 1 MiB loads."""
+    from auvsim.schema import MAX_FILE_BYTES
+    path = runner.write(good(), "at_the_limit.yaml")
+    text = path.read_text()
+    pad = MAX_FILE_BYTES - len(text.encode())
+    path.write_text(text + "#" * (pad - 1) + "\n")
+    assert path.stat().st_size == MAX_FILE_BYTES == 1 << 20
+    assert load_scenario(path).scenario.name == "bad_input"
+
+
+def test_an_unreadable_file_is_refused(runner):
+    """Mode 0: refused with the reason. Root reads any file, so as root the check runs as the user
+    nobody (setpriv), which can reach the project and the test's folder but not the file."""
+    path = runner.write(good(), "unreadable.yaml")
+    path.chmod(0)
+    argv = [*auvsim_command(), "validate", str(path)]
+    if os.geteuid() == 0:
+        import shutil
+        if shutil.which("setpriv") is None:
+            pytest.skip("root reads a file whatever its mode, and setpriv is not there to drop root")
+        for folder in (runner.tmp_path, *runner.tmp_path.parents):
+            if folder.stat().st_mode & 0o001 == 0:  # pytest's folders are 0700: let nobody through
+                folder.chmod(folder.stat().st_mode | 0o001)
+        argv = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *argv]
+    p = _bounded(argv)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr == f"{path}: cannot read: Permission denied\n", p.stderr
