@@ -186,3 +186,8 @@ def _nested_pois(statuses: list, skips: Counter) -> list:
         else:
             skips["POI ids not nested with the run's"] += 1
     return kept
+
+
+def raw_channel(path: Path, channel: str, channel_prefix: str = "") -> list[bytes]:
+    """The raw bytes of every event on one channel: for bit-identity checks."""
+    return [data for ch, data in iter_events(path, channel_prefix) if ch == channel]
