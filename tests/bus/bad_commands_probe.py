@@ -76,6 +76,11 @@ def main() -> int:
         hb = heartbeat_t.decode(data)
         if hb.name == "plant":
             seen["heartbeat"] = hb
+            if hb.state == heartbeat_t.STATE_STARTING:  # the plant waits for its participants' heartbeats
+                ours = heartbeat_t()
+                ours.utime, ours.name, ours.pid, ours.state = -1, "probe", 0, heartbeat_t.STATE_RUNNING
+                ours.status_text = ""
+                lc.publish("AUV_HEARTBEAT", ours.encode())
 
     lc.subscribe("SIM_CLOCK", on_clock)
     lc.subscribe("AUV_STATE", on_state)
