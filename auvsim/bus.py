@@ -313,6 +313,11 @@ class LockstepParticipant:
         the run's id is trusted otherwise (LCM has no authentication: README, *The bus*)."""
         if not self.accepts_run_id(clock.run_id):
             return f"run id {clock.run_id}, not this run's {self.run_id}"
+        if clock.mode not in (sim_clock_t.MODE_LOCKSTEP, sim_clock_t.MODE_REALTIME):
+            return f"unknown mode {clock.mode}"
+        if clock.seq < 0 or clock.utime < 0 or clock.control_period_us < 0 or not (
+                math.isfinite(clock.realtime_factor) and clock.realtime_factor >= 0.0):
+            return "a negative seq, utime or control period, or a realtime factor that is NaN, infinite or negative"
         if self._mode is not None and clock.mode != self._mode:
             return f"mode {clock.mode} after ticks of mode {self._mode}"
         if clock.seq <= self.last_seq:

@@ -247,3 +247,15 @@ def test_a_bad_run_id_in_the_environment_is_refused_naming_it(value):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "AUVSIM_RUN_ID" in r.stderr and repr(value) in r.stderr
+
+
+@pytest.mark.parametrize("field,value", [("mode", 5), ("seq", -2), ("utime", -1), ("control_period_us", -50_000),
+                                         ("realtime_factor", float("nan")), ("realtime_factor", float("inf"))])
+def test_a_clock_with_a_value_out_of_range_is_ignored_and_counted(field, value):
+    h = Harness()
+    c = clock(0)
+    setattr(c, field, value)
+    h.send("SIM_CLOCK", c)
+    assert h.ticks == [] and h.p.counters.invalid == 1
+    h.send("SIM_CLOCK", clock(0))
+    assert h.ticks == [0]
