@@ -7,7 +7,8 @@ the commander (the autopilot of a run folder, or bench/null_commander.py with or
 --ack-only), waits for its heartbeat, publishes the run's first scripted reference once (utime -1, so the autopilot
 takes it from tick 0), runs the plant in lockstep with the commander as its only participant
 (`plant`: the plant alone), and prints the plant's microseconds per tick and real-time factor as
-JSON.
+JSON. It gives both processes one run id of its own (AUVSIM_RUN_ID in their environment, which
+each reads as the default of its --run-id), as the launcher does, and stamps it on the reference.
 
     python bench/pair.py RUN_DIR plant|ack|null|autopilot
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import secrets
 import subprocess
 import sys
 import time
@@ -24,25 +26,31 @@ from pathlib import Path
 import lcm
 
 from auv import autopilot_reference_t, heartbeat_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL
+from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL, RUN_ID_ENV
 from auvsim.isolation import isolate
-from auvsim.schema import ReferenceStep
-from open_loop.references import reference_msg
 
 REPO = Path(__file__).resolve().parents[1]
 PLANT = REPO / "build" / "plant_mujoco" / "plant_mujoco"
 HEARTBEAT_TIMEOUT_S = 30.0
 
 
-def first_reference(run_dir: Path) -> autopilot_reference_t:
+def first_reference(run_dir: Path, run_id: int) -> autopilot_reference_t:
     """The run's first scripted reference as the references process publishes it, stamped -1."""
-    return reference_msg(ReferenceStep.model_validate(json.loads((run_dir / "references.json").read_text())[0]), -1)
+    # imported here, after isolate(): they import numpy, whose threads would keep the process from
+    # making a user namespace
+    from auvsim.schema import ReferenceStep
+    from open_loop.references import reference_msg
+    m = reference_msg(ReferenceStep.model_validate(json.loads((run_dir / "references.json").read_text())[0]), -1)
+    m.run_id = run_id
+    return m
 
 
 def main() -> int:
     run_dir, which = Path(sys.argv[1]), sys.argv[2]
     url, _ = isolate(DEFAULT_LCM_URL)  # before any thread; the children inherit the namespace
     os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # the children inherit it, as the launcher's do
+    run_id = secrets.randbits(63) or 1
+    env = {**os.environ, RUN_ID_ENV: str(run_id)}  # the plant and the commander: one run id, whichever reads it
     plant_config = json.loads((run_dir / "plant_config.json").read_text())
     names = ",".join(t["name"] for t in plant_config["vehicle"]["thrusters"])
     commander = {"autopilot": [sys.executable, "-m", "autopilot", "--config", str(run_dir / "autopilot.json")],
@@ -54,7 +62,7 @@ def main() -> int:
     proc = None
     try:
         if commander is not None:
-            proc = subprocess.Popen([*commander, "--lcm-url", url], cwd=REPO, stderr=subprocess.DEVNULL)
+            proc = subprocess.Popen([*commander, "--lcm-url", url], cwd=REPO, stderr=subprocess.DEVNULL, env=env)
             lc = lcm.LCM(url)
             heard = []
             subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
@@ -64,11 +72,11 @@ def main() -> int:
                     raise SystemExit(f"no heartbeat from the {which} commander within {HEARTBEAT_TIMEOUT_S:.0f} s")
                 lc.handle_timeout(100)
             if which == "autopilot":
-                lc.publish(AUV_REFERENCE, first_reference(run_dir).encode())
+                lc.publish(AUV_REFERENCE, first_reference(run_dir, run_id).encode())
             lc.unsubscribe(subscription)
             del lc  # leaves the bus: a third receiver of every message would slow the pair down
             plant += ["--participants", "autopilot"]
-        out = subprocess.run(plant, capture_output=True, text=True, timeout=600, check=True)
+        out = subprocess.run(plant, capture_output=True, text=True, timeout=600, check=True, env=env)
         if proc is not None:
             proc.wait(timeout=30)
     finally:

@@ -4,6 +4,12 @@ AUV_HEARTBEAT as "plant", and applies AUV_THRUSTER_CMD. It runs `auvsim run --lc
 (the scenario's plant is `external`) next to itself on a private network namespace, and writes
 the launcher's exit status and the run folder as JSON.
 
+Run id (README, *The bus*): it takes the run id of the first AUVSIM_RUN it hears while it waits
+for the participants' heartbeats (the launcher announces it from before it starts anything);
+without one by then it draws its own, which the participants adopt from its first SIM_CLOCK. It
+stamps the run id on every SIM_CLOCK and ignores commands and acks of another run id (and, in
+lockstep, commands that answer another tick), as our plant does.
+
 With --nav-only it is a vehicle without a simulation clock, as a real one (processes.tick_on:
 nav): no SIM_CLOCK and no acks, only AUV_NAV every control period of its own time, which runs
 SPEEDUP times faster than the wall clock, applying whatever command came last.
@@ -15,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import secrets
 import subprocess
 import sys
 import time
@@ -22,8 +29,8 @@ from pathlib import Path
 
 import lcm
 
-from auv import heartbeat_t, nav_t, sim_ack_t, sim_clock_t, thruster_command_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t, thruster_command_t
+from auvsim.bus import AUVSIM_RUN, DEFAULT_LCM_URL, run_id_accepted
 from auvsim.isolation import isolate
 
 DT_S = 0.05                        # control period of the external plant
@@ -49,9 +56,19 @@ def main() -> int:
     commands: dict[str, float] = {}
     acks: set[str] = set()
     seq = 0
+    run = {"id": 0}  # the run id: the first AUVSIM_RUN's, else our own
+    foreign = [0]    # commands and acks of another run, or commands of another tick
+
+    def on_run_info(_c, data):
+        info = run_info_t.decode(data)
+        if not run["id"] and info.run_id > 0:
+            run["id"] = info.run_id
 
     def on_cmd(_c, data):
         m = thruster_command_t.decode(data)
+        if not run_id_accepted(run["id"], m.run_id) or (not nav_only and m.seq != seq):
+            foreign[0] += 1
+            return
         commands.update(zip(m.names, m.command))
 
     received = [0]  # messages handled, as our plant counts them in its heartbeat (the acks among them)
@@ -59,7 +76,7 @@ def main() -> int:
     def on_ack(_c, data):
         received[0] += 1
         a = sim_ack_t.decode(data)
-        if a.seq == seq:
+        if a.seq == seq and run_id_accepted(run["id"], a.run_id):
             acks.add(a.participant)
 
     alive: set[str] = set()
@@ -70,6 +87,7 @@ def main() -> int:
     lc.subscribe("AUV_THRUSTER_CMD", on_cmd)
     lc.subscribe("SIM_ACK", on_ack)
     lc.subscribe("AUV_HEARTBEAT", on_heartbeat)
+    lc.subscribe(AUVSIM_RUN, on_run_info)
 
     def heartbeat(state: int, utime: int) -> None:
         hb = heartbeat_t()
@@ -88,12 +106,15 @@ def main() -> int:
             heartbeat(heartbeat_t.STATE_STARTING, -1)
             last_beat = time.monotonic()
         lc.handle_timeout(50)
+    if not run["id"]:
+        run["id"] = secrets.randbits(63) or 1  # no launcher announced one: a run of our own
     east_m, v_m_s, psi_rad, r_rad_s = 0.0, 0.0, 0.0, 0.0
     ticks = round(30.0 / DT_S)
     wall_start = time.monotonic()
     for seq in range(ticks + 1):
         clock = sim_clock_t()
         clock.utime, clock.seq, clock.control_period_us = round(seq * DT_S * 1e6), seq, round(DT_S * 1e6)
+        clock.run_id = run["id"]
         clock.mode, clock.realtime_factor, clock.final_tick = sim_clock_t.MODE_LOCKSTEP, 0.0, seq == ticks
         nav = nav_t()
         nav.utime, nav.valid = clock.utime, 63
@@ -135,7 +156,8 @@ def main() -> int:
     heartbeat(heartbeat_t.STATE_DONE, round(ticks * DT_S * 1e6))
     out, _ = launcher.communicate(timeout=60)
     out_json.write_text(json.dumps({"launcher_exit": launcher.returncode, "run_dir": out.strip().splitlines()[-1],
-                                    "final_east_m": east_m, "final_heading_rad": psi_rad}))
+                                    "final_east_m": east_m, "final_heading_rad": psi_rad, "run_id": run["id"],
+                                    "foreign": foreign[0]}))
     return 0
 
 

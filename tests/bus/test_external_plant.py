@@ -52,8 +52,14 @@ def run_probe_and_check_the_station(tmp_path: Path, scenario: Path, participants
 def test_external_plant_station_keeping(tmp_path):
     scenario = station_keeping_scenario(tmp_path / "external_plant.yaml")
     r = run_probe_and_check_the_station(tmp_path, scenario, "logger,references,autopilot")
-    log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV"])
+    log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV", "AUV_REFERENCE", "SIM_ACK"],
+                   run_id=0)  # every message, whatever its run id
     assert len(log["AUV_THRUSTER_CMD"]) == len(log["AUV_NAV"]) == round(30.0 / 0.05) + 1
+    # The run id this plant stamped on its clocks (the launcher's, or its own without one) comes back
+    # on every ack, command and reference, and no command or ack was refused as another run's.
+    for channel in ("AUV_THRUSTER_CMD", "AUV_REFERENCE", "SIM_ACK"):
+        assert {m.run_id for m in log[channel]} == {r["run_id"]}, channel
+    assert r["foreign"] == 0
 
 
 def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path):
