@@ -341,7 +341,8 @@ class Vehicle(Strict):
 # ---------------------------------------------------------------------------------- scenario
 
 class VehicleRef(Strict):
-    file: str = Field(description="vehicle file, relative to the scenario file")
+    file: str = Field(description="vehicle file (*.yaml or *.yml), relative to the scenario file; or a bare name "
+                                  "(gavia_tested), looked for next to the scenario, then in the shipped vehicles/")
     overrides: dict = Field({}, description="values merged over the vehicle file (same structure)")
 
 
@@ -1102,6 +1103,8 @@ def _format(file: Path, error: ValidationError, prefix: str = "", model: type[Ba
                          f"file {file})")
         elif overrides is not None and overrides[1]:
             lines.append(f"{file} (with vehicle.overrides of {overrides[0]}): field '{path}': {msg}{got}")
+        elif overrides is not None:
+            lines.append(f"{file} (vehicle.file of {overrides[0]}): field '{path}': {msg}{got}")
         else:
             lines.append(f"{file}: field '{path}': {msg}{got}")
     return "\n".join(lines)
@@ -1521,6 +1524,78 @@ def _check_speeds(path: Path, scenario: Scenario, vehicle: Vehicle, thrusters: l
                     f"water{current}; expected at most {top_m_s + current_m_s:.3g} m/s")
 
 
+# Shipped vehicle files: `vehicle.file` may name one without a path (see vehicle_candidates).
+SHIPPED_VEHICLES_DIR = Path(__file__).resolve().parents[1] / "vehicles"
+VEHICLE_SUFFIXES = (".yaml", ".yml")
+
+
+def shipped_vehicles() -> list[str]:
+    """The names of the shipped vehicle files (vehicles/*.yaml without the suffix)."""
+    return sorted(p.stem for p in SHIPPED_VEHICLES_DIR.glob("*.yaml"))
+
+
+def vehicle_candidates(scenario_path: Path, value: str) -> list[Path]:
+    """Where `vehicle.file: value` of the scenario at scenario_path is looked for, in order. A path
+    (with a '/') is taken relative to the scenario file's folder (absolute as given): one place.
+    A bare name is looked for next to the scenario first, then among the shipped vehicles
+    (vehicles/), with '.yaml' added unless it ends in .yaml or .yml: `gavia_tested` and
+    `gavia_tested.yaml` name vehicles/gavia_tested.yaml wherever the scenario is."""
+    if "/" in value:
+        return [scenario_path.parent / value]
+    name = value if value.endswith(VEHICLE_SUFFIXES) else value + ".yaml"
+    return [scenario_path.parent / name, SHIPPED_VEHICLES_DIR / name]
+
+
+def find_vehicle_file(scenario_path: Path, value: str) -> Optional[Path]:
+    """The first of vehicle_candidates that exists (None if none does): what load_scenario reads."""
+    return next((p for p in vehicle_candidates(scenario_path, value) if os.path.lexists(p)), None)
+
+
+def _read_vehicle_file(path: Path, value: str) -> tuple[Path, dict]:
+    """(the vehicle file a scenario names, its mapping); ScenarioError naming the scenario, the field
+    vehicle.file, the value and the resolved path. The file must exist, be a regular file (a FIFO
+    would block the read, a device is no file) and be named *.yaml or *.yml (so that no path, a
+    typo or a hostile scenario's, makes a run as root read a system file such as /etc/shadow): all
+    checked by stat and name before the file is opened."""
+    candidates = vehicle_candidates(path, value)
+    found = find_vehicle_file(path, value)
+    field = f"{path}: field 'vehicle.file': '{value}'"
+    if found is None:
+        if len(candidates) == 1:
+            where = str(candidates[0].resolve())
+        else:
+            where = "looked for as " + ", then ".join(str(c) for c in candidates)
+        names = shipped_vehicles()
+        close = difflib.get_close_matches(Path(value).stem, names, n=1, cutoff=0.6)
+        mean = f"; did you mean '{close[0]}'?" if close else ""
+        example = "gavia_tested" if "gavia_tested" in names else (names[0] if names else "NAME")
+        raise ScenarioError(f"{field} ({where}): no such file{mean}; expected a vehicle file: a path relative to "
+                            f"the scenario file's folder, or the name of a shipped vehicle; the shipped vehicles "
+                            f"({SHIPPED_VEHICLES_DIR}): {', '.join(names)} (name one without a path, e.g. "
+                            f"vehicle.file: {example})")
+    field = f"{field} ({found.resolve()})"
+    try:
+        mode = os.stat(found).st_mode
+    except OSError as e:  # a dangling symlink, a folder on the way not searchable
+        raise ScenarioError(f"{field}: cannot read: {e.strerror}") from None
+    if stat.S_ISDIR(mode):
+        raise ScenarioError(f"{field}: is a folder, not a vehicle file (expected one like vehicles/*.yaml)")
+    if not stat.S_ISREG(mode):
+        raise ScenarioError(f"{field}: is {_file_kind(mode)}, not a regular file: expected a vehicle file "
+                            f"(vehicles/*.yaml)")
+    if not found.name.endswith(VEHICLE_SUFFIXES):
+        raise ScenarioError(f"{field}: not a vehicle file: expected a file named *.yaml or *.yml (like "
+                            f"vehicles/*.yaml); the file was not read")
+    try:
+        data = _parse_yaml(found)
+    except _Refused as e:
+        raise ScenarioError(f"{field}: {e.message}") from None
+    if not _vehicle_keys(data):
+        raise ScenarioError(f"{field}: is a scenario, not a vehicle file (expected one like vehicles/*.yaml: hull, "
+                            f"mass_kg, thrusters, ...)")
+    return found, data
+
+
 def load_scenario(path: str | Path) -> ResolvedScenario:
     """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
     path = Path(path)
@@ -1530,15 +1605,7 @@ def load_scenario(path: str | Path) -> ResolvedScenario:
     except ValidationError as e:
         raise ScenarioError(_format(path, e)) from None
 
-    vehicle_path = (path.parent / scenario.vehicle.file)
-    if not vehicle_path.is_file():
-        what = "is a folder, not a vehicle file" if vehicle_path.is_dir() else "no vehicle file there"
-        raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' (relative to the scenario "
-                            f"file): {what}")
-    vfile = read_yaml(vehicle_path)
-    if not _vehicle_keys(vfile):
-        raise ScenarioError(f"{path}: field 'vehicle.file': '{scenario.vehicle.file}' is a scenario, not a vehicle "
-                            f"file (expected one like vehicles/*.yaml: hull, mass_kg, thrusters, ...)")
+    vehicle_path, vfile = _read_vehicle_file(path, scenario.vehicle.file)
     over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
     if isinstance(over, dict) and isinstance(known, dict):
         for name in over:

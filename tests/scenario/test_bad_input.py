@@ -675,9 +675,11 @@ def test_a_key_given_twice_in_the_vehicle_file_is_rejected(runner):
     vehicle.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: 63.0\nmass_kg: 70.0", 1))
     spec = good()
     spec["vehicle"]["file"] = str(vehicle)
+    path = runner.write(spec)
     with pytest.raises(ScenarioError) as e:
-        load_scenario(runner.write(spec))
-    assert f"{vehicle}: line" in str(e.value) and "key 'mass_kg' is given twice" in str(e.value)
+        load_scenario(path)
+    assert str(e.value).startswith(f"{path}: field 'vehicle.file': '{vehicle}' ({vehicle}): line "), e.value
+    assert "key 'mass_kg' is given twice" in str(e.value)
 
 
 def test_a_dof_no_thruster_acts_in_is_fine_with_zero_gains(runner):
@@ -1007,3 +1009,112 @@ def test_an_unreadable_file_is_refused(runner):
     p = _bounded(argv)
     assert p.returncode == 2, p.stderr
     assert p.stderr == f"{path}: cannot read: Permission denied\n", p.stderr
+
+
+# ------------------------------------------------------------------------------------- vehicle.file
+
+SHIPPED_VEHICLES = "case_study, gavia_base, gavia_tested"  # vehicles/*.yaml
+
+
+def _with_vehicle(runner, file: str, filename: str = "scenario.yaml", overrides: bool = True) -> Path:
+    spec = good()
+    spec["vehicle"]["file"] = file
+    if not overrides:
+        spec["vehicle"]["overrides"] = {}
+    return runner.write(spec, filename)
+
+
+def _vehicle_error(path: Path) -> str:
+    p = _bounded([*auvsim_command(), "run", str(path), "--runs-dir", str(path.parent / "runs"), "--quiet"])
+    assert p.returncode == 2, p.stderr
+    assert "Traceback" not in p.stderr, p.stderr
+    assert not (path.parent / "runs").exists(), "a run folder was created"
+    return p.stderr
+
+
+@pytest.mark.parametrize("system_file", ["/etc/shadow", "/etc/passwd"])
+def test_a_vehicle_file_that_is_no_yaml_file_is_not_read(runner, system_file):
+    """A vehicle file must be named *.yaml or *.yml: a path to anything else (a system file, read
+    as root) is refused by its name, before it is opened, naming the scenario and the field."""
+    path = _with_vehicle(runner, system_file)
+    err = _vehicle_error(path)
+    assert err.startswith(f"{path}: field 'vehicle.file': '{system_file}' ({system_file}): not a vehicle file: "
+                          f"expected a file named *.yaml or *.yml"), err
+    assert "is a scenario" not in err and "mapping" not in err, err
+
+
+def test_a_vehicle_file_named_otherwise_is_refused_though_it_holds_a_vehicle(runner):
+    vehicle = runner.tmp_path / "vehicle.txt"
+    vehicle.write_text(VEHICLE_FILE.read_text())
+    err = _vehicle_error(_with_vehicle(runner, str(vehicle)))
+    assert f"field 'vehicle.file': '{vehicle}' ({vehicle}): not a vehicle file: expected a file named *.yaml or " \
+           f"*.yml" in err, err
+
+
+def test_a_vehicle_file_that_does_not_exist_lists_the_shipped_vehicles(runner):
+    path = _with_vehicle(runner, "../vehicles/gavia_tsted.yaml")
+    resolved = (runner.tmp_path / "../vehicles/gavia_tsted.yaml").resolve()
+    err = _vehicle_error(path)
+    assert err.startswith(f"{path}: field 'vehicle.file': '../vehicles/gavia_tsted.yaml' ({resolved}): no such "
+                          f"file"), err
+    assert f"the shipped vehicles ({REPO / 'vehicles'}): {SHIPPED_VEHICLES}" in err, err
+    assert "name one without a path, e.g. vehicle.file: gavia_tested" in err, err
+
+
+def test_a_vehicle_name_that_is_not_shipped_says_where_it_was_looked_for(runner):
+    err = _vehicle_error(_with_vehicle(runner, "gavia_testd"))
+    assert f"'gavia_testd' (looked for as {runner.tmp_path / 'gavia_testd.yaml'}, then " \
+           f"{REPO / 'vehicles' / 'gavia_testd.yaml'}): no such file" in err, err
+    assert "did you mean 'gavia_tested'?" in err and SHIPPED_VEHICLES in err, err
+
+
+@pytest.mark.parametrize("name", ["gavia_tested", "gavia_tested.yaml"])
+def test_a_shipped_vehicle_can_be_named_without_a_path(runner, name):
+    r = load_scenario(_with_vehicle(runner, name))
+    assert r.vehicle_path == REPO / "vehicles" / "gavia_tested.yaml"
+    assert r.vehicle.name == "gavia_tested"
+
+
+def test_a_vehicle_named_without_a_path_is_first_looked_for_next_to_the_scenario(runner):
+    own = runner.tmp_path / "gavia_tested.yaml"
+    own.write_text(VEHICLE_FILE.read_text().replace("name: gavia_tested", "name: my_gavia", 1))
+    r = load_scenario(_with_vehicle(runner, "gavia_tested"))
+    assert r.vehicle_path == own and r.vehicle.name == "my_gavia"
+
+
+def test_a_vehicle_file_that_is_a_fifo_is_not_opened(runner):
+    fifo = runner.tmp_path / "vehicle.yaml"
+    os.mkfifo(fifo)
+    err = _vehicle_error(_with_vehicle(runner, str(fifo)))
+    assert f"field 'vehicle.file': '{fifo}' ({fifo}): is a FIFO (named pipe), not a regular file" in err, err
+
+
+@pytest.mark.parametrize("content, problem", [
+    ("- 1\n- 2\n", "expected a mapping of fields at the top level, not a list"),
+    ("name: [1, 2\n", "line 2, column 1: not valid YAML"),
+    ("", "the file is empty (or holds only comments)"),
+])
+def test_an_unreadable_vehicle_file_names_the_scenario_the_field_and_the_path(runner, content, problem):
+    vehicle = runner.tmp_path / "elsewhere" / "vehicle.yaml"
+    vehicle.parent.mkdir()
+    vehicle.write_text(content)
+    err = _vehicle_error(_with_vehicle(runner, "elsewhere/vehicle.yaml"))
+    assert err.startswith(f"{runner.tmp_path / 'scenario.yaml'}: field 'vehicle.file': 'elsewhere/vehicle.yaml' "
+                          f"({vehicle}): {problem}"), err
+
+
+def test_an_error_in_a_vehicle_file_without_overrides_names_the_scenario(runner):
+    vehicle = runner.tmp_path / "vehicle.yaml"
+    vehicle.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: -63.0", 1))
+    path = _with_vehicle(runner, str(vehicle), overrides=False)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{vehicle} (vehicle.file of {path}): field 'mass_kg': Input should be greater "
+                                   f"than 0"), e.value
+
+
+def test_a_sweep_of_a_scenario_naming_a_shipped_vehicle_finds_it(runner):
+    """A sweep writes its variants elsewhere: the vehicle is found as the scenario itself finds it."""
+    from auvsim.sweep import check_variants
+    variants = check_variants(_with_vehicle(runner, "gavia_tested"), [("seed", [1, 2])])
+    assert [r.vehicle_path for _, _, r in variants] == [REPO / "vehicles" / "gavia_tested.yaml"] * 2
