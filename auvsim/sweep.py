@@ -23,7 +23,7 @@ from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import ResolvedScenario, ScenarioError, load_scenario, read_yaml, yaml_value
+from auvsim.schema import ResolvedScenario, ScenarioError, find_vehicle_file, load_scenario, read_yaml, yaml_value
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -68,7 +68,9 @@ def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, d
     path the scenario cannot take."""
     base = read_yaml(scenario)  # the scenario loader's own reading: a key given twice is an error
     if isinstance(base.get("vehicle"), dict) and "file" in base["vehicle"]:
-        base["vehicle"]["file"] = str((scenario.parent / base["vehicle"]["file"]).resolve())
+        file = base["vehicle"]["file"]  # where the scenario finds it (a shipped vehicle's bare name too)
+        found = find_vehicle_file(scenario, file) if isinstance(file, str) else None
+        base["vehicle"]["file"] = str((found or scenario.parent / str(file)).resolve())
     out = []
     keys = [k for k, _ in sets]
     for i, values in enumerate(itertools.product(*[v for _, v in sets])):
