@@ -12,7 +12,9 @@ from __future__ import annotations
 import ctypes
 import errno
 import fcntl
+import inspect
 import json
+import math
 import os
 import re
 import signal
@@ -20,6 +22,7 @@ import stat
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -29,9 +32,9 @@ from typing import IO, Optional
 import lcm
 import yaml
 
-from auv import heartbeat_t
+from auv import heartbeat_t, run_info_t, sim_clock_t
 from auvsim import bus as busdef
-from auvsim.isolation import isolate
+from auvsim.isolation import IsolationUnavailable, RunNamespace
 from auvsim.metrics import compute_metrics
 from auvsim.plots import summary_plot
 from auvsim.schema import ResolvedScenario
@@ -137,6 +140,14 @@ def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
             continue
         return {cpu}, claim
     return None, None
+
+
+def new_run_id() -> int:
+    """A random nonzero 63-bit run id (a positive int64), from the operating system's generator."""
+    while True:
+        run_id = int.from_bytes(os.urandom(8), "big") >> 1
+        if run_id:
+            return run_id
 
 
 def signal_name(sig: int) -> str:
@@ -247,6 +258,34 @@ def check_run(resolved: ResolvedScenario, options: "RunOptions") -> Optional[str
     return None
 
 
+class DirectBus:
+    """The launcher's socket on a network it joined (--lcm-url): a listener it can close (a socket
+    on the bus costs every process a wake-up per message) and a sender that never listens."""
+
+    def __init__(self, url: str) -> None:
+        self.listener: Optional[lcm.LCM] = lcm.LCM(url)
+        self.sender = lcm.LCM(url)  # publish only: it never joins the group to receive
+
+    def subscribe(self, channel: str, handler) -> None:
+        if self.listener is not None:
+            self.listener.subscribe(channel, handler)
+
+    def publish(self, channel: str, data: bytes) -> None:
+        self.sender.publish(channel, data)
+
+    def handle_timeout(self, timeout_ms: int) -> int:
+        if self.listener is None:
+            time.sleep(timeout_ms / 1000.0)
+            return 0
+        return self.listener.handle_timeout(timeout_ms)
+
+    def stop_listening(self) -> None:
+        self.listener = None
+
+    def close(self) -> None:
+        self.listener = None
+
+
 @dataclass
 class Proc:
     name: str
@@ -256,12 +295,15 @@ class Proc:
     exit_status: Optional[int] = None
     participant: bool = False
 
-    def start(self, env: dict, cpus: Optional[set[int]] = None, batch: bool = False) -> None:
+    def start(self, env: dict, cpus: Optional[set[int]] = None, batch: bool = False,
+              ns: Optional[RunNamespace] = None) -> None:
         """Starts the process, confined to `cpus` when given, and as SCHED_BATCH when `batch`
         (no wake-up preemption: a process that wakes another finishes what it is doing first, so a
         tick's messages go out together and are read together). Its threads inherit both."""
         def before_exec() -> None:
             _die_with_parent()
+            if ns is not None:
+                ns.enter()  # the run's private bus (a child of ours is single-threaded here)
             if cpus:
                 os.sched_setaffinity(0, cpus)
             if batch:
@@ -326,6 +368,13 @@ class Launcher:
         self.spawn_viewer = options.spawn_viewer  # run(): off where no viewer can open
         self.wrap_up = ""                         # "" running; "metrics", "extras", "done": after the run
         self.skip_signal: Optional[str] = None    # the signal that cut the wrap-up short
+        self.ns: Optional[RunNamespace] = None     # the run's private namespaces (None with --lcm-url)
+        self.bus_info: dict = {}
+        self.run_id = new_run_id()             # this run's nonce (README: External roles, the run id)
+        self.last_announce = -math.inf         # when AUVSIM_RUN was last published [monotonic s]
+        self.announcing = True                 # until the run's processes have been stopped
+        self.last_clock: Optional[sim_clock_t] = None  # an external plant's last SIM_CLOCK of this run
+        self.foreign_clocks = 0                # SIM_CLOCKs of another run id heard (external plant)
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
         self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
@@ -414,6 +463,36 @@ class Launcher:
                                    "--write-timing", str(run_dir / "timing.json")], logs / "plant.log")
         return logger, participants, plant
 
+    def run_info(self) -> run_info_t:
+        """What AUVSIM_RUN says about this run."""
+        info = run_info_t()
+        info.run_id = self.run_id
+        info.scenario = Path(self.r.path).name
+        info.duration_us = round(self.s.duration_s * 1e6)
+        info.control_period_us = round(self.s.clock.control_period_s * 1e6)
+        info.mode = run_info_t.MODE_LOCKSTEP if self.s.clock.mode == "lockstep" else run_info_t.MODE_REALTIME
+        info.participants = list(self.lockstep_participants)
+        info.num_participants = len(info.participants)
+        return info
+
+    def _announce(self, lc, period_s: float = 1.0) -> None:
+        """AUVSIM_RUN about once a wall second while the run goes (from before its first process)."""
+        now = time.monotonic()
+        if self.announcing and now - self.last_announce >= period_s:
+            lc.publish(self.o.channel_prefix + busdef.AUVSIM_RUN, self.run_info().encode())
+            self.last_announce = now
+
+    def _on_clock(self, _ch: str, data: bytes) -> None:
+        """SIM_CLOCK of an external plant: the last one of this run (another run id is not ours)."""
+        try:
+            clock = sim_clock_t.decode(data)
+        except Exception:  # noqa: BLE001
+            return
+        if busdef.run_id_accepted(self.run_id, clock.run_id):
+            self.last_clock = clock
+        else:
+            self.foreign_clocks += 1
+
     def _on_heartbeat(self, _ch: str, data: bytes) -> None:
         try:
             hb = heartbeat_t.decode(data)
@@ -434,6 +513,7 @@ class Launcher:
                 raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
             if tick:
                 tick()
+            self._announce(lc)
             try:
                 lc.handle_timeout(20)
             except OSError:  # a signal interrupted the wait (EINTR): the loop checks it; the deadline bounds it
@@ -451,6 +531,7 @@ class Launcher:
         while True:
             if self.interrupted:
                 raise _Abort(interrupted_text(self.interrupted))
+            self._announce(lc)
             lc.handle_timeout(100)
             now = time.monotonic()
             hb = self.heartbeats.get("plant")
@@ -522,12 +603,38 @@ class Launcher:
         except ClaimError as e:
             raise RunRefused(str(e)) from None
         self.cpus = cpus
+        # The bus: a private namespace made for the run's children (never this process: the
+        # caller stays where it is), or the network the user asked to join. Before the run folder,
+        # so a refusal leaves nothing behind.
+        ns: Optional[RunNamespace] = None
+        try:
+            if self.o.lcm_url:
+                url, how = self.o.lcm_url, "joined an existing LCM network"
+                bus = DirectBus(url)
+            else:
+                ns = RunNamespace(busdef.DEFAULT_LCM_URL)
+                url, how, bus = ns.url, ns.how, ns
+        except IsolationUnavailable as e:
+            if cpu_claim is not None:
+                cpu_claim.close()
+            raise RunRefused(f"cannot isolate the run's bus: {e}") from None
         try:
             run_dir = self._make_run_dir()
         except OSError as e:
             if cpu_claim is not None:
                 cpu_claim.close()
+            bus.close()
             raise RunRefused(f"--runs-dir {self.o.runs_dir}: cannot create the run folder: {e}") from None
+        try:
+            return self._run(run_dir, bus, ns, url, how, cpus, cpu_claim, loop_cpus)
+        finally:
+            if cpu_claim is not None:
+                cpu_claim.close()  # the CPU is free for the next run
+            bus.close()
+
+    def _run(self, run_dir: Path, lc, ns: Optional[RunNamespace], url: str, how: str, cpus: Optional[set[int]],
+             cpu_claim: Optional[IO], loop_cpus: Optional[set[int]]) -> RunResult:
+        batch = self.s.clock.mode == "lockstep"
         self._write_inputs(run_dir)
         self.spawn_viewer = self.o.spawn_viewer
         if self.o.spawn_viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
@@ -536,11 +643,9 @@ class Launcher:
                   f"can open here; the run goes on with the live recorder, which writes "
                   f"{run_dir / 'recording.rrd'} (open it where there is a display: rerun FILE)", file=sys.stderr)
             self.spawn_viewer = False
-        if self.o.lcm_url:
-            url, how = self.o.lcm_url, "joined an existing LCM network"
-        else:
-            url, how = isolate(busdef.DEFAULT_LCM_URL)
-        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1")
+        self.ns = ns
+        self.bus_info = {"url": url, "isolation": how}
+        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", **{busdef.RUN_ID_ENV: str(self.run_id)})
         if not self.o.quiet:
             print(f"auvsim: run {self.s.name} -> {run_dir}\n  bus: {url} ({how})", file=sys.stderr)
             if self.o.lcm_url and url.startswith("udpm://") and "recv_buf_size" not in url:
@@ -548,11 +653,14 @@ class Launcher:
                       f"receive buffer and a busy run can lose datagrams; ours is {busdef.DEFAULT_LCM_URL}",
                       file=sys.stderr)
 
-        old_int = signal.signal(signal.SIGINT, self._on_signal)
-        old_term = signal.signal(signal.SIGTERM, self._on_signal)
-        old_hup = signal.signal(signal.SIGHUP, self._on_signal)  # a closed terminal: as SIGTERM
-        lc = lcm.LCM(url)
+        handlers = threading.current_thread() is threading.main_thread()  # signal handlers: main thread only
+        if handlers:
+            old_int = signal.signal(signal.SIGINT, self._on_signal)
+            old_term = signal.signal(signal.SIGTERM, self._on_signal)
+            old_hup = signal.signal(signal.SIGHUP, self._on_signal)  # a closed terminal: as SIGTERM
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
+        if self.s.processes.plant == "external":
+            lc.subscribe(self.o.channel_prefix + busdef.SIM_CLOCK, self._on_clock)
         logger, participants, plant = self._processes(run_dir, url)
         if not self.o.quiet and self.lockstep_participants:
             print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)
@@ -567,16 +675,22 @@ class Launcher:
                   "  lockstep on any CPU (every CPU is taken by another run)", file=sys.stderr)
         status, reason, failed = "ok", "", []
         wall_start = time.monotonic()
+        (run_dir / "run.json").write_text(json.dumps({"run_id": self.run_id, "scenario_file": str(self.r.path),
+                                                      "launcher_pid": os.getpid(),
+                                                      "started": datetime.now().isoformat(timespec="seconds")},
+                                                     indent=2))
+        self._announce(lc)  # before any process starts: a plant of one's own may be waiting for it
         try:
             self.procs = [logger]
-            logger.start(env, cpus, batch)
+            logger.start(env, cpus, batch, self.ns)
             probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
             log_file = run_dir / "bus.lcmlog"
             self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "the bus logger to record",
                        tick=lambda: lc.publish(probe, b"probe"))
+            self._announce(lc, period_s=0.0)  # once more, now that the log records it
             for p in participants:
                 self.procs.append(p)
-                p.start(env, cpus, batch)
+                p.start(env, cpus, batch, self.ns)
             self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
                        "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
             external = self.s.processes.external_roles()
@@ -592,18 +706,20 @@ class Launcher:
                            + ")")
             if plant is not None:
                 self.procs.append(plant)
-                plant.start(env, cpus, batch)
+                plant.start(env, cpus, batch, self.ns)
             wall_start = time.monotonic()
             if plant is None and self._supervise_external_plant(lc, logger, participants):
                 # No final tick will come (no clock, or the plant did not end the run): stop them.
                 for p in participants:
                     p.stop(signal.SIGTERM)
             # Stop listening: a socket on the bus costs every process a wake-up per message.
-            lc = None
+            lc.stop_listening()
             last_progress = 0.0
+            watch = PlantWatch(plant, self.s.clock.ack_timeout_s) if plant is not None else None
             while plant is not None:
                 if self.interrupted:
                     raise _Abort(interrupted_text(self.interrupted))
+                self._announce(lc)
                 try:
                     plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
                 except subprocess.TimeoutExpired:
@@ -620,6 +736,9 @@ class Launcher:
                         raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
                 if logger.poll() is not None:
                     raise _Abort(f"logger {ended_text(logger.exit_status)}", logger)
+                stalled = watch.stalled(now)
+                if stalled:
+                    raise _Abort(stalled, plant)
                 if now - wall_start > self.o.wall_timeout_s:
                     raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
                 if now - last_progress >= 1.0:
@@ -650,6 +769,7 @@ class Launcher:
             if self.interrupted and status == "ok" and self.skip_signal is None:
                 self.skip_signal = self.interrupted
             wall_time = time.monotonic() - wall_start
+            self.announcing = False  # the run has ended: no more AUVSIM_RUN
             # The plant first: on SIGTERM it publishes a final tick, on which the participants end
             # by themselves; whoever is still there after a grace period is stopped; the logger last.
             if plant is not None:
@@ -663,6 +783,7 @@ class Launcher:
             logger.stop(signal.SIGINT)
             if cpu_claim is not None:
                 cpu_claim.close()  # the CPU is free for the next run
+            lc.close()  # the namespace agent ends with the run's processes
 
         try:
             if failed and not self.o.quiet:
@@ -670,9 +791,10 @@ class Launcher:
             metrics = self._finish(run_dir, status, reason, wall_time)
         finally:
             self.wrap_up = "done"
-            signal.signal(signal.SIGINT, old_int)
-            signal.signal(signal.SIGTERM, old_term)
-            signal.signal(signal.SIGHUP, old_hup)
+            if handlers:
+                signal.signal(signal.SIGINT, old_int)
+                signal.signal(signal.SIGTERM, old_term)
+                signal.signal(signal.SIGHUP, old_hup)
         return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
 
     def _on_signal(self, sig, _frm) -> None:
@@ -800,6 +922,8 @@ class Launcher:
                           for p in self.procs},
             "cpus": sorted(self.cpus) if self.cpus else "any",  # where the run's processes ran
             "lockstep_participants": self.lockstep_participants,  # the SIM_ACK names the plant waited for
+            "bus": self.bus_info,  # the URL and how the run's bus was isolated
+            "run_id": self.run_id,  # the nonce every message of the run carries (run.json has it too)
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
         timing = run_dir / "timing.json"
@@ -863,6 +987,62 @@ class Launcher:
                   + (f"\n  recording: {rrd} (open with: .venv/bin/rerun {rrd})" if rrd.exists() else ""),
                   file=sys.stderr)
         return metrics
+
+
+# A participant gives up when it has heard no SIM_CLOCK for this long (auvsim/bus.py,
+# LockstepParticipant; the plant sends a waiting tick's clock again every second, so only a plant
+# that does not run at all stays silent so long) and exits 3, blaming itself.
+PARTICIPANT_PLANT_SILENCE_S = float(inspect.signature(busdef.LockstepParticipant.__init__)
+                                    .parameters["plant_silence_timeout_s"].default)
+# Our plant writes a progress line to its log every wall second, while it ticks and while it waits
+# for an ack (plant_mujoco/src/node/plant_node.cpp, maybeHeartbeat). Its log silent for a third of
+# the participants' timeout (10 s: ten missed lines) means it is not running; named then, 20 s
+# before a participant's own timeout would name the participant instead.
+PLANT_STALL_S = PARTICIPANT_PLANT_SILENCE_S / 3
+
+
+def _process_state(pid: int) -> str:
+    """The kernel's one-letter state of a process ('T' stopped, 'R', 'S', ...); '' if unknown."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return ""
+
+
+class PlantWatch:
+    """Progress of our own plant, from its log (the launcher does not listen to the bus while it
+    runs, which would cost every process a wake-up per message): the plant is named when its log
+    has not grown for PLANT_STALL_S of wall time. Before its first progress line (start-up, the
+    wait for the participants' heartbeats, bounded by clock.ack_timeout_s) it gets that bound and
+    5 s more, at most just under the participants' timeout."""
+
+    def __init__(self, plant: Proc, ack_timeout_s: float) -> None:
+        self.plant = plant
+        self.size = -1
+        self.changed = time.monotonic()
+        self.started = False
+        self.startup_s = min(max(PLANT_STALL_S, ack_timeout_s + 5.0), PARTICIPANT_PLANT_SILENCE_S - 5.0)
+
+    def stalled(self, now: float) -> Optional[str]:
+        try:
+            size = self.plant.log_path.stat().st_size
+        except OSError:
+            size = self.size
+        if size != self.size:
+            self.size, self.changed = size, now
+            if not self.started:
+                self.started = _last_progress(self.plant.log_path) is not None
+            return None
+        limit = PLANT_STALL_S if self.started else self.startup_s
+        if now - self.changed < limit:
+            return None
+        state = _process_state(self.plant.popen.pid)
+        t_sim = _last_progress(self.plant.log_path)
+        why = ("its process is stopped (state T: SIGSTOP or a debugger?)" if state in ("T", "t") else
+               f"stopped? its process state is {state or 'unknown'}")
+        at = f" at t = {t_sim:g} s" if t_sim is not None else " before its first tick"
+        return (f"the plant made no progress for {now - self.changed:.0f} s{at} ({why}; it logs a progress line "
+                f"every wall second)")
 
 
 def _sim_time_text(utime: int) -> str:
