@@ -1,12 +1,14 @@
 # Case study 1 (thesis sec. 6.1, fig. 6.2): the 95 kg, 3.5 m vehicle moves 1 m in sway with
 # 50 mm TSL tunnel thrusters (test Case 1, table 6.1), P control only; compare cs1_sway_100mm.yaml.
-# Gain conversion: the thesis's PID outputs servo degrees (90 deg = full thrust of one thruster,
-# sec. 3.4.2) per metre of error, P = 70 for the 50 mm pair. With two 12 N thrusters sharing
-# sway: kp = 70 deg/m * 2 * 12 N / 90 deg = 18.67 N/m.
+# Gain law: the thesis's PID outputs servo degrees (90 deg = full command) and they go to the
+# thrusters as they are (sec. 3.4.2), so the autopilot's output is the command itself
+# (autopilot.output: command, no inversion of the thrust curve) and kp = P / 90 per metre:
+# P = 70 for the 50 mm pair gives kp = 70/90 = 0.7778 /m; each thruster of the pair gets that
+# command per metre of error, and its thrust is 12 N c|c| (case_study.yaml, propeller law).
 # Every tunnel thruster is switched to the 50 mm model (tables 6.1/6.2 differ only in the
 # thruster size). Sensors as cs1_sway_100mm.yaml (table 6.3 resolution, delay and rate).
 name: cs1_sway_50mm
-description: Case study 1, sway 1 m, 50 mm TSL thrusters, P = 70 (18.67 N/m)
+description: Case study 1, sway 1 m, 50 mm TSL thrusters, P = 70 servo deg/m (kp 70/90 /m, command output)
 seed: 1
 duration_s: 60
 vehicle:
@@ -32,8 +34,9 @@ processes:
   commander: autopilot
   references: scripted
 autopilot:
+  output: command          # the PID's output is the servo command / 90, as the thesis's
   dofs:
-    sway: {kp: 18.67}
+    sway: {kp: 0.777777777778}   # P = 70 servo deg per m over 90 deg
 references:
   - {t_s: 0, mode: hold_pose, pose_ned_m: [0.0, 1.0, 2.0], heading_deg: 0,
      enable: {surge: false, sway: true, heave: false, yaw: false}}

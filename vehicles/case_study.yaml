@@ -27,8 +27,14 @@ damping:               # linear [kg/s | kg m^2/s]; quadratic from C_D (eq. 2.29)
   pitch: {linear: 27.8, drag_coefficient: 0.55, tuner: 1.5}   # as yaw
   yaw: {linear: 27.8, drag_coefficient: 0.55, tuner: 1.5}     # N_r ASSUMPTION: table 5.7 scaled by (3.5/2.3)^2; C_D sec. 2.3.4
 thruster_models:
+  # The TSL thrust curves (appendix C) are figures, not numbers: thrust against the input of a
+  # propeller, whose thrust grows with the square of its speed. ASSUMPTION: the propeller law
+  # T = T_max c|c|, as sec. 6.1 implies: its P = 70 (50 mm) and P = 30 (100 mm), servo degrees
+  # sent as they are, give "similar" thrust with the 50 mm "slightly" higher only so:
+  # 12 N (70/90)^2 = 7.3 N against 56 N (30/90)^2 = 6.2 N (a linear curve: 9.3 N against 18.7 N).
+  # A force-valued autopilot inverts the curve, so its thrust does not depend on the curve's shape.
   tsl_50mm:            # TSL IntegratedThruster 50 mm (sec. 6.1, appendix C): 100 W / 12 N rated
-    curve: linear
+    curve: quadratic
     forward_max_n: 12.0
     backward_max_n: 12.0   # ASSUMPTION: symmetric tunnel thruster
     lag: {type: first_order, time_constant_s: 0.1}  # ASSUMPTION: motor spin-up
@@ -36,7 +42,7 @@ thruster_models:
     rated_power_w: 100.0
     max_rpm: 6000.0        # ASSUMPTION
   tsl_100mm:           # TSL IntegratedThruster 100 mm (sec. 6.1, appendix C): 300 W / 56 N rated
-    curve: linear
+    curve: quadratic     # ASSUMPTION: propeller law, as tsl_50mm
     forward_max_n: 56.0
     backward_max_n: 56.0   # ASSUMPTION: symmetric tunnel thruster
     lag: {type: first_order, time_constant_s: 0.15}  # ASSUMPTION

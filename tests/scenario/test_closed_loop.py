@@ -24,6 +24,10 @@ from closed_loop_support import first_time, run_variants, shipped, variant, yaw_
 
 SWAY_POSITION_RESOLUTION_M = 0.1  # thesis table 6.3 (and the Gavia scenario): position quantizer
 TSL_100MM_N = 56.0                # rated (= maximum) thrust of the TSL 100 mm, sec. 6.1 / case_study.yaml
+TSL_50MM_N = 12.0                 # ... of the TSL 50 mm
+TSL_RATED_W = {"50mm": 100.0, "100mm": 300.0}  # rated electrical power, sec. 6.1 (100 W / 12 N, 300 W / 56 N)
+TSL_RATED_N = {"50mm": TSL_50MM_N, "100mm": TSL_100MM_N}
+CS1_SERVO_P = {"50mm": 70.0, "100mm": 30.0}    # sec. 6.1: servo degrees per metre of sway error, P only
 SEABOTIX_BACKWARD_N = 13.0        # gavia_tested.yaml ASSUMPTION: Seabotix backward slope
 CS3_KP_N_M = 37.33                # cs3_buoyancy_*.yaml
 CS3_HIGH_KP_N_M = 186.67          # sec. 6.3's text, P = 150: 150 * 2 * 56 / 90
@@ -174,20 +178,69 @@ def test_peak_yaw_moment_is_twice_rated_thrust_times_lever(runs, lever_m):
 # ------------------------------------------------------------------- the thesis's findings
 
 def test_100mm_thrusters_use_less_power_than_50mm_for_the_same_sway_step(runs):
-    """Sec. 6.1, fig. 6.2d: 1 m sway, P = 30 on the 100 mm pair (kp 37.33 N/m) and P = 70 on the
-    50 mm pair (18.67 N/m): both do the step (reach 0.9 m within 10 s, about twice the slower
-    pair's 10-90 % rise time in the shipped runs, 4.5 s), and over the same 40 s the
+    """Sec. 6.1, fig. 6.2d: 1 m sway, P = 30 on the 100 mm pair and P = 70 on the 50 mm pair
+    (servo degrees per metre, command output): both do the step (reach 0.9 m within 15 s, about
+    twice the slower pair's 10-90 % rise time in the shipped runs, 6.9 s), and over the same 40 s the
     100 mm pair's average electrical power (from the power telemetry) is the lower. The energy
     integrated from the power samples matches the plant's energy counter within 1 % (the
     counter integrates every physics step, the samples are 0.05 s apart)."""
     averages = {}
     for size in ("100mm", "50mm"):
         run = runs[f"sway_{size}"]
-        assert first_time(run.t, run.position(1) >= 0.9) <= 10.0, size
+        assert first_time(run.t, run.position(1) >= 0.9) <= 15.0, size
         power = run.thruster("power")
         averages[size] = average_power(run.thruster_t, power)
         assert energy(run.thruster_t, power) == pytest.approx(run.metrics["energy_J"]["total"], rel=0.01)
     assert averages["100mm"] < averages["50mm"], averages
+
+
+def test_case_study_1_pairs_give_similar_peak_thrust_the_50mm_pair_slightly_more(runs):
+    """Sec. 6.1, fig. 6.2b: P = 70 (50 mm) and P = 30 (100 mm) servo degrees per metre, 1 m step:
+    "similar [thrust] even though the smaller thrusters are of slightly more peak value". The
+    servo command goes to the thrusters as it is (autopilot.output: command, sec. 3.4.2) and a
+    propeller's thrust grows with the square of its command (case_study.yaml), so the 1 m error
+    gives each thruster T_max (P / 90)^2: 12 N (7/9)^2 = 7.26 N and 56 N (1/3)^2 = 6.22 N, a
+    ratio of 1.17. Both pairs hold that command until the measured position leaves 0 m, i.e. until
+    the true one passes half the 0.1 m resolution (about 1.2 s at the 0.07 m/s^2 the pair gives
+    188 kg of hull and added mass, plus the 0.25 s sensor delay), by when the 0.1 s and 0.15 s
+    thrust lags are within exp(-1.3/0.15) = 2e-4 of their step: the peak is that static thrust
+    within 1e-3. (With a force-valued PID and a thrust linear in the command, as before, the
+    same P gave 9.33 N against 18.67 N: the 50 mm pair half the force.)"""
+    peaks = {}
+    for size in ("50mm", "100mm"):
+        run = runs[f"sway_{size}"]
+        thrust = run.thruster("thrust")
+        names = run.thruster_names
+        expected_n = TSL_RATED_N[size] * (CS1_SERVO_P[size] / 90.0) ** 2
+        for name in ("sway_fore", "sway_aft"):
+            assert thrust[:, names.index(name)].max() == pytest.approx(expected_n, rel=1e-3), (size, name)
+        peaks[size] = thrust[:, names.index("sway_fore")].max()
+    assert 1.0 < peaks["50mm"] / peaks["100mm"] == pytest.approx(7.0 ** 2 * 12.0 / (9.0 * 56.0), rel=2e-3)
+
+
+def test_case_study_1_power_ratio_of_the_50mm_to_the_100mm_pair(runs):
+    """Sec. 6.1, fig. 6.2d reports average power 10 W (50 mm) against 5 W (100 mm), a ratio of 2.
+    With the plant's momentum-theory power, P = P_rated |T / T_rated|^1.5 (PHYSICS.md), that ratio
+    cannot come out next to fig. 6.2b's thrusts: at equal thrust the ratio is (100 W / 300 W)
+    (56 N / 12 N)^1.5 = 3.36, and the 50 mm pair pushes a little harder, not less; at equal error
+    (commands in the ratio 7/3, power P_rated |c|^3) it would be 4.24, and as the 50 mm pair closes
+    the error a little faster the run lies between the two. The thesis's 2 is what a power
+    proportional to thrust (P_rated |T| / T_rated, 8.3 W/N against 5.4 W/N) gives for these thrust
+    histories: between 1.56 (equal thrust) and 1.81 (equal error) by the same argument. Both are
+    averaged over the same 40 s from the thrust and power telemetry; the README says why the
+    plant keeps the momentum law."""
+    momentum, proportional = {}, {}
+    for size in ("50mm", "100mm"):
+        run = runs[f"sway_{size}"]
+        t = run.thruster_t
+        momentum[size] = average_power(t, run.thruster("power"))
+        proportional[size] = average_power(t, np.abs(run.thruster("thrust")) * TSL_RATED_W[size] / TSL_RATED_N[size])
+    same_thrust = (TSL_RATED_W["50mm"] / TSL_RATED_W["100mm"]) * (TSL_100MM_N / TSL_50MM_N) ** 1.5
+    same_error = (TSL_RATED_W["50mm"] / TSL_RATED_W["100mm"]) * (CS1_SERVO_P["50mm"] / CS1_SERVO_P["100mm"]) ** 3
+    assert same_thrust < momentum["50mm"] / momentum["100mm"] < same_error, momentum
+    low = (TSL_RATED_W["50mm"] / TSL_50MM_N) / (TSL_RATED_W["100mm"] / TSL_100MM_N)
+    high = low * (TSL_50MM_N / TSL_100MM_N) * (CS1_SERVO_P["50mm"] / CS1_SERVO_P["100mm"]) ** 2
+    assert low < proportional["50mm"] / proportional["100mm"] < high, proportional
 
 
 def test_one_metre_lever_reaches_90_deg_sooner_with_equal_gains(runs):
