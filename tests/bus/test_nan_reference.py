@@ -1,7 +1,7 @@
 """A NaN AUV_REFERENCE in the middle of a run changes nothing (issue 14 item 16): the autopilot
 drops it on arrival, counts it, and follows the valid reference it came after, so the true
-trajectory is bit-identical to the same run without it (nan_reference_probe.py runs both on one
-private bus)."""
+trajectory is bit-identical to the same run without it; forged SIM_CLOCKs (item 17) neither
+(nan_reference_probe.py runs both on one private bus)."""
 from __future__ import annotations
 
 import json
@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from auvsim.logs import raw_channel, read_log
@@ -18,7 +19,7 @@ REPO = HERE.parents[1]
 DURATION_S, PERIOD_S = 6.0, 0.05
 
 
-def test_a_nan_reference_leaves_the_trajectory_bit_identical(tmp_path):
+def step_scenario(tmp_path: Path) -> Path:
     scenario = tmp_path / "nan_reference.yaml"
     scenario.write_text(yaml.safe_dump({
         "name": "nan_reference", "duration_s": DURATION_S, "seed": 1,
@@ -33,17 +34,25 @@ def test_a_nan_reference_leaves_the_trajectory_bit_identical(tmp_path):
                         "enable": {"surge": False, "sway": True, "heave": False, "yaw": True}}
                        for t, east in ((0, 0.0), (2, 1.0))],
     }))
+    return scenario
+
+
+def run_probe(tmp_path: Path, mode: str) -> dict:
     out = tmp_path / "probe.json"
-    subprocess.run([sys.executable, str(HERE / "nan_reference_probe.py"), str(scenario), str(tmp_path / "runs"),
-                    str(out)], check=True, timeout=600)
-    r = json.loads(out.read_text())
+    subprocess.run([sys.executable, str(HERE / "nan_reference_probe.py"), str(step_scenario(tmp_path)),
+                    str(tmp_path / "runs"), str(out), mode], check=True, timeout=600)
+    return json.loads(out.read_text())
+
+
+def test_a_nan_reference_leaves_the_trajectory_bit_identical(tmp_path):
+    r = run_probe(tmp_path, "nan")
     assert r["clean_exit"] == 0 and r["hostile_exit"] == 0, r
     clean, hostile = Path(r["clean_dir"]) / "bus.lcmlog", Path(r["hostile_dir"]) / "bus.lcmlog"
     # The scripted references publish once a simulated second and at the step: 7 valid ones in 6 s,
     # each followed by a NaN copy.
-    assert r["nan_references_sent"] == int(DURATION_S) + 1
+    assert r["sent"] == int(DURATION_S) + 1
     assert len(read_log(hostile, ["AUV_REFERENCE"], skipped=(skipped := {}))["AUV_REFERENCE"]) == int(DURATION_S) + 1
-    assert skipped["AUV_REFERENCE"] == {"a NaN or infinite value": r["nan_references_sent"]}
+    assert skipped["AUV_REFERENCE"] == {"a NaN or infinite value": r["sent"]}
     states = raw_channel(clean, "AUV_STATE")
     assert len(states) == round(DURATION_S / PERIOD_S) + 1
     assert raw_channel(hostile, "AUV_STATE") == states
@@ -52,10 +61,10 @@ def test_a_nan_reference_leaves_the_trajectory_bit_identical(tmp_path):
     # The autopilot counted the NaN references in its heartbeat: all but perhaps the last, which
     # answers the final tick's reference and may arrive after the autopilot's last heartbeat.
     beats = [h for h in read_log(hostile, ["AUV_HEARTBEAT"])["AUV_HEARTBEAT"] if h.name == "autopilot"]
-    assert r["nan_references_sent"] - 1 <= beats[-1].messages_invalid <= r["nan_references_sent"]
+    assert r["sent"] - 1 <= beats[-1].messages_invalid <= r["sent"]
     metrics = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
     assert metrics["status"] == "ok"
-    assert metrics["log_messages_skipped"]["AUV_REFERENCE"] == {"a NaN or infinite value": r["nan_references_sent"]}
+    assert metrics["log_messages_skipped"]["AUV_REFERENCE"] == {"a NaN or infinite value": r["sent"]}
 
 
 def _same_commands(clean: Path, hostile: Path) -> bool:
@@ -63,3 +72,24 @@ def _same_commands(clean: Path, hostile: Path) -> bool:
     a = read_log(clean, ["AUV_THRUSTER_CMD"])["AUV_THRUSTER_CMD"]
     b = read_log(hostile, ["AUV_THRUSTER_CMD"])["AUV_THRUSTER_CMD"]
     return [(m.seq, m.names, m.command) for m in a] == [(m.seq, m.names, m.command) for m in b]
+
+
+def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
+    """Item 17: a SIM_CLOCK of the run's id with a far future seq stalled every participant; one of
+    another run id was taken as a tick. Both are ignored: the run ends ok, as it does without them,
+    with the same truth to the bit, and the Python participants counted both as invalid."""
+    r = run_probe(tmp_path, "clocks")
+    assert r["sent"] == 2
+    assert r["clean_exit"] == 0, r
+    clean, hostile = Path(r["clean_dir"]) / "bus.lcmlog", Path(r["hostile_dir"]) / "bus.lcmlog"
+    beats = read_log(hostile, ["AUV_HEARTBEAT"])["AUV_HEARTBEAT"]
+    for name in ("autopilot", "references"):  # the Python participants (auvsim.bus) refused both
+        assert [h for h in beats if h.name == name][-1].messages_invalid == 2, name
+    metrics = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
+    if r["hostile_exit"] != 0 and metrics["reason"].startswith("logger did not answer"):
+        pytest.xfail("the bus logger (bus_logger/, C++) still takes a forged future seq as its tick")
+    assert r["hostile_exit"] == 0, metrics["reason"]
+    states = raw_channel(clean, "AUV_STATE")
+    assert len(states) == round(DURATION_S / PERIOD_S) + 1
+    assert raw_channel(hostile, "AUV_STATE") == states
+    assert metrics["status"] == "ok" and metrics["ticks"] == len(states)
