@@ -1,5 +1,9 @@
 """The thruster serial bridge on the bus: AUV_THRUSTER_CMD in, servo lines out on a serial port,
-AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep participant)."""
+AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep participant).
+
+Run id (README, *The bus*): with `--run-id` (or AUVSIM_RUN_ID), or once it has heard the first
+AUVSIM_RUN or SIM_CLOCK, a command of another run id is not driven: it is counted as invalid in
+the heartbeat, and the held commands stay."""
 from __future__ import annotations
 
 import math
@@ -10,8 +14,9 @@ from typing import Protocol
 
 import lcm
 
-from auv import heartbeat_t, thruster_command_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_THRUSTER_CMD, BusConfig, InterruptedWait, heartbeat_msg
+from auv import heartbeat_t, run_info_t, sim_clock_t, thruster_command_t
+from auvsim.bus import (AUV_HEARTBEAT, AUV_THRUSTER_CMD, AUVSIM_RUN, SIM_CLOCK, BusConfig, InterruptedWait,
+                        heartbeat_msg, run_id_accepted)
 from links.servo import ServoBridgeCore, Verdict
 
 HEARTBEAT_PERIOD_S = 1.0
@@ -37,7 +42,22 @@ class ThrusterSerialNode:
         self.status_text = ""
         self._stop = False
         self._last_heartbeat = -math.inf
+        self.run_id = bus.run_id  # 0: adopted from the first AUVSIM_RUN or SIM_CLOCK heard
+        self.foreign = 0          # commands of another run id (counted in invalid too)
         self.lc.subscribe(bus.channel(AUV_THRUSTER_CMD), self._on_command)
+        if not self.run_id:
+            self.lc.subscribe(bus.channel(AUVSIM_RUN), lambda _c, d: self._adopt(run_info_t, d))
+            self.lc.subscribe(bus.channel(SIM_CLOCK), lambda _c, d: self._adopt(sim_clock_t, d))
+
+    def _adopt(self, msg_type, data: bytes) -> None:
+        if self.run_id:
+            return
+        try:
+            run_id = int(msg_type.decode(data).run_id)
+        except Exception:  # noqa: BLE001 - not ours to count: only commands are this link's input
+            return
+        if run_id > 0:
+            self.run_id = run_id
 
     # -- bus
     def _on_command(self, _ch: str, data: bytes) -> None:
@@ -46,6 +66,13 @@ class ThrusterSerialNode:
             msg = thruster_command_t.decode(data)
         except Exception:  # noqa: BLE001 - any decode failure is a dropped message
             self.dropped += 1
+            return
+        if not run_id_accepted(self.run_id, msg.run_id):
+            self.foreign += 1
+            self.core.counters.invalid += 1
+            if self.foreign <= 10:
+                print(f"{self.name}: command of run id {msg.run_id} dropped (this run's: {self.run_id})",
+                      file=sys.stderr)
             return
         verdict = self.core.offer(list(msg.names), list(msg.command), msg.utime)
         if verdict is not Verdict.ACCEPTED and self.core.counters.invalid <= 10:
@@ -56,7 +83,8 @@ class ThrusterSerialNode:
         c = self.core.counters
         text = (self.status_text or ("stale: all stop" if self.core.stale else "commanding")) + (
             f"; port={self.port_label} lines={c.lines} accepted={c.accepted} clamped={c.clamped} "
-            f"all_stops={c.all_stops} stale_events={c.stale_events} write_errors={self.write_errors}")
+            f"all_stops={c.all_stops} stale_events={c.stale_events} write_errors={self.write_errors} "
+            f"foreign={self.foreign}")
         hb = heartbeat_msg(self.name, self.core.last_utime, state, text, self.received, self.dropped, c.invalid)
         self.lc.publish(self.bus.channel(AUV_HEARTBEAT), hb.encode())
         self._last_heartbeat = time.monotonic()

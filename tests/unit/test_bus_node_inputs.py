@@ -215,3 +215,49 @@ def test_the_recorder_drops_nan_foreign_and_misshapen_messages():
     send("AUV_THRUSTER_STATE", thrusters(["a"]))
     assert [ch for ch, _ in node.recorder.got] == ["AUV_NAV", "AUV_REFERENCE", "AUV_THRUSTER_STATE"]
     assert node.participant.counters.invalid == 3
+
+
+class FakePort:
+    def __init__(self) -> None:
+        self.lines: list[bytes] = []
+
+    def write(self, data: bytes) -> int:
+        self.lines.append(data)
+        return len(data)
+
+    def close(self) -> None:
+        pass
+
+
+def command(run_id: int, value: float) -> thruster_command_t:
+    m = thruster_command_t()
+    m.utime, m.seq, m.run_id, m.num_thrusters, m.names, m.command = 0, 0, run_id, 1, ["sway_fore"], [value]
+    return m
+
+
+def test_the_thruster_serial_link_drops_commands_of_another_run():
+    from links.servo import ServoBridgeCore
+    from links.thruster_serial.node import ThrusterSerialNode
+    node = ThrusterSerialNode("thruster_serial", BusConfig("memq://", run_id=RUN),
+                              ServoBridgeCore({"sway_fore": 1}), FakePort(), "fake")
+    for m in (command(RUN, 0.5), command(OTHER, -1.0)):
+        node.lc.publish("AUV_THRUSTER_CMD", m.encode())
+        while node.lc.handle_timeout(0) > 0:
+            pass
+    assert node.core.commands["sway_fore"] == 0.5  # the other run's -1 did not replace it
+    assert node.foreign == 1 and node.core.counters.invalid == 1 and node.core.counters.accepted == 1
+
+
+def test_the_thruster_serial_link_adopts_the_run_id_of_the_first_run_info():
+    from auv import run_info_t
+    from links.servo import ServoBridgeCore
+    from links.thruster_serial.node import ThrusterSerialNode
+    node = ThrusterSerialNode("thruster_serial", BusConfig("memq://"), ServoBridgeCore({"sway_fore": 1}), FakePort(),
+                              "fake")
+    info = run_info_t()
+    info.run_id, info.scenario, info.num_participants, info.participants = RUN, "x", 0, []
+    for channel, m in (("AUVSIM_RUN", info), ("AUV_THRUSTER_CMD", command(OTHER, -1.0))):
+        node.lc.publish(channel, m.encode())
+        while node.lc.handle_timeout(0) > 0:
+            pass
+    assert node.run_id == RUN and node.foreign == 1 and node.core.commands["sway_fore"] == 0.0
