@@ -1118,3 +1118,106 @@ def test_a_sweep_of_a_scenario_naming_a_shipped_vehicle_finds_it(runner):
     from auvsim.sweep import check_variants
     variants = check_variants(_with_vehicle(runner, "gavia_tested"), [("seed", [1, 2])])
     assert [r.vehicle_path for _, _, r in variants] == [REPO / "vehicles" / "gavia_tested.yaml"] * 2
+
+
+# ------------------------------------------------------------------------ values the plant cannot take
+
+INT64_MAX = 2**63 - 1  # the plant reads seed as a signed 64-bit integer (plant_mujoco vehicle_config.cpp)
+
+
+@pytest.mark.parametrize("seed", [INT64_MAX + 1, 2**64, 10**30, -1])
+def test_a_seed_outside_the_plants_integer_range_is_refused(runner, seed):
+    spec = good()
+    spec["seed"] = seed
+    path = runner.write(spec)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{path}: field 'seed': "), e.value
+    assert "expected an integer from 0 to 9223372036854775807 (2^63 - 1" in str(e.value), e.value
+
+
+def test_the_largest_seed_the_plant_takes_is_accepted(runner):
+    spec = good()
+    spec["seed"] = INT64_MAX
+    assert load_scenario(runner.write(spec)).scenario.seed == INT64_MAX
+
+
+@pytest.mark.parametrize("duration_s", [1e23, 1e300, 1e13])
+def test_a_duration_whose_microseconds_overflow_the_plants_clock_is_refused(runner, duration_s):
+    """utime is int64 microseconds: 2^63 - 1 us is 9.22e12 s; 1e23 s once gave `the plant ended at
+    t = 0 s` (its tick count overflowed)."""
+    spec = good()
+    spec["duration_s"] = duration_s
+    path = runner.write(spec)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{path}: field 'duration_s': {duration_s:g} s "), e.value
+    assert "expected at most 9.22337e+12 s" in str(e.value) and "64-bit" in str(e.value), e.value
+
+
+def _long(runner, duration_s: float, name: str = "long") -> Path:
+    spec = good()
+    spec["duration_s"] = duration_s
+    return runner.write(spec, f"{name}.yaml")
+
+
+def test_validate_tells_the_expected_ticks_log_and_wall_time_of_a_long_run(runner):
+    """60000 s (60 s typed in milliseconds) at 0.05 s: 1 200 001 ticks; validate says so on stderr,
+    with the log size and the wall time, and still exits 0 (it is valid)."""
+    from auvsim.schema import estimate_run
+    path = _long(runner, 60000.0)
+    p = _bounded([*auvsim_command(), "validate", str(path)])
+    assert p.returncode == 0, p.stderr
+    e = estimate_run(load_scenario(path))
+    assert e.ticks == 1_200_001
+    assert f"{path}: a long run: 1200001 ticks (60000 s at clock.control_period_s 0.05 s)" in p.stderr, p.stderr
+    assert f"a bus log of about {e.log_bytes / 1e9:.2g} GB" in p.stderr, p.stderr
+    assert "of wall time" in p.stderr and "is duration_s in seconds?" in p.stderr, p.stderr
+
+
+def test_validate_says_nothing_more_of_a_usual_run(runner):
+    p = _bounded([*auvsim_command(), "validate", str(_long(runner, 600.0))])
+    assert p.returncode == 0 and p.stderr == "", p.stderr
+
+
+def test_run_refuses_a_run_beyond_the_cap_without_long_run(runner):
+    """Two simulated days: beyond the 1-day cap, refused (exit 2, nothing started) unless --long-run."""
+    path = _long(runner, 172800.0)
+    p = _bounded(runner.argv(path))
+    assert p.returncode == 2, p.stderr
+    assert f"{path}: field 'duration_s': 172800 s is more than a run may take without --long-run" in p.stderr, \
+        p.stderr
+    assert "give --long-run to run it anyway" in p.stderr and "nothing was started" in p.stderr, p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_run_refuses_a_log_larger_than_the_free_space(runner):
+    """The runs folder on a 1 MiB tmpfs (a private mount namespace): 60 s at 0.05 s is 1201 ticks of
+    an open-loop run, about 1.4 MB of log (1178 bytes a tick measured), more than the space free:
+    refused, --long-run or not."""
+    import shutil
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        pytest.skip("needs root and unshare for a private tmpfs")
+    path = _long(runner, 60.0, "fills_the_disk")
+    runs = runner.tmp_path / "small"
+    runs.mkdir()
+    argv = [*auvsim_command(), "run", str(path), "--runs-dir", str(runs), "--quiet", "--long-run"]
+    script = f"mount -t tmpfs -o size=1m auvsim-test {runs} && exec \"$@\""
+    p = _bounded(["unshare", "--mount", "--propagation", "private", "sh", "-c", script, "sh", *argv])
+    assert p.returncode == 2, p.stderr
+    assert f"{path}: field 'duration_s': 60 s makes a bus log of about 1.4 MB, more than the" in p.stderr, p.stderr
+    assert f"free where the run folder would be ({runs})" in p.stderr, p.stderr
+    assert "nothing was started" in p.stderr
+
+
+def test_the_log_estimate_holds_for_a_run(runner):
+    """An open-loop run of 60 s at 0.05 s (1201 ticks): its bus.lcmlog is the estimate to within 1 %
+    (the per-tick figures came within 0.4 % of three shipped runs' logs; the start-up messages,
+    probes and heartbeats, are about 1 kB of the 1.4 MB)."""
+    from auvsim.schema import estimate_run
+    path = _long(runner, 60.0, "estimated")
+    run = runner.run_file(path)
+    assert run.returncode == 0, run.stderr
+    estimate = estimate_run(load_scenario(path))
+    assert estimate.ticks == 1201 == run.metrics["ticks"]
+    assert run.log_path.stat().st_size == pytest.approx(estimate.log_bytes, rel=0.01)
