@@ -1,4 +1,4 @@
-"""The `auvsim` command: run, sweep, replay, validate, schema."""
+"""The `auvsim` command: run, finish, sweep, replay, validate, schema."""
 from __future__ import annotations
 
 import argparse
@@ -6,7 +6,8 @@ import json
 import sys
 from pathlib import Path
 
-from auvsim.schema import ScenarioError, is_vehicle_file, json_schema, load_scenario, load_vehicle
+from auvsim.schema import (ScenarioError, describe_run, estimate_run, free_bytes_at, is_vehicle_file, json_schema,
+                           load_scenario, load_vehicle, run_size_problem)
 
 
 def _cmd_validate(args) -> int:
@@ -28,6 +29,9 @@ def _cmd_validate(args) -> int:
         note = f"; {', '.join(external)} external: run it with --lcm-url" if external else ""
         print(f"{path}: ok (vehicle {r.vehicle.name}, {n} thruster{'s' if n != 1 else ''}, "
               f"{r.scenario.duration_s:g} s{note})")
+        estimate = estimate_run(r)
+        if estimate.long:  # a duration typed in ms validates: say what it would take
+            print(describe_run(r, estimate), file=sys.stderr)
     return 2 if bad else 0
 
 
@@ -37,6 +41,14 @@ def _cmd_run(args) -> int:
             raise ScenarioError(f"{args.scenario}: this is a vehicle file, not a scenario: a scenario names it in "
                                 f"vehicle.file (auvsim validate checks a vehicle file alone)")
         resolved = load_scenario(args.scenario)
+        estimate = estimate_run(resolved, live_recorder=(args.recorder or ("live" if args.spawn_viewer else
+                                                                           "after")) == "live")
+        free, where = free_bytes_at(Path(args.runs_dir))
+        problem = run_size_problem(resolved, estimate, free, where, args.long_run)
+        if problem:
+            raise ScenarioError(problem)
+        if estimate.long:
+            print(describe_run(resolved, estimate), file=sys.stderr)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
@@ -54,6 +66,23 @@ def _cmd_run(args) -> int:
         return 2
     if args.print_run_dir:
         print(result.run_dir)
+    return 0 if result.status == "ok" else 1
+
+
+def _cmd_finish(args) -> int:
+    from auvsim.launcher import Launcher, RunOptions, RunRefused  # imports lcm bindings
+    run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        print(f"auvsim finish: {run_dir}: no such run folder", file=sys.stderr)
+        return 2
+    options = RunOptions(runs_dir=run_dir.parent, channel_prefix=args.channel_prefix, quiet=args.quiet,
+                         recorder="none" if args.no_recording else "after")
+    try:
+        launcher = Launcher.for_folder(run_dir, options)
+        result = launcher.finish_folder(run_dir, plot=not args.no_plot)
+    except RunRefused as e:
+        print(f"auvsim finish: {e}", file=sys.stderr)
+        return 2
     return 0 if result.status == "ok" else 1
 
 
@@ -104,8 +133,14 @@ def main(argv: list[str] | None = None) -> int:
                    help="join this existing LCM network instead of an isolated one (real links, your own tools; needed for "
                         "external roles, whose processes cannot join the isolated bus)")
     p.add_argument("--channel-prefix", default="", help="prefix of every channel name")
-    p.add_argument("--wall-timeout-s", type=float, default=3600.0, help="stop the run after this wall time")
+    p.add_argument("--wall-timeout-s", type=float, default=3600.0,
+                   help="wall-time limit of the whole command, the wrap-up included: the run is stopped at it, and "
+                        "in the wrap-up metrics.json is written with what is done (marked wall_timeout) and the rest "
+                        "skipped (default: %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
+    p.add_argument("--long-run", action="store_true",
+                   help="run a scenario beyond the cap (over a simulated day or 10 GB of estimated bus log), which "
+                        "is refused without it; a log larger than the free space is refused in any case")
     p.add_argument("--print-run-dir", action="store_true", help="print the run folder on stdout at the end")
     p.add_argument("--recorder", choices=("live", "after", "none"), default=None,
                    help="Rerun recording.rrd: 'after' (default: built from the bus log when the run ends, costs the "
@@ -114,6 +149,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--spawn-viewer", action="store_true",
                    help="watch while it runs: live recorder streaming to a Rerun viewer it spawns on 127.0.0.1")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("finish", help="write metrics.json, the plot and the recording of a run folder from its log",
+                       description="For a run whose launcher did not get to finish it (killed with SIGKILL, the "
+                                   "machine stopped): compute metrics.json from RUN_DIR's bus.lcmlog and the resolved "
+                                   "scenario kept in the folder, then the summary plot and the recording. A run whose "
+                                   "log has no final tick at duration_s (or no mission end) is marked as not ended "
+                                   "normally (status failed). Also recomputes a finished run's files. Exit 0 ok, 1 "
+                                   "failed, 2 not a run folder.")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("--no-plot", action="store_true", help="do not draw summary.png")
+    p.add_argument("--no-recording", action="store_true", help="do not build recording.rrd")
+    p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")
+    p.add_argument("--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(func=_cmd_finish)
 
     p = sub.add_parser("sweep", help="run a scenario over a grid of parameter values",
                        description="Run SCENARIO once per combination of the --set values; print a table and write "
