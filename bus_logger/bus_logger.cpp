@@ -7,7 +7,11 @@
 // It publishes heartbeat_t on AUV_HEARTBEAT as NAME: STARTING once it records, RUNNING about once
 // a wall-clock second (checked where the loop already looks at the clock after each message or
 // 100 ms timeout: no cost per message beyond a comparison), STOPPING on the stop signal and DONE
-// (or FAULT) at the end. It logs its own heartbeats like everyone else's.
+// (or FAULT) at the end. It logs its own heartbeats like everyone else's. A plant's heartbeat in
+// state STARTING (the plant waiting for its participants before tick 0) is answered at once with
+// one of its own. It answers only SIM_CLOCK of its run id (--run-id, AUVSIM_RUN_ID, else the first
+// nonzero one of AUVSIM_RUN or SIM_CLOCK it hears) and acks with it; a SIM_CLOCK of another run
+// id is counted as invalid in its heartbeat (it is logged all the same: the log keeps the bus).
 // On SIGINT/SIGTERM it drains its socket, then closes the file.
 #include <chrono>
 #include <csignal>
@@ -21,8 +25,10 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "auv/heartbeat_t.hpp"
+#include "auv/run_info_t.hpp"
 #include "auv/sim_ack_t.hpp"
 #include "auv/sim_clock_t.hpp"
+#include "node/run_id.hpp"
 
 namespace {
 
@@ -32,6 +38,7 @@ void onSignal(int) { g_stop = 1; }
 const char* kUsage = R"(bus_logger: lockstep LCM event logger.
 
 usage: bus_logger --output FILE [--lcm-url URL] [--channel-prefix P] [--name NAME] [--ack-every N]
+                  [--run-id N]
 
 --lcm-url defaults to LCM_DEFAULT_URL, else )" AUVSIM_DEFAULT_LCM_URL R"(.
 
@@ -41,13 +48,21 @@ SIM_CLOCK tick (default 20; 1 = every tick) and the final one on SIM_ACK as part
 (when its clock honours next_seq; otherwise every tick is acked); a tick sent again is acked again.
 Publishes AUV_HEARTBEAT as NAME about once a second (STARTING, RUNNING, STOPPING, DONE; utime =
 newest SIM_CLOCK utime or -1; messages received, dropped = SIM_CLOCK that did not decode).
+Answers a plant's STARTING heartbeat at once with its own (the plant waits for every participant's
+heartbeat before tick 0).
+--run-id N (1 ... 2^63-1; default: the environment variable AUVSIM_RUN_ID, else the first nonzero run
+id of an AUVSIM_RUN or SIM_CLOCK it hears): it answers only SIM_CLOCK of that run id and acks with it;
+a SIM_CLOCK of another run id counts in messages_invalid. During the transition to run ids, run id 0
+(untagged) is answered too.
 Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
 )";
 
 class BusLogger {
  public:
-  BusLogger(const std::string& url, std::string prefix, std::string name, int ack_every, lcm::LogFile* log)
-      : lcm_(url), prefix_(std::move(prefix)), name_(std::move(name)), ack_every_(ack_every), log_(log) {
+  BusLogger(const std::string& url, std::string prefix, std::string name, int ack_every, int64_t run_id,
+            lcm::LogFile* log)
+      : lcm_(url), prefix_(std::move(prefix)), name_(std::move(name)), ack_every_(ack_every), run_id_(run_id),
+        log_(log) {
     // LCM discards what a subscription has not handled beyond its capacity: 30 messages by
     // default, which a logger a few ticks behind exceeded (it lost whole ticks). In lockstep the
     // lag is at most ack_every ticks of about ten messages each.
@@ -86,7 +101,7 @@ class BusLogger {
 
  private:
   void heartbeat(int8_t state, const std::string& text) {
-    auv::heartbeat_t hb;
+    auv::heartbeat_t hb{};
     hb.utime = last_utime_;
     hb.name = name_;
     hb.pid = static_cast<int32_t>(getpid());
@@ -94,7 +109,7 @@ class BusLogger {
     hb.status_text = text;
     hb.messages_received = received_;
     hb.messages_dropped = dropped_;
-    hb.messages_invalid = 0;
+    hb.messages_invalid = invalid_;
     lcm_.publish(prefix_ + "AUV_HEARTBEAT", &hb);
   }
 
@@ -112,23 +127,42 @@ class BusLogger {
     ev.datalen = static_cast<int32_t>(rbuf->data_size);
     ev.data = rbuf->data;
     if (log_->writeEvent(&ev) != 0) write_failed_ = true;
+    if (channel == prefix_ + "AUV_HEARTBEAT") {
+      auv::heartbeat_t hb;
+      if (hb.decode(rbuf->data, 0, rbuf->data_size) >= 0 && hb.name == "plant" &&
+          hb.state == auv::heartbeat_t::STATE_STARTING) {
+        heartbeat(auv::heartbeat_t::STATE_RUNNING, "recording");  // the plant waits for us before tick 0
+      }
+      return;
+    }
+    if (channel == prefix_ + "AUVSIM_RUN") {
+      auv::run_info_t info;
+      if (run_id_ == 0 && info.decode(rbuf->data, 0, rbuf->data_size) >= 0 && info.run_id != 0) run_id_ = info.run_id;
+      return;
+    }
     if (channel == prefix_ + "SIM_CLOCK") {
       auv::sim_clock_t clock;
       if (clock.decode(rbuf->data, 0, rbuf->data_size) < 0) {
         ++dropped_;
         return;
       }
+      if (run_id_ == 0 && clock.run_id != 0) run_id_ = clock.run_id;  // the first run heard
+      if (!auvsim::runIdAccepted(clock.run_id, run_id_)) {
+        ++invalid_;  // another run's clock: not ours to answer
+        return;
+      }
       if (clock.utime > last_utime_) last_utime_ = clock.utime;
       if (clock.mode != auv::sim_clock_t::MODE_LOCKSTEP) return;
-      if (clock.seq == last_ack_.seq) {  // sent again: the plant did not get our ack
+      if (clock.seq == last_ack_.seq && clock.run_id == last_ack_.run_id) {  // sent again: our ack was lost
         lcm_.publish(prefix_ + "SIM_ACK", &last_ack_);
         return;
       }
       if (clock.honours_next_seq && clock.seq < next_answer_ && !clock.final_tick) return;  // not awaited
-      auv::sim_ack_t ack;
+      auv::sim_ack_t ack{};
       ack.utime = clock.utime;
       ack.seq = clock.seq;
       ack.participant = name_;
+      ack.run_id = clock.run_id;
       ack.next_seq = clock.seq + ack_every_;
       ack.end_run = false;
       lcm_.publish(prefix_ + "SIM_ACK", &ack);
@@ -150,6 +184,8 @@ class BusLogger {
   int64_t last_utime_ = -1;   // newest SIM_CLOCK utime (heartbeat)
   int64_t received_ = 0;      // every message, its own heartbeats included
   int64_t dropped_ = 0;       // SIM_CLOCK that did not decode
+  int64_t invalid_ = 0;       // SIM_CLOCK of another run id
+  int64_t run_id_ = 0;        // 0: none yet
   lcm::LogFile* log_;
   bool write_failed_ = false;
 };
@@ -159,6 +195,11 @@ class BusLogger {
 int main(int argc, char** argv) {
   std::string output, url, prefix, name = "logger";
   int ack_every = 20;
+  std::string run_id_text, run_id_source = "--run-id";
+  if (const char* env = std::getenv("AUVSIM_RUN_ID"); env != nullptr && *env != '\0') {
+    run_id_text = env;
+    run_id_source = "AUVSIM_RUN_ID";
+  }
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -173,6 +214,10 @@ int main(int argc, char** argv) {
     else if (a == "--lcm-url") url = argv[++i];
     else if (a == "--channel-prefix") prefix = argv[++i];
     else if (a == "--name") name = argv[++i];
+    else if (a == "--run-id") {
+      run_id_text = argv[++i];
+      run_id_source = "--run-id";
+    }
     else if (a == "--ack-every") {
       try {
         ack_every = std::stoi(argv[++i]);
@@ -189,6 +234,16 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  int64_t run_id = 0;
+  if (!run_id_text.empty()) {
+    const auto id = auvsim::parseRunId(run_id_text);
+    if (!id || run_id_text == "random") {
+      std::cerr << "bus_logger: " << run_id_source << " '" << run_id_text
+                << "': expected a whole number from 1 to 9223372036854775807\n";
+      return 2;
+    }
+    run_id = *id;
+  }
   if (output.empty()) {
     std::cerr << "bus_logger: --output is required\n" << kUsage;
     return 2;
@@ -204,7 +259,7 @@ int main(int argc, char** argv) {
     const char* env = std::getenv("LCM_DEFAULT_URL");
     url = env != nullptr && *env != '\0' ? env : AUVSIM_DEFAULT_LCM_URL;
   }
-  BusLogger logger(url, prefix, name, ack_every, &log);
+  BusLogger logger(url, prefix, name, ack_every, run_id, &log);
   if (!logger.good()) {
     std::cerr << "bus_logger: LCM could not start on '" << url << "'\n";
     return 4;

@@ -24,17 +24,18 @@ target_include_directories(auvsim_hull PUBLIC src)
 target_link_libraries(auvsim_hull PUBLIC auvsim_core mujoco::mujoco nlohmann_json::nlohmann_json)
 target_compile_options(auvsim_hull PRIVATE -Wall -Wextra)
 
-# Clock statistics (pure C++, no LCM): for the node and its unit tests.
-add_library(auvsim_timing STATIC src/node/timing_stats.cpp)
-target_include_directories(auvsim_timing PUBLIC src)
-target_compile_options(auvsim_timing PRIVATE -Wall -Wextra)
+# The node's pure parts (no LCM): clock statistics and the run id rules, for the node, the bus
+# logger and their unit tests.
+add_library(auvsim_node_logic STATIC src/node/timing_stats.cpp src/node/run_id.cpp)
+target_include_directories(auvsim_node_logic PUBLIC src)
+target_compile_options(auvsim_node_logic PRIVATE -Wall -Wextra)
 
 add_executable(plant_mujoco
   src/node/plant_node.cpp
   src/node/side_thread.cpp
   src/node/keep_awake.cpp
   src/main.cpp)
-lcm_target_link_libraries(plant_mujoco auvsim_hull auvsim_timing auv_lcmtypes lcm)
+lcm_target_link_libraries(plant_mujoco auvsim_hull auvsim_node_logic auv_lcmtypes lcm)
 target_compile_options(plant_mujoco PRIVATE -Wall -Wextra)
 
 add_executable(plant_core_tests
@@ -43,7 +44,8 @@ add_executable(plant_core_tests
   tests/thruster_test.cpp
   tests/sensor_test.cpp
   tests/hull_sim_test.cpp
-  tests/timing_stats_test.cpp)
-target_link_libraries(plant_core_tests PRIVATE auvsim_hull auvsim_timing GTest::gtest_main)
+  tests/timing_stats_test.cpp
+  tests/run_id_test.cpp)
+target_link_libraries(plant_core_tests PRIVATE auvsim_hull auvsim_node_logic GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(plant_core_tests DISCOVERY_TIMEOUT 30)

@@ -9,6 +9,7 @@
 
 #include "hull/hull_sim.hpp"
 #include "node/plant_node.hpp"
+#include "node/run_id.hpp"
 
 namespace {
 
@@ -25,7 +26,17 @@ options:
   --channel-prefix P       prefix for every channel name (default: none)
   --participants A,B,...   lockstep participants whose SIM_ACK each tick awaits, from the tick each one
                            names in its last ack's next_seq on; an ack with end_run makes the next tick
-                           the final one (default: none)
+                           the final one. Before tick 0 the plant waits (up to clock.ack_timeout_s) for
+                           an AUV_HEARTBEAT from each, sending its own STARTING heartbeat every 0.2 s,
+                           which they answer at once (default: none; without a run id, the first
+                           AUVSIM_RUN's participants)
+  --run-id N|random        the run id (1 ... 2^63-1) to stamp on every SIM_CLOCK and to accept on acks
+                           and thruster commands (default: the environment variable AUVSIM_RUN_ID,
+                           which auvsim run sets). Without one the plant takes the run id, and with no
+                           --participants the participants, of the first AUVSIM_RUN it hears, so a
+                           plant started by hand joins a launcher's run; random: make one (runs with
+                           no launcher: benchmarks, probes). During the transition to run ids a plant
+                           without one makes one at once, and run id 0 (untagged) is accepted too
   --write-model FILE       write the generated MJCF to FILE
   --write-coefficients F   write the resolved coefficients (JSON) to F
   --write-timing FILE      at exit, write clock timing (real-time mode: period jitter p50/p99/max, missed ticks)
@@ -36,7 +47,11 @@ options:
   --help                   this text
 
 publishes: AUV_STATE, AUV_NAV, AUV_THRUSTER_STATE, SIM_CLOCK, AUV_HEARTBEAT
-subscribes: AUV_THRUSTER_CMD, SIM_ACK
+subscribes: AUV_THRUSTER_CMD, SIM_ACK; before tick 0 AUV_HEARTBEAT and AUVSIM_RUN
+accepted: an ack of its run id from a participant for the tick it waits on (an end_run from anyone
+else is ignored); a thruster command of its run id answering the current tick (lockstep), or in
+real time not newer than the current tick nor older than the last one accepted; the others are
+counted in AUV_THRUSTER_STATE commands_foreign
 exit status: 0 done, 2 bad config or arguments, 3 a lockstep participant did not answer, 4 bus error
 )";
 
@@ -72,6 +87,11 @@ int main(int argc, char** argv) {
   std::string config_path, model_out, coeff_out, timing_out;
   auvsim::NodeOptions options;
   long bench_steps = 0;
+  std::string run_id_text, run_id_source = "--run-id";
+  if (const char* env = std::getenv("AUVSIM_RUN_ID"); env != nullptr && *env != '\0') {
+    run_id_text = env;
+    run_id_source = "AUVSIM_RUN_ID";
+  }
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -92,6 +112,10 @@ int main(int argc, char** argv) {
       options.channel_prefix = value("--channel-prefix");
     } else if (a == "--participants") {
       options.participants = splitCommas(value("--participants"));
+      options.participants_given = true;
+    } else if (a == "--run-id") {
+      run_id_text = value("--run-id");
+      run_id_source = "--run-id";
     } else if (a == "--loop-cpu") {
       const std::string cpu = value("--loop-cpu");
       char* end = nullptr;
@@ -117,6 +141,15 @@ int main(int argc, char** argv) {
       std::cerr << "plant_mujoco: unknown argument '" << a << "'\n" << kUsage;
       return auvsim::kExitBadConfig;
     }
+  }
+  if (!run_id_text.empty()) {
+    const auto id = auvsim::parseRunId(run_id_text);
+    if (!id) {
+      std::cerr << "plant_mujoco: " << run_id_source << " '" << run_id_text
+                << "': expected a whole number from 1 to 9223372036854775807, or random\n";
+      return auvsim::kExitBadConfig;
+    }
+    options.run_id = *id;
   }
   if (config_path.empty()) {
     std::cerr << "plant_mujoco: --config is required\n" << kUsage;

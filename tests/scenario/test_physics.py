@@ -254,7 +254,7 @@ def _realtime_plant_memory_kb(tmp_path: Path, duration_s: float) -> dict:
     cfg["duration_s"] = duration_s
     path = tmp_path / f"plant_config_{duration_s:g}.json"
     path.write_text(json.dumps(cfg))
-    plant = subprocess.Popen([str(plant_binary()), "--config", str(path), "--lcm-url", "memq://"],
+    plant = subprocess.Popen([str(plant_binary()), "--config", str(path), "--lcm-url", "memq://", "--run-id", "random"],
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         time.sleep(1.5)

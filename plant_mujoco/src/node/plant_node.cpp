@@ -13,11 +13,11 @@
 #include <sstream>
 #include <thread>
 
-#include "auv/heartbeat_t.hpp"
 #include "auv/nav_t.hpp"
 #include "auv/sim_clock_t.hpp"
 #include "auv/thruster_state_t.hpp"
 #include "auv/vehicle_state_t.hpp"
+#include "node/run_id.hpp"
 
 namespace auvsim {
 
@@ -34,12 +34,92 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   steps_per_tick_ = static_cast<int>(std::lround(cfg.clock.control_period_s / cfg.timestep_s));
   for (std::size_t i = 0; i < cfg.vehicle.thrusters.size(); ++i) thruster_index_[cfg.vehicle.thrusters[i].name] = i;
   commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
-  participant_set_.insert(options_.participants.begin(), options_.participants.end());
-  for (const auto& p : participant_set_) next_answer_[p] = 0;
+  setParticipants(options_.participants);
+  run_id_ = options_.run_id;
   // Commands and acks are handled every tick; the capacity (LCM's default is 30 unhandled
   // messages per subscription) only matters if the plant itself is held up.
   lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this)->setQueueCapacity(kQueueCapacity);
   lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this)->setQueueCapacity(kQueueCapacity);
+  heartbeat_sub_ = lcm_.subscribe(ch("AUV_HEARTBEAT"), &PlantNode::onHeartbeatRaw, this);
+  heartbeat_sub_->setQueueCapacity(kQueueCapacity);
+  run_info_sub_ = lcm_.subscribe(ch("AUVSIM_RUN"), &PlantNode::onRunInfoRaw, this);
+}
+
+void PlantNode::setParticipants(const std::vector<std::string>& names) {
+  options_.participants = names;
+  participant_set_ = std::set<std::string>(names.begin(), names.end());
+  next_answer_.clear();
+  for (const auto& p : participant_set_) next_answer_[p] = 0;
+}
+
+void PlantNode::onHeartbeatRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  auv::heartbeat_t hb;
+  if (hb.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0) heartbeats_heard_.insert(hb.name);
+}
+
+void PlantNode::onRunInfoRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  auv::run_info_t info;
+  if (run_info_received_ || info.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+  if (info.run_id == 0 || info.num_participants != static_cast<int32_t>(info.participants.size())) return;
+  run_info_ = info;
+  run_info_received_ = true;
+}
+
+bool PlantNode::establishRunId() {
+  if (run_id_ != 0) return true;
+  if (kAcceptUntaggedRunId) {  // the transition (run_id.hpp): no waiting for AUVSIM_RUN yet
+    run_id_ = randomRunId();
+    side_->log("plant: no run id given (--run-id, AUVSIM_RUN_ID): made run id " + std::to_string(run_id_));
+    return true;
+  }
+  side_->log("plant: no run id given (--run-id, AUVSIM_RUN_ID): waiting for the first AUVSIM_RUN");
+  double last_beat = -1e9;
+  while (!run_info_received_) {
+    if (stop_requested_) return false;
+    if (wallSeconds() - last_beat >= 1.0) {
+      publishHeartbeat(auv::heartbeat_t::STATE_STARTING, "waiting for AUVSIM_RUN (the run id)");
+      last_beat = wallSeconds();
+    }
+    if (lcm_.handleTimeout(200) < 0 && !stop_requested_) throw std::runtime_error("LCM receive failed");
+  }
+  run_id_ = run_info_.run_id;
+  std::string text = "plant: run id " + std::to_string(run_id_) + " from AUVSIM_RUN (" + run_info_.scenario + ")";
+  if (!options_.participants_given) {
+    setParticipants(run_info_.participants);
+    text += ", participants from it: ";
+    for (std::size_t i = 0; i < run_info_.participants.size(); ++i) text += (i ? "," : "") + run_info_.participants[i];
+  }
+  side_->log(text);
+  return true;
+}
+
+bool PlantNode::awaitParticipantHeartbeats() {
+  const double deadline = wallSeconds() + cfg_.clock.ack_timeout_s;
+  double last_beat = -1e9;
+  auto missing = [this] {
+    std::string text;
+    for (const auto& p : options_.participants) {
+      if (!heartbeats_heard_.count(p)) text += (text.empty() ? "" : ", ") + p;
+    }
+    return text;
+  };
+  for (std::string who = missing(); !who.empty(); who = missing()) {
+    if (stop_requested_) return true;  // the first tick is then the final one
+    const double now = wallSeconds();
+    if (now >= deadline) {
+      missing_text_ = who;
+      return false;
+    }
+    if (now - last_beat >= 0.2) {
+      publishHeartbeat(auv::heartbeat_t::STATE_STARTING, "waiting for the heartbeats of " + who);
+      last_beat = now;
+    }
+    const double wait_s = std::min(deadline, last_beat + 0.2) - now;
+    if (lcm_.handleTimeout(std::max(1, static_cast<int>(wait_s * 1000.0) + 1)) < 0 && !stop_requested_) {
+      throw std::runtime_error("LCM receive failed");
+    }
+  }
+  return true;
 }
 
 int64_t PlantNode::utime() const { return static_cast<int64_t>(std::llround(sim_.time() * 1e6)); }
@@ -67,6 +147,11 @@ void PlantNode::onAckRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
 
 void PlantNode::onCommand(const auv::thruster_command_t& m) {
   const auv::thruster_command_t* msg = &m;
+  // Another run's, or (lockstep) not an answer to this tick (run_id.hpp): ignored and counted.
+  if (!commandAdmitted(m.run_id, m.seq, run_id_, cfg_.clock.lockstep, seq_, last_accepted_seq_)) {
+    ++commands_foreign_;
+    return;
+  }
   // Validate the whole message first: it is applied entirely or not at all.
   bool valid = msg->num_thrusters >= 0 && static_cast<std::size_t>(msg->num_thrusters) == msg->names.size() &&
                msg->names.size() == msg->command.size();
@@ -88,12 +173,15 @@ void PlantNode::onCommand(const auv::thruster_command_t& m) {
   }
   if (clamped) ++commands_clamped_;
   ++commands_accepted_;
+  last_accepted_seq_ = std::max(last_accepted_seq_, m.seq);
   for (const auto& [idx, c] : updates) commanded_[idx] = c;
   last_command_time_s_ = sim_.time();
 }
 
 void PlantNode::onAck(const auv::sim_ack_t& msg) {
-  if (msg.seq != seq_ || !participant_set_.count(msg.participant)) return;
+  // Only an ack of this run, from a participant, for the tick being waited on: an end_run from
+  // anyone else is ignored.
+  if (msg.seq != seq_ || !participant_set_.count(msg.participant) || !runIdAccepted(msg.run_id, run_id_)) return;
   acked_.insert(msg.participant);
   next_answer_[msg.participant] = std::max(msg.next_seq, seq_ + 1);
   if (msg.end_run && !end_requested_) {
@@ -184,6 +272,7 @@ void PlantNode::publishTick(bool final_tick) {
   ts.commands_accepted = commands_accepted_;
   ts.commands_invalid = commands_invalid_;
   ts.commands_clamped = commands_clamped_;
+  ts.commands_foreign = commands_foreign_;
   lcm_.publish(ch("AUV_THRUSTER_STATE"), &ts);
 
   publishClock(final_tick);
@@ -193,6 +282,7 @@ void PlantNode::publishClock(bool final_tick) {
   auv::sim_clock_t c{};
   c.utime = utime();
   c.seq = seq_;
+  c.run_id = run_id_;
   c.control_period_us = static_cast<int64_t>(std::llround(cfg_.clock.control_period_s * 1e6));
   c.mode = cfg_.clock.lockstep ? auv::sim_clock_t::MODE_LOCKSTEP : auv::sim_clock_t::MODE_REALTIME;
   c.realtime_factor = cfg_.clock.lockstep ? 0.0 : cfg_.clock.realtime_factor;
@@ -367,6 +457,25 @@ RealtimeGrants requestRealtimeScheduling() {
 int PlantNode::run() {
   const int64_t total_ticks = static_cast<int64_t>(std::llround(cfg_.duration_s / cfg_.clock.control_period_s));
   side_ = std::make_unique<SideThread>(cfg_.clock.lockstep ? 0.0 : 0.05);
+  if (!establishRunId()) {
+    side_->stop();
+    std::cerr << "plant: stopped before the run started (no AUVSIM_RUN heard)\n";
+    publishHeartbeat(auv::heartbeat_t::STATE_DONE, "stopped");
+    return kExitOk;
+  }
+  // The start-up handshake: tick 0 only once every participant is there to hear it.
+  if (!awaitParticipantHeartbeats()) {
+    std::ostringstream out;
+    out << "lockstep participant(s) " << missing_text_ << " did not answer tick 0 within " << cfg_.clock.ack_timeout_s
+        << " s: no heartbeat from them before the start";
+    const std::string text = out.str();
+    side_->stop();
+    std::cerr << "plant: " << text << "\n";
+    publishHeartbeat(auv::heartbeat_t::STATE_FAULT, text);
+    return kExitParticipantTimeout;
+  }
+  lcm_.unsubscribe(heartbeat_sub_);
+  lcm_.unsubscribe(run_info_sub_);
   if (!cfg_.clock.lockstep) {
     // Reserved up front: no allocation in the tick loop (the statistics are fixed histograms).
     missed_detail_.reserve(SideThread::kDetailSlots);

@@ -14,6 +14,8 @@
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
+#include "auv/heartbeat_t.hpp"
+#include "auv/run_info_t.hpp"
 #include "auv/sim_ack_t.hpp"
 #include "auv/thruster_command_t.hpp"
 #include "hull/hull_sim.hpp"
@@ -33,6 +35,10 @@ struct NodeOptions {
   std::string lcm_url;                    // the LCM provider URL (main resolves the default)
   std::string channel_prefix;             // prepended to every channel name
   std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
+  bool participants_given = false;        // --participants was given (else AUVSIM_RUN may name them)
+  // The run id to stamp on SIM_CLOCK and to accept on acks and commands (run_id.hpp); 0: none
+  // given, so the plant takes the first AUVSIM_RUN's (or, during the transition, makes one).
+  std::int64_t run_id = 0;
   // Real time with clock.keep_cpu_awake: the CPU to pin the tick loop to and keep awake; -1 the
   // highest-numbered one allowed, kNoLoopCpu none (every CPU is another run's).
   int loop_cpu = -1;
@@ -64,8 +70,16 @@ class PlantNode {
   // Raw handlers: a message that fails to decode is counted (messages_dropped), never applied.
   void onCommandRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onAckRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onHeartbeatRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onRunInfoRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onCommand(const auv::thruster_command_t& msg);
   void onAck(const auv::sim_ack_t& msg);
+  // Before tick 0: the run id (given, made, or the first AUVSIM_RUN's); false when stopped first.
+  bool establishRunId();
+  void setParticipants(const std::vector<std::string>& names);
+  // Before tick 0: a heartbeat from every participant (STARTING heartbeats of our own every
+  // 0.2 s meanwhile, which they answer at once); false on clock.ack_timeout_s (missing_text_).
+  bool awaitParticipantHeartbeats();
   void publishTick(bool final_tick);
   void publishClock(bool final_tick);
   void publishHeartbeat(int8_t state, const std::string& text);
@@ -91,6 +105,14 @@ class PlantNode {
   double last_command_time_s_ = -1.0;     // simulation time of the last valid command
   bool watchdog_tripped_ = false;
   int64_t commands_accepted_ = 0, commands_invalid_ = 0, commands_clamped_ = 0;
+  int64_t commands_foreign_ = 0;          // another run id, or not the tick's seq (commandAdmitted)
+  int64_t last_accepted_seq_ = -1;        // seq of the newest command applied
+  int64_t run_id_ = 0;
+  std::set<std::string> heartbeats_heard_;  // names on AUV_HEARTBEAT before tick 0
+  bool run_info_received_ = false;
+  auv::run_info_t run_info_{};              // the first AUVSIM_RUN with a nonzero run id
+  lcm::Subscription* heartbeat_sub_ = nullptr;  // both only until tick 0
+  lcm::Subscription* run_info_sub_ = nullptr;
   int64_t messages_received_ = 0;
   int64_t messages_dropped_ = 0;
   std::set<std::string> participant_set_;
