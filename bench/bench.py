@@ -147,7 +147,7 @@ def main() -> int:
     # A fresh interpreter whose only child is the plant, so RUSAGE_CHILDREN is the plant's alone.
     probe = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, stderr=subprocess.DEVNULL); "
              "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
-    shell = f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec {PLANT} --config {p}"
+    shell = f"ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec {PLANT} --config {p} --run-id random"
     out = subprocess.run([sys.executable, "-c", probe, "unshare", "-n", "sh", "-c", shell], capture_output=True,
                          text=True, check=True).stdout
     rss_mb = int(out.split()[-1]) / 1024.0

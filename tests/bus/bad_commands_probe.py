@@ -25,9 +25,9 @@ from auvsim.launcher import plant_binary
 from auvsim.schema import load_scenario
 
 
-def command(utime: int, seq: int, names: list[str], values: list[float]) -> bytes:
+def command(utime: int, seq: int, names: list[str], values: list[float], run_id: int = 0) -> bytes:
     m = thruster_command_t()
-    m.utime, m.seq = utime, seq
+    m.utime, m.seq, m.run_id = utime, seq, run_id
     m.num_thrusters = len(names)
     m.names, m.command = names, values
     return m.encode()
@@ -49,19 +49,19 @@ def main() -> int:
         k = clock.seq
         plan = {5: ["sway_fore"], 6: ["bogus"], 7: ["sway_fore"], 9: ["sway_fore"]}
         if k <= 4:
-            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, ["sway_fore"], [0.5]))
+            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, ["sway_fore"], [0.5], clock.run_id))
         elif k == 5:
-            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [math.nan]))
+            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [math.nan], clock.run_id))
         elif k == 6:
-            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [0.3]))
+            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [0.3], clock.run_id))
         elif k == 7:
-            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [1.5]))
+            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [1.5], clock.run_id))
         elif k == 8:
             lc.publish("AUV_THRUSTER_CMD", b"\x00\x01not an lcm message")
         elif k == 9:
-            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [math.inf]))
+            lc.publish("AUV_THRUSTER_CMD", command(clock.utime, k, plan[k], [math.inf], clock.run_id))
         ack = sim_ack_t()
-        ack.utime, ack.seq, ack.participant = clock.utime, k, "probe"
+        ack.utime, ack.seq, ack.participant, ack.run_id = clock.utime, k, "probe", clock.run_id
         lc.publish("SIM_ACK", ack.encode())
         seen["final"] = clock.final_tick
 
@@ -87,7 +87,7 @@ def main() -> int:
     lc.subscribe("AUV_THRUSTER_STATE", on_thr)
     lc.subscribe("AUV_HEARTBEAT", on_hb)
     plant = subprocess.Popen([str(plant_binary()), "--config", str(cfg_path), "--lcm-url", url,
-                              "--participants", "probe"], stderr=subprocess.PIPE, text=True)
+                              "--participants", "probe", "--run-id", "random"], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60.0
     while plant.poll() is None and time.monotonic() < deadline:
         lc.handle_timeout(100)
