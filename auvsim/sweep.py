@@ -206,13 +206,21 @@ def table(rows: list[dict]) -> str:
 
 
 def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool) -> int:
-    from auvsim.launcher import Launcher, RunOptions, check_run  # imports lcm bindings: only when running
+    from auvsim.launcher import Launcher, RunOptions, RunRefused, check_run  # imports lcm bindings: only when running
     try:
         # Every variant as the launcher will take it too (an external role, the runs folder), before
         # the sweep's folder is made: a sweep runs all of its variants or none.
         checked = check_variants(scenario, sets, lambda r: check_run(r, RunOptions(runs_dir=runs_dir, quiet=quiet)))
     except (ValueError, ScenarioError) as e:
         print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
+        print("auvsim: nothing was started", file=sys.stderr)
+        return 2
+    from auvsim.bus import DEFAULT_LCM_URL
+    from auvsim.isolation import IsolationUnavailable, RunNamespace
+    try:  # each run gets a private bus (README: Isolation); a host that gives none runs no variant
+        RunNamespace(DEFAULT_LCM_URL).close()
+    except IsolationUnavailable as e:
+        print(f"auvsim sweep: cannot isolate the runs' bus: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -227,6 +235,9 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
             result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
         except KeyboardInterrupt:  # between two runs, where no run's handler takes it
             stopped = "interrupted (Ctrl-C)"
+            break
+        except RunRefused as e:  # e.g. a CPU claim file that is not ours: no later run would start either
+            stopped = f"refused: {e}"
             break
         rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
         if result.reason.startswith("interrupted by"):  # the user stopped this run: the sweep too
