@@ -367,6 +367,9 @@ class Launcher:
         self.interrupted: Optional[str] = None  # the signal that stopped the run ('SIGINT', 'SIGTERM')
         self.spawn_viewer = options.spawn_viewer  # run(): off where no viewer can open
         self.wrap_up = ""                         # "" running; "metrics", "extras", "done": after the run
+        self.deadline = math.inf                  # --wall-timeout-s from the command's start [monotonic s]
+        self.computing = False                    # in compute_metrics: the wall-time limit interrupts it
+        self.finishing = False                    # `auvsim finish`: no live run, only its folder
         self.skip_signal: Optional[str] = None    # the signal that cut the wrap-up short
         self.ns: Optional[RunNamespace] = None     # the run's private namespaces (None with --lcm-url)
         self.bus_info: dict = {}
@@ -509,6 +512,8 @@ class Launcher:
             for p in self.procs:
                 if p.poll() is not None:
                     raise _Abort(f"{p.name} {ended_text(p.exit_status)} while waiting for {what}", p)
+            if time.monotonic() > self.deadline:
+                raise _Abort(self._wall_limit_text() + f" while waiting for {what}")
             if time.monotonic() > deadline:
                 raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
             if tick:
@@ -557,8 +562,8 @@ class Launcher:
                 return True  # no final tick without a clock: the run ends at duration_s of the plant's time
             if self._mission_end_seen(None) and self._mission_end_grace_over():
                 return True  # the mission ended and the plant did not end the run
-            if now - wall_start > self.o.wall_timeout_s:
-                raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
+            if now > self.deadline:
+                raise _Abort(self._wall_limit_text())
             if now - last_progress >= 1.0 and hb is not None:
                 self._progress(max(hb.utime, 0) * 1e-6, now - wall_start)
                 last_progress = now
@@ -591,6 +596,7 @@ class Launcher:
     # ------------------------------------------------------------------ main
     def run(self) -> RunResult:
         """Runs the scenario; RunRefused (nothing started) when check_run finds a problem."""
+        self.deadline = time.monotonic() + self.o.wall_timeout_s  # the whole command, wrap-up included
         problem = check_run(self.r, self.o)
         if problem:
             raise RunRefused(problem)
@@ -739,8 +745,8 @@ class Launcher:
                 stalled = watch.stalled(now)
                 if stalled:
                     raise _Abort(stalled, plant)
-                if now - wall_start > self.o.wall_timeout_s:
-                    raise _Abort(f"wall-time limit of {self.o.wall_timeout_s:.0f} s reached")
+                if now > self.deadline:
+                    raise _Abort(self._wall_limit_text())
                 if now - last_progress >= 1.0:
                     t_sim = _last_progress(plant.log_path)
                     if t_sim is not None:
@@ -796,6 +802,84 @@ class Launcher:
                 signal.signal(signal.SIGTERM, old_term)
                 signal.signal(signal.SIGHUP, old_hup)
         return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
+
+    # ------------------------------------------------------------------ auvsim finish
+    @classmethod
+    def for_folder(cls, run_dir: Path, options: "RunOptions") -> "Launcher":
+        """A launcher for a run folder whose launcher did not finish it (killed, say): the resolved
+        scenario kept in the folder, its run id, its mission's end (if the planner wrote one)."""
+        from auvsim.schema import Scenario, Thruster, Vehicle
+        try:
+            d = yaml.safe_load((run_dir / "scenario.resolved.yaml").read_text())
+            resolved = ResolvedScenario(path=Path(d["source"]["scenario_file"]),
+                                        scenario=Scenario.model_validate(d["scenario"]),
+                                        vehicle_path=Path(d["source"]["vehicle_file"]),
+                                        vehicle=Vehicle.model_validate(d["vehicle"]),
+                                        thrusters=[Thruster.model_validate(t) for t in d["thrusters_resolved"]])
+        except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as e:
+            raise RunRefused(f"{run_dir}: not a run folder auvsim can finish: its scenario.resolved.yaml "
+                             f"cannot be read ({e})") from None
+        self = cls(resolved, options)
+        self.finishing = True
+        try:
+            info = json.loads((run_dir / "run.json").read_text())
+            self.run_id = int(info["run_id"])
+        except (OSError, ValueError, KeyError, TypeError):
+            self.run_id = 0  # a folder of a launcher before run.json: the log's own id is used
+        if self.s.processes.references == "planner":
+            self.done_file = run_dir / "mission_done.json"
+            self._mission_end_seen(None)
+        return self
+
+    def finish_folder(self, run_dir: Path, plot: bool = True) -> RunResult:
+        """metrics.json (then the plot and the recording) of a run folder, from its log."""
+        log = run_dir / "bus.lcmlog"
+        if not log.exists():
+            raise RunRefused(f"{run_dir}: holds no bus.lcmlog: nothing to finish from")
+        self.finish_dir = run_dir
+        started = run_dir / "run.json" if (run_dir / "run.json").exists() else run_dir / "scenario.resolved.yaml"
+        wall_time = max(log.stat().st_mtime - started.stat().st_mtime, 0.0)  # about: start to the log's last write
+        metrics = self._finish(run_dir, "failed", "", wall_time, plot)
+        return RunResult(run_dir, metrics["status"], metrics["reason"], metrics)
+
+    def _log_outcome(self, m: dict) -> tuple[str, str]:
+        """auvsim finish: how the run ended, as far as its log tells. Normally: a final tick at
+        duration_s (or the mission ended); otherwise it did not end normally (the launcher died)."""
+        try:
+            from auvsim.logs import read_log
+            clocks = read_log(self.finish_dir / "bus.lcmlog", ["SIM_CLOCK"], self.o.channel_prefix,
+                              run_id=self.run_id or None).get("SIM_CLOCK", [])
+        except Exception:  # noqa: BLE001
+            clocks = []
+        final = next((c for c in reversed(clocks) if c.final_tick), None)
+        sim_time = m.get("sim_time_s", 0.0)
+        note = "finished from its log by `auvsim finish`"
+        if self.done_file is not None and self.mission_end is not None:
+            status, reason = self._mission_outcome()
+            return status, f"{reason} ({note})"
+        if final is not None and final.utime >= round(self.s.duration_s * 1e6) - round(
+                0.5 * self.s.clock.control_period_s * 1e6):
+            return "ok", f"completed ({note}; the processes' exit statuses are not known)"
+        if final is not None:
+            return "failed", (f"the run did not end normally: its final tick came at t = {final.utime * 1e-6:g} s, "
+                              f"before duration_s = {self.s.duration_s:g} s ({note})")
+        return "failed", (f"the run did not end normally: its log has no final tick and ends at t = {sim_time:g} s "
+                          f"of {self.s.duration_s:g} s (the launcher was killed, or the machine stopped?) ({note})")
+
+    def _wall_limit_text(self) -> str:
+        return f"wall-time limit of {self.o.wall_timeout_s:g} s reached (--wall-timeout-s)"
+
+    def _on_alarm(self, _sig, _frm) -> None:
+        """SIGALRM at the wall-time limit in the wrap-up: it interrupts the metrics being computed
+        (metrics.json is then written without them) and skips the plot and the recording."""
+        if self.wrap_up == "done":
+            return
+        if self.wrap_up == "metrics" and self.computing:
+            raise _WallTimeout()
+        if self.skip_signal is None:
+            self.skip_signal = "wall-time limit"
+        if self.wrap_up == "extras":
+            raise _SkipRest(self.skip_signal)
 
     def _on_signal(self, sig, _frm) -> None:
         """SIGINT / SIGTERM. While the run goes: stop it (the loops check self.interrupted).
@@ -887,27 +971,54 @@ class Launcher:
                 metrics["reason"] = "success criteria not met: " + "; ".join(unmet)
         return metrics["status"], metrics["reason"]
 
-    def _finish(self, run_dir: Path, status: str, reason: str, wall_time: float) -> dict:
+    def _finish(self, run_dir: Path, status: str, reason: str, wall_time: float,
+                plot: bool = True) -> dict:
         """The wrap-up after the run: metrics.json, then the summary plot, then the recording
-        from the log; a signal skips what is left after metrics.json (see _on_signal)."""
+        from the log; a signal skips what is left after metrics.json (see _on_signal), and so
+        does the wall-time limit, which also cuts the metrics short (metrics.json is then written
+        with the run's outcome, marked wall_timeout, and `auvsim finish` can compute the rest)."""
+        timer = threading.current_thread() is threading.main_thread() and math.isfinite(self.deadline)
+        if timer:
+            old_alarm = signal.signal(signal.SIGALRM, self._on_alarm)
+            signal.setitimer(signal.ITIMER_REAL, max(self.deadline - time.monotonic(), 1e-3))
+        try:
+            return self._wrap_up(run_dir, status, reason, wall_time, plot)
+        finally:
+            if timer:
+                signal.setitimer(signal.ITIMER_REAL, 0.0)
+                signal.signal(signal.SIGALRM, old_alarm)
+
+    def _wrap_up(self, run_dir: Path, status: str, reason: str, wall_time: float, plot: bool) -> dict:
         log = run_dir / "bus.lcmlog"
         rrd = run_dir / "recording.rrd"
         build_rrd = log.exists() and self.o.recorder != "none" and not rrd.exists()
+        plot = plot and log.exists()
         if not self.o.quiet:
-            extras = ["plot"] + (["recording"] if build_rrd else [])
-            print(f"auvsim: the run has ended; writing metrics, {' and '.join(extras)} "
-                  f"(Ctrl-C skips the {' and '.join(extras)})", file=sys.stderr, flush=True)
+            extras = (["plot"] if plot else []) + (["recording"] if build_rrd else [])
+            print(f"auvsim: {'finishing the run folder' if self.finishing else 'the run has ended'}; writing metrics"
+                  + (f", {' and '.join(extras)} (Ctrl-C skips the {' and '.join(extras)})" if extras else ""),
+                  file=sys.stderr, flush=True)
         m: dict = {}
+        timed_out = False
         if log.exists():
             try:
                 hull = self.r.vehicle.hull
+                self.computing = True
+                if time.monotonic() >= self.deadline:
+                    raise _WallTimeout()
                 m = compute_metrics(log, self.o.channel_prefix,
                                     mission=self._mission_json() if self.s.mission is not None else None,
                                     mission_outcome=self.mission_end,
                                     seabed={"depth_m": self.s.environment.seabed_depth_m,
                                             "hull_length_m": hull.length_m, "hull_diameter_m": hull.diameter_m})
+            except _WallTimeout:
+                timed_out, m = True, {}
             except Exception as e:  # noqa: BLE001 - a broken log must not hide the run's status
                 m = {"log_error": str(e)}
+            finally:
+                self.computing = False
+        if self.finishing:
+            status, reason = self._log_outcome(m)
         sim_time = m.get("sim_time_s", 0.0)
         metrics = {
             "status": status,
@@ -926,22 +1037,34 @@ class Launcher:
             "run_id": self.run_id,  # the nonce every message of the run carries (run.json has it too)
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
+        if self.finishing:
+            metrics["finished_by"] = "auvsim finish"  # from the folder, after the launcher had gone
+        if timed_out:
+            metrics["wall_timeout"] = {"limit_s": self.o.wall_timeout_s, "reached_in": "metrics",
+                                       "note": "metrics not computed from the log: run `auvsim finish RUN_DIR`"}
+            if metrics["status"] == "ok":  # a run whose metrics were not computed cannot be judged
+                metrics["status"] = "failed"
+                metrics["reason"] = (f"{self._wall_limit_text()} while the metrics were computed (the run itself "
+                                     f"had ended: {metrics['reason']})")
+            if not self.o.quiet:
+                print(f"auvsim: {self._wall_limit_text()} while computing the metrics: metrics.json holds the run's "
+                      f"outcome only; `auvsim finish {run_dir}` computes the rest", file=sys.stderr)
         timing = run_dir / "timing.json"
         if timing.exists():
             try:
                 metrics["clock_timing"] = json.loads(timing.read_text())
             except ValueError:
                 pass
-        status, reason = self._judge(metrics)
+        status, reason = (metrics["status"], metrics["reason"]) if timed_out else self._judge(metrics)
         tmp = run_dir / "metrics.json.tmp"
         tmp.write_text(json.dumps(metrics, indent=2))
         tmp.replace(run_dir / "metrics.json")  # whole or not at all
-        pending = (["summary plot"] if log.exists() else []) + (["recording"] if build_rrd else [])
+        pending = (["summary plot"] if plot else []) + (["recording"] if build_rrd else [])
         try:
             self.wrap_up = "extras"
-            if self.skip_signal is not None:
-                raise _SkipRest(self.skip_signal)
-            if log.exists():
+            if self.skip_signal is not None or timed_out:
+                raise _SkipRest(self.skip_signal or "wall-time limit")
+            if plot:
                 try:
                     title = f"{self.s.name}: {self.s.description}" if self.s.description else self.s.name
                     summary_plot(log, run_dir / "summary.png", title, self.o.channel_prefix)
@@ -962,15 +1085,19 @@ class Launcher:
                 except Exception as e:  # noqa: BLE001
                     print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
                 pending.remove("recording")
-        except _SkipRest:
+        except _SkipRest as e:
             self.wrap_up = "done"  # no further signal interrupts the clean-up below
+            self.skip_signal = self.skip_signal or str(e)
             for part, path in (("summary plot", run_dir / "summary.png"), ("recording", rrd)):
                 if part in pending:
                     path.unlink(missing_ok=True)  # a partial file is no file
             if pending:
-                print(f"auvsim: {self.skip_signal}: skipped the {' and '.join(pending)}; metrics.json is complete",
+                print(f"auvsim: {self.skip_signal}: skipped the {' and '.join(pending)}; metrics.json is "
+                      + ("written (the run's outcome, no metrics from the log)" if timed_out else "complete"),
                       file=sys.stderr)
                 metrics["skipped"] = {"parts": pending, "by": self.skip_signal}  # said in metrics.json too
+                if self.skip_signal == "wall-time limit" and "wall_timeout" not in metrics:
+                    metrics["wall_timeout"] = {"limit_s": self.o.wall_timeout_s, "reached_in": "extras"}
                 tmp.write_text(json.dumps(metrics, indent=2))
                 tmp.replace(run_dir / "metrics.json")
         finally:
@@ -1072,6 +1199,10 @@ class _Abort(Exception):
         super().__init__(reason)
         self.reason = reason
         self.procs = list(procs)  # whose logs tell more
+
+
+class _WallTimeout(BaseException):
+    """Raised by the SIGALRM handler while the metrics are computed past the wall-time limit."""
 
 
 class _SkipRest(BaseException):
