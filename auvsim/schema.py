@@ -837,6 +837,20 @@ INT64_MAX = 2**63 - 1
 MAX_DURATION_S = INT64_MAX // 10**6  # 9.22e12 s: duration_s in us fits an int64
 
 
+# Cells of one POI rectangle's coverage raster. Measured (mission_planner.core.CoverageGrid, the
+# demo's 20 x 4 m rectangle mapped in two lanes at 0.3 m/s and 20 Hz, 2666 poses, footprint 2.33
+# x 3.19 m): the metrics' one-shot coverage takes 0.75 s at 89 000 cells, 1.6 s at 200 000 and
+# 7.8 s at 800 000 (about 8 us a cell: each cell is tested by the ~150 poses that overfly it), and
+# the planner's live step 0.37 ms at 89 000 cells against 0.18 ms at the default 1548. A budget of
+# 100 000 keeps the metrics of such a rectangle near a second; the default cell gives 1548.
+MAX_COVERAGE_CELLS = 100_000
+
+
+def coverage_cells(length_m: float, width_m: float, cell_size_m: float) -> int:
+    """Cells of a rectangle's coverage raster, as mission_planner.core.CoverageGrid makes it."""
+    return max(1, math.ceil(length_m / cell_size_m - 1e-9)) * max(1, math.ceil(width_m / cell_size_m - 1e-9))
+
+
 class Scenario(Strict):
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
@@ -1025,7 +1039,38 @@ class Scenario(Strict):
         altitude = c.altitude_m if c.altitude_m is not None else seabed - c.depth_m
         if c.max_altitude_m is not None and c.max_altitude_m < altitude:
             raise FieldError("mission.camera.max_altitude_m", f"must be >= the mapping altitude ({altitude:g} m)")
+        self._check_coverage_grid(altitude)
         return self
+
+    def _check_coverage_grid(self, altitude_m: float) -> None:
+        """The coverage raster of each POI's rectangle (mission_planner.core.CoverageGrid, which the
+        planner fills live and the metrics from the true trajectory) must have at most
+        MAX_COVERAGE_CELLS cells."""
+        m = self.mission
+        c, rect = m.camera, m.rectangle
+        if c.cell_size_m is not None:
+            size, field = c.cell_size_m, "mission.camera.cell_size_m"
+            what = f"{size:g} m cells make"
+        else:  # the default: a tenth of the footprint's smaller side at the mapping altitude
+            along = 2.0 * altitude_m * math.tan(math.radians(c.fov_along_deg) / 2.0)
+            across = 2.0 * altitude_m * math.tan(math.radians(c.fov_across_deg) / 2.0)
+            size, field = min(along, across) / 10.0, "mission.rectangle"
+            what = f"the default cell (a tenth of the camera footprint's smaller side, {size:.3g} m) makes"
+        cells = coverage_cells(rect.length_m, rect.width_m, size)
+        if cells <= MAX_COVERAGE_CELLS:
+            return
+        smallest = math.sqrt(rect.length_m * rect.width_m / MAX_COVERAGE_CELLS)
+        while True:  # up to 3 digits, and up again while the cells, whole in each direction, are too many
+            shown = float(f"{smallest:.3g}")
+            shown = shown if shown >= smallest else float(f"{smallest * 1.001:.3g}")
+            if coverage_cells(rect.length_m, rect.width_m, shown) <= MAX_COVERAGE_CELLS:
+                break
+            smallest = shown * 1.001
+        raise FieldError(field, f"{what} {cells} cells of the {rect.length_m:g} x {rect.width_m:g} m rectangle "
+                                f"(mission.rectangle), too many to count the coverage in time (the metrics take "
+                                f"about 8 us a cell for a pass of the rectangle, the planner's step grows with "
+                                f"it); expected at most {MAX_COVERAGE_CELLS} cells: a cell_size_m of at least "
+                                f"{shown:g} m for this rectangle")
 
 
 # ------------------------------------------------------------------------------- resolution

@@ -1221,3 +1221,40 @@ def test_the_log_estimate_holds_for_a_run(runner):
     estimate = estimate_run(load_scenario(path))
     assert estimate.ticks == 1201 == run.metrics["ticks"]
     assert run.log_path.stat().st_size == pytest.approx(estimate.log_bytes, rel=0.01)
+
+
+# ------------------------------------------------------------------------------- coverage grid
+
+def test_a_coverage_grid_too_fine_for_the_rectangle_is_refused(runner):
+    """cell_size_m 0.002 on the demo's 20 x 4 m rectangle is 10000 x 2000 = 20 million cells (the
+    metrics took 204 s after the run); the budget is 100 000 cells, so the smallest cell is
+    sqrt(80 m^2 / 100 000) = 0.0283 m, and 0.0284 m with whole cells (705 x 141)."""
+    spec = shipped("poi_survey")
+    spec["mission"]["camera"]["cell_size_m"] = 0.002
+    path = runner.write(spec, "fine_grid.yaml")
+    p = _bounded(runner.argv(path))
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{path}: field 'mission.camera.cell_size_m': 0.002 m cells make 20000000 cells of "
+                               f"the 20 x 4 m rectangle (mission.rectangle)"), p.stderr
+    assert "expected at most 100000 cells: a cell_size_m of at least 0.0284 m" in p.stderr, p.stderr
+    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
+
+
+def test_the_default_cell_of_a_huge_rectangle_is_refused_naming_the_rectangle(runner):
+    """No cell_size_m: a tenth of the footprint's smaller side at the 2.5 m mapping altitude,
+    2 x 2.5 x tan(25 deg) / 10 = 0.2332 m; a 200 x 200 m rectangle is then 858 x 858 cells. The
+    smallest cell that fits the budget is 0.633 m (316 x 316 = 99 856 cells)."""
+    spec = shipped("poi_survey")
+    spec["mission"]["camera"].pop("cell_size_m", None)  # the demo gives 0.1 m
+    spec["mission"]["rectangle"].update(length_m=200.0, width_m=200.0)
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(runner.write(spec, "huge.yaml"))
+    assert "field 'mission.rectangle': the default cell (a tenth of the camera footprint's smaller side, " \
+           "0.233 m) makes 736164 cells of the 200 x 200 m rectangle" in str(e.value), e.value
+    assert "a cell_size_m of at least 0.633 m" in str(e.value), e.value  # sqrt(40000 / 1e5) = 0.632: 317^2 cells
+
+
+def test_a_cell_at_the_budget_is_accepted(runner):
+    spec = shipped("poi_survey")
+    spec["mission"]["camera"]["cell_size_m"] = 0.0284  # 705 x 141 = 99 405 cells
+    assert load_scenario(runner.write(spec, "at_budget.yaml")).scenario.mission.camera.cell_size_m == 0.0284
