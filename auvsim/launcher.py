@@ -378,6 +378,7 @@ class Launcher:
         self.announcing = True                 # until the run's processes have been stopped
         self.last_clock: Optional[sim_clock_t] = None  # an external plant's last SIM_CLOCK of this run
         self.foreign_clocks = 0                # SIM_CLOCKs of another run id heard (external plant)
+        self.end_run_ignored = ""              # why an external plant counts as not honouring end_run
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
         self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
@@ -560,8 +561,8 @@ class Launcher:
                     return True
             if self.s.processes.tick_on == "nav" and hb is not None and hb.utime * 1e-6 >= self.s.duration_s:
                 return True  # no final tick without a clock: the run ends at duration_s of the plant's time
-            if self._mission_end_seen(None) and self._mission_end_grace_over():
-                return True  # the mission ended and the plant did not end the run
+            if self._mission_end_seen(None) and self._end_run_ignored():
+                return True  # the mission ended and the plant did not end the run: stop ours at its end
             if now > self.deadline:
                 raise _Abort(self._wall_limit_text())
             if now - last_progress >= 1.0 and hb is not None:
@@ -764,6 +765,9 @@ class Launcher:
                     raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
             if self.done_file is not None:
                 status, reason = self._mission_outcome()
+                if self.end_run_ignored and self.s.clock.mode == "lockstep" and \
+                        self.s.processes.tick_on == "sim_clock":
+                    status, reason = "failed", f"{self.end_run_ignored} ({reason})"
         except _Abort as e:
             status, reason, failed = "failed", e.reason, e.procs
         finally:
@@ -909,10 +913,10 @@ class Launcher:
     def _mission_end_seen(self, plant: Optional[Proc]) -> bool:
         """Whether the planner has written its done file. The file appears whole (the planner
         renames it into place) after the planner published its final status; the planner's ack
-        of that tick ends the run (sim_ack_t.end_run), so the plant stops by itself on the next
-        tick. One that has not stopped 10 s after the file appeared (a plant of your own that
-        ignores end_run), or any plant in real-time mode, is stopped with SIGTERM: it publishes a
-        final tick, on which every participant ends."""
+        of that tick ends the run (sim_ack_t.end_run), so our plant stops by itself on the next
+        tick. Ours is sent SIGTERM if it has not stopped 10 s of wall time after the file appeared
+        (or at once in real-time mode, where no ack carries end_run): it publishes a final tick, on
+        which every participant ends. An external plant is never signalled (see _end_run_ignored)."""
         if self.done_file is None:
             return False
         if self.mission_end is None:
@@ -925,6 +929,30 @@ class Launcher:
                 self._mission_end_grace_over():
             plant.popen.send_signal(signal.SIGTERM)
             self.mission_end_signalled = True
+        return True
+
+    def _end_run_ignored(self) -> bool:
+        """An external plant after the mission's end (the planner's ack of tick k carried end_run,
+        so tick k + 1 must be the final one): True once a SIM_CLOCK of this run stamped after
+        tick k + 1 and not final has come, or, with no clock to judge by (real time, tick_on
+        nav), at once. The run then ends at the mission's end: the launcher stops its processes,
+        and the outcome says the plant did not honour end_run (self.end_run_ignored)."""
+        if self.end_run_ignored:
+            return True
+        end_utime = int(self.mission_end.get("utime", -1)) if self.mission_end else -1
+        period_us = round(self.s.clock.control_period_s * 1e6)
+        clock = self.last_clock
+        if self.s.clock.mode == "lockstep" and self.s.processes.tick_on == "sim_clock":
+            late = clock is not None and clock.utime > end_utime + period_us and not clock.final_tick
+            if not late and not self._mission_end_grace_over():
+                return False
+            self.end_run_ignored = (f"the external plant did not honour end_run: the mission ended at t = "
+                                    f"{end_utime * 1e-6:g} s, so its tick at t = {(end_utime + period_us) * 1e-6:g} s "
+                                    f"should have been the final one, but it sent "
+                                    + (f"t = {clock.utime * 1e-6:g} s" if clock is not None else "no final tick")
+                                    + "; the launcher stopped its processes at the mission's end")
+        else:
+            self.end_run_ignored = "mission ended (no clock: the launcher stopped its processes)"
         return True
 
     def _mission_end_grace_over(self) -> bool:
@@ -952,11 +980,21 @@ class Launcher:
                 if key in self.mission_end:
                     metrics["mission"][f"planner_{key}"] = self.mission_end[key]
         period_s = self.s.clock.control_period_s
-        if (metrics["status"] == "ok" and self.s.processes.plant == "internal" and self.done_file is None
-                and metrics.get("sim_time_s", 0.0) < self.s.duration_s - 0.5 * period_s):
-            metrics["status"] = "failed"  # our plant runs to duration_s unless a mission ends the run
-            metrics["reason"] = (f"the plant ended at t = {metrics.get('sim_time_s', 0.0):g} s, before duration_s "
-                                 f"= {self.s.duration_s:g} s (see logs/plant.log)")
+        ended = metrics.get("sim_time_s", 0.0)
+        if self.s.processes.plant == "external" and self.last_clock is not None and self.last_clock.final_tick:
+            ended = self.last_clock.utime * 1e-6  # its final tick, as heard on the bus
+        if (metrics["status"] == "ok" and self.done_file is None and not self.finishing
+                and ended < self.s.duration_s - 0.5 * period_s):
+            # A plant runs to duration_s (its final tick at utime = duration_s) unless a mission
+            # ends the run: ours, and an external one too.
+            metrics["status"] = "failed"
+            if self.s.processes.plant == "internal":
+                metrics["reason"] = (f"the plant ended at t = {ended:g} s, before duration_s "
+                                     f"= {self.s.duration_s:g} s (see logs/plant.log)")
+            else:
+                metrics["reason"] = (f"the external plant ended at t = {ended:g} s, before the expected end at "
+                                     f"duration_s = {self.s.duration_s:g} s (its final tick must be at utime = "
+                                     f"duration_s; README: External roles)")
         if self.s.success is not None:
             checked = success_criteria(self.s.success)
             if metrics["status"] != "ok":
