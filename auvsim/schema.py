@@ -174,6 +174,10 @@ class Damping(Strict):
     roll: DampingDof
     pitch: DampingDof
     yaw: DampingDof
+    surface_heave_damping_ratio: NonNegativeFloat = Field(
+        1.0, description="surface (wave-making) heave damping while the hull pierces the surface, as the fraction "
+                         "of critical damping of its heave mode at the waterline, 2 sqrt(rho g A_wp (m + Z_w')) "
+                         "[-]; 0: none (README, Physics)")
 
 
 class Lag(Strict):
