@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <memory>
 #include <vector>
 
 #include "hull/hull_sim.hpp"
@@ -184,6 +186,85 @@ TEST(HullSim, HeadingAloneMakesAValidLevelAttitude) {
   HullSim no_heading(c);
   for (int i = 0; i < 12; ++i) no_heading.step();
   EXPECT_FALSE(no_heading.measure().valid_mask & 8);
+}
+
+// Surface heave damping (README "Physics"): a buoyant hull with no other damping at all, released
+// level 0.5 m below the surface, rises and bobs at the surface. Level, the waterline is at the
+// depth where the wet cap holds the share W/B of the volume, and small heave motions about it are
+// the mode of stiffness rho g A_wp (A_wp = pi L D / 4 (1 - s^2) at the waterline) and mass m + Z_w'.
+// With the default damping ratio 1 (critical) that mode, linearised, decays as (1 + w t) e^(-w t):
+// from the rise's speed (about 0.35 m/s, 20 N on 122.6 kg over 0.43 m) its excursion peaks at
+// v0 / (w e) = 4 cm and falls below 1 cm in 0.65 periods. The bound allows 3 natural periods after
+// the top first breaks the surface (the stiffness and the damping change with the depth, and the
+// hull enters from below with no damping until then), then 1 cm for 10 more periods. Without the
+// term (ratio 0) the same hull still bobs by more than 5 cm then.
+double surfaceExcursionAfter(double damping_ratio, double* period_out) {
+  PlantConfig c = gaviaConfig();
+  c.vehicle.net_buoyancy_n = 20.0;
+  c.vehicle.surface_heave_damping_ratio = damping_ratio;
+  c.initial.position_ned_m = Vec3(0, 0, 0.5);
+  const double g = c.environment.gravity_m_s2, rho = c.environment.rho_kg_m3;
+  const double weight = c.vehicle.mass_kg * g, buoyancy = weight + c.vehicle.net_buoyancy_n;
+  double lo = 0.0, hi = 2.0;  // wet cap height w of the unit ball: w^2 (3 - w) / 4 = W / B
+  for (int i = 0; i < 200; ++i) {
+    const double w = 0.5 * (lo + hi);
+    (w * w * (3.0 - w) / 4.0 < weight / buoyancy ? lo : hi) = w;
+  }
+  const double s_eq = 0.5 * (lo + hi) - 1.0;
+  const double z_eq = s_eq * c.vehicle.diameter_m / 2;  // about 0.08 m: the top 2 cm dry
+  const double a_wp = kPi / 4 * c.vehicle.length_m * c.vehicle.diameter_m * (1.0 - s_eq * s_eq);
+  const double heave_mass = c.vehicle.mass_kg + c.vehicle.added_mass[kHeave];
+  const double period = 2 * kPi / std::sqrt(rho * g * a_wp / heave_mass);  // about 1.9 s
+  *period_out = period;
+  HullSim sim(c);
+  double t_break = -1.0, worst = 0.0;
+  while (sim.time() < 60.0) {
+    sim.step();
+    if (t_break < 0 && sim.submergedFraction() < 1.0) t_break = sim.time();
+    if (t_break >= 0 && sim.time() >= t_break + 3 * period) {
+      worst = std::max(worst, std::abs(sim.positionNed().z() - z_eq));
+      if (sim.time() >= t_break + 13 * period) break;
+    }
+  }
+  EXPECT_GT(t_break, 0.0) << "the hull never reached the surface";
+  EXPECT_LT(std::abs(sim.rpy().x()) + std::abs(sim.rpy().y()), 1e-9);  // level throughout (symmetric)
+  return worst;
+}
+
+TEST(HullSim, SurfaceDampingSettlesABuoyantHullAtItsWaterline) {
+  double period = 0.0;
+  const double damped = surfaceExcursionAfter(1.0, &period);
+  EXPECT_LT(damped, 0.01);
+  EXPECT_GT(period, 1.0);
+  const double undamped = surfaceExcursionAfter(0.0, &period);
+  EXPECT_GT(undamped, 0.05);  // the check can fail: without the term, it bobs
+  char text[80];
+  std::snprintf(text, sizeof text, "period %.3f s, excursion %.2g m damped, %.3g m without", period, damped, undamped);
+  ::testing::Test::RecordProperty("figures", text);
+}
+
+// A hull all under water has no waterplane: the surface damping adds nothing, and its motion
+// (every DOF moving, in a current, with thrust) is the same to the bit with or without it.
+TEST(HullSim, SurfaceDampingLeavesASubmergedHullUnchangedToTheBit) {
+  auto run = [](double ratio) {
+    PlantConfig c = gaviaConfig();
+    c.vehicle.surface_heave_damping_ratio = ratio;
+    c.vehicle.net_buoyancy_n = 3.0;
+    c.vehicle.damping.linear << 5, 12, 12, 0.5, 3, 3;
+    c.environment.current_ned_m_s = Vec3(0.2, -0.1, 0.05);
+    c.initial.velocity_body_m_s = Vec3(0.3, 0.2, -0.1);
+    c.initial.angular_velocity_body_rad_s = Vec3(0.2, 0.1, -0.2);
+    auto sim = std::make_unique<HullSim>(c);
+    sim->setThrusterCommands({0.4});
+    for (int i = 0; i < 2000; ++i) sim->step();  // 10 s, it stays below 2 m depth
+    EXPECT_EQ(sim->submergedFraction(), 1.0);
+    std::vector<mjtNum> out(sim->data()->qpos, sim->data()->qpos + 7);
+    out.insert(out.end(), sim->data()->qvel, sim->data()->qvel + 6);
+    return out;
+  };
+  const std::vector<mjtNum> with = run(1.0), without = run(0.0);
+  ASSERT_EQ(with.size(), without.size());
+  EXPECT_EQ(0, std::memcmp(with.data(), without.data(), with.size() * sizeof(mjtNum)));
 }
 
 // A step in which MuJoCo finds a huge acceleration (here 1e300 N of thrust: beyond its 1e10

@@ -79,7 +79,14 @@ SubmergedPart submergedPart(const Mat3& R_ned_body, double centre_depth_m, doubl
   part.fraction = w * w * (3.0 - w) / 4.0;
   const double wet_centroid = 3.0 * (2.0 - w) * (2.0 - w) / (4.0 * (3.0 - w));
   part.centroid_body_m = semi_axes_m.cwiseProduct(g / half_extent_m) * wet_centroid;
+  part.waterplane_area_m2 = kPi * semi_axes_m.prod() / half_extent_m * (1.0 - s * s);
   return part;
+}
+
+double surfaceHeaveDampingCoefficient(double damping_ratio, double rho_kg_m3, double gravity_m_s2,
+                                      double waterplane_area_m2, double heave_mass_kg) {
+  if (!(waterplane_area_m2 > 0.0) || !(damping_ratio > 0.0)) return 0.0;
+  return 2.0 * damping_ratio * std::sqrt(rho_kg_m3 * gravity_m_s2 * waterplane_area_m2 * heave_mass_kg);
 }
 
 Vec6 buoyancyLoad(const Mat3& R_ned_body, const Vec3& r_cb_body_m, double buoyancy_n,

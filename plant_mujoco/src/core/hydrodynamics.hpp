@@ -51,10 +51,23 @@ Vec6 addedMassCoriolisLoad(const Vec6& added_mass, const Vec6& nu_r);
 // and its centroid lies 3 (2 - w)^2 / (4 (3 - w)) below the centre; mapped back through S (an
 // affine map keeps centroids) that is the shift of the centre of buoyancy. Exact for any depth
 // and attitude.
+// The waterplane (the hull's section by the surface plane) is the unit ball's disc at distance s
+// mapped through S: area pi (L/2)(D/2)(D/2) / h_z (1 - s^2), 0 when the hull is all wet or all dry
+// (pi L D / 4 (1 - s^2) for a level hull).
 struct SubmergedPart {
   double fraction = 1.0;                    // of the hull volume below the surface [0, 1]
   Vec3 centroid_body_m = Vec3::Zero();      // of that volume, from the hull centre, body frame [m]
+  double waterplane_area_m2 = 0.0;          // of the section at the surface [m^2]
 };
+
+// Surface (radiation-like) heave damping of a hull that pierces the surface, as a coefficient
+// b [kg/s] of the force -b w_r along the vertical: the fraction `damping_ratio` (zeta) of the
+// critical damping of the hull's heave mode at its waterline, b = 2 zeta sqrt(rho g A_wp m_heave),
+// with the waterplane stiffness rho g A_wp [N/m] and m_heave = m + Z_w' [kg]. It stands for the
+// energy a hull bobbing at the surface radiates as waves, which the deep-water model lacks; it is
+// 0 with no waterplane (all wet or all dry), so it never acts on a submerged hull.
+double surfaceHeaveDampingCoefficient(double damping_ratio, double rho_kg_m3, double gravity_m_s2,
+                                      double waterplane_area_m2, double heave_mass_kg);
 SubmergedPart submergedPart(const Mat3& R_ned_body, double centre_depth_m, double length_m, double diameter_m);
 
 // Buoyancy load on the body (force and moment about CG, body frame). The buoyant force

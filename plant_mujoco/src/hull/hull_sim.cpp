@@ -240,6 +240,15 @@ void HullSim::passive() {
     d->qfrc_passive[i] += f_world[i];
     d->qfrc_passive[3 + i] += load[3 + i];
   }
+  // 4. At the surface only (a waterplane exists): the radiation-like heave damping, along the
+  //    vertical at the CG against the heave rate relative to the water (README "Physics").
+  //    Nothing is added to a hull all wet or all dry, so their motion is the same to the bit.
+  if (wet.waterplane_area_m2 > 0.0 && cfg_.vehicle.surface_heave_damping_ratio > 0.0) {
+    const double b = surfaceHeaveDampingCoefficient(cfg_.vehicle.surface_heave_damping_ratio,
+                                                    cfg_.environment.rho_kg_m3, cfg_.environment.gravity_m_s2,
+                                                    wet.waterplane_area_m2, cfg_.vehicle.mass_kg + ma[kHeave]);
+    d->qfrc_passive[2] -= b * (d->qvel[2] - cfg_.environment.current_ned_m_s.z());
+  }
 }
 
 void HullSim::sampleSensors() {

@@ -174,6 +174,8 @@ VehicleParams readVehicle(const Reader& r, const EnvironmentParams& env) {
     }
   }
 
+  v.surface_heave_damping_ratio = damping.nonNegative("surface_heave_damping_ratio", 1.0);
+
   const json& thr = r.raw().contains("thrusters") ? r.raw().at("thrusters") : json();
   if (!thr.is_array()) r.fail("thrusters", "a list of thrusters");
   for (std::size_t i = 0; i < thr.size(); ++i) {
@@ -264,6 +266,7 @@ json coefficientsJson(const PlantConfig& cfg) {
   j["linear_damping"] = vec6(v.damping.linear);
   j["quadratic_damping"] = vec6(v.damping.quadratic);
   j["quadratic_tuner"] = vec6(v.damping.tuner);
+  j["surface_heave_damping_ratio"] = v.surface_heave_damping_ratio;
   j["buoyancy_full_n"] = fullBuoyancyN(cfg);
   j["weight_n"] = v.mass_kg * cfg.environment.gravity_m_s2;
   j["centre_of_buoyancy_body_m"] = {v.r_cb_body_m.x(), v.r_cb_body_m.y(), v.r_cb_body_m.z()};

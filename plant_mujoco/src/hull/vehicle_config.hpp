@@ -28,6 +28,9 @@ struct VehicleParams {
   Vec6 added_mass = Vec6::Zero();         // resolved magnitudes [kg, kg m^2]
   bool added_mass_coriolis = false;       // apply -C_A(nu_r) nu_r (Munk terms)
   DampingCoefficients damping;            // resolved (drag coefficients turned into magnitudes)
+  // Surface heave damping, the fraction of critical of the heave mode at the waterline [-]
+  // (surfaceHeaveDampingCoefficient); 0: none.
+  double surface_heave_damping_ratio = 1.0;
   std::vector<ThrusterSpec> thrusters;
 };
 
