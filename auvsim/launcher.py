@@ -32,7 +32,7 @@ from typing import IO, Optional
 import lcm
 import yaml
 
-from auv import heartbeat_t, run_info_t, sim_clock_t
+from auv import heartbeat_t, nav_t, run_info_t, sim_clock_t
 from auvsim import bus as busdef
 from auvsim.isolation import IsolationUnavailable, RunNamespace
 from auvsim.metrics import compute_metrics
@@ -379,6 +379,7 @@ class Launcher:
         self.last_clock: Optional[sim_clock_t] = None  # an external plant's last SIM_CLOCK of this run
         self.foreign_clocks = 0                # SIM_CLOCKs of another run id heard (external plant)
         self.end_run_ignored = ""              # why an external plant counts as not honouring end_run
+        self.nav_utime = -1                    # tick_on nav: the newest AUV_NAV utime heard [us]
         self.heartbeats: dict[str, heartbeat_t] = {}
         self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
         self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
@@ -497,6 +498,13 @@ class Launcher:
         else:
             self.foreign_clocks += 1
 
+    def _on_nav(self, _ch: str, data: bytes) -> None:
+        """AUV_NAV of an external plant without a clock (tick_on nav): the newest utime."""
+        try:
+            self.nav_utime = max(self.nav_utime, nav_t.decode(data).utime)
+        except Exception:  # noqa: BLE001
+            return
+
     def _on_heartbeat(self, _ch: str, data: bytes) -> None:
         try:
             hb = heartbeat_t.decode(data)
@@ -559,8 +567,11 @@ class Launcher:
                 done_since = done_since or now
                 if now - done_since > 5.0:
                     return True
-            if self.s.processes.tick_on == "nav" and hb is not None and hb.utime * 1e-6 >= self.s.duration_s:
-                return True  # no final tick without a clock: the run ends at duration_s of the plant's time
+            if self.s.processes.tick_on == "nav" and max(self.nav_utime, hb.utime if hb else -1) >= \
+                    round(self.s.duration_s * 1e6):
+                # No final tick without a clock: the run ends at duration_s of the plant's time, as
+                # soon as an AUV_NAV (or a heartbeat) stamped there is heard.
+                return True
             if self._mission_end_seen(None) and self._end_run_ignored():
                 return True  # the mission ended and the plant did not end the run: stop ours at its end
             if now > self.deadline:
@@ -668,6 +679,8 @@ class Launcher:
         lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
         if self.s.processes.plant == "external":
             lc.subscribe(self.o.channel_prefix + busdef.SIM_CLOCK, self._on_clock)
+            if self.s.processes.tick_on == "nav":  # the run's time is the navigation's
+                lc.subscribe(self.o.channel_prefix + busdef.AUV_NAV, self._on_nav)
         logger, participants, plant = self._processes(run_dir, url)
         if not self.o.quiet and self.lockstep_participants:
             print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)

@@ -87,6 +87,25 @@ def test_an_external_plant_that_ignores_end_run_ends_at_the_mission_end(tmp_path
     assert "end_run" not in honoured["metrics"]["reason"]
 
 
+def test_a_run_ticked_on_navigation_ends_at_duration_s(tmp_path):
+    """A vehicle without a clock (tick_on: nav) whose time runs 2x the wall clock and whose
+    heartbeat comes every 2 s of wall time, one of them just before duration_s: the run ends on
+    the navigation stamped duration_s, not at the next heartbeat 4 s of its time later. Allowance:
+    the launcher stops its processes within 0.5 s of wall time (1 s of the vehicle's time)."""
+    from conftest import scenario
+    spec = _external(scenario("nav_ticked", 10.0, commands={"stern": 0.2}))
+    spec["clock"]["mode"] = "realtime"
+    spec["processes"].update({"tick_on": "nav", "external_timeout_s": 10.0})
+    path = tmp_path / "nav.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    r = _probe(path, tmp_path / "runs", tmp_path / "nav.json", "--nav-only")
+    assert r["launcher_exit"] == 0, r["metrics"]["reason"]
+    from auvsim.logs import read_log
+    log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD"], run_id=0)
+    last = max(c.utime for c in log["AUV_THRUSTER_CMD"]) * 1e-6
+    assert 10.0 - 0.05 <= last <= 10.0 + 1.0, last
+
+
 # --------------------------------------------------------------------------------- the plant
 
 def main(argv: list[str]) -> int:
@@ -150,6 +169,23 @@ def main(argv: list[str]) -> int:
         lc.handle_timeout(50)
     run = info[-1]
     period_us = run.control_period_us
+    if "--nav-only" in argv:  # no clock: navigation at 2x the wall clock, until the launcher is done
+        start, seq = time.monotonic(), 0
+        while launcher.poll() is None and seq * period_us < run.duration_us + 20_000_000:
+            nav = nav_t()
+            nav.utime, nav.valid = seq * period_us, 63
+            nav.position_ned, nav.depth, nav.altitude = [0.0, 0.0, 1.0], 1.0, 19.0
+            nav.rpy, nav.velocity_body, nav.angular_velocity_body = [0.0] * 3, [0.0] * 3, [0.0] * 3
+            lc.publish("AUV_NAV", nav.encode())
+            # A heartbeat every 2 s of wall time, and one just before duration_s.
+            if time.monotonic() - last_beat >= 2.0 or nav.utime == run.duration_us - period_us:
+                heartbeat(heartbeat_t.STATE_RUNNING, nav.utime)
+                last_beat = time.monotonic()
+            seq += 1
+            while time.monotonic() < start + seq * period_us * 1e-6 / 2.0:
+                lc.handle_timeout(1)
+        result["last_seq_sent"] = seq - 1
+        return finish()
     last_seq = round((min(end_at_s * 1e6, run.duration_us) if end_at_s else run.duration_us) / period_us)
     seq = 0
     while True:
