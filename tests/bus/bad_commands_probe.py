@@ -21,8 +21,6 @@ import lcm
 from auv import heartbeat_t, sim_ack_t, sim_clock_t, thruster_command_t, thruster_state_t, vehicle_state_t
 from auvsim.bus import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
-from auvsim.launcher import plant_binary
-from auvsim.schema import load_scenario
 
 
 def command(utime: int, seq: int, names: list[str], values: list[float], run_id: int = 0) -> bytes:
@@ -36,6 +34,9 @@ def command(utime: int, seq: int, names: list[str], values: list[float], run_id:
 def main() -> int:
     scenario, out_json = Path(sys.argv[1]), Path(sys.argv[2])
     url, how = isolate(DEFAULT_LCM_URL)
+    # imported after isolating: they import numpy, whose threads would keep us from making a user namespace
+    from auvsim.launcher import plant_binary
+    from auvsim.schema import load_scenario
     if "namespace" not in how:
         raise SystemExit(f"cannot isolate the bus here: {how}")
     cfg_path = Path(tempfile.mkdtemp()) / "plant_config.json"

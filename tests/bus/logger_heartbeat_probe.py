@@ -25,7 +25,6 @@ import lcm
 from auv import heartbeat_t, sim_ack_t, sim_clock_t
 from auvsim.bus import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
-from auvsim.launcher import bus_logger_binary
 
 PREFIX = "HB_"
 PERIOD_US = 50_000
@@ -41,6 +40,8 @@ def clock(seq: int, final: bool = False) -> bytes:
 
 def main() -> int:
     url, how = isolate(DEFAULT_LCM_URL)
+    # imported after isolating: they import numpy, whose threads would keep us from making a user namespace
+    from auvsim.launcher import bus_logger_binary
     if "namespace" not in how:
         raise SystemExit(f"cannot isolate the bus here: {how}")
     lc = lcm.LCM(url)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from auvsim.logs import raw_channel
+from auvsim.logs import raw_channel, read_log
 from auvsim.schema import load_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -80,10 +80,16 @@ def test_two_hosts_lockstep_matches_one_host(tmp_path, hosts):
     assert one.returncode == 0, one.stderr
 
     two_dir, one_dir = run_dir_of(a.stdout), run_dir_of(one.stdout)
-    for channel in ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_CMD"):
+    for channel in ("AUV_STATE", "AUV_NAV"):
         split_msgs = raw_channel(two_dir / "bus.lcmlog", channel)
         assert len(split_msgs) == round(10.0 / 0.02) + 1, channel
         assert split_msgs == raw_channel(one_dir / "bus.lcmlog", channel), channel
+    # The commands to the bit but for their run id, which each run draws anew.
+    commands = [[(m.utime, m.seq, m.names, m.command) for m in read_log(d / "bus.lcmlog", ["AUV_THRUSTER_CMD"],
+                                                                       run_id=0)["AUV_THRUSTER_CMD"]]
+                for d in (two_dir, one_dir)]
+    assert len(commands[0]) == round(10.0 / 0.02) + 1
+    assert commands[0] == commands[1]
     metrics = json.loads((two_dir / "metrics.json").read_text())
     print(f"two hosts: {metrics['wall_time_s']:.2f} s wall, {metrics['realtime_factor']:.1f}x; "
           f"one host: {json.loads((one_dir / 'metrics.json').read_text())['realtime_factor']:.1f}x")
