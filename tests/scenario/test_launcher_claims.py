@@ -111,3 +111,28 @@ def test_runs_of_one_user_see_each_others_claims(claims_tmp):
     finally:
         for claim in held:
             claim.close()
+
+
+def test_auvsim_run_refuses_a_planted_claim_and_starts_nothing(tmp_path):
+    """End to end: a symbolic link where the run's claim file goes: exit 2, the path named,
+    no run folder, the link's target not created."""
+    import subprocess
+
+    import yaml
+
+    from conftest import auvsim_command, scenario
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU only: no claim is taken")
+    xdg = tmp_path / "xdg"
+    xdg.mkdir(mode=0o700)
+    (xdg / "auvsim").mkdir(mode=0o700)
+    link = xdg / "auvsim" / f"lockstep-cpu{max(os.sched_getaffinity(0))}.lock"
+    link.symlink_to(tmp_path / "victim")
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(scenario("claim", 1.0, commands={"stern": 0.2}), sort_keys=False))
+    p = subprocess.run([*auvsim_command(), "run", str(path), "--runs-dir", str(tmp_path / "runs")],
+                       capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL,
+                       env=dict(os.environ, XDG_RUNTIME_DIR=str(xdg)))
+    assert p.returncode == 2, p.stderr
+    assert str(link) in p.stderr and "nothing was started" in p.stderr
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "victim").exists()

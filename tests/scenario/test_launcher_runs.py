@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from auvsim import bus as busdef
 from auvsim import launcher
 from conftest import RUN_TIMEOUT_S, scenario, wait_for
 
@@ -100,3 +101,49 @@ def test_a_stopped_plant_is_named_before_a_participant_blames_itself(runner):
     assert all(p["exit_status"] in (0, -signal.SIGTERM, -signal.SIGKILL) or name == "plant"
                for name, p in metrics["processes"].items()), metrics["processes"]
     assert env.get("AUVSIM_RUN_ID") == str(metrics["run_id"])
+
+
+def _launcher(tmp_path: Path, **processes) -> "launcher.Launcher":
+    import yaml
+
+    from auvsim.schema import load_scenario
+    spec = scenario("listening", 1.0, commands={"stern": 0.2})
+    spec["processes"].update(processes)
+    path = tmp_path / "listening.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return launcher.Launcher(load_scenario(path), launcher.RunOptions(runs_dir=tmp_path / "runs", quiet=True))
+
+
+def _clock(run_id: int, utime: int, final: bool = False) -> bytes:
+    from auv import sim_clock_t
+    c = sim_clock_t()
+    c.utime, c.seq, c.run_id, c.control_period_us, c.final_tick = utime, utime // 50_000, run_id, 50_000, final
+    return c.encode()
+
+
+def test_the_launcher_takes_only_its_own_runs_clock(tmp_path):
+    """What the launcher hears of an external plant's SIM_CLOCK: a clock of another run id (a
+    second run on the bus, a replayed log) neither counts as this run's last tick nor ends it."""
+    la = _launcher(tmp_path, plant="external")
+    la._on_clock("SIM_CLOCK", _clock(la.run_id, 1_000_000))
+    la._on_clock("SIM_CLOCK", _clock(la.run_id ^ 1, 2_000_000, final=True))
+    assert la.last_clock.utime == 1_000_000 and not la.last_clock.final_tick
+    assert la.foreign_clocks == 1
+
+
+@pytest.mark.xfail(busdef.ACCEPT_UNTAGGED_RUN_ID, strict=True,
+                   reason="untagged run ids accepted during the transition")
+def test_the_launcher_ignores_an_untagged_clock(tmp_path):
+    la = _launcher(tmp_path, plant="external")
+    la._on_clock("SIM_CLOCK", _clock(0, 2_000_000, final=True))
+    assert la.last_clock is None and la.foreign_clocks == 1
+
+
+def test_run_info_announces_the_run(tmp_path):
+    la = _launcher(tmp_path)
+    la.lockstep_participants = ["logger", "open_loop"]
+    from auv import run_info_t
+    info = run_info_t.decode(la.run_info().encode())
+    assert (info.run_id, info.scenario, info.duration_us, info.control_period_us, info.mode) == \
+        (la.run_id, "listening.yaml", 1_000_000, 50_000, run_info_t.MODE_LOCKSTEP)
+    assert list(info.participants) == ["logger", "open_loop"]
