@@ -7,8 +7,10 @@ is, once with a hostile sender. Writes both run folders and what the sender sent
 - `clocks`: when it hears tick FORGE_AT_SEQ it sends two forged SIM_CLOCKs: one of the run's own
   id with a far future seq (issue 14 item 17: it stalled every participant), and the next tick's
   with another run id.
+- `thrusters`: at tick FORGE_AT_SEQ it sends one decodable AUV_THRUSTER_STATE of 1 thruster
+  (issue 14 item 15: it made the metrics fail).
 
-usage: python nan_reference_probe.py SCENARIO RUNS_DIR OUT_JSON [nan|clocks]
+usage: python nan_reference_probe.py SCENARIO RUNS_DIR OUT_JSON [nan|clocks|thrusters]
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import lcm
 
-from auv import autopilot_reference_t, sim_clock_t
+from auv import autopilot_reference_t, sim_clock_t, thruster_state_t
 from auvsim.bus import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
@@ -47,6 +49,14 @@ def run(scenario: str, runs_dir: str, url: str, hostile: bool, mode: str = "nan"
         def on_clock(_ch: str, data: bytes) -> None:
             c = sim_clock_t.decode(data)
             if c.seq != FORGE_AT_SEQ or sent[0]:
+                return
+            if mode == "thrusters":
+                t = thruster_state_t()
+                t.utime, t.num_thrusters, t.names = c.utime, 1, ["intruder"]
+                t.command_applied, t.thrust, t.shaft_speed, t.power, t.energy = [1.0], [500.0], [0.0], [0.0], [0.0]
+                t.energy_total = 0.0
+                lc.publish("AUV_THRUSTER_STATE", t.encode())
+                sent[0] += 1
                 return
             future = sim_clock_t.decode(data)
             future.seq, future.utime = FUTURE_SEQ, FUTURE_SEQ * c.control_period_us

@@ -93,3 +93,20 @@ def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
     assert len(states) == round(DURATION_S / PERIOD_S) + 1
     assert raw_channel(hostile, "AUV_STATE") == states
     assert metrics["status"] == "ok" and metrics["ticks"] == len(states)
+
+
+def test_a_thruster_state_of_the_wrong_shape_is_skipped_by_the_metrics(tmp_path):
+    """Item 15: one decodable AUV_THRUSTER_STATE with 1 thruster instead of 5 made the metrics fail
+    (inhomogeneous shape) and so the run. It is skipped and counted, and the thrust figures are
+    the run's own, equal to those of the same run without it (the intruder claims 500 N)."""
+    r = run_probe(tmp_path, "thrusters")
+    assert r["sent"] == 1
+    assert r["clean_exit"] == 0 and r["hostile_exit"] == 0, r
+    clean = json.loads((Path(r["clean_dir"]) / "metrics.json").read_text())
+    hostile = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
+    assert hostile["status"] == "ok" and "log_error" not in hostile
+    assert hostile["peak_thrust_N"] == clean["peak_thrust_N"]
+    assert hostile["energy_J"] == clean["energy_J"]
+    assert clean["log_messages_skipped"] == {}
+    (reason, count), = hostile["log_messages_skipped"]["AUV_THRUSTER_STATE"].items()
+    assert count == 1 and reason.startswith("names other than the run's 5")
