@@ -123,7 +123,7 @@ def read_log(path: Path, channels: Optional[Iterable[str]] = None, channel_prefi
     """Decoded messages per channel (prefix removed), in log order. Undecodable events are skipped, and so
     are messages that cannot be the run's (see the module's doc), counted in `skipped` as
     {channel: {reason: count}} when a dict is given. `run_id`: the run's id (default: the one the
-    SIM_CLOCKs of the log carry)."""
+    SIM_CLOCKs of the log carry; 0: messages of every run id)."""
     from auvsim.bus import run_id_accepted
     wanted = set(channels) if channels is not None else set(CHANNEL_TYPES)
     decoded: dict[str, list] = defaultdict(list)
