@@ -246,7 +246,7 @@ def _plant_threads(parent_pid: int) -> dict[int, tuple[int, str]]:
 
 
 @pytest.mark.parametrize("keep_awake", [True, False])
-def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake):
+def test_realtime_mode_keeps_the_loop_cpu_awake(runner, keep_awake, own_claims):
     """clock.keep_cpu_awake (the default): the plant's tick loop is pinned to its highest allowed
     CPU with a SCHED_IDLE thread there that keeps it from halting (seen in /proc while it runs),
     and timing.json names that CPU; without it, no thread is pinned and none is SCHED_IDLE."""
@@ -311,7 +311,7 @@ def _children_cpus(parent_pid: int) -> dict[str, tuple[str, int]]:
 
 
 @pytest.mark.parametrize("setting", ["one", "any"])
-def test_lockstep_processes_run_on_one_cpu(runner, setting):
+def test_lockstep_processes_run_on_one_cpu(runner, setting, own_claims):
     """clock.lockstep_cpus 'one' (the default) confines every process of a lockstep run to the
     launcher's highest-numbered CPU, as seen in /proc while they run; 'any' leaves them where the
     scheduler puts them. metrics.json records which. Either way they run SCHED_BATCH."""
