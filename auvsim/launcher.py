@@ -1070,6 +1070,11 @@ class Launcher:
                 self.computing = False
         if self.finishing:
             status, reason = self._log_outcome(m)
+        if timed_out:  # no metrics from the log: the simulated time from our plant's last progress line
+            plant = next((p for p in self.procs if p.name == "plant"), None)
+            t_sim = _last_progress(plant.log_path) if plant is not None else None
+            if t_sim is not None:
+                m["sim_time_s"] = t_sim
         sim_time = m.get("sim_time_s", 0.0)
         metrics = {
             "status": status,
