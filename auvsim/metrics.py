@@ -19,6 +19,16 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def _tick_count(clocks: list, timed: list) -> int:
+    """The plant's ticks: the distinct SIM_CLOCK seqs (a re-sent tick counts once) of the instants the
+    plant published its state or navigation for, so a clock forged with a seq and utime of its own
+    (README, *The bus*: the seq policy) is not a tick; without clocks, the published instants."""
+    if not clocks:
+        return len(timed)
+    instants = {m.utime for m in timed}
+    return len({c.seq for c in clocks if not instants or c.utime in instants})
+
+
 def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None,
                     seabed: dict | None = None, mission_outcome: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
@@ -41,7 +51,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
     timed = states or nav
     out: dict = {
         "sim_time_s": max(m.utime for m in timed) * 1e-6 if timed else 0.0,
-        "ticks": len({c.seq for c in clocks}) if clocks else len(timed),  # a re-sent tick counts once
+        "ticks": _tick_count(clocks, timed),
         "time_source": "AUV_STATE" if states else "AUV_NAV" if nav else "none",
         # messages left out as not the run's own (auvsim.logs.read_log): {channel: {reason: count}}
         "log_messages_skipped": skipped,

@@ -157,6 +157,18 @@ class BusLogger {
         lcm_.publish(prefix_ + "SIM_ACK", &last_ack_);
         return;
       }
+      if (last_ack_.seq >= 0) {
+        // Ticks only go forward, and never past the one our last ack named (next_seq, or seq + 1 when
+        // the plant waits for every tick): the plant cannot have gone further without our ack, so
+        // such a clock is forged or of a broken plant (README, *The bus*: the seq policy). Before our
+        // first ack any seq is taken, as the Python participants do.
+        if (clock.seq < last_ack_.seq) return;  // an old tick, sent again for someone else
+        const int64_t bound = clock.honours_next_seq ? next_answer_ : last_ack_.seq + 1;
+        if (clock.seq > bound) {
+          ++invalid_;
+          return;
+        }
+      }
       if (clock.honours_next_seq && clock.seq < next_answer_ && !clock.final_tick) return;  // not awaited
       auv::sim_ack_t ack{};
       ack.utime = clock.utime;
@@ -184,7 +196,7 @@ class BusLogger {
   int64_t last_utime_ = -1;   // newest SIM_CLOCK utime (heartbeat)
   int64_t received_ = 0;      // every message, its own heartbeats included
   int64_t dropped_ = 0;       // SIM_CLOCK that did not decode
-  int64_t invalid_ = 0;       // SIM_CLOCK of another run id
+  int64_t invalid_ = 0;       // SIM_CLOCK of another run id, or past the tick we answer next
   int64_t run_id_ = 0;        // 0: none yet
   lcm::LogFile* log_;
   bool write_failed_ = false;

@@ -83,11 +83,9 @@ def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
     assert r["clean_exit"] == 0, r
     clean, hostile = Path(r["clean_dir"]) / "bus.lcmlog", Path(r["hostile_dir"]) / "bus.lcmlog"
     beats = read_log(hostile, ["AUV_HEARTBEAT"])["AUV_HEARTBEAT"]
-    for name in ("autopilot", "references"):  # the Python participants (auvsim.bus) refused both
+    for name in ("autopilot", "references", "logger"):  # auvsim.bus and the C++ logger refused both
         assert [h for h in beats if h.name == name][-1].messages_invalid == 2, name
     metrics = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
-    if r["hostile_exit"] != 0 and metrics["reason"].startswith("logger did not answer"):
-        pytest.xfail("the bus logger (bus_logger/, C++) still takes a forged future seq as its tick")
     assert r["hostile_exit"] == 0, metrics["reason"]
     states = raw_channel(clean, "AUV_STATE")
     assert len(states) == round(DURATION_S / PERIOD_S) + 1
