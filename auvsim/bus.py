@@ -22,8 +22,7 @@ gets it from `--run-id` (default: the environment's AUVSIM_RUN_ID, which the lau
 one started without it adopts the run id of the first AUVSIM_RUN or SIM_CLOCK it hears. A
 SIM_CLOCK of another run id, or one whose seq the plant cannot have sent (see
 `LockstepParticipant.clock_verdict`), is ignored and counted in the heartbeat's
-messages_invalid. Until every side stamps its messages, run id 0 ("untagged") is accepted too
-(`ACCEPT_UNTAGGED_RUN_ID`).
+messages_invalid; so is run id 0 ("untagged": a sender that does not carry the run id).
 """
 from __future__ import annotations
 
@@ -40,11 +39,6 @@ from typing import Callable, Generic, Optional, TypeVar
 import lcm
 
 from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t
-
-# Transition switch: while the plant, the launcher and the Python participants do not all stamp
-# run ids yet, a message with run_id 0 ("untagged") is accepted besides those of the run's own id.
-# Set to False once every side stamps them: then only the run's own id is accepted.
-ACCEPT_UNTAGGED_RUN_ID = True
 
 RUN_ID_ENV = "AUVSIM_RUN_ID"   # the run id the launcher gives every process it starts
 RUN_ID_MAX = 2**63 - 1         # run ids are positive int64 (the launcher draws 63 random bits)
@@ -97,10 +91,8 @@ class BusConfig:
 
 def run_id_accepted(own: int, run_id: int) -> bool:
     """Whether a message stamped `run_id` belongs to the run of id `own` (0: not known yet, when any
-    tagged message is taken provisionally). Untagged (0) messages pass while ACCEPT_UNTAGGED_RUN_ID."""
-    if run_id == 0:
-        return ACCEPT_UNTAGGED_RUN_ID
-    return own == 0 or run_id == own
+    tagged message is taken provisionally). An untagged (0) message is never the run's."""
+    return run_id != 0 and (own == 0 or run_id == own)
 
 
 class Latched(Generic[T]):

@@ -3,8 +3,7 @@
 `read_log` skips, besides events that do not decode, messages that cannot be the run's own
 (README, *The bus*: a shared bus may carry a broken or hostile sender's messages):
 - of another run: a type with a `run_id` whose id is not the run's (the run id the plant stamped
-  on most SIM_CLOCKs of the log, or the one given), while untagged (0) ones pass during the
-  transition (auvsim.bus.ACCEPT_UNTAGGED_RUN_ID);
+  on most SIM_CLOCKs of the log, or the one given), untagged (0) ones included;
 - with a NaN or infinite number in a field;
 - of the wrong shape: on a channel whose arrays have one size for the whole run (the plant's
   thrusters on AUV_THRUSTER_STATE and AUV_THRUSTER_CMD, the autopilot's DOFs on

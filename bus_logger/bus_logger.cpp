@@ -52,8 +52,8 @@ Answers a plant's STARTING heartbeat at once with its own (the plant waits for e
 heartbeat before tick 0).
 --run-id N (1 ... 2^63-1; default: the environment variable AUVSIM_RUN_ID, else the first nonzero run
 id of an AUVSIM_RUN or SIM_CLOCK it hears): it answers only SIM_CLOCK of that run id and acks with it;
-a SIM_CLOCK of another run id counts in messages_invalid. During the transition to run ids, run id 0
-(untagged) is answered too.
+a SIM_CLOCK of another run id (0, untagged, included), or past the tick its last ack named as the next
+it answers, counts in messages_invalid and is not answered.
 Stops on SIGINT or SIGTERM, after draining the socket. Exit 0 ok, 2 bad arguments, 4 I/O error.
 )";
 

@@ -35,8 +35,8 @@ options:
                            which auvsim run sets). Without one the plant takes the run id, and with no
                            --participants the participants, of the first AUVSIM_RUN it hears, so a
                            plant started by hand joins a launcher's run; random: make one (runs with
-                           no launcher: benchmarks, probes). During the transition to run ids a plant
-                           without one makes one at once, and run id 0 (untagged) is accepted too
+                           no launcher: benchmarks, probes). Messages of another run id (0 included)
+                           are ignored
   --write-model FILE       write the generated MJCF to FILE
   --write-coefficients F   write the resolved coefficients (JSON) to F
   --write-timing FILE      at exit, write clock timing (real-time mode: period jitter p50/p99/max, missed ticks)

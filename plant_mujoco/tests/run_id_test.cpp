@@ -24,32 +24,28 @@ TEST(RunId, ParsesWholeNumbersAndRandom) {
   EXPECT_EQ(seen.size(), 100u);  // 100 draws of 63 bits: a repeat would be a broken generator
 }
 
-TEST(RunId, OwnRunIdAndUntaggedOnlyDuringTheTransition) {
-  EXPECT_TRUE(runIdAccepted(42, 42, false));
-  EXPECT_FALSE(runIdAccepted(43, 42, false));
-  EXPECT_FALSE(runIdAccepted(0, 42, false));  // strict: untagged is another run
-  EXPECT_TRUE(runIdAccepted(0, 42, true));
-  EXPECT_FALSE(runIdAccepted(43, 42, true));
+TEST(RunId, OnlyOwnRunId) {
+  EXPECT_TRUE(runIdAccepted(42, 42));
+  EXPECT_FALSE(runIdAccepted(43, 42));
+  EXPECT_FALSE(runIdAccepted(0, 42));  // untagged is another run
 }
 
 TEST(RunId, LockstepCommandMustAnswerTheCurrentTick) {
-  for (bool untagged : {false, true}) {
-    EXPECT_TRUE(commandAdmitted(42, 7, 42, true, 7, 6, untagged));
-    EXPECT_FALSE(commandAdmitted(42, 8, 42, true, 7, 6, untagged));  // a future tick (forged)
-    EXPECT_FALSE(commandAdmitted(42, 6, 42, true, 7, 6, untagged));  // an old tick
-    EXPECT_FALSE(commandAdmitted(42, -1, 42, true, 7, 6, untagged));
-    EXPECT_FALSE(commandAdmitted(41, 7, 42, true, 7, 6, untagged));  // another run
-    EXPECT_EQ(commandAdmitted(0, 7, 42, true, 7, 6, untagged), untagged);
-  }
+  EXPECT_TRUE(commandAdmitted(42, 7, 42, true, 7, 6));
+  EXPECT_FALSE(commandAdmitted(42, 8, 42, true, 7, 6));  // a future tick (forged)
+  EXPECT_FALSE(commandAdmitted(42, 6, 42, true, 7, 6));  // an old tick
+  EXPECT_FALSE(commandAdmitted(42, -1, 42, true, 7, 6));
+  EXPECT_FALSE(commandAdmitted(41, 7, 42, true, 7, 6));  // another run
+  EXPECT_FALSE(commandAdmitted(0, 7, 42, true, 7, 6));   // untagged
 }
 
 TEST(RunId, RealTimeCommandNeitherNewerThanTheTickNorOlderThanTheLastAccepted) {
-  EXPECT_TRUE(commandAdmitted(42, 7, 42, false, 7, 5, false));
-  EXPECT_TRUE(commandAdmitted(42, 5, 42, false, 7, 5, false));   // late, but not older than the last one
-  EXPECT_TRUE(commandAdmitted(42, 0, 42, false, 0, -1, false));  // the first
-  EXPECT_FALSE(commandAdmitted(42, 8, 42, false, 7, 5, false));  // newer than the current tick
-  EXPECT_FALSE(commandAdmitted(42, 4, 42, false, 7, 5, false));  // older than the last accepted
-  EXPECT_FALSE(commandAdmitted(41, 7, 42, false, 7, 5, false));
+  EXPECT_TRUE(commandAdmitted(42, 7, 42, false, 7, 5));
+  EXPECT_TRUE(commandAdmitted(42, 5, 42, false, 7, 5));   // late, but not older than the last one
+  EXPECT_TRUE(commandAdmitted(42, 0, 42, false, 0, -1));  // the first
+  EXPECT_FALSE(commandAdmitted(42, 8, 42, false, 7, 5));  // newer than the current tick
+  EXPECT_FALSE(commandAdmitted(42, 4, 42, false, 7, 5));  // older than the last accepted
+  EXPECT_FALSE(commandAdmitted(41, 7, 42, false, 7, 5));
 }
 
 }  // namespace

@@ -83,7 +83,10 @@ def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
     assert r["clean_exit"] == 0, r
     clean, hostile = Path(r["clean_dir"]) / "bus.lcmlog", Path(r["hostile_dir"]) / "bus.lcmlog"
     beats = read_log(hostile, ["AUV_HEARTBEAT"])["AUV_HEARTBEAT"]
-    for name in ("autopilot", "references", "logger"):  # auvsim.bus and the C++ logger refused both
+    # The Python participants (auvsim.bus) counted both. The C++ logger refuses them too (else the run
+    # stalls at the forged seq: "logger did not answer"), but its last heartbeat in the log may come
+    # before them (it stops recording before its DONE heartbeat), so its count is not read here.
+    for name in ("autopilot", "references"):
         assert [h for h in beats if h.name == name][-1].messages_invalid == 2, name
     metrics = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
     assert r["hostile_exit"] == 0, metrics["reason"]

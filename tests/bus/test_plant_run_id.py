@@ -17,7 +17,6 @@ REPO = HERE.parents[1]
 RUN_ID = 1234
 DURATION_S, PERIOD_S = 0.2, 0.01
 FINAL_SEQ = round(DURATION_S / PERIOD_S)  # the final tick is at utime = duration_s
-TRANSITION = "untagged run ids accepted during the transition"
 
 
 def probe(tmp_path: Path, mode: str) -> dict:
@@ -71,14 +70,9 @@ def test_acks_of_another_run_or_a_non_participant_are_ignored(plant_run):
 
 def test_commands_of_another_run_or_tick_are_counted_foreign(plant_run):
     """Tick 3: another run id; tick 4: seq of a future tick; both counted in commands_foreign and
-    not applied. Tick 5 valid; tick 8 untagged (run id 0), accepted during the transition only."""
+    not applied. Tick 5 valid; tick 8 untagged (run id 0): no run's, so foreign too."""
     r = plant_run
-    assert r["foreign"] == 2 and r["accepted"] == 2, r
-
-
-@pytest.mark.xfail(strict=True, reason=TRANSITION)
-def test_untagged_commands_are_foreign_when_strict(plant_run):
-    assert plant_run["foreign"] == 3 and plant_run["accepted"] == 1
+    assert r["foreign"] == 3 and r["accepted"] == 1, r
 
 
 def test_a_participant_never_heard_is_named_at_the_ack_timeout(tmp_path):
@@ -92,7 +86,6 @@ def test_a_participant_never_heard_is_named_at_the_ack_timeout(tmp_path):
     assert 1.0 <= r["wall_s"] < 5.0
 
 
-@pytest.mark.xfail(strict=True, reason=TRANSITION)
 def test_a_plant_without_a_run_id_joins_the_announced_run(tmp_path):
     """No --run-id, no --participants: the plant takes both from the first AUVSIM_RUN."""
     r = probe(tmp_path, "adopt")

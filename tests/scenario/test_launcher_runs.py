@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 
-from auvsim import bus as busdef
 from auvsim import launcher
 from conftest import RUN_TIMEOUT_S, scenario, wait_for
 
@@ -131,8 +130,6 @@ def test_the_launcher_takes_only_its_own_runs_clock(tmp_path):
     assert la.foreign_clocks == 1
 
 
-@pytest.mark.xfail(busdef.ACCEPT_UNTAGGED_RUN_ID, strict=True,
-                   reason="untagged run ids accepted during the transition")
 def test_the_launcher_ignores_an_untagged_clock(tmp_path):
     la = _launcher(tmp_path, plant="external")
     la._on_clock("SIM_CLOCK", _clock(0, 2_000_000, final=True))

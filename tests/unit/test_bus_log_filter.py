@@ -11,7 +11,6 @@ import lcm
 import pytest
 
 from auv import autopilot_reference_t, autopilot_status_t, mission_status_t, sim_clock_t, thruster_state_t
-from auvsim.bus import ACCEPT_UNTAGGED_RUN_ID
 from auvsim.logs import read_log
 from auvsim.metrics import compute_metrics
 
@@ -122,16 +121,12 @@ def test_out_of_range_references_are_skipped(tmp_path):
     assert skipped == {"AUV_REFERENCE": {"unknown mode 9": 1, "a negative speed": 1}}
 
 
-def test_untagged_references_pass_during_the_transition(tmp_path):
-    log = write_log(tmp_path / "bus.lcmlog", run_events({3: [("AUV_REFERENCE", reference(300_000, run_id=0))]}))
-    refs = read_log(log, ["AUV_REFERENCE"])["AUV_REFERENCE"]
-    assert len(refs) == (2 if ACCEPT_UNTAGGED_RUN_ID else 1)
-
-
-@pytest.mark.xfail(ACCEPT_UNTAGGED_RUN_ID, reason="untagged run ids accepted during the transition", strict=True)
 def test_untagged_references_are_skipped(tmp_path):
+    """run id 0 is no run's (README, *The bus*): the reference of the run stays, the untagged one goes."""
     log = write_log(tmp_path / "bus.lcmlog", run_events({3: [("AUV_REFERENCE", reference(300_000, run_id=0))]}))
-    assert len(read_log(log, ["AUV_REFERENCE"])["AUV_REFERENCE"]) == 1
+    skipped: dict = {}
+    assert len(read_log(log, ["AUV_REFERENCE"], skipped=skipped)["AUV_REFERENCE"]) == 1
+    assert sum(skipped["AUV_REFERENCE"].values()) == 1, skipped
 
 
 def test_a_mission_status_whose_pois_are_not_the_runs_is_skipped(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 
 from auv import (autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t,
                  thruster_state_t)
-from auvsim.bus import ACCEPT_UNTAGGED_RUN_ID, BusConfig
+from auvsim.bus import BusConfig
 from autopilot.core.autopilot import Autopilot
 from autopilot.node import AutopilotNode, reference_from_msg
 from mission_planner.core import MissionPlanner
@@ -20,8 +20,6 @@ from test_planner_node import _mission
 
 RUN, OTHER = 31337, 2718
 PERIOD_US = 50_000
-STRICT = pytest.mark.xfail(ACCEPT_UNTAGGED_RUN_ID, reason="untagged run ids accepted during the transition",
-                           strict=True)
 
 
 def clock(seq: int) -> sim_clock_t:
@@ -119,7 +117,6 @@ def test_reference_conversion_refuses_a_negative_speed():
     assert reference_from_msg(reference(0, speed=0.2)) is not None
 
 
-@STRICT
 def test_the_autopilot_refuses_an_untagged_reference():
     h = AutopilotHarness()
     h.send("AUV_REFERENCE", reference(-1, run_id=0))

@@ -10,14 +10,12 @@ import pytest
 
 from auv import heartbeat_t, run_info_t, sim_ack_t, sim_clock_t
 from auvsim import bus
-from auvsim.bus import (ACCEPT_UNTAGGED_RUN_ID, AUV_HEARTBEAT, AUVSIM_RUN, SIM_ACK, BusConfig, Latched,
+from auvsim.bus import (AUV_HEARTBEAT, AUVSIM_RUN, SIM_ACK, BusConfig, Latched,
                         LockstepParticipant)
 
 RUN = 0x1234_5678_9ABC_DEF0   # this run's id
 OTHER = 0x0FED_CBA9_8765_4321  # another run's
 PERIOD_US = 50_000
-STRICT = pytest.mark.xfail(ACCEPT_UNTAGGED_RUN_ID, reason="untagged run ids accepted during the transition",
-                           strict=True)
 
 
 def clock(seq: int, run_id: int = RUN, mode: int = sim_clock_t.MODE_LOCKSTEP, honours: bool = True,
@@ -115,22 +113,12 @@ def test_a_participant_with_a_run_id_ignores_run_info_of_another():
     assert h.p.run_id == RUN
 
 
-def test_untagged_clocks_are_accepted_during_the_transition():
-    if not ACCEPT_UNTAGGED_RUN_ID:
-        pytest.skip("strict run ids")
-    h = Harness()
-    h.send("SIM_CLOCK", clock(0, run_id=0))
-    assert h.ticks == [0]
-
-
-@STRICT
 def test_an_untagged_clock_is_refused():
     h = Harness()
     h.send("SIM_CLOCK", clock(0, run_id=0))
     assert h.ticks == [] and h.p.counters.invalid == 1
 
 
-@STRICT
 def test_an_untagged_reference_is_refused():
     """The autopilot's references go through a Latched that checks the run id (autopilot/node.py)."""
     p = Harness().p

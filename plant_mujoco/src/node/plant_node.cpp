@@ -67,11 +67,6 @@ void PlantNode::onRunInfoRaw(const lcm::ReceiveBuffer* rbuf, const std::string&)
 
 bool PlantNode::establishRunId() {
   if (run_id_ != 0) return true;
-  if (kAcceptUntaggedRunId) {  // the transition (run_id.hpp): no waiting for AUVSIM_RUN yet
-    run_id_ = randomRunId();
-    side_->log("plant: no run id given (--run-id, AUVSIM_RUN_ID): made run id " + std::to_string(run_id_));
-    return true;
-  }
   side_->log("plant: no run id given (--run-id, AUVSIM_RUN_ID): waiting for the first AUVSIM_RUN");
   double last_beat = -1e9;
   while (!run_info_received_) {

@@ -37,7 +37,7 @@ struct NodeOptions {
   std::vector<std::string> participants;  // lockstep participants whose SIM_ACK each tick awaits
   bool participants_given = false;        // --participants was given (else AUVSIM_RUN may name them)
   // The run id to stamp on SIM_CLOCK and to accept on acks and commands (run_id.hpp); 0: none
-  // given, so the plant takes the first AUVSIM_RUN's (or, during the transition, makes one).
+  // given, so the plant takes the first AUVSIM_RUN's.
   std::int64_t run_id = 0;
   // Real time with clock.keep_cpu_awake: the CPU to pin the tick loop to and keep awake; -1 the
   // highest-numbered one allowed, kNoLoopCpu none (every CPU is another run's).

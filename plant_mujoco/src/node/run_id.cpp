@@ -26,8 +26,8 @@ std::optional<std::int64_t> parseRunId(const std::string& text) {
 }
 
 bool commandAdmitted(std::int64_t run_id, std::int64_t seq, std::int64_t our_run_id, bool lockstep,
-                     std::int64_t current_seq, std::int64_t last_accepted_seq, bool accept_untagged) {
-  if (!runIdAccepted(run_id, our_run_id, accept_untagged)) return false;
+                     std::int64_t current_seq, std::int64_t last_accepted_seq) {
+  if (!runIdAccepted(run_id, our_run_id)) return false;
   if (lockstep) return seq == current_seq;
   return seq <= current_seq && seq >= last_accepted_seq;
 }

@@ -11,16 +11,9 @@
 
 namespace auvsim {
 
-// Transition switch (the one for C++): until every process carries the run id, a receiver also
-// accepts run id 0 ("untagged", what a sender built before the run id sends) besides its own,
-// and a plant started without a run id makes a random one at once instead of waiting for the
-// first AUVSIM_RUN. false is the strict behaviour.
-constexpr bool kAcceptUntaggedRunId = true;
-
-// A message's run id against ours: equal, or 0 while untagged ones are accepted.
-inline bool runIdAccepted(std::int64_t message_run_id, std::int64_t ours, bool accept_untagged = kAcceptUntaggedRunId) {
-  return message_run_id == ours || (accept_untagged && message_run_id == 0);
-}
+// A message's run id against ours: equal (run id 0, "untagged", is another run: a sender that
+// does not carry the run id cannot join a run).
+inline bool runIdAccepted(std::int64_t message_run_id, std::int64_t ours) { return message_run_id == ours; }
 
 // A random run id in [1, 2^63 - 1] (std::random_device).
 std::int64_t randomRunId();
@@ -34,7 +27,6 @@ std::optional<std::int64_t> parseRunId(const std::string& text);
 // whose acks the plant waits for), or in real time neither newer than the current tick nor older
 // than the newest command accepted so far (`last_accepted_seq`, -1 before the first).
 bool commandAdmitted(std::int64_t run_id, std::int64_t seq, std::int64_t our_run_id, bool lockstep,
-                     std::int64_t current_seq, std::int64_t last_accepted_seq,
-                     bool accept_untagged = kAcceptUntaggedRunId);
+                     std::int64_t current_seq, std::int64_t last_accepted_seq);
 
 }  // namespace auvsim
