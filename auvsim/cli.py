@@ -98,7 +98,7 @@ def _cmd_sweep(args) -> int:
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
-    return run_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet)
+    return run_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet, args.long_run)
 
 
 def _cmd_replay(args) -> int:
@@ -173,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="dotted field path of the scenario file and its values (repeatable: grid)")
     p.add_argument("--runs-dir", default="runs", help="parent folder (default: %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no per-run progress")
+    p.add_argument("--long-run", action="store_true",
+                   help="allow variants beyond the cap of auvsim run --long-run (over a simulated day or 10 GB of "
+                        "estimated bus log); logs larger than the free space, one or all together, are refused anyway")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("replay", help="build a Rerun recording from a run folder or any LCM event log",

@@ -23,7 +23,8 @@ from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import ResolvedScenario, ScenarioError, find_vehicle_file, load_scenario, read_yaml, yaml_value
+from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, find_vehicle_file,
+                           free_bytes_at, load_scenario, read_yaml, run_size_problem, yaml_value)
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -113,6 +114,38 @@ def check_variants(scenario: Path, sets: list[tuple[str, list]],
                 raise ScenarioError(f"auvsim sweep: {problem.replace(str(path), named)}")
             out.append((combo, data, resolved))
     return out
+
+
+def sweep_size_problem(checked: list[tuple[dict, dict, ResolvedScenario]], runs_dir: Path,
+                       long_run: bool) -> Optional[str]:
+    """Why the sweep is refused before its first run, or None: a variant `auvsim run` would refuse
+    for its size (auvsim.schema.run_size_problem: beyond the cap without --long-run, or a log larger
+    than the free space), or all the variants' logs together larger than the free space where the
+    sweep's folder goes (a sweep keeps every run's log)."""
+    free, where = free_bytes_at(runs_dir)
+    total = 0.0
+    for combo, _data, resolved in checked:
+        estimate = estimate_run(resolved)
+        problem = run_size_problem(resolved, estimate, free, where, long_run)
+        if problem:
+            return problem.replace(str(resolved.path), f"the variant with {_sets_text(combo)}")
+        total += estimate.log_bytes
+    if free is not None and total > free:
+        return (f"the {len(checked)} runs make bus logs of about {_size(total)} together, more than the "
+                f"{_size(free)} free where the sweep's folder would be ({where}); expected fewer or shorter "
+                f"variants, or --runs-dir on a file system with room for them")
+    return None
+
+
+def describe_sweep(checked: list[tuple[dict, dict, ResolvedScenario]]) -> str:
+    """One line on what the whole sweep will take: runs, simulated time, bus logs, wall time."""
+    estimates = [estimate_run(r) for _, _, r in checked]
+    lo, hi = (sum(e.wall_s[i] for e in estimates) for i in (0, 1))
+    simulated = sum(e.duration_s for e in estimates)
+    logs = sum(e.log_bytes for e in estimates)
+    wall = _duration(lo) if lo == hi else f"{_duration(lo)} to {_duration(hi)}"
+    return (f"auvsim sweep: {len(checked)} runs, {_duration(simulated)} simulated, about {_size(logs)} of bus "
+            f"logs, {wall} of wall time (one run at a time, wrap-up not included)")
 
 
 def _unique_dir(parent: Path, name: str) -> Path:
@@ -205,12 +238,16 @@ def table(rows: list[dict]) -> str:
     return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)).rstrip() for line in lines)
 
 
-def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool) -> int:
+def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool,
+              long_run: bool = False) -> int:
     from auvsim.launcher import Launcher, RunOptions, RunRefused, check_run  # imports lcm bindings: only when running
     try:
         # Every variant as the launcher will take it too (an external role, the runs folder), before
         # the sweep's folder is made: a sweep runs all of its variants or none.
         checked = check_variants(scenario, sets, lambda r: check_run(r, RunOptions(runs_dir=runs_dir, quiet=quiet)))
+        problem = sweep_size_problem(checked, runs_dir, long_run)
+        if problem:
+            raise ScenarioError(f"auvsim sweep: {problem}")
     except (ValueError, ScenarioError) as e:
         print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
@@ -223,6 +260,8 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
         print(f"auvsim sweep: cannot isolate the runs' bus: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
+    if not quiet or any(estimate_run(r).long for _, _, r in checked):
+        print(describe_sweep(checked), file=sys.stderr)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
     resolved = [(combo, r.model_copy(update={"path": _write(data, out_dir)})) for combo, data, r in checked]

@@ -1258,3 +1258,36 @@ def test_a_cell_at_the_budget_is_accepted(runner):
     spec = shipped("poi_survey")
     spec["mission"]["camera"]["cell_size_m"] = 0.0284  # 705 x 141 = 99 405 cells
     assert load_scenario(runner.write(spec, "at_budget.yaml")).scenario.mission.camera.cell_size_m == 0.0284
+
+
+def test_a_sweep_with_a_variant_beyond_the_run_cap_runs_none(runner):
+    """duration_s=7000000 (81 simulated days: a duration typed in some other unit) in one variant of
+    a sweep wrote 1.3 GB without a word. The sweep checks every variant's size as `auvsim run` does
+    and starts none of them: beyond a simulated day (CAP_SIMULATED_S) it needs --long-run (100 000 s,
+    whose log of a few GB fits this host), and a log larger than the free space is refused in any
+    case (7e6 s: about 160 GB of log at 20 Hz)."""
+    from auvsim.schema import CAP_SIMULATED_S
+    assert CAP_SIMULATED_S < 100_000 < 7_000_000
+    p = _sweep(runner, runner.write(good()), "duration_s=1,100000")
+    assert p.returncode == 2, p.stderr
+    assert "duration_s" in p.stderr and "--long-run" in p.stderr and "--set duration_s=100000" in p.stderr, p.stderr
+    assert not runner.runs_dir.exists(), "a sweep folder was created"
+    p = _sweep(runner, runner.write(good()), "duration_s=1,7000000")
+    assert p.returncode == 2, p.stderr
+    assert "--set duration_s=7000000" in p.stderr and ("free" in p.stderr or "--long-run" in p.stderr), p.stderr
+    assert not runner.runs_dir.exists(), "a sweep folder was created"
+
+
+def test_a_sweep_whose_logs_together_do_not_fit_runs_none(runner, monkeypatch):
+    """Each variant may fit where the sweep goes while all of them together do not: the sweep adds
+    up the variants' estimated logs (auvsim.schema.estimate_run) and refuses before the first."""
+    from auvsim import sweep
+    from auvsim.schema import estimate_run, load_scenario
+    path = runner.write(good())
+    one = estimate_run(load_scenario(path)).log_bytes
+    free = int(one * 2.5)  # room for two variants' logs, not three
+    monkeypatch.setattr(sweep, "free_bytes_at", lambda folder: (free, Path(folder)))
+    checked = sweep.check_variants(path, [("seed", [1, 2, 3])])
+    problem = sweep.sweep_size_problem(checked, Path(runner.runs_dir), long_run=False)
+    assert problem is not None and "3 runs" in problem and "free" in problem, problem
+    assert sweep.sweep_size_problem(checked[:2], Path(runner.runs_dir), long_run=False) is None
