@@ -187,6 +187,17 @@ def _nested_pois(statuses: list, skips: Counter) -> list:
     return kept
 
 
-def raw_channel(path: Path, channel: str, channel_prefix: str = "") -> list[bytes]:
-    """The raw bytes of every event on one channel: for bit-identity checks."""
-    return [data for ch, data in iter_events(path, channel_prefix) if ch == channel]
+def raw_channel(path: Path, channel: str, channel_prefix: str = "", clear_run_id: bool = False) -> list[bytes]:
+    """The raw bytes of every event on one channel: for bit-identity checks. `clear_run_id`: each
+    message re-encoded with its run_id set to 0, to compare two runs (each draws its own run id,
+    README *The bus*) of a channel whose type carries one."""
+    raw = [data for ch, data in iter_events(path, channel_prefix) if ch == channel]
+    msg_type = CHANNEL_TYPES[channel]
+    if not clear_run_id or "run_id" not in msg_type.__slots__:
+        return raw
+    out = []
+    for data in raw:
+        m = msg_type.decode(data)
+        m.run_id = 0
+        out.append(m.encode())
+    return out

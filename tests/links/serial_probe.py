@@ -6,8 +6,8 @@ publishes thruster commands on LCM, reads every byte the bridge writes from the 
 writes what it saw as JSON for test_links_thruster_serial.py to check. Every wait is bounded.
 
 Cases:
-- convention: the line for each of a sequence of commands (valid, clamped, NaN, unknown name,
-  undecodable, Inf, partial), then staleness (all-stop), a resumed command, and SIGTERM;
+- convention: the line for each of a sequence of commands (valid, another run's, untagged, clamped,
+  NaN, unknown name, undecodable, Inf, partial), then staleness (all-stop), a resumed command, and SIGTERM;
 - rate: commands at ~200 Hz for 1 s into a bridge limited to 20 Hz, then SIGINT.
 """
 from __future__ import annotations
@@ -28,6 +28,8 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, thruster_command_t
+
+RUN_ID = 0x5E41A1  # the run the bridge drives (--run-id): commands of any other run id are dropped
 from auvsim.bus import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
@@ -92,7 +94,8 @@ class Probe:
         self.stderr = tempfile.TemporaryFile(mode="w+")
         self.bridge = subprocess.Popen(
             [sys.executable, "-m", "links.thruster_serial", "--port", self.path, "--baud", "115200", "--map", MAP,
-             "--lcm-url", url, *extra_args], cwd=REPO, stderr=self.stderr, stdout=subprocess.DEVNULL)
+             "--lcm-url", url, "--run-id", str(RUN_ID), *extra_args], cwd=REPO, stderr=self.stderr,
+            stdout=subprocess.DEVNULL)
 
     def _on_heartbeat(self, _ch: str, data: bytes) -> None:
         hb = heartbeat_t.decode(data)
@@ -117,9 +120,9 @@ class Probe:
             self.lc.handle_timeout(5)
         return len(self.reader.lines()) >= n
 
-    def publish(self, names: list[str], values: list[float], utime: int = 0) -> float:
+    def publish(self, names: list[str], values: list[float], utime: int = 0, run_id: int = RUN_ID) -> float:
         m = thruster_command_t()
-        m.utime, m.seq = utime, -1
+        m.utime, m.seq, m.run_id = utime, -1, run_id
         m.num_thrusters = len(names)
         m.names, m.command = names, values
         self.lc.publish("AUV_THRUSTER_CMD", m.encode())
@@ -159,6 +162,8 @@ def case_convention(url: str) -> dict:
     steps = [  # (what, names, values) ; None names = raw bytes
         ("stern full forward", ["stern"], [1.0]),
         ("sway pair", ["sway_fore", "sway_aft"], [-1.0, 0.5]),
+        ("another run", ["stern"], [0.5]),  # between valid ones: the bad ones together stay under stale_s
+        ("untagged", ["stern"], [0.5]),
         ("quarters", ["stern", "sway_fore"], [0.25, -0.25]),
         ("clamped", ["stern"], [2.0]),
         ("nan", ["sway_aft"], [math.nan]),
@@ -170,11 +175,12 @@ def case_convention(url: str) -> dict:
     expected = 1
     t_last_valid = None
     for what, names, values in steps if ok else []:
-        bad = what in ("nan", "unknown", "undecodable", "inf")
+        bad = what in ("nan", "unknown", "undecodable", "inf", "another run", "untagged")
+        run_id = {"another run": RUN_ID + 1, "untagged": 0}.get(what, RUN_ID)
         if names is None:
             p.publish_raw(values)
         else:
-            t = p.publish(names, values, utime=1000 * expected)
+            t = p.publish(names, values, utime=1000 * expected, run_id=run_id)
             if not bad:
                 t_last_valid = t
         if not bad:

@@ -36,6 +36,7 @@ def test_bytes_match_the_convention_exactly(convention):
         STOP                      # start: all-stop
         + "T 0:180 1:90 2:90\n"   # stern +1 -> 180
         + "T 0:180 1:0 2:135\n"   # sway_fore -1 -> 0, sway_aft +0.5 -> 135; stern held
+        # a command of another run id and an untagged one (run id 0): nothing written, nothing changed
         + "T 0:113 1:67 2:135\n"  # +-0.25 -> 112.5/67.5 rounded away from 90
         + "T 0:180 1:67 2:135\n"  # stern 2.0 clamped to 180
         # NaN, unknown name, undecodable, -Inf: nothing written, nothing changed
@@ -71,9 +72,9 @@ def test_heartbeat_counters(convention):
     assert hbs, "no heartbeat"
     last = hbs[-1]
     assert last["state"] == 2  # STATE_DONE
-    assert last["received"] == 10  # 9 steps + the resumed command
+    assert last["received"] == 12  # 11 steps + the resumed command
     assert last["dropped"] == 1    # undecodable
-    assert last["invalid"] == 3    # NaN, unknown name, -Inf
+    assert last["invalid"] == 5    # NaN, unknown name, -Inf, another run's, untagged (run id 0)
     assert last["utime"] == 99_000
     assert "clamped=1" in last["status_text"] and "stale_events=1" in last["status_text"]
     assert any("stale" in h["status_text"] for h in hbs[:-1])  # said so on the bus when it went stale

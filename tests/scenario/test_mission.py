@@ -43,7 +43,7 @@ import numpy as np
 import pytest
 import yaml
 
-from auvsim.logs import iter_events, read_log
+from auvsim.logs import raw_channel, read_log
 from conftest import auvsim_command, shipped
 from auvsim.schema import ScenarioError, load_scenario
 from mission_planner.core import CoverageGrid, Rectangle
@@ -258,15 +258,17 @@ def test_demo_detections_planning_time_and_end_of_run(runs):
 
 def test_the_demo_runs_the_same_twice(runs):
     """Determinism of a whole mission, run side by side: the same ground truth, navigation,
-    commands and mission status byte for byte, to the same final tick (the planner ends the run
-    in simulated time, sim_ack_t.end_run)."""
+    commands, references and mission status byte for byte (but for the run id each run draws), to
+    the same final tick (the planner ends the run in simulated time, sim_ack_t.end_run)."""
     a, b = runs["poi_survey"], runs["poi_survey_again"]
     check_ok(a)
     check_ok(b)
-    for ch in ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_CMD", "AUV_MISSION_STATUS"):
-        raw_a = [data for c, data in iter_events(a.run_dir / "bus.lcmlog") if c == ch]
-        raw_b = [data for c, data in iter_events(b.run_dir / "bus.lcmlog") if c == ch]
+    for ch in ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_CMD", "AUV_REFERENCE", "AUV_MISSION_STATUS"):
+        raw_a = raw_channel(a.run_dir / "bus.lcmlog", ch, clear_run_id=True)
+        raw_b = raw_channel(b.run_dir / "bus.lcmlog", ch, clear_run_id=True)
         assert raw_a and raw_a == raw_b, ch
+    ids = {raw_channel(r.run_dir / "bus.lcmlog", "AUV_THRUSTER_CMD")[0] != raw_a[0] for r in (a, b)}
+    assert ids == {True}, "the commands carry a run id (nonzero), cleared for the comparison"
     assert a.metrics["sim_time_s"] == b.metrics["sim_time_s"]
 
 
