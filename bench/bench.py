@@ -102,7 +102,7 @@ def autopilot_step_us(run_dir: str) -> float:
 
     cfg = json.loads((Path(run_dir) / "autopilot.json").read_text())
     core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
-    reference = reference_from_msg(first_reference(Path(run_dir)))
+    reference = reference_from_msg(first_reference(Path(run_dir), 1))  # the core does not check the run id
     navs = [nav_from_msg(nav_t.decode(e.data)) for e in lcm.EventLog(str(Path(run_dir) / "bus.lcmlog"))
             if e.channel == "AUV_NAV"]
     start = time.perf_counter()
