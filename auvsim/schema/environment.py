@@ -1,0 +1,108 @@
+"""The scenario's `environment`, `initial_state` and `sensors` sections: the water, the start of
+the run (NED world frame, body FRD rates) and the navigation sensors the plant models."""
+from __future__ import annotations
+
+import math
+
+from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
+
+from auvsim.schema.base import FieldError, Strict, Vec3
+
+
+WATER_DENSITY_RANGE_KG_M3 = (900.0, 1300.0)  # any water a vehicle dives in, fresh (1000) to brine
+
+
+class Environment(Strict):
+    water_density_kg_m3: PositiveFloat = 1000.0
+    gravity_m_s2: PositiveFloat = 9.81
+    current_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
+    seabed_depth_m: PositiveFloat = 50.0
+    seabed_friction: NonNegativeFloat = Field(
+        0.5, description="sliding friction coefficient between hull and seabed [-] (the hull rests on and "
+                         "slides over the flat seabed through MuJoCo's soft contact); ASSUMPTION: 0.5, a hull "
+                         "on sand, not measured")
+
+    @model_validator(mode="after")
+    def _water(self) -> "Environment":
+        lo, hi = WATER_DENSITY_RANGE_KG_M3
+        if not lo <= self.water_density_kg_m3 <= hi:
+            raise FieldError("water_density_kg_m3",
+                             f"{self.water_density_kg_m3:g} kg/m^3 is not the density of water: expected "
+                             f"{lo:g} to {hi:g} kg/m^3 (fresh water about 1000, sea water about 1025; a value "
+                             f"near 1 is in g/cm^3 or t/m^3)")
+        return self
+
+
+class InitialState(Strict):
+    position_ned_m: Vec3 = (0.0, 0.0, 0.0)
+    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    velocity_body_m_s: Vec3 = (0.0, 0.0, 0.0)
+    angular_velocity_body_rad_s: Vec3 = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _angles(self) -> "InitialState":
+        for i, (name, angle) in enumerate(zip(("roll", "pitch", "yaw"), self.rpy_deg)):
+            if abs(angle) > 360.0:
+                raise FieldError(f"rpy_deg.{i}", f"{name} {angle:g} deg is more than a turn: expected an angle "
+                                                 f"in degrees within -360 to 360 (as references' heading_deg); "
+                                                 f"more turns give the same attitude, so this is a typo")
+        return self
+
+
+class _Sensor(Strict):
+    sample_period_s: NonNegativeFloat = Field(0.0, description="zero-order hold period [s]; 0 = every physics step")
+    delay_s: NonNegativeFloat = Field(0.0, description="transport delay [s]")
+    enabled: bool = Field(True, description="false: the vehicle has no such sensor (its AUV_NAV valid bit stays "
+                                            "clear; the autopilot differentiates position where it lacks rates)")
+
+    def si(self) -> dict:
+        """The plant's sensor config, SI units."""
+        resolution, noise_std = self._resolution_and_noise_si()
+        return dict(sample_period_s=self.sample_period_s, delay_s=self.delay_s, enabled=self.enabled,
+                    resolution=resolution, noise_std=noise_std)
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        raise NotImplementedError
+
+
+class LinearSensor(_Sensor):
+    resolution_m: NonNegativeFloat = 0.0
+    noise_std_m: NonNegativeFloat = 0.0
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return self.resolution_m, self.noise_std_m
+
+
+class AngleSensor(_Sensor):
+    resolution_deg: NonNegativeFloat = 0.0
+    noise_std_deg: NonNegativeFloat = 0.0
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return math.radians(self.resolution_deg), math.radians(self.noise_std_deg)
+
+
+class VelocitySensor(_Sensor):
+    resolution_m_s: NonNegativeFloat = 0.0
+    noise_std_m_s: NonNegativeFloat = 0.0
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return self.resolution_m_s, self.noise_std_m_s
+
+
+class RateSensor(_Sensor):
+    resolution_deg_s: NonNegativeFloat = 0.0
+    noise_std_deg_s: NonNegativeFloat = 0.0
+
+    def _resolution_and_noise_si(self) -> tuple[float, float]:
+        return math.radians(self.resolution_deg_s), math.radians(self.noise_std_deg_s)
+
+
+class Sensors(Strict):
+    """Ideal by default; thesis table 6.3: 0.1 m, 0.6 deg, 250 ms delay, 0.01 s rate."""
+    position: LinearSensor = LinearSensor()
+    depth: LinearSensor = LinearSensor()
+    altitude: LinearSensor = LinearSensor()
+    attitude: AngleSensor = AngleSensor()
+    heading: AngleSensor = AngleSensor()
+    velocity: VelocitySensor = VelocitySensor()
+    angular_velocity: RateSensor = RateSensor()

@@ -1,0 +1,253 @@
+"""The vehicle file (vehicles/*.yaml, or a scenario's vehicle.overrides over it): hull, mass and
+inertia, buoyancy, added mass, damping, thruster models and sites. Body frame FRD, origin at the
+CG; SI units (the unit is in each field's name or description)."""
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Optional
+
+from pydantic import (Field, NonNegativeFloat, PositiveFloat, ValidationError, ValidationInfo, field_validator,
+                      model_validator)
+
+from auvsim.hull import cylinder_volume_m3, hull_volume_m3
+from auvsim.schema.base import FieldError, Strict, Vec3, _PathError
+
+
+class Hull(Strict):
+    length_m: PositiveFloat = Field(description="hull length L [m]")
+    diameter_m: PositiveFloat = Field(description="hull diameter D [m]")
+
+    @model_validator(mode="after")
+    def _torpedo(self) -> "Hull":
+        if self.length_m <= self.diameter_m:
+            raise FieldError("length_m", f"must be greater than diameter_m ({self.diameter_m:g} m): a torpedo hull")
+        return self
+
+
+class Inertia(Strict):
+    """Principal moments about the CG (the diagonal of the inertia tensor in body axes)."""
+    roll: PositiveFloat = Field(description="I_x about the CG [kg m^2]")
+    pitch: PositiveFloat = Field(description="I_y about the CG [kg m^2]")
+    yaw: PositiveFloat = Field(description="I_z about the CG [kg m^2]")
+
+    @model_validator(mode="after")
+    def _triangle(self) -> "Inertia":
+        moments = {"roll": self.roll, "pitch": self.pitch, "yaw": self.yaw}
+        for name, value in moments.items():
+            a, b = (n for n in moments if n != name)
+            if value > (moments[a] + moments[b]) * (1 + 1e-9):
+                raise FieldError(name, f"{value:g} kg m^2 is more than {a} + {b} = {moments[a] + moments[b]:g} "
+                                       f"kg m^2: no rigid body has such principal moments (each must be at most "
+                                       f"the sum of the other two)")
+        return self
+
+
+class PerDof(Strict):
+    surge: NonNegativeFloat = 0.0
+    sway: NonNegativeFloat = 0.0
+    heave: NonNegativeFloat = 0.0
+    roll: NonNegativeFloat = 0.0
+    pitch: NonNegativeFloat = 0.0
+    yaw: NonNegativeFloat = 0.0
+
+
+class AddedMass(Strict):
+    method: Literal["table", "ellipse", "strip"] = Field(
+        description="table: the values below; ellipse: prolate spheroid (Fossen); strip: 2D strip theory")
+    coriolis: bool = Field(False, description="apply the added-mass Coriolis (Munk) terms C_A(nu_r)")
+    table: Optional[PerDof] = Field(None, description="magnitudes of -X_udot ... [kg, kg m^2] (method: table)")
+
+    @model_validator(mode="after")
+    def _table_given(self) -> "AddedMass":
+        if self.method == "table" and self.table is None:
+            raise FieldError("table", "method 'table' needs a 'table' of added-mass magnitudes")
+        return self
+
+
+class DampingDof(Strict):
+    linear: NonNegativeFloat = Field(0.0, description="linear damping [kg/s, or kg m^2/s for rotations]")
+    quadratic: Optional[NonNegativeFloat] = Field(None, description="quadratic damping [kg/m, or kg m^2]")
+    drag_coefficient: Optional[NonNegativeFloat] = Field(
+        None, description="C_D; the plant computes 0.5 rho A C_D (eq. 2.29) instead of 'quadratic'")
+    tuner: NonNegativeFloat = Field(1.0, description="quadratic tuner multiplier (thesis sec. 3.4.4) [-]")
+
+    @model_validator(mode="after")
+    def _one_quadratic(self) -> "DampingDof":
+        if self.quadratic is not None and self.drag_coefficient is not None:
+            raise ValueError("give either 'quadratic' or 'drag_coefficient', not both")
+        return self
+
+
+class Damping(Strict):
+    surge: DampingDof
+    sway: DampingDof
+    heave: DampingDof
+    roll: DampingDof
+    pitch: DampingDof
+    yaw: DampingDof
+    surface_heave_damping_ratio: NonNegativeFloat = Field(
+        1.0, description="surface (wave-making) heave damping while the hull pierces the surface, as the fraction "
+                         "of critical damping of its heave mode at the waterline, 2 sqrt(rho g A_wp (m + Z_w')) "
+                         "[-]; 0: none (README, Physics)")
+
+
+class Lag(Strict):
+    type: Literal["none", "first_order", "second_order"]
+    time_constant_s: Optional[PositiveFloat] = None
+    omega_n_rad_s: Optional[PositiveFloat] = None
+    zeta: Optional[PositiveFloat] = None
+
+    @model_validator(mode="after")
+    def _params(self) -> "Lag":
+        if self.type == "first_order" and self.time_constant_s is None:
+            raise FieldError("time_constant_s", "a first_order lag needs time_constant_s")
+        if self.type == "second_order" and (self.omega_n_rad_s is None or self.zeta is None):
+            raise FieldError("omega_n_rad_s" if self.omega_n_rad_s is None else "zeta",
+                             "a second_order lag needs omega_n_rad_s and zeta")
+        return self
+
+
+class ThrusterFields(Strict):
+    """Fields of a thruster model; a thruster site may override any of them."""
+    curve: Optional[Literal["linear", "quadratic", "table"]] = None
+    forward_max_n: Optional[PositiveFloat] = Field(None, description="thrust at command +1 [N]")
+    backward_max_n: Optional[PositiveFloat] = Field(None, description="thrust magnitude at command -1 [N]")
+    table_points: Optional[list[tuple[float, float]]] = Field(None, description="[command, thrust N] pairs")
+    dead_band: Optional[Annotated[float, Field(ge=0.0, lt=1.0)]] = None
+    max_thrust_n: Optional[NonNegativeFloat] = None
+    lag: Optional[Lag] = None
+    rated_thrust_n: Optional[PositiveFloat] = None
+    rated_power_w: Optional[NonNegativeFloat] = None
+    max_rpm: Optional[NonNegativeFloat] = None
+
+
+class ThrusterSite(ThrusterFields):
+    model: Optional[str] = Field(None, description="name of an entry of thruster_models")
+    position_body_m: Vec3 = Field(description="thruster site relative to the CG, body FRD [m]")
+    direction_body: Vec3 = Field(description="unit vector of positive thrust, body FRD")
+
+    @field_validator("direction_body")
+    @classmethod
+    def _unit(cls, v: Vec3) -> Vec3:
+        n = math.sqrt(sum(c * c for c in v))
+        if abs(n - 1.0) > 1e-6:
+            raise ValueError(f"must be a unit vector (its norm is {n:.6g})")
+        return v
+
+
+class Thruster(Strict):
+    """A thruster with its model merged in: what the plant and the autopilot read."""
+    name: str
+    position_body_m: Vec3
+    direction_body: Vec3
+    curve: Literal["linear", "quadratic", "table"]
+    forward_max_n: Optional[PositiveFloat] = None
+    backward_max_n: Optional[PositiveFloat] = None
+    table_points: Optional[list[tuple[float, float]]] = None
+    dead_band: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0
+    max_thrust_n: NonNegativeFloat = 0.0
+    lag: Lag = Lag(type="none")
+    rated_thrust_n: PositiveFloat
+    rated_power_w: NonNegativeFloat = 0.0
+    max_rpm: NonNegativeFloat = 0.0
+
+    @model_validator(mode="after")
+    def _curve_params(self) -> "Thruster":
+        if self.curve == "table":
+            pts = self.table_points or []
+            if len(pts) < 2:
+                raise FieldError("table_points", "curve 'table' needs at least 2 [command, thrust_N] pairs")
+            cs = [p[0] for p in pts]
+            ts = [p[1] for p in pts]
+            if any(b <= a for a, b in zip(cs, cs[1:])) or any(b <= a for a, b in zip(ts, ts[1:])):
+                raise FieldError("table_points", "must increase strictly in command and thrust")
+            if (0.0, 0.0) not in [(float(c), float(t)) for c, t in pts] or cs[0] < -1 or cs[-1] > 1:
+                raise FieldError("table_points", "must lie in command [-1, 1] and pass through (0, 0)")
+        elif self.forward_max_n is None or self.backward_max_n is None:
+            raise FieldError("forward_max_n" if self.forward_max_n is None else "backward_max_n",
+                             f"curve '{self.curve}' needs forward_max_n and backward_max_n")
+        return self
+
+    def as_plant_dict(self) -> dict:
+        return self.model_dump(mode="json")
+
+
+MASS_BAND = (0.1, 2.0)  # mass_kg within (x ellipsoid's water, x cylinder's water): see Vehicle._check_mass
+THRUSTER_MARGIN_M = 0.5  # how far outside the hull (brackets, a stern propeller) a thruster may sit
+
+
+class Vehicle(Strict):
+    name: str
+    description: str = ""
+    hull: Hull
+    mass_kg: PositiveFloat
+    inertia_kgm2: Inertia
+    centre_of_buoyancy_body_m: Vec3 = Field(description="CB relative to CG, body FRD [m] (negative z: above)")
+    net_buoyancy_n: float = Field(description="B - W when fully submerged [N]; > 0 floats")
+    added_mass: AddedMass
+    damping: Damping
+    thruster_models: dict[str, ThrusterFields] = {}
+    thrusters: dict[str, ThrusterSite]
+
+    @model_validator(mode="after")
+    def _consistent(self, info: ValidationInfo) -> "Vehicle":
+        self._check_mass((info.context or {}).get("water_density_kg_m3"))
+        for name, site in self.thrusters.items():
+            if site.model is not None and site.model not in self.thruster_models:
+                raise FieldError(f"thrusters.{name}.model", f"'{site.model}' is not in thruster_models; expected one "
+                                 f"of: {', '.join(self.thruster_models) or 'none defined'}")
+        if not self.thrusters:
+            raise FieldError("thrusters", "at least one thruster is needed")
+        half_length, radius = self.hull.length_m / 2, self.hull.diameter_m / 2
+        for name, site in self.thrusters.items():
+            x, y, z = site.position_body_m
+            if abs(x) > half_length + THRUSTER_MARGIN_M:
+                raise FieldError(f"thrusters.{name}.position_body_m",
+                                 f"{abs(x):g} m {'fore' if x > 0 else 'aft'} of the CG is off the hull: expected at "
+                                 f"most half the hull length ({half_length:g} m) plus {THRUSTER_MARGIN_M:g} m (body "
+                                 f"FRD, origin at the CG, the hull centred on it)")
+            if math.hypot(y, z) > radius + THRUSTER_MARGIN_M:
+                raise FieldError(f"thrusters.{name}.position_body_m",
+                                 f"{math.hypot(y, z):g} m from the hull's axis is off the hull: expected at most its "
+                                 f"radius ({radius:g} m) plus {THRUSTER_MARGIN_M:g} m")
+        if self.centre_of_buoyancy_body_m[2] > 0.0:
+            raise FieldError("centre_of_buoyancy_body_m",
+                             f"z = {self.centre_of_buoyancy_body_m[2]:g} m puts the centre of buoyancy below the CG "
+                             f"(body FRD: z is down): a submerged hull with its CB below its CG is unstable in roll "
+                             f"and pitch; expected z <= 0 (negative: CB above the CG)")
+        return self
+
+    def _check_mass(self, rho: Optional[float]) -> None:
+        """The mass must be of the order of the water the hull displaces, to catch a unit typed
+        wrong (a hull size in cm: 10^4-10^6 times the volume; a mass in g: 1000 times): between a
+        tenth of the hull ellipsoid's water (an open-frame vehicle's L x D is its envelope: a
+        Girona 500, 1.5 x 1.0 m, weighs 140 kg against 785 kg) and twice its circumscribed
+        cylinder's. A vehicle file alone is checked in fresh water; in a scenario, in the
+        scenario's water (the load passes environment.water_density_kg_m3 as validation context)."""
+        where = "the scenario's environment.water_density_kg_m3" if rho is not None else \
+            "a vehicle file alone is checked in fresh water"
+        rho = 1000.0 if rho is None else rho
+        L, D = self.hull.length_m, self.hull.diameter_m
+        ellipsoid, cylinder = rho * hull_volume_m3(L, D), rho * cylinder_volume_m3(L, D)
+        low, high = MASS_BAND[0] * ellipsoid, MASS_BAND[1] * cylinder
+        if not low <= self.mass_kg <= high:
+            what = "less than a tenth of" if self.mass_kg < low else "more than twice"
+            raise FieldError("mass_kg", f"{self.mass_kg:g} kg is {what} the water the hull displaces: hull "
+                                        f"{L:g} x {D:g} m (hull.length_m x hull.diameter_m) displaces "
+                                        f"{ellipsoid:.3g} kg as its ellipsoid (rho pi/6 L D^2) and {cylinder:.3g} kg "
+                                        f"as a cylinder (rho pi/4 L D^2) at rho = {rho:g} kg/m^3 ({where}); "
+                                        f"expected {low:.3g} to {high:.3g} kg (a tenth of the ellipsoid's to twice "
+                                        f"the cylinder's): is a hull size in cm or the mass in g?")
+
+    def resolved_thrusters(self) -> list[Thruster]:
+        out = []
+        for name, site in self.thrusters.items():
+            merged: dict = {}
+            if site.model is not None:
+                merged.update(self.thruster_models[site.model].model_dump(exclude_none=True))
+            merged.update(site.model_dump(exclude_none=True, exclude={"model"}))
+            try:
+                out.append(Thruster(name=name, **merged))
+            except ValidationError as e:
+                raise _PathError(f"thrusters.{name}", e) from None
+        return out
