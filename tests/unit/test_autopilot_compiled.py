@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import autopilot.core
 from autopilot.core import COMPILED_MODULES
 
@@ -36,6 +38,7 @@ def test_the_tests_run_the_compiled_core():
         assert not module.__file__.endswith(".py"), module.__file__
 
 
+@pytest.mark.integration  # starts interpreters
 def test_an_edited_source_runs_instead_of_its_stale_extension_module(tmp_path):
     core = _copy_package(tmp_path)
     (state, guidance, allocation), stderr = _probe(tmp_path)
@@ -49,6 +52,7 @@ def test_an_edited_source_runs_instead_of_its_stale_extension_module(tmp_path):
     assert "make setup" in stderr
 
 
+@pytest.mark.integration  # starts interpreters
 def test_a_missing_record_means_the_extension_modules_are_not_trusted(tmp_path):
     """The record is written only after a build succeeded: a build that failed half way leaves none."""
     core = _copy_package(tmp_path)
@@ -57,6 +61,7 @@ def test_a_missing_record_means_the_extension_modules_are_not_trusted(tmp_path):
     assert state == "stale" and guidance.endswith(".py")
 
 
+@pytest.mark.integration  # starts interpreters
 def test_a_missing_shared_library_means_the_extension_modules_are_not_trusted(tmp_path):
     """mypyc puts the compiled code of all the modules in one shared library beside them."""
     core = _copy_package(tmp_path)
@@ -66,12 +71,14 @@ def test_a_missing_shared_library_means_the_extension_modules_are_not_trusted(tm
     assert state == "stale" and guidance.endswith(".py") and "make setup" in stderr
 
 
+@pytest.mark.integration  # starts interpreters
 def test_asking_for_the_sources_runs_them_without_a_note(tmp_path):
     _copy_package(tmp_path)
     (state, guidance, _), stderr = _probe(tmp_path, AUVSIM_CORE_SOURCES="1")
     assert state == "sources" and guidance.endswith(".py") and stderr == ""
 
 
+@pytest.mark.integration  # starts interpreters
 def test_the_compiled_core_computes_what_the_sources_compute():
     """6000 control periods on both shipped thruster layouts, every mode and reference model, a nav
     delay, a command period, cleared valid bits and saturated thrusters (tests/unit/core_sequence.py):

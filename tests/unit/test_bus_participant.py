@@ -228,6 +228,7 @@ def test_run_id_option_defaults_to_the_environment(monkeypatch):
     assert bus.bus_config(parser.parse_args(["--config", "x"])).run_id == 0
 
 
+@pytest.mark.integration  # an interpreter of its own reads the environment
 @pytest.mark.parametrize("value", ["0", "-3", "abc", str(2**63)])
 def test_a_bad_run_id_in_the_environment_is_refused_naming_it(value):
     code = "from auvsim.bus import participant_parser; participant_parser('p', 'd', 'n', 'c').parse_args(['--config', 'x'])"
