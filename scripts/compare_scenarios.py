@@ -26,7 +26,7 @@ AUVSIM = REPO / ".venv" / "bin" / "auvsim"
 
 # Keys whose values depend on the host or the moment, not on the simulation.
 HOST_KEYS = {"wall_time_s", "realtime_factor", "pid", "cpus", "run_dir", "run_id", "clock_timing",
-             "started_at", "wall_times_s", "phase_wall_s"}
+             "started_at", "wall_times_s", "phase_wall_s", "planner_max_planning_step_ms", "planner_max_step_ms"}
 
 
 def collect(out: Path, scenarios: list[Path], wall_timeout_s: float) -> int:
