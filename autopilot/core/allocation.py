@@ -13,7 +13,7 @@ with some pitch rather than less heave without.
 When that violates a thrust limit, saturated thrusters are fixed at their limits and the rest
 re-solved (redistribution, only useful where B_c has a null space); if the demand still cannot
 be met, the largest fraction s of it that can is delivered, so the achieved wrench stays
-parallel to the demand. Thrust -> command through the inverse static thrust curve (PHYSICS.md).
+parallel to the demand. Thrust -> command through the inverse static thrust curve (docs/physics.md, Thrusters).
 
 CommandMixer is the other output law (`autopilot.output: command`, the thesis's own, sec. 3.4.2):
 each DOF's PID output is already a normalized command (servo degrees / 90), sent to the
