@@ -1,5 +1,5 @@
 // Unit tests of the added-mass coefficients (core/added_mass.hpp) against the independent test
-// vectors of shared/design/PHYSICS.md and the classical limits of potential-flow theory.
+// vectors of docs/physics.md (Added mass) and the classical limits of potential-flow theory.
 #include "core/added_mass.hpp"
 
 #include <gtest/gtest.h>
@@ -11,9 +11,9 @@
 namespace auvsim {
 namespace {
 
-constexpr double kRhoSea = 1000.0;  // kg/m^3, the density of the PHYSICS.md test vectors
+constexpr double kRhoSea = 1000.0;  // kg/m^3, the density of the docs/physics.md reference values
 
-// PHYSICS.md prints 4 significant digits: accept 0.1 % of the printed value.
+// docs/physics.md prints 4 significant digits: accept 0.1 % of the printed value.
 void expectWithinPrinted(double actual, double printed) {
   EXPECT_NEAR(actual, printed, 1e-3 * std::abs(printed));
 }
@@ -25,7 +25,7 @@ struct Vector {
   double strip_x, strip_y, strip_n;
 };
 
-// PHYSICS.md, "Test vectors" table (magnitudes, rho = 1000 kg/m^3).
+// docs/physics.md, Added mass, reference-values table (magnitudes, rho = 1000 kg/m^3).
 const Vector kVectors[] = {
     {"Gavia as tested", 2.3, 0.2, 63.0, 1.047, 60.97, 15.20, 6.30, 72.26, 31.85},
     {"Gavia base vehicle", 1.8, 0.2, 49.0, 1.195, 46.72, 6.945, 4.90, 56.55, 15.27},
