@@ -1,6 +1,6 @@
 // HullSim against MuJoCo's own matrices and closed forms: the added-mass block in qM, the
 // guard against adding it twice, energy conservation without damping, and the sway response
-// of a yawed hull (the two failure modes PHYSICS.md measured: dropped off-diagonal terms and
+// of a yawed hull (the two failure modes docs/physics.md, Added mass, names: dropped off-diagonal terms and
 // the missing rotating-frame term).
 #include <gtest/gtest.h>
 
@@ -83,7 +83,7 @@ TEST(HullSim, AddedMassNotAddedTwiceWithoutFreshMassMatrix) {
 }
 
 // With no damping, no restoring moment and no thrust, 0.5 nu^T (M_RB + M_A) nu is conserved
-// (C_RB and C_A do no work). PHYSICS.md measured ~1e-7 drift over 20 s with RK4.
+// (C_RB and C_A do no work). docs/physics.md, Closed forms the tests check.
 void expectEnergyConserved(bool coriolis) {
   PlantConfig c = gaviaConfig();
   c.vehicle.added_mass_coriolis = coriolis;
@@ -103,7 +103,7 @@ TEST(HullSim, KineticEnergyConservedWithoutDamping) { expectEnergyConserved(fals
 TEST(HullSim, KineticEnergyConservedWithoutDampingWithMunkTerms) { expectEnergyConserved(true); }
 
 // In a constant, uniform current the equation of motion is the same in the water-relative
-// velocity nu_r (README "Physics"): M_RB nu_r' + M_A nu_r' + C_RB(nu_r) nu_r + C_A(nu_r) nu_r = 0
+// velocity nu_r (docs/physics.md, Equation of motion): M_RB nu_r' + M_A nu_r' + C_RB(nu_r) nu_r + C_A(nu_r) nu_r = 0
 // without damping, thrust or restoring loads, so 0.5 nu_r^T (M_RB + M_A) nu_r is the conserved
 // quantity, whatever the current. Tolerance 1e-6 relative over 20 s, the bound of the test without
 // a current above: the current changes nothing the integrator sees in nu_r (RK4, 5 ms, rates
@@ -188,7 +188,7 @@ TEST(HullSim, HeadingAloneMakesAValidLevelAttitude) {
   EXPECT_FALSE(no_heading.measure().valid_mask & 8);
 }
 
-// Surface heave damping (README "Physics"): a buoyant hull with no other damping at all, released
+// Surface heave damping (docs/physics.md, Buoyancy and the surface): a buoyant hull with no other damping at all, released
 // level 0.5 m below the surface, rises and bobs at the surface. Level, the waterline is at the
 // depth where the wet cap holds the share W/B of the volume, and small heave motions about it are
 // the mode of stiffness rho g A_wp (A_wp = pi L D / 4 (1 - s^2) at the waterline) and mass m + Z_w'.
