@@ -21,7 +21,7 @@ ThrusterSpec linearSpec() {  // TSL IntegratedThruster 50 mm: 12 N forward, redu
   return s;
 }
 
-ThrusterSpec quadraticSpec() {  // Gavia stern propeller law (PHYSICS.md assumption): T = 60 c|c|
+ThrusterSpec quadraticSpec() {  // Gavia stern propeller law (docs/physics.md, Thrusters: an assumption): T = 60 c|c|
   ThrusterSpec s;
   s.name = "stern";
   s.curve = ThrustCurve::kQuadratic;
