@@ -1,4 +1,4 @@
-"""The plant against the closed forms of PHYSICS.md ("Closed forms the plant must reproduce"),
+"""The plant against the closed forms of docs/physics.md ("Closed forms the tests check"),
 through full `auvsim run` runs. Expected values come from the formulas and the coefficients each
 test writes into its scenario, never from program output."""
 from __future__ import annotations
