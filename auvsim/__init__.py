@@ -1,6 +1,6 @@
 """auvsim: launcher, scenario schema and shared bus helpers of the AUV mission simulator.
 
-From Python (README: *Running a scenario*, "From Python")::
+From Python (docs/running.md, *From Python*)::
 
     import auvsim
     result = auvsim.run_scenario("scenarios/open_loop_sway.yaml", runs_dir="runs", quiet=True)
