@@ -35,7 +35,7 @@ _OTHER_TICK_B = 1                    # heartbeats, probes, plans, detections
 
 # Wall time a lockstep tick takes, measured here (2 shared cores, other work running): open loop
 # 0.385 ms a tick (10 Hz, 20 physics steps), closed loop 0.83 ms (100 Hz, 2 steps), the demo
-# mission 1.40 ms (20 Hz, 10 steps; 0.62 ms on an idle machine, see the README's mission table);
+# mission 1.40 ms (20 Hz, 10 steps; 0.62 ms on an idle machine, see docs/benchmarks.md, Missions);
 # a physics step with the hydrodynamics 11-14 us (plant_mujoco --bench). The range: at best the
 # open loop's tick less its physics, 0.15 ms, plus 8 us a step; at worst the mission's under load
 # with some margin, 1.5 ms, plus 20 us a step.
