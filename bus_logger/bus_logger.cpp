@@ -160,7 +160,7 @@ class BusLogger {
       if (last_ack_.seq >= 0) {
         // Ticks only go forward, and never past the one our last ack named (next_seq, or seq + 1 when
         // the plant waits for every tick): the plant cannot have gone further without our ack, so
-        // such a clock is forged or of a broken plant (README, *The bus*: the seq policy). Before our
+        // such a clock is forged or of a broken plant (docs/bus.md, *Seq policy*). Before our
         // first ack any seq is taken, as the Python participants do.
         if (clock.seq < last_ack_.seq) return;  // an old tick, sent again for someone else
         const int64_t bound = clock.honours_next_seq ? next_answer_ : last_ack_.seq + 1;
