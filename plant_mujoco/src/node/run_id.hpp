@@ -1,4 +1,4 @@
-// The run id (README "The bus"): a nonzero nonce that the plant stamps on every SIM_CLOCK and
+// The run id (docs/bus.md, "Run id"): a nonzero nonce that the plant stamps on every SIM_CLOCK and
 // that acks, thruster commands and references carry back, so that two runs on one bus, or a
 // stray tool, cannot disturb each other. It protects against mistakes, not against an attacker:
 // LCM has no authentication, and anyone who hears a SIM_CLOCK can copy its run id.
