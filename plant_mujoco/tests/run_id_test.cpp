@@ -1,4 +1,4 @@
-// The run id's pure rules (README "The bus"): parsing, and which commands the plant applies.
+// The run id's pure rules (docs/bus.md, "Run id"): parsing, and which commands the plant applies.
 #include <gtest/gtest.h>
 
 #include <set>
