@@ -11,7 +11,7 @@
 # (crossovers <= 0.6 rad/s) and 20 Hz loses nothing measurable (measured at both rates: true
 # coverage 0.998 / 1.000 / 0.998, cross-track RMS on the lanes 0.053 m, mission 1090 s vs 1089 s),
 # while the run is several times faster: ~1090 s simulated in ~14 s wall (78x real time) on 2 cores
-# (README, Missions).
+# (docs/missions.md).
 #
 # Autopilot gains, SI units (N/m, N/(m s), N s/m; yaw N m/rad, N m/(rad s), N m s/rad), from the
 # vehicle's mass plus added mass (coefficients.json: sway/heave 95 + 93.4 = 188 kg, yaw 97.5 + 55.5
