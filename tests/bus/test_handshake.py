@@ -1,5 +1,5 @@
 """A Python participant answers a plant heartbeat in state STARTING with its own heartbeat at
-once (README, The bus: the start-up handshake), so a plant waiting for its participants before
+once (docs/bus.md, Start-up handshake), so a plant waiting for its participants before
 tick 0 waits milliseconds, not a heartbeat period (handshake_probe.py)."""
 from __future__ import annotations
 
