@@ -1,4 +1,4 @@
-"""The bus logger announces itself like every process (README, The bus): heartbeat_t on
+"""The bus logger announces itself like every process (docs/bus.md, Channels): heartbeat_t on
 AUV_HEARTBEAT (with the channel prefix) as "logger" with its pid, STARTING once it records,
 RUNNING about once a second, STOPPING and DONE at the end, the newest SIM_CLOCK utime and its
 message counters; and it acks a tick sent again (logger_heartbeat_probe.py)."""
