@@ -1,4 +1,4 @@
-"""The run id and the start-up handshake, plant and bus logger side (README "The bus"): a probe
+"""The run id and the start-up handshake, plant and bus logger side (docs/bus.md, "Run id"): a probe
 plays the plant's only lockstep participant, or a plant towards the logger, on a private network
 namespace (plant_run_id_probe.py)."""
 from __future__ import annotations
