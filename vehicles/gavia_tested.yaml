@@ -16,7 +16,7 @@ inertia_kgm2:          # principal moments of inertia about the CG, body axes
 centre_of_buoyancy_body_m: [0.0, 0.0, -0.02]  # CB relative to CG [m] ASSUMPTION: 2 cm above CG
 net_buoyancy_n: 0.0    # B - W [N]; the thesis trims the test vehicle neutral (sec. 5.4)
 added_mass:
-  method: table        # table | ellipse | strip (README: vehicle files); table = the validated values below
+  method: table        # table | ellipse | strip (docs/vehicles.md); table = the validated values below
   coriolis: false      # C_A(nu_r) Munk terms off: the thesis's decoupled model neglects them
   table:               # magnitudes of -X_udot, -Y_vdot, ... [kg, kg m^2]
     surge: 0.05        # X_udot', table 5.3 (ellipse)
