@@ -15,9 +15,16 @@ MAX_PHYSICS_TIMESTEP_S = 0.01
 
 
 class Clock(Strict):
-    mode: Literal["lockstep", "realtime"] = "lockstep"
-    control_period_s: PositiveFloat = 0.01
-    physics_timestep_s: PositiveFloat = 0.005
+    mode: Literal["lockstep", "realtime"] = Field(
+        "lockstep", description="lockstep: every participant answers each tick before the next (as fast as they "
+                                "answer, bit-identical runs); realtime: the plant ticks on the wall clock, paced "
+                                "by realtime_factor")
+    control_period_s: PositiveFloat = Field(
+        0.01, description="time between control ticks, the period of SIM_CLOCK, AUV_NAV and the commanders [s]: a "
+                          "whole multiple of physics_timestep_s")
+    physics_timestep_s: PositiveFloat = Field(
+        0.005, description="MuJoCo's integration step [s], at most 0.01 (half the contact time constant); the "
+                           "shipped scenarios use 0.005")
     integrator: Literal["RK4", "Euler"] = Field(
         "RK4", description="MuJoCo's integrator. RK4 is fourth order in the velocities, but MuJoCo 2.2 updates the "
                            "attitude quaternion to second order: in 3-D rotation the error falls 4-fold per halved "
@@ -64,7 +71,9 @@ class Clock(Strict):
 
 
 class Processes(Strict):
-    plant: Literal["internal", "external"] = "internal"
+    plant: Literal["internal", "external"] = Field(
+        "internal", description="internal: the launcher runs the MuJoCo plant; external: a plant of your own (or a "
+                                "real vehicle) publishes SIM_CLOCK / AUV_NAV")
     commander: Literal["open_loop", "autopilot", "none", "external"] = Field(
         "open_loop", description="what sends AUV_THRUSTER_CMD")
     references: Literal["scripted", "none", "external", "planner"] = Field(

@@ -12,44 +12,60 @@ from auvsim.schema.base import FieldError, Strict
 class ReferenceModelConfig(Strict):
     kind: Literal["second_order", "first_order", "step"] = Field(
         "step", description="second_order: eq. 3.1; first_order: 1/(T s + 1) (eqs. 6.1-6.3); step")
-    omega_n_rad_s: PositiveFloat = 0.5
-    zeta: PositiveFloat = 1.0
+    omega_n_rad_s: PositiveFloat = Field(
+        0.5, description="second order: natural frequency omega_n of the reference model [rad/s]")
+    zeta: PositiveFloat = Field(
+        1.0, description="second order: relative damping zeta of the reference model [-] (1: critically damped)")
     max_rate: Optional[PositiveFloat] = Field(None, description="second order: rate limit [m/s or rad/s]")
     max_acceleration: Optional[PositiveFloat] = Field(None, description="second order: [m/s^2 or rad/s^2]")
-    time_constant_s: PositiveFloat = 10.0
+    time_constant_s: PositiveFloat = Field(10.0, description="first order: time constant T of 1/(T s + 1) [s]")
 
 
 class DofGains(Strict):
     """PID of one DOF. Units: position DOFs kp [N/m], ki [N/(m s)], kd [N s/m]; yaw kp [N m/rad],
     ki [N m/(rad s)], kd [N m s/rad]; surge_speed kp [N/(m/s)], ki [N/m], kd [N s^2/m]."""
-    kp: NonNegativeFloat = 0.0
-    ki: NonNegativeFloat = 0.0
-    kd: NonNegativeFloat = 0.0
+    kp: NonNegativeFloat = Field(
+        0.0, description="proportional gain (units in the section's description; with output 'command', per unit "
+                         "of command)")
+    ki: NonNegativeFloat = Field(0.0, description="integral gain (units in the section's description)")
+    kd: NonNegativeFloat = Field(
+        0.0, description="derivative gain, on the measured rate (units in the section's description)")
     derivative_filter_s: NonNegativeFloat = Field(0.0, description="low-pass time constant on the measured rate [s]")
     max_demand: Optional[PositiveFloat] = Field(None, description="limit of |demand| [N or N m]; none: thrusters' limit")
-    reference: ReferenceModelConfig = ReferenceModelConfig()
+    reference: ReferenceModelConfig = Field(
+        ReferenceModelConfig(), description="the reference model that shapes this DOF's set-point before the PID "
+                                            "(default: a step)")
 
 
 class ComputationalDelay(Strict):
     """Delay of the navigation the autopilot works on (thesis table 6.3: 1.0 s surge/sway, 0.5 s heave/yaw)."""
-    horizontal_s: NonNegativeFloat = 0.0
-    vertical_s: NonNegativeFloat = 0.0
-    heading_s: NonNegativeFloat = 0.0
+    horizontal_s: NonNegativeFloat = Field(
+        0.0, description="delay of the north/east navigation the surge and sway loops use [s]; thesis table 6.3: "
+                         "1.0 s")
+    vertical_s: NonNegativeFloat = Field(
+        0.0, description="delay of the depth the heave loop uses [s]; thesis table 6.3: 0.5 s")
+    heading_s: NonNegativeFloat = Field(
+        0.0, description="delay of the heading the yaw loop uses [s]; thesis table 6.3: 0.5 s")
 
 
 class AutopilotDofs(Strict):
-    surge: DofGains = DofGains()
-    sway: DofGains = DofGains()
-    heave: DofGains = DofGains()
-    yaw: DofGains = DofGains()
-    surge_speed: DofGains = DofGains()
+    surge: DofGains = Field(
+        DofGains(), description="position loop along body x, hold_pose and track_line [N from m]")
+    sway: DofGains = Field(DofGains(), description="position loop along body y [N from m]")
+    heave: DofGains = Field(DofGains(), description="depth loop along body z [N from m]")
+    yaw: DofGains = Field(DofGains(), description="heading loop about body z [N m from rad]")
+    surge_speed: DofGains = Field(DofGains(), description="speed loop along body x, mode surge_speed [N from m/s]")
 
 
 class Autopilot(Strict):
-    dofs: AutopilotDofs = AutopilotDofs()
+    dofs: AutopilotDofs = Field(
+        AutopilotDofs(), description="PID gains and reference model per DOF; a DOF with all gains 0 is not "
+                                     "controlled")
     nav_timeout_s: PositiveFloat = Field(1.0, description="navigation older than this: zero commands and a fault")
     command_period_s: NonNegativeFloat = Field(0.0, description="time between command updates; 0 = every tick")
-    computational_delay: ComputationalDelay = ComputationalDelay()
+    computational_delay: ComputationalDelay = Field(
+        ComputationalDelay(), description="extra delay of the navigation each loop works on (thesis sec. 6, table "
+                                          "6.3)")
     thruster_weights: dict[str, PositiveFloat] = Field(
         {}, description="allocation cost of thrust squared per thruster name (default 1): where thrusters can "
                         "share a demand (a null space), each takes a share in inverse proportion to its weight")
@@ -87,7 +103,8 @@ class OpenLoopStep(Strict):
 
 
 class OpenLoop(Strict):
-    schedule: list[OpenLoopStep] = Field(min_length=1)
+    schedule: list[OpenLoopStep] = Field(min_length=1,
+        description="thruster commands from times t_s on, times increasing strictly (at least one entry)")
     stop_commands_after_s: Optional[PositiveFloat] = Field(
         None, description="fault injection: stop publishing commands after this time (watchdog tests)")
 

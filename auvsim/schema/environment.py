@@ -13,10 +13,17 @@ WATER_DENSITY_RANGE_KG_M3 = (900.0, 1300.0)  # any water a vehicle dives in, fre
 
 
 class Environment(Strict):
-    water_density_kg_m3: PositiveFloat = 1000.0
-    gravity_m_s2: PositiveFloat = 9.81
-    current_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
-    seabed_depth_m: PositiveFloat = 50.0
+    water_density_kg_m3: PositiveFloat = Field(
+        1000.0, description="density of the water rho [kg/m^3], 900 to 1300: buoyancy, added mass from strip "
+                            "theory and drag from C_D (fresh water 1000, sea water about 1025)")
+    gravity_m_s2: PositiveFloat = Field(
+        9.81, description="gravitational acceleration g [m/s^2], along +z of the NED world frame (down)")
+    current_ned_m_s: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="uniform, constant water current (north, east, down) in the NED world frame "
+                                     "[m/s]; the hydrodynamics act on the velocity relative to the water")
+    seabed_depth_m: PositiveFloat = Field(
+        50.0, description="depth of the flat seabed below the surface [m] (NED: positive down); altitude is "
+                          "measured to it")
     seabed_friction: NonNegativeFloat = Field(
         0.5, description="sliding friction coefficient between hull and seabed [-] (the hull rests on and "
                          "slides over the flat seabed through MuJoCo's soft contact); ASSUMPTION: 0.5, a hull "
@@ -34,10 +41,16 @@ class Environment(Strict):
 
 
 class InitialState(Strict):
-    position_ned_m: Vec3 = (0.0, 0.0, 0.0)
-    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
-    velocity_body_m_s: Vec3 = (0.0, 0.0, 0.0)
-    angular_velocity_body_rad_s: Vec3 = (0.0, 0.0, 0.0)
+    position_ned_m: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="position of the CG at t = 0 (north, east, down) in the NED world frame [m]; "
+                                     "depth 0 is the surface")
+    rpy_deg: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="attitude at t = 0 as roll, pitch, yaw (Z-Y-X Euler angles, body FRD relative "
+                                     "to NED) [deg], each within -360 to 360")
+    velocity_body_m_s: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="linear velocity at t = 0 (u, v, w) in body FRD [m/s]")
+    angular_velocity_body_rad_s: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="angular velocity at t = 0 (p, q, r) in body FRD [rad/s]")
 
     @model_validator(mode="after")
     def _angles(self) -> "InitialState":
@@ -66,32 +79,40 @@ class _Sensor(Strict):
 
 
 class LinearSensor(_Sensor):
-    resolution_m: NonNegativeFloat = 0.0
-    noise_std_m: NonNegativeFloat = 0.0
+    resolution_m: NonNegativeFloat = Field(
+        0.0, description="quantisation step of the reading [m] (rounded to the nearest step); 0: none; thesis "
+                         "table 6.3: 0.1 m")
+    noise_std_m: NonNegativeFloat = Field(
+        0.0, description="standard deviation of zero-mean Gaussian noise added to the reading [m] (seeded by the "
+                         "scenario's seed); 0: none")
 
     def _resolution_and_noise_si(self) -> tuple[float, float]:
         return self.resolution_m, self.noise_std_m
 
 
 class AngleSensor(_Sensor):
-    resolution_deg: NonNegativeFloat = 0.0
-    noise_std_deg: NonNegativeFloat = 0.0
+    resolution_deg: NonNegativeFloat = Field(
+        0.0, description="quantisation step of the reading [deg]; 0: none; thesis table 6.3: 0.6 deg (yaw)")
+    noise_std_deg: NonNegativeFloat = Field(
+        0.0, description="standard deviation of zero-mean Gaussian noise added to the reading [deg]; 0: none")
 
     def _resolution_and_noise_si(self) -> tuple[float, float]:
         return math.radians(self.resolution_deg), math.radians(self.noise_std_deg)
 
 
 class VelocitySensor(_Sensor):
-    resolution_m_s: NonNegativeFloat = 0.0
-    noise_std_m_s: NonNegativeFloat = 0.0
+    resolution_m_s: NonNegativeFloat = Field(0.0, description="quantisation step of the reading [m/s]; 0: none")
+    noise_std_m_s: NonNegativeFloat = Field(
+        0.0, description="standard deviation of zero-mean Gaussian noise added to the reading [m/s]; 0: none")
 
     def _resolution_and_noise_si(self) -> tuple[float, float]:
         return self.resolution_m_s, self.noise_std_m_s
 
 
 class RateSensor(_Sensor):
-    resolution_deg_s: NonNegativeFloat = 0.0
-    noise_std_deg_s: NonNegativeFloat = 0.0
+    resolution_deg_s: NonNegativeFloat = Field(0.0, description="quantisation step of the reading [deg/s]; 0: none")
+    noise_std_deg_s: NonNegativeFloat = Field(
+        0.0, description="standard deviation of zero-mean Gaussian noise added to the reading [deg/s]; 0: none")
 
     def _resolution_and_noise_si(self) -> tuple[float, float]:
         return math.radians(self.resolution_deg_s), math.radians(self.noise_std_deg_s)
@@ -99,10 +120,16 @@ class RateSensor(_Sensor):
 
 class Sensors(Strict):
     """Ideal by default; thesis table 6.3: 0.1 m, 0.6 deg, 250 ms delay, 0.01 s rate."""
-    position: LinearSensor = LinearSensor()
-    depth: LinearSensor = LinearSensor()
-    altitude: LinearSensor = LinearSensor()
-    attitude: AngleSensor = AngleSensor()
-    heading: AngleSensor = AngleSensor()
-    velocity: VelocitySensor = VelocitySensor()
-    angular_velocity: RateSensor = RateSensor()
+    position: LinearSensor = Field(
+        LinearSensor(), description="horizontal position (north, east) in the NED world frame [m] (AUV_NAV "
+                                    "VALID_POSITION)")
+    depth: LinearSensor = Field(LinearSensor(), description="depth of the CG below the surface [m] (VALID_DEPTH)")
+    altitude: LinearSensor = Field(
+        LinearSensor(), description="height of the CG above the seabed [m] (VALID_ALTITUDE)")
+    attitude: AngleSensor = Field(AngleSensor(), description="roll and pitch [deg] (VALID_ATTITUDE)")
+    heading: AngleSensor = Field(
+        AngleSensor(), description="heading (yaw) from north clockwise [deg] (VALID_HEADING)")
+    velocity: VelocitySensor = Field(
+        VelocitySensor(), description="linear velocity in body FRD [m/s] (VALID_VELOCITY)")
+    angular_velocity: RateSensor = Field(
+        RateSensor(), description="angular rates in body FRD [deg/s] (VALID_ANGULAR_VELOCITY)")

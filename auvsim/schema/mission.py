@@ -23,8 +23,10 @@ FieldOfView = Annotated[float, Field(gt=0.0, lt=180.0)]
 
 class MissionOrigin(Strict):
     """Where the local NED origin (0, 0) is on the globe: for display only."""
-    latitude_deg: Optional[Annotated[float, Field(ge=-90.0, le=90.0)]] = None
-    longitude_deg: Optional[Annotated[float, Field(ge=-180.0, le=180.0)]] = None
+    latitude_deg: Optional[Annotated[float, Field(ge=-90.0, le=90.0)]] = Field(
+        None, description="latitude of the NED origin [deg], -90 to 90 (WGS 84; display only)")
+    longitude_deg: Optional[Annotated[float, Field(ge=-180.0, le=180.0)]] = Field(
+        None, description="longitude of the NED origin [deg], -180 to 180 (display only)")
 
     @model_validator(mode="after")
     def _both(self) -> "MissionOrigin":
@@ -48,10 +50,10 @@ class MissionArea(Strict):
 
 class MissionSurvey(Strict):
     """Lawnmower over the area with a swath sensor that finds the hidden targets."""
-    area: MissionArea
+    area: MissionArea = Field(description="the rectangle the lawnmower covers")
     swath_width_m: PositiveFloat = Field(description="full swath of the search sensor [m]; lanes spaced "
                                                      "swath * (1 - overlap) or less")
-    overlap: Overlap = 0.1
+    overlap: Overlap = Field(0.1, description="overlap of adjacent lanes' swaths [0, 1)")
     depth_m: Optional[NonNegativeFloat] = Field(None, description="default: transit.depth_m")
     speed_m_s: Optional[PositiveFloat] = Field(None, description="default: transit.speed_m_s")
 
@@ -59,14 +61,16 @@ class MissionSurvey(Strict):
 class MissionDetection(Strict):
     """Seeded detection model of the survey: each pass abeam within half the swath detects a
     not-yet-found target with this probability (mission_planner/core/detection.py)."""
-    probability: Fraction = 1.0
+    probability: Fraction = Field(
+        1.0, description="probability that a pass abeam within half the swath detects a target [0, 1]")
     swath_width_m: Optional[PositiveFloat] = Field(None, description="default: survey.swath_width_m")
     position_noise_std_m: NonNegativeFloat = Field(0.0, description="std of the reported north and east [m]")
     seed: Optional[NonNegativeInt] = Field(None, description="default: the scenario's seed")
 
 
 class MissionPoint(Strict):
-    id: NonNegativeInt
+    id: NonNegativeInt = Field(
+        description="identifier of the point, unique within its list (pois or hidden_targets)")
     position_ne_m: Vec2 = Field(description="(north, east) on the seabed [m]")
 
 
@@ -109,29 +113,37 @@ class MissionLanes(Strict):
 class MissionTolerances(Strict):
     """A leg is reached when all three hold for settle_time_s."""
     position_m: PositiveFloat = Field(0.5, description="horizontal distance to the leg's end [m]")
-    depth_m: PositiveFloat = 0.3
-    heading_deg: PositiveFloat = 5.0
-    settle_time_s: NonNegativeFloat = 2.0
+    depth_m: PositiveFloat = Field(0.3, description="depth error below which a leg's end counts as reached [m]")
+    heading_deg: PositiveFloat = Field(
+        5.0, description="heading error below which a leg's end counts as reached [deg]")
+    settle_time_s: NonNegativeFloat = Field(2.0, description="time the three tolerances must hold together [s]")
 
 
 class MissionLegTimeout(Strict):
     """A leg times out after fixed_s + scale * (its nominal duration, length / speed)."""
-    fixed_s: PositiveFloat = 60.0
-    scale: NonNegativeFloat = 2.0
+    fixed_s: PositiveFloat = Field(60.0, description="fixed part of a leg's timeout [s]")
+    scale: NonNegativeFloat = Field(
+        2.0, description="multiple of the leg's nominal duration (length / speed) added to fixed_s [-]")
 
 
 class Mission(Strict):
-    origin: MissionOrigin = MissionOrigin()
-    transit: MissionTransit
+    origin: MissionOrigin = Field(
+        MissionOrigin(), description="where the NED origin is on the globe (display only)")
+    transit: MissionTransit = Field(
+        description="depth and speed of the dive, the transits and (by default) the survey")
     survey: Optional[MissionSurvey] = Field(None, description="none: map the known pois only")
-    detection: MissionDetection = MissionDetection()
+    detection: MissionDetection = Field(
+        MissionDetection(), description="the seeded model of how the survey finds hidden targets")
     hidden_targets: list[MissionPoint] = Field([], description="seabed targets the survey may find")
     pois: list[MissionPoint] = Field([], description="points of interest known before the mission")
-    rectangle: MissionRectangle = MissionRectangle()
-    camera: MissionCamera
-    lanes: MissionLanes = MissionLanes()
-    tolerances: MissionTolerances = MissionTolerances()
-    leg_timeout: MissionLegTimeout = MissionLegTimeout()
+    rectangle: MissionRectangle = Field(
+        MissionRectangle(), description="the rectangle mapped around each POI, centred on it")
+    camera: MissionCamera = Field(
+        description="the downward camera that maps the POI rectangles, and its coverage raster")
+    lanes: MissionLanes = Field(MissionLanes(), description="how the mapping lanes are flown")
+    tolerances: MissionTolerances = Field(MissionTolerances(), description="when a leg's end counts as reached")
+    leg_timeout: MissionLegTimeout = Field(
+        MissionLegTimeout(), description="how long a leg may take before the planner gives it up")
     end_action: Literal["surface", "return"] = Field(
         "surface", description="surface where mapping ended, or transit home to (0, 0) and surface there")
     surface_depth_m: NonNegativeFloat = Field(0.0, description="depth the end action ascends to [m]")
@@ -148,10 +160,10 @@ class Mission(Strict):
 
 
 class TrackingLimits(Strict):
-    surge_m: Optional[PositiveFloat] = None
-    sway_m: Optional[PositiveFloat] = None
-    heave_m: Optional[PositiveFloat] = None
-    yaw_deg: Optional[PositiveFloat] = None
+    surge_m: Optional[PositiveFloat] = Field(None, description="largest RMS surge tracking error [m]")
+    sway_m: Optional[PositiveFloat] = Field(None, description="largest RMS sway tracking error [m]")
+    heave_m: Optional[PositiveFloat] = Field(None, description="largest RMS heave (depth) tracking error [m]")
+    yaw_deg: Optional[PositiveFloat] = Field(None, description="largest RMS heading tracking error [deg]")
 
 
 class Success(Strict):

@@ -11,10 +11,10 @@ from auvsim.schema.base import FieldError, Strict, Vec3
 
 
 class DofEnables(Strict):
-    surge: bool = True
-    sway: bool = True
-    heave: bool = True
-    yaw: bool = True
+    surge: bool = Field(True, description="control surge (false: no surge demand, the DOF is left free)")
+    sway: bool = Field(True, description="control sway")
+    heave: bool = Field(True, description="control heave (depth)")
+    yaw: bool = Field(True, description="control yaw (heading)")
 
 
 REFERENCE_MODE_FIELDS = ("pose_ned_m", "heading_deg", "line_start_ned_m", "line_end_ned_m", "speed_m_s",
@@ -23,15 +23,28 @@ REFERENCE_MODE_FIELDS = ("pose_ned_m", "heading_deg", "line_start_ned_m", "line_
 
 class ReferenceStep(Strict):
     """One entry of a scripted reference schedule (autopilot_reference_t), from t_s on."""
-    t_s: NonNegativeFloat
-    mode: Literal["idle", "hold_pose", "track_line", "surge_speed"]
+    t_s: NonNegativeFloat = Field(
+        description="simulated time from which this reference holds [s], before duration_s")
+    mode: Literal["idle", "hold_pose", "track_line", "surge_speed"] = Field(
+        description="idle: no control; hold_pose: hold pose_ned_m and heading_deg; track_line: follow the line "
+                    "from line_start_ned_m to line_end_ned_m at speed_m_s; surge_speed: hold speed_m_s along body "
+                    "x at the depth pose_ned_m[2] and heading_deg")
     pose_ned_m: Vec3 = Field((0.0, 0.0, 0.0), description="hold_pose: north, east, depth; surge_speed: [2] depth")
-    heading_deg: Annotated[float, Field(ge=-360.0, le=360.0)] = 0.0
-    line_start_ned_m: Vec3 = (0.0, 0.0, 0.0)
-    line_end_ned_m: Vec3 = (0.0, 0.0, 0.0)
-    speed_m_s: float = 0.0
-    heading_policy: Literal["hold", "along_line"] = "hold"
-    enable: DofEnables = DofEnables()
+    heading_deg: Annotated[float, Field(ge=-360.0, le=360.0)] = Field(
+        0.0, description="heading to hold, from north clockwise [deg], -360 to 360 (hold_pose, surge_speed, "
+                         "track_line with heading_policy hold)")
+    line_start_ned_m: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="track_line: start of the line (north, east, down) in the NED world frame [m]")
+    line_end_ned_m: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="track_line: end of the line (north, east, down) [m]; its horizontal length "
+                                     "must be non-zero")
+    speed_m_s: float = Field(
+        0.0, description="track_line: speed of the target point along the line (> 0); surge_speed: speed through "
+                         "the water along body x, negative astern [m/s]")
+    heading_policy: Literal["hold", "along_line"] = Field(
+        "hold", description="track_line: hold heading_deg, or point along the line (along_line)")
+    enable: DofEnables = Field(
+        DofEnables(), description="which DOFs the autopilot controls for this reference (all by default)")
 
     @model_validator(mode="after")
     def _line(self) -> "ReferenceStep":

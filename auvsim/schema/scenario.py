@@ -34,20 +34,31 @@ MAX_DURATION_S = INT64_MAX // 10**6  # 9.22e12 s: duration_s in us fits an int64
 
 
 class Scenario(Strict):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
-    description: str = ""
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")] = Field(
+        description="the run's name: letters, digits, '_', '.', '-' (it names the run folder, runs/<name>-<time>)")
+    description: str = Field(
+        "", description="free text on what the run shows (shown by auvsim validate and in the recording)")
     seed: int = Field(0, description="0 ... 2^63 - 1 (the plant's seed is a signed 64-bit integer)")
-    duration_s: PositiveFloat
-    vehicle: VehicleRef
-    environment: Environment = Environment()
-    initial_state: InitialState = InitialState()
-    sensors: Sensors = Sensors()
-    clock: Clock = Clock()
+    duration_s: PositiveFloat = Field(
+        description="simulated time the run lasts [s]: a whole multiple of clock.control_period_s; the plant's "
+                    "final tick is at t = duration_s")
+    vehicle: VehicleRef = Field(description="the vehicle file to fly and the values the scenario changes in it")
+    environment: Environment = Field(Environment(), description="the water, gravity, current and seabed")
+    initial_state: InitialState = Field(InitialState(), description="the vehicle's pose and velocity at t = 0")
+    sensors: Sensors = Field(Sensors(), description="the navigation sensors the plant models (ideal by default)")
+    clock: Clock = Field(
+        Clock(), description="how the run keeps time: lockstep or real time, control and physics periods")
     watchdog_timeout_s: PositiveFloat = Field(0.5, description="stale commands -> thrusters zero [s]")
-    processes: Processes = Processes()
-    open_loop: Optional[OpenLoop] = None
-    autopilot: Optional[Autopilot] = None
-    references: Optional[list[ReferenceStep]] = Field(None, min_length=1)
+    processes: Processes = Field(
+        Processes(), description="which process plays each role (plant, commander, references)")
+    open_loop: Optional[OpenLoop] = Field(
+        None, description="the open-loop commander's schedule of thruster commands (processes.commander: "
+                          "open_loop)")
+    autopilot: Optional[Autopilot] = Field(
+        None, description="the autopilot's gains, reference models and allocation (processes.commander: autopilot)")
+    references: Optional[list[ReferenceStep]] = Field(None, min_length=1,
+        description="the scripted references schedule (processes.references: scripted): at least one entry, times "
+                    "increasing")
     mission: Optional[Mission] = Field(None, description="the mission the planner flies (processes.references: planner)")
     success: Optional[Success] = Field(None, description="pass/fail criteria of the run's metrics")
 

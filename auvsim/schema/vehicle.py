@@ -43,12 +43,12 @@ class Inertia(Strict):
 
 
 class PerDof(Strict):
-    surge: NonNegativeFloat = 0.0
-    sway: NonNegativeFloat = 0.0
-    heave: NonNegativeFloat = 0.0
-    roll: NonNegativeFloat = 0.0
-    pitch: NonNegativeFloat = 0.0
-    yaw: NonNegativeFloat = 0.0
+    surge: NonNegativeFloat = Field(0.0, description="-X_udot: added mass in surge [kg]")
+    sway: NonNegativeFloat = Field(0.0, description="-Y_vdot: added mass in sway [kg]")
+    heave: NonNegativeFloat = Field(0.0, description="-Z_wdot: added mass in heave [kg]")
+    roll: NonNegativeFloat = Field(0.0, description="-K_pdot: added moment of inertia in roll [kg m^2]")
+    pitch: NonNegativeFloat = Field(0.0, description="-M_qdot: added moment of inertia in pitch [kg m^2]")
+    yaw: NonNegativeFloat = Field(0.0, description="-N_rdot: added moment of inertia in yaw [kg m^2]")
 
 
 class AddedMass(Strict):
@@ -79,12 +79,12 @@ class DampingDof(Strict):
 
 
 class Damping(Strict):
-    surge: DampingDof
-    sway: DampingDof
-    heave: DampingDof
-    roll: DampingDof
-    pitch: DampingDof
-    yaw: DampingDof
+    surge: DampingDof = Field(description="X_u [kg/s], X_u|u| [kg/m]")
+    sway: DampingDof = Field(description="Y_v [kg/s], Y_v|v| [kg/m]")
+    heave: DampingDof = Field(description="Z_w [kg/s], Z_w|w| [kg/m]")
+    roll: DampingDof = Field(description="K_p [kg m^2/s], K_p|p| [kg m^2]")
+    pitch: DampingDof = Field(description="M_q [kg m^2/s], M_q|q| [kg m^2]")
+    yaw: DampingDof = Field(description="N_r [kg m^2/s], N_r|r| [kg m^2]")
     surface_heave_damping_ratio: NonNegativeFloat = Field(
         1.0, description="surface (wave-making) heave damping while the hull pierces the surface, as the fraction "
                          "of critical damping of its heave mode at the waterline, 2 sqrt(rho g A_wp (m + Z_w')) "
@@ -92,10 +92,14 @@ class Damping(Strict):
 
 
 class Lag(Strict):
-    type: Literal["none", "first_order", "second_order"]
-    time_constant_s: Optional[PositiveFloat] = None
-    omega_n_rad_s: Optional[PositiveFloat] = None
-    zeta: Optional[PositiveFloat] = None
+    type: Literal["none", "first_order", "second_order"] = Field(
+        description="the thrust's dynamics towards the static thrust of the command: none (instantaneous), "
+                    "first_order 1/(T s + 1), second_order omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2) "
+                    "(thesis table 5.2)")
+    time_constant_s: Optional[PositiveFloat] = Field(None, description="first_order: time constant T [s]")
+    omega_n_rad_s: Optional[PositiveFloat] = Field(
+        None, description="second_order: natural frequency omega_n [rad/s]")
+    zeta: Optional[PositiveFloat] = Field(None, description="second_order: relative damping zeta [-]")
 
     @model_validator(mode="after")
     def _params(self) -> "Lag":
@@ -109,16 +113,27 @@ class Lag(Strict):
 
 class ThrusterFields(Strict):
     """Fields of a thruster model; a thruster site may override any of them."""
-    curve: Optional[Literal["linear", "quadratic", "table"]] = None
+    curve: Optional[Literal["linear", "quadratic", "table"]] = Field(
+        None, description="static thrust of the effective command c: linear (T_max c), quadratic (T_max c|c|, the "
+                          "propeller law) or table (interpolated table_points)")
     forward_max_n: Optional[PositiveFloat] = Field(None, description="thrust at command +1 [N]")
     backward_max_n: Optional[PositiveFloat] = Field(None, description="thrust magnitude at command -1 [N]")
     table_points: Optional[list[tuple[float, float]]] = Field(None, description="[command, thrust N] pairs")
-    dead_band: Optional[Annotated[float, Field(ge=0.0, lt=1.0)]] = None
-    max_thrust_n: Optional[NonNegativeFloat] = None
-    lag: Optional[Lag] = None
-    rated_thrust_n: Optional[PositiveFloat] = None
-    rated_power_w: Optional[NonNegativeFloat] = None
-    max_rpm: Optional[NonNegativeFloat] = None
+    dead_band: Optional[Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(
+        None, description="commands with |c| at most this give no thrust; above it the command is rescaled to (|c| "
+                          "- dead_band) / (1 - dead_band) [-], 0 to < 1")
+    max_thrust_n: Optional[NonNegativeFloat] = Field(
+        None, description="saturation of the thrust magnitude [N]; 0: none (the curve's own ends)")
+    lag: Optional[Lag] = Field(None, description="the thrust's dynamics (default: none)")
+    rated_thrust_n: Optional[PositiveFloat] = Field(
+        None, description="thrust at which the thruster draws rated_power_w [N]; the autopilot's allocation limits "
+                          "use it")
+    rated_power_w: Optional[NonNegativeFloat] = Field(
+        None, description="electrical power at rated_thrust_n [W]; the plant models P = P_rated |T / T_rated|^1.5 "
+                          "(energy in the metrics); 0: not modelled")
+    max_rpm: Optional[NonNegativeFloat] = Field(
+        None, description="shaft speed at effective command 1 [rpm] (reported in AUV_THRUSTER_STATE); 0: not "
+                          "modelled")
 
 
 class ThrusterSite(ThrusterFields):
@@ -177,17 +192,25 @@ THRUSTER_MARGIN_M = 0.5  # how far outside the hull (brackets, a stern propeller
 
 
 class Vehicle(Strict):
-    name: str
-    description: str = ""
-    hull: Hull
-    mass_kg: PositiveFloat
-    inertia_kgm2: Inertia
+    name: str = Field(description="the vehicle's name (shown in auvsim validate and the recording)")
+    description: str = Field("", description="free text: what vehicle, after which source")
+    hull: Hull = Field(
+        description="the hull's size: an ellipsoid of revolution L x D for buoyancy, added mass and the seabed "
+                    "contact")
+    mass_kg: PositiveFloat = Field(
+        description="dry mass m [kg], between a tenth of the water the hull's ellipsoid displaces and twice its "
+                    "cylinder's (thesis table 5.3: 63 kg for the tested Gavia)")
+    inertia_kgm2: Inertia = Field(description="principal moments of inertia about the CG in body axes [kg m^2]")
     centre_of_buoyancy_body_m: Vec3 = Field(description="CB relative to CG, body FRD [m] (negative z: above)")
     net_buoyancy_n: float = Field(description="B - W when fully submerged [N]; > 0 floats")
-    added_mass: AddedMass
-    damping: Damping
-    thruster_models: dict[str, ThrusterFields] = {}
-    thrusters: dict[str, ThrusterSite]
+    added_mass: AddedMass = Field(description="added-mass model (thesis sec. 2.4)")
+    damping: Damping = Field(description="linear and quadratic damping per DOF (thesis eq. 2.22, sec. 3.4.4)")
+    thruster_models: dict[str, ThrusterFields] = Field(
+        {}, description="named thruster models (curve, limits, lag, power) the sites in 'thrusters' refer to by "
+                        "'model'")
+    thrusters: dict[str, ThrusterSite] = Field(
+        description="thruster sites by name: position, direction, and a model or fields of their own (a site's "
+                    "field wins over its model's); at least one")
 
     @model_validator(mode="after")
     def _consistent(self, info: ValidationInfo) -> "Vehicle":
