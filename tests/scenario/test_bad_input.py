@@ -1,18 +1,52 @@
 """Bad scenario files are rejected before anything starts: exit status 2, the file and the field
-path on stderr, no run folder."""
+path on stderr, no run folder.
+
+The cases run in this process (`cli` below calls auvsim.cli.main, what the `auvsim` command runs,
+and captures its output), so they are unit tests: a case the checks let through would go on to
+start a run, which the unit lane's guard refuses (tests/conftest.py). A handful of them go through
+the real command in a process of its own, under a memory and a wall limit, in
+test_bad_input_cli.py."""
 from __future__ import annotations
 
-import json
+import contextlib
+import io
 import math
 import os
-import subprocess
-import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from auvsim.cli import main as auvsim_main
 from auvsim.schema import ScenarioError, load_scenario
 from conftest import REPO, VEHICLE_FILE, auvsim_command, scenario, shipped
+
+pytestmark = pytest.mark.unit
+
+
+@dataclass(frozen=True)
+class CliResult:
+    """What `auvsim ARGS` would give: its exit status and what it wrote."""
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def cli(*args) -> CliResult:
+    """`auvsim ARGS` in this process: the `auvsim` command is `sys.exit(auvsim.cli.main())`, so
+    main's return value (or the status argparse exits with) is the command's exit status."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = auvsim_main([str(a) for a in args])
+        except SystemExit as e:
+            code = e.code if isinstance(e.code, int) else 1
+    return CliResult(code, out.getvalue(), err.getvalue())
+
+
+def run_args(runner, path: Path) -> list[str]:
+    """The arguments of ScenarioRunner.argv (`auvsim run PATH --runs-dir ...`) without the command."""
+    return runner.argv(path)[len(auvsim_command()):]
 
 
 def good() -> dict:
@@ -474,7 +508,7 @@ def test_malformed_scenario_is_rejected_before_anything_starts(runner, case):
     spec = good()
     mutate(spec)
     path = runner.write(spec, f"{case}.yaml")
-    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    p = cli(*run_args(runner, path))
 
     assert p.returncode == 2, p.stderr
     assert str(path) in p.stderr
@@ -531,8 +565,7 @@ def test_numbers_with_an_exponent_and_no_point_are_numbers(runner):
 
 def test_the_good_scenarios_of_these_cases_validate(runner):
     """The cases above differ from a valid scenario by one change only."""
-    p = subprocess.run([*auvsim_command(), "validate", str(runner.write(good())), str(runner.write(good_closed_loop()))],
-                       capture_output=True, text=True, timeout=60)
+    p = cli("validate", runner.write(good()), runner.write(good_closed_loop()))
     assert p.returncode == 0, p.stderr
 
 
@@ -604,7 +637,7 @@ def test_tolerances_the_rounding_sensors_can_meet_are_accepted(runner):
 def test_a_vehicle_file_alone_is_checked_for_its_mass_in_fresh_water(runner):
     bad = runner.tmp_path / "grams.yaml"
     bad.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: 63000.0", 1))
-    p = subprocess.run([*auvsim_command(), "validate", str(bad)], capture_output=True, text=True, timeout=60)
+    p = cli("validate", bad)
     assert p.returncode == 2
     assert f"{bad}: field 'mass_kg': 63000 kg is more than twice the water the hull displaces" in p.stderr, p.stderr
     assert "rho = 1000 kg/m^3 (a vehicle file alone is checked in fresh water)" in p.stderr, p.stderr
@@ -636,7 +669,7 @@ def test_a_key_given_twice_is_rejected_with_its_line(runner):
     path = runner.write(good())
     text = path.read_text()
     path.write_text(text + "duration_s: 5.0\n")
-    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    p = cli(*run_args(runner, path))
     assert p.returncode == 2, p.stderr
     line = len(text.splitlines()) + 1
     first = next(i for i, s in enumerate(text.splitlines(), 1) if s.startswith("duration_s:"))
@@ -648,7 +681,7 @@ def test_a_key_given_twice_is_rejected_with_its_line(runner):
 def test_a_yaml_syntax_error_names_the_file_and_the_line(runner):
     path = runner.write(good())
     path.write_text(path.read_text() + "extra: [1.0, 2.0\n")
-    p = subprocess.run(runner.argv(path), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    p = cli(*run_args(runner, path))
     assert p.returncode == 2, p.stderr
     assert p.stderr.startswith(f"{path}: line "), p.stderr
     assert "not valid YAML: expected ',' or ']'" in p.stderr, p.stderr
@@ -691,12 +724,10 @@ def test_a_dof_no_thruster_acts_in_is_fine_with_zero_gains(runner):
     assert len(load_scenario(runner.write(spec)).thrusters) == 5
 
 
-
 def test_validate_checks_a_vehicle_file_as_a_vehicle(runner):
     bad = runner.tmp_path / "bad_vehicle.yaml"
     bad.write_text(VEHICLE_FILE.read_text().replace("mass_kg: 63.0", "mass_kg: -63.0", 1))
-    p = subprocess.run([*auvsim_command(), "validate", str(VEHICLE_FILE), str(bad)], capture_output=True, text=True,
-                       timeout=60)
+    p = cli("validate", VEHICLE_FILE, bad)
     assert p.returncode == 2
     assert p.stdout == f"{VEHICLE_FILE}: ok (vehicle file: gavia_tested, 5 thrusters)\n"
     assert f"{bad}: field 'mass_kg': Input should be greater than 0" in p.stderr
@@ -704,7 +735,7 @@ def test_validate_checks_a_vehicle_file_as_a_vehicle(runner):
 
 
 def test_run_says_a_vehicle_file_is_not_a_scenario(runner):
-    p = subprocess.run(runner.argv(VEHICLE_FILE), capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    p = cli(*run_args(runner, VEHICLE_FILE))
     assert p.returncode == 2
     assert "this is a vehicle file, not a scenario" in p.stderr and "unknown key" not in p.stderr
     assert not runner.runs_dir.exists()
@@ -720,11 +751,11 @@ def test_shipped_vehicles_pass_the_sanity_checks():
         assert vehicle.centre_of_buoyancy_body_m[2] <= 0.0 and thrusters, path
 
 
-def _sweep(runner, path, *sets: str) -> subprocess.CompletedProcess:
-    argv = [*auvsim_command(), "sweep", str(path), "--runs-dir", str(runner.runs_dir), "--quiet"]
+def _sweep(runner, path, *sets: str) -> CliResult:
+    args = ["sweep", path, "--runs-dir", runner.runs_dir, "--quiet"]
     for s in sets:
-        argv += ["--set", s]
-    return subprocess.run(argv, capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+        args += ["--set", s]
+    return cli(*args)
 
 
 @pytest.mark.parametrize("bad_set, expected", [
@@ -771,34 +802,13 @@ def test_files_that_are_not_text_or_point_at_the_wrong_thing_are_refused_and_val
     scenario_as_vehicle["vehicle"]["file"] = str(REPO / "scenarios" / "cs1_sway_50mm.yaml")
     files = [tmp / "bytes.yaml", tmp / "latin1.yaml", runner.write(folder, "folder.yaml"),
              runner.write(scenario_as_vehicle, "scenario_as_vehicle.yaml"), runner.write(good(), "fine.yaml")]
-    p = subprocess.run([*auvsim_command(), "validate", *map(str, files)], capture_output=True, text=True, timeout=60)
+    p = cli("validate", *files)
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert f"{files[0]}: not UTF-8 text (byte 0x80 at offset 0)" in p.stderr
     assert f"{files[1]}: not UTF-8 text (byte 0xe9 at offset 24)" in p.stderr
     assert f"{files[2]}: field 'vehicle.file'" in p.stderr and "is a folder, not a vehicle file" in p.stderr
     assert f"{files[3]}: field 'vehicle.file'" in p.stderr and "is a scenario, not a vehicle file" in p.stderr
     assert f"{files[4]}: ok" in p.stdout
-
-
-@pytest.mark.parametrize("name", ["poi_survey", "poi_survey_gavia", "cs1_sway_100mm"])
-def test_the_top_speed_check_uses_the_plants_own_drag(tmp_path, name):
-    """The schema's quadratic surge and sway damping (auvsim.schema.quadratic_drag, for the top
-    speed) is what the plant resolves from drag_coefficient or quadratic, tuner included: its
-    --write-coefficients output, for the shipped vehicles in their scenarios' water."""
-    from auvsim.launcher import plant_binary
-    from auvsim.schema import quadratic_drag
-
-    resolved = load_scenario(REPO / "scenarios" / f"{name}.yaml")
-    config = tmp_path / "plant_config.json"
-    config.write_text(json.dumps(resolved.plant_config()))
-    out = tmp_path / "coefficients.json"
-    subprocess.run([str(plant_binary()), "--config", str(config), "--write-coefficients", str(out), "--bench", "1"],
-                   check=True, capture_output=True, timeout=60)
-    plant = json.loads(out.read_text())
-    rho = resolved.scenario.environment.water_density_kg_m3
-    for i, dof in enumerate(("surge", "sway")):
-        expected = plant["quadratic_tuner"][i] * plant["quadratic_damping"][i]
-        assert quadratic_drag(resolved.vehicle, dof, rho) == pytest.approx(expected, rel=1e-12), dof
 
 
 def test_no_thrust_in_a_direction_is_a_top_speed_of_zero(tmp_path):
@@ -818,62 +828,7 @@ def test_no_thrust_in_a_direction_is_a_top_speed_of_zero(tmp_path):
     assert force_n > 0.0 and 0.0 < top_m_s < math.inf
 
 
-
 # ------------------------------------------------------------------ files the YAML loader must not choke on
-
-# A `validate` needs about 300 MB of address space (measured: it passes under RLIMIT_AS 300 MiB);
-# a YAML bomb expanding in memory passes 1 GiB within seconds and then fails (MemoryError, exit 1)
-# instead of growing the CI machine's memory, and a hang is cut by the wall limit.
-BOUNDED_ADDRESS_SPACE_BYTES = 1 << 30
-BOUNDED_WALL_S = 30.0  # a refusal takes about 2 s here (imports); a bomb or a FIFO never ends
-
-
-def _bounded(argv: list[str]) -> subprocess.CompletedProcess:
-    """Runs argv under a memory limit and a wall limit (TimeoutExpired fails the test)."""
-    import resource
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (BOUNDED_ADDRESS_SPACE_BYTES, BOUNDED_ADDRESS_SPACE_BYTES))
-    return subprocess.run(argv, capture_output=True, text=True, timeout=BOUNDED_WALL_S, preexec_fn=limit,
-                          stdin=subprocess.DEVNULL)
-
-
-def _laughs(levels: int = 9, width: int = 9) -> str:
-    """Billion laughs as a YAML flow list: level k holds `width` aliases of level k - 1, so the
-    last one expands to width^levels = 387 420 489 strings (9 levels of 9) from 90 nodes."""
-    rows = [f"&l0 [{', '.join(['lol'] * width)}]"]
-    rows += [f"&l{k} [{', '.join([f'*l{k - 1}'] * width)}]" for k in range(1, levels)]
-    return "[" + ", ".join(rows) + "]"
-
-
-def _with_placeholder(runner, where: str, text: str, filename: str) -> tuple[Path, int]:
-    """A valid scenario file whose `description` or `vehicle.overrides.description` is `text`;
-    returns the path and the line it is on."""
-    spec = good()
-    if where == "description":
-        spec["description"] = "PLACEHOLDER"
-    else:
-        spec["vehicle"]["overrides"]["description"] = "PLACEHOLDER"
-    path = runner.write(spec, filename)
-    lines = path.read_text().splitlines()
-    line = next(i for i, s in enumerate(lines, 1) if "PLACEHOLDER" in s)
-    path.write_text(path.read_text().replace("PLACEHOLDER", text))
-    return path, line
-
-
-@pytest.mark.parametrize("where", ["description", "vehicle.overrides"])
-def test_a_yaml_bomb_is_refused_at_once_with_bounded_memory(runner, where):
-    """Nested aliases expanding to 387 million nodes: refused while the file is composed, naming
-    the line of the alias that passes the budget; today's loader grew to GBs for minutes."""
-    path, line = _with_placeholder(runner, where, _laughs(), f"bomb_{where}.yaml")
-    t0 = time.monotonic()
-    p = _bounded(runner.argv(path))
-    assert p.returncode == 2, p.stderr[-2000:]
-    assert time.monotonic() - t0 < 15.0
-    assert p.stderr.startswith(f"{path}: line {line}, column "), p.stderr[-2000:]
-    assert "aliases expand" in p.stderr and "expected at most 10000 nodes" in p.stderr, p.stderr[-2000:]
-    assert "Traceback" not in p.stderr
-    assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
 
 
 def test_aliases_a_scenario_may_use_are_fine(runner):
@@ -963,16 +918,20 @@ def _recursive_alias(tmp, good_text):
 LOADER_CASES = {f.__name__.lstrip("_"): f for f in (_control_character, _bell, _deep_flow, _deep_block,
                                                    _recursive_alias, _empty, _comments_only, _over_the_size_limit,
                                                    _a_folder, _a_fifo, _a_device)}
+# Run through the real command only (test_bad_input_cli.py), under its memory and wall limits: a
+# FIFO used to hang the open and /dev/zero to read without end, which in this process would take
+# the whole test session with them.
+END_TO_END_LOADER_CASES = ("control_character", "a_fifo", "a_device")
 
 
-@pytest.mark.parametrize("case", LOADER_CASES)
+@pytest.mark.parametrize("case", [c for c in LOADER_CASES if c not in END_TO_END_LOADER_CASES])
 def test_files_the_loader_cannot_take_are_refused_with_their_position(runner, case):
     """Each refused with exit 2, the file (and line and column where there is one) and what was
-    expected, no traceback, nothing started; bounded in memory and time (a FIFO used to hang the
-    open, /dev/zero the read, deep nesting raised RecursionError, a NUL byte ReaderError)."""
+    expected, no traceback, nothing started (deep nesting raised RecursionError, a NUL byte
+    ReaderError)."""
     good_text = runner.write(good(), "good.yaml").read_text()
     path, expected = LOADER_CASES[case](runner.tmp_path, good_text)
-    p = _bounded(runner.argv(path))
+    p = cli(*run_args(runner, path))
     assert p.returncode == 2, p.stderr[-2000:]
     assert p.stderr.startswith(f"{path}: "), p.stderr[-2000:]
     for words in expected:
@@ -992,25 +951,6 @@ def test_a_file_of_exactly_the_size_limit_is_read(runner):
     assert load_scenario(path).scenario.name == "bad_input"
 
 
-def test_an_unreadable_file_is_refused(runner):
-    """Mode 0: refused with the reason. Root reads any file, so as root the check runs as the user
-    nobody (setpriv), which can reach the project and the test's folder but not the file."""
-    path = runner.write(good(), "unreadable.yaml")
-    path.chmod(0)
-    argv = [*auvsim_command(), "validate", str(path)]
-    if os.geteuid() == 0:
-        import shutil
-        if shutil.which("setpriv") is None:
-            pytest.skip("root reads a file whatever its mode, and setpriv is not there to drop root")
-        for folder in (runner.tmp_path, *runner.tmp_path.parents):
-            if folder.stat().st_mode & 0o001 == 0:  # pytest's folders are 0700: let nobody through
-                folder.chmod(folder.stat().st_mode | 0o001)
-        argv = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *argv]
-    p = _bounded(argv)
-    assert p.returncode == 2, p.stderr
-    assert p.stderr == f"{path}: cannot read: Permission denied\n", p.stderr
-
-
 # ------------------------------------------------------------------------------------- vehicle.file
 
 SHIPPED_VEHICLES = "case_study, gavia_base, gavia_tested"  # vehicles/*.yaml
@@ -1025,7 +965,7 @@ def _with_vehicle(runner, file: str, filename: str = "scenario.yaml", overrides:
 
 
 def _vehicle_error(path: Path) -> str:
-    p = _bounded([*auvsim_command(), "run", str(path), "--runs-dir", str(path.parent / "runs"), "--quiet"])
+    p = cli("run", path, "--runs-dir", path.parent / "runs", "--quiet")
     assert p.returncode == 2, p.stderr
     assert "Traceback" not in p.stderr, p.stderr
     assert not (path.parent / "runs").exists(), "a run folder was created"
@@ -1166,7 +1106,7 @@ def test_validate_tells_the_expected_ticks_log_and_wall_time_of_a_long_run(runne
     with the log size and the wall time, and still exits 0 (it is valid)."""
     from auvsim.schema import estimate_run
     path = _long(runner, 60000.0)
-    p = _bounded([*auvsim_command(), "validate", str(path)])
+    p = cli("validate", path)
     assert p.returncode == 0, p.stderr
     e = estimate_run(load_scenario(path))
     assert e.ticks == 1_200_001
@@ -1176,51 +1116,19 @@ def test_validate_tells_the_expected_ticks_log_and_wall_time_of_a_long_run(runne
 
 
 def test_validate_says_nothing_more_of_a_usual_run(runner):
-    p = _bounded([*auvsim_command(), "validate", str(_long(runner, 600.0))])
+    p = cli("validate", _long(runner, 600.0))
     assert p.returncode == 0 and p.stderr == "", p.stderr
 
 
 def test_run_refuses_a_run_beyond_the_cap_without_long_run(runner):
     """Two simulated days: beyond the 1-day cap, refused (exit 2, nothing started) unless --long-run."""
     path = _long(runner, 172800.0)
-    p = _bounded(runner.argv(path))
+    p = cli(*run_args(runner, path))
     assert p.returncode == 2, p.stderr
     assert f"{path}: field 'duration_s': 172800 s is more than a run may take without --long-run" in p.stderr, \
         p.stderr
     assert "give --long-run to run it anyway" in p.stderr and "nothing was started" in p.stderr, p.stderr
     assert not runner.runs_dir.exists() or not any(runner.runs_dir.iterdir()), "a run folder was created"
-
-
-def test_run_refuses_a_log_larger_than_the_free_space(runner):
-    """The runs folder on a 1 MiB tmpfs (a private mount namespace): 60 s at 0.05 s is 1201 ticks of
-    an open-loop run, about 1.4 MB of log (1178 bytes a tick measured), more than the space free:
-    refused, --long-run or not."""
-    import shutil
-    if os.geteuid() != 0 or shutil.which("unshare") is None:
-        pytest.skip("needs root and unshare for a private tmpfs")
-    path = _long(runner, 60.0, "fills_the_disk")
-    runs = runner.tmp_path / "small"
-    runs.mkdir()
-    argv = [*auvsim_command(), "run", str(path), "--runs-dir", str(runs), "--quiet", "--long-run"]
-    script = f"mount -t tmpfs -o size=1m auvsim-test {runs} && exec \"$@\""
-    p = _bounded(["unshare", "--mount", "--propagation", "private", "sh", "-c", script, "sh", *argv])
-    assert p.returncode == 2, p.stderr
-    assert f"{path}: field 'duration_s': 60 s makes a bus log of about 1.4 MB, more than the" in p.stderr, p.stderr
-    assert f"free where the run folder would be ({runs})" in p.stderr, p.stderr
-    assert "nothing was started" in p.stderr
-
-
-def test_the_log_estimate_holds_for_a_run(runner):
-    """An open-loop run of 60 s at 0.05 s (1201 ticks): its bus.lcmlog is the estimate to within 1 %
-    (the per-tick figures came within 0.4 % of three shipped runs' logs; the start-up messages,
-    probes and heartbeats, are about 1 kB of the 1.4 MB)."""
-    from auvsim.schema import estimate_run
-    path = _long(runner, 60.0, "estimated")
-    run = runner.run_file(path)
-    assert run.returncode == 0, run.stderr
-    estimate = estimate_run(load_scenario(path))
-    assert estimate.ticks == 1201 == run.metrics["ticks"]
-    assert run.log_path.stat().st_size == pytest.approx(estimate.log_bytes, rel=0.01)
 
 
 # ------------------------------------------------------------------------------- coverage grid
@@ -1232,7 +1140,7 @@ def test_a_coverage_grid_too_fine_for_the_rectangle_is_refused(runner):
     spec = shipped("poi_survey")
     spec["mission"]["camera"]["cell_size_m"] = 0.002
     path = runner.write(spec, "fine_grid.yaml")
-    p = _bounded(runner.argv(path))
+    p = cli(*run_args(runner, path))
     assert p.returncode == 2, p.stderr
     assert p.stderr.startswith(f"{path}: field 'mission.camera.cell_size_m': 0.002 m cells make 20000000 cells of "
                                f"the 20 x 4 m rectangle (mission.rectangle)"), p.stderr
