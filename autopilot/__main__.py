@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 import autopilot.core
-from auvsim.bus import bus_config, participant_parser, read_config
+from auvbus.cli import bus_config, participant_parser, read_config
 from auvsim.schema import Autopilot as AutopilotSection
 from autopilot.config import autopilot_config
 from autopilot.core.autopilot import Autopilot

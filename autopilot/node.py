@@ -11,16 +11,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from auv import autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
-from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig, Latched,
-                        LockstepParticipant)
+from auvbus.channels import AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_REFERENCE, AUV_THRUSTER_CMD, BusConfig
+from auvbus.participant import Latched, LockstepParticipant
 from autopilot.core.autopilot import Autopilot, AutopilotOutput
-from autopilot.core.guidance import Nav, Reference, all_finite, nav_from_fields, vector3
+from auvbus.contract import VALID_ALL
+from auvbus.values import Nav, Reference
+from autopilot.core.guidance import all_finite, nav_from_fields, vector3
 
 
 def nav_from_msg(m: nav_t) -> Nav | None:
     """The message as the core's Nav, None if a value is not finite."""
     return nav_from_fields(m.utime * 1e-6, m.position_ned, m.depth, m.rpy, m.velocity_body, m.angular_velocity_body,
-                           m.valid & 63)
+                           m.valid & VALID_ALL)
 
 
 def reference_from_msg(m: autopilot_reference_t) -> Reference | None:

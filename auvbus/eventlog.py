@@ -1,4 +1,4 @@
-"""Reading a run's LCM event log (lcm-logger format) into decoded messages.
+"""The event-log reader: a run's LCM event log (lcm-logger format) into decoded messages.
 
 `read_log` skips, besides events that do not decode, messages that cannot be the run's own
 (README, *The bus*: a shared bus may carry a broken or hostile sender's messages):
@@ -25,20 +25,26 @@ import lcm
 
 import auv
 
-CHANNEL_TYPES = {
-    "SIM_CLOCK": auv.sim_clock_t,
-    "SIM_ACK": auv.sim_ack_t,
-    "AUV_STATE": auv.vehicle_state_t,
-    "AUV_NAV": auv.nav_t,
-    "AUV_THRUSTER_CMD": auv.thruster_command_t,
-    "AUV_THRUSTER_STATE": auv.thruster_state_t,
-    "AUV_REFERENCE": auv.autopilot_reference_t,
-    "AUV_AUTOPILOT_STATUS": auv.autopilot_status_t,
-    "AUV_MISSION_PLAN": auv.mission_plan_t,
-    "AUV_MISSION_STATUS": auv.mission_status_t,
-    "AUV_POI_DETECTION": auv.poi_detection_t,
-    "AUV_HEARTBEAT": auv.heartbeat_t,
-    "AUVSIM_RUN": auv.run_info_t,
+from .channels import (AUV_AUTOPILOT_STATUS, AUV_HEARTBEAT, AUV_MISSION_PLAN, AUV_MISSION_STATUS, AUV_NAV,
+                       AUV_POI_DETECTION, AUV_REFERENCE, AUV_STATE, AUV_THRUSTER_CMD, AUV_THRUSTER_STATE,
+                       AUVSIM_RUN, SIM_ACK, SIM_CLOCK)
+from .contract import HeadingPolicy, Mode
+from .runid import run_id_accepted
+
+CHANNEL_TYPES = {  # the type each channel carries
+    SIM_CLOCK: auv.sim_clock_t,
+    SIM_ACK: auv.sim_ack_t,
+    AUV_STATE: auv.vehicle_state_t,
+    AUV_NAV: auv.nav_t,
+    AUV_THRUSTER_CMD: auv.thruster_command_t,
+    AUV_THRUSTER_STATE: auv.thruster_state_t,
+    AUV_REFERENCE: auv.autopilot_reference_t,
+    AUV_AUTOPILOT_STATUS: auv.autopilot_status_t,
+    AUV_MISSION_PLAN: auv.mission_plan_t,
+    AUV_MISSION_STATUS: auv.mission_status_t,
+    AUV_POI_DETECTION: auv.poi_detection_t,
+    AUV_HEARTBEAT: auv.heartbeat_t,
+    AUVSIM_RUN: auv.run_info_t,
 }
 
 
@@ -64,9 +70,8 @@ SHAPE_KEYS: dict[str, Callable] = {
     "AUV_THRUSTER_CMD": lambda m: tuple(m.names),
     "AUV_AUTOPILOT_STATUS": lambda m: tuple(m.dof_names),
 }
-_REFERENCE_MODES = {auv.autopilot_reference_t.MODE_IDLE, auv.autopilot_reference_t.MODE_HOLD_POSE,
-                    auv.autopilot_reference_t.MODE_TRACK_LINE, auv.autopilot_reference_t.MODE_SURGE_SPEED}
-_HEADING_POLICIES = {auv.autopilot_reference_t.HEADING_HOLD, auv.autopilot_reference_t.HEADING_ALONG_LINE}
+_REFERENCE_MODES = {int(m) for m in Mode}
+_HEADING_POLICIES = {int(p) for p in HeadingPolicy}
 _FLOAT_FIELDS: dict[type, tuple[tuple[str, int], ...]] = {}  # per type: (field, array depth) of its doubles
 
 
@@ -123,7 +128,6 @@ def read_log(path: Path, channels: Optional[Iterable[str]] = None, channel_prefi
     are messages that cannot be the run's (see the module's doc), counted in `skipped` as
     {channel: {reason: count}} when a dict is given. `run_id`: the run's id (default: the one the
     SIM_CLOCKs of the log carry; 0: messages of every run id)."""
-    from auvsim.bus import run_id_accepted
     wanted = set(channels) if channels is not None else set(CHANNEL_TYPES)
     decoded: dict[str, list] = defaultdict(list)
     skips: dict[str, Counter] = defaultdict(Counter)

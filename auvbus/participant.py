@@ -1,5 +1,5 @@
-"""Shared bus helpers for the Python processes: channel names, the default LCM URL, and
-`LockstepParticipant`, the loop every Python process runs on the plant's clock.
+"""`LockstepParticipant`, the loop every Python process runs on the plant's clock, with its
+heartbeats, and `Latched`, the input latch of a tick handler.
 
 A participant handles each SIM_CLOCK tick once: it runs its tick handler (which publishes the
 process's outputs for that tick), then publishes SIM_ACK. Because a process's messages leave its
@@ -16,9 +16,7 @@ in real time) a participant started with `--tick-on nav` takes every AUV_NAV new
 as a tick: a real-time clock stamped with the navigation's utime, handled after the process's
 own AUV_NAV handlers have seen that message.
 
-Run id (README, *The bus*): every run has a nonzero nonce that the plant stamps on SIM_CLOCK
-and the participants carry back on SIM_ACK, AUV_THRUSTER_CMD and AUV_REFERENCE. A process
-gets it from `--run-id` (default: the environment's AUVSIM_RUN_ID, which the launcher sets);
+Run id (auvbus.runid): a process gets it from `--run-id` (default: the environment's AUVSIM_RUN_ID, which the launcher sets);
 one started without it adopts the run id of the first AUVSIM_RUN or SIM_CLOCK it hears. A
 SIM_CLOCK of another run id, or one whose seq the plant cannot have sent (see
 `LockstepParticipant.clock_verdict`), is ignored and counted in the heartbeat's
@@ -26,8 +24,6 @@ messages_invalid; so is run id 0 ("untagged": a sender that does not carry the r
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import signal
@@ -40,33 +36,15 @@ import lcm
 
 from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t
 
-RUN_ID_ENV = "AUVSIM_RUN_ID"   # the run id the launcher gives every process it starts
-RUN_ID_MAX = 2**63 - 1         # run ids are positive int64 (the launcher draws 63 random bits)
+from .channels import AUV_HEARTBEAT, AUV_NAV, AUVSIM_RUN, SIM_ACK, SIM_CLOCK, BusConfig
+from .runid import RUN_ID_MAX, run_id_accepted
+
 STARTING_REPLY_MIN_S = 0.1     # answers to a STARTING plant heartbeat: at most one per this wall time
 # Real time: the plant sends one tick per control period of wall time (divided by the factor) and
 # catches up at once after a late one; a seq further ahead than that, plus this much wall time of
 # slack, did not come from it (README: a hand-started plant may be late; nothing legitimately
 # skips more).
 REALTIME_SEQ_SLACK_S = 1.0
-
-# TTL 0: nothing leaves the host. A 4 MiB receive buffer absorbs bursts outside lockstep (the
-# kernel caps it at net.core.rmem_max).
-DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
-
-# Channel names (fixed per type; a run may prefix them all).
-SIM_CLOCK = "SIM_CLOCK"
-SIM_ACK = "SIM_ACK"
-AUV_STATE = "AUV_STATE"
-AUV_NAV = "AUV_NAV"
-AUV_THRUSTER_CMD = "AUV_THRUSTER_CMD"
-AUV_THRUSTER_STATE = "AUV_THRUSTER_STATE"
-AUV_REFERENCE = "AUV_REFERENCE"
-AUV_AUTOPILOT_STATUS = "AUV_AUTOPILOT_STATUS"
-AUV_MISSION_PLAN = "AUV_MISSION_PLAN"
-AUV_MISSION_STATUS = "AUV_MISSION_STATUS"
-AUV_POI_DETECTION = "AUV_POI_DETECTION"
-AUV_HEARTBEAT = "AUV_HEARTBEAT"
-AUVSIM_RUN = "AUVSIM_RUN"
 
 # Messages one subscription may hold unhandled before LCM discards more (LCM's default is 30).
 # A lockstep participant lags the plant by at most the ticks it skips (next_seq: up to 1 s of
@@ -75,24 +53,6 @@ AUVSIM_RUN = "AUVSIM_RUN"
 QUEUE_CAPACITY = 10_000
 
 T = TypeVar("T")
-
-
-@dataclass
-class BusConfig:
-    """The bus part of every process's config."""
-    lcm_url: str = DEFAULT_LCM_URL
-    channel_prefix: str = ""
-    tick_on: str = "sim_clock"  # "sim_clock" (the plant's SIM_CLOCK) or "nav" (each new AUV_NAV)
-    run_id: int = 0  # the run's id; 0: not known yet (adopted from the first AUVSIM_RUN or SIM_CLOCK)
-
-    def channel(self, name: str) -> str:
-        return self.channel_prefix + name
-
-
-def run_id_accepted(own: int, run_id: int) -> bool:
-    """Whether a message stamped `run_id` belongs to the run of id `own` (0: not known yet, when any
-    tagged message is taken provisionally). An untagged (0) message is never the run's."""
-    return run_id != 0 and (own == 0 or run_id == own)
 
 
 class Latched(Generic[T]):
@@ -407,55 +367,3 @@ class LockstepParticipant:
                 return 3
         self.heartbeat(heartbeat_t.STATE_DONE)
         return 0
-
-
-def run_id_argument(text: str) -> int:
-    """`--run-id` (or AUVSIM_RUN_ID): a positive 63-bit integer."""
-    try:
-        value = int(text, 0)
-    except ValueError:
-        value = 0
-    if not 0 < value <= RUN_ID_MAX:
-        raise argparse.ArgumentTypeError(
-            f"expected the run's id, an integer from 1 to 2^63-1 (from --run-id or ${RUN_ID_ENV}), got {text!r}")
-    return value
-
-
-def add_run_id_argument(parser) -> None:
-    parser.add_argument("--run-id", type=run_id_argument, default=os.environ.get(RUN_ID_ENV) or None,
-                        help=f"the run's id, stamped on acks, commands and references (default: ${RUN_ID_ENV}; "
-                             f"without either, the run id of the first AUVSIM_RUN or SIM_CLOCK heard)")
-
-
-def add_bus_arguments(parser, ticks: bool = True) -> None:
-    """The bus options every process takes (`--tick-on` only those that tick: participants)."""
-    parser.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL", DEFAULT_LCM_URL),
-                        help="LCM provider URL (default: $LCM_DEFAULT_URL or %(default)s)")
-    parser.add_argument("--channel-prefix", default="", help="prefix of every channel name")
-    if ticks:
-        parser.add_argument("--tick-on", choices=("sim_clock", "nav"), default="sim_clock",
-                            help="what makes a tick: the plant's SIM_CLOCK (default), or each new AUV_NAV (real "
-                                 "time without a simulation clock: a real vehicle)")
-    add_run_id_argument(parser)
-
-
-def participant_parser(prog: str, description: str, name: str, config_help: str):
-    """The command line every lockstep participant's main starts from: --config (JSON that
-    `auvsim run` writes), --name (participant name on SIM_ACK) and the bus options."""
-    parser = argparse.ArgumentParser(prog=prog, description=description)
-    parser.add_argument("--config", required=True, help=config_help)
-    parser.add_argument("--name", default=name, help="participant name on SIM_ACK")
-    add_bus_arguments(parser)
-    return parser
-
-
-def read_config(path: str) -> dict:
-    """A participant's JSON config."""
-    with open(path) as f:
-        return json.load(f)
-
-
-def bus_config(args) -> BusConfig:
-    """The BusConfig of parsed `add_bus_arguments` options."""
-    return BusConfig(args.lcm_url, args.channel_prefix, getattr(args, "tick_on", "sim_clock"),
-                     getattr(args, "run_id", None) or 0)

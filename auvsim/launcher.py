@@ -33,7 +33,9 @@ import lcm
 import yaml
 
 from auv import heartbeat_t, nav_t, run_info_t, sim_clock_t
-from auvsim import bus as busdef
+from auvbus.channels import AUV_HEARTBEAT, AUV_NAV, AUVSIM_RUN, DEFAULT_LCM_URL, SIM_CLOCK
+from auvbus.participant import LockstepParticipant
+from auvbus.runid import RUN_ID_ENV, run_id_accepted
 from auvsim.isolation import IsolationUnavailable, RunNamespace
 from auvsim.metrics import compute_metrics
 from auvsim.plots import summary_plot
@@ -244,7 +246,7 @@ def check_run(resolved: ResolvedScenario, options: "RunOptions") -> Optional[str
         listed = ", ".join(f"processes.{r}: external" for r in roles)
         return (f"{resolved.path}: {listed}, but without --lcm-url the run gets a bus of its own in a private "
                 f"network namespace, and the external process cannot join it. Give --lcm-url with the URL your "
-                f"process uses, e.g. --lcm-url '{busdef.DEFAULT_LCM_URL}' (see README: External roles)")
+                f"process uses, e.g. --lcm-url '{DEFAULT_LCM_URL}' (see README: External roles)")
     runs_dir = Path(options.runs_dir)
     if runs_dir.exists() and not runs_dir.is_dir():
         return f"--runs-dir {runs_dir}: is a file, not a folder (give a folder; a missing one is created)"
@@ -484,7 +486,7 @@ class Launcher:
         """AUVSIM_RUN about once a wall second while the run goes (from before its first process)."""
         now = time.monotonic()
         if self.announcing and now - self.last_announce >= period_s:
-            lc.publish(self.o.channel_prefix + busdef.AUVSIM_RUN, self.run_info().encode())
+            lc.publish(self.o.channel_prefix + AUVSIM_RUN, self.run_info().encode())
             self.last_announce = now
 
     def _on_clock(self, _ch: str, data: bytes) -> None:
@@ -493,7 +495,7 @@ class Launcher:
             clock = sim_clock_t.decode(data)
         except Exception:  # noqa: BLE001
             return
-        if busdef.run_id_accepted(self.run_id, clock.run_id):
+        if run_id_accepted(self.run_id, clock.run_id):
             self.last_clock = clock
         else:
             self.foreign_clocks += 1
@@ -630,7 +632,7 @@ class Launcher:
                 url, how = self.o.lcm_url, "joined an existing LCM network"
                 bus = DirectBus(url)
             else:
-                ns = RunNamespace(busdef.DEFAULT_LCM_URL)
+                ns = RunNamespace(DEFAULT_LCM_URL)
                 url, how, bus = ns.url, ns.how, ns
         except IsolationUnavailable as e:
             if cpu_claim is not None:
@@ -663,12 +665,12 @@ class Launcher:
             self.spawn_viewer = False
         self.ns = ns
         self.bus_info = {"url": url, "isolation": how}
-        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", **{busdef.RUN_ID_ENV: str(self.run_id)})
+        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", **{RUN_ID_ENV: str(self.run_id)})
         if not self.o.quiet:
             print(f"auvsim: run {self.s.name} -> {run_dir}\n  bus: {url} ({how})", file=sys.stderr)
             if self.o.lcm_url and url.startswith("udpm://") and "recv_buf_size" not in url:
                 print(f"  warning: the URL sets no recv_buf_size, so each socket gets the kernel's default "
-                      f"receive buffer and a busy run can lose datagrams; ours is {busdef.DEFAULT_LCM_URL}",
+                      f"receive buffer and a busy run can lose datagrams; ours is {DEFAULT_LCM_URL}",
                       file=sys.stderr)
 
         handlers = threading.current_thread() is threading.main_thread()  # signal handlers: main thread only
@@ -676,11 +678,11 @@ class Launcher:
             old_int = signal.signal(signal.SIGINT, self._on_signal)
             old_term = signal.signal(signal.SIGTERM, self._on_signal)
             old_hup = signal.signal(signal.SIGHUP, self._on_signal)  # a closed terminal: as SIGTERM
-        lc.subscribe(self.o.channel_prefix + busdef.AUV_HEARTBEAT, self._on_heartbeat)
+        lc.subscribe(self.o.channel_prefix + AUV_HEARTBEAT, self._on_heartbeat)
         if self.s.processes.plant == "external":
-            lc.subscribe(self.o.channel_prefix + busdef.SIM_CLOCK, self._on_clock)
+            lc.subscribe(self.o.channel_prefix + SIM_CLOCK, self._on_clock)
             if self.s.processes.tick_on == "nav":  # the run's time is the navigation's
-                lc.subscribe(self.o.channel_prefix + busdef.AUV_NAV, self._on_nav)
+                lc.subscribe(self.o.channel_prefix + AUV_NAV, self._on_nav)
         logger, participants, plant = self._processes(run_dir, url)
         if not self.o.quiet and self.lockstep_participants:
             print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)
@@ -863,7 +865,7 @@ class Launcher:
         """auvsim finish: how the run ended, as far as its log tells. Normally: a final tick at
         duration_s (or the mission ended); otherwise it did not end normally (the launcher died)."""
         try:
-            from auvsim.logs import read_log
+            from auvbus.eventlog import read_log
             clocks = read_log(self.finish_dir / "bus.lcmlog", ["SIM_CLOCK"], self.o.channel_prefix,
                               run_id=self.run_id or None).get("SIM_CLOCK", [])
         except Exception:  # noqa: BLE001
@@ -1172,10 +1174,10 @@ class Launcher:
         return metrics
 
 
-# A participant gives up when it has heard no SIM_CLOCK for this long (auvsim/bus.py,
+# A participant gives up when it has heard no SIM_CLOCK for this long (auvbus.participant,
 # LockstepParticipant; the plant sends a waiting tick's clock again every second, so only a plant
 # that does not run at all stays silent so long) and exits 3, blaming itself.
-PARTICIPANT_PLANT_SILENCE_S = float(inspect.signature(busdef.LockstepParticipant.__init__)
+PARTICIPANT_PLANT_SILENCE_S = float(inspect.signature(LockstepParticipant.__init__)
                                     .parameters["plant_silence_timeout_s"].default)
 # Our plant writes a progress line to its log every wall second, while it ticks and while it waits
 # for an ack (plant_mujoco/src/node/plant_node.cpp, maybeHeartbeat). Its log silent for a third of

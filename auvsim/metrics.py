@@ -8,7 +8,7 @@ import numpy as np
 from auv import autopilot_reference_t
 
 from auvsim.hull import hull_bottom_depth_m
-from auvsim.logs import read_log
+from auvbus.eventlog import read_log
 from auvsim.mission_metrics import mission_metrics
 from auvsim.step_response import step_metrics
 
@@ -32,7 +32,7 @@ def _tick_count(clocks: list, timed: list) -> int:
 def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | None = None,
                     seabed: dict | None = None, mission_outcome: dict | None = None) -> dict:
     """Energy, tracking and bus counters from a run's log; empty sections when a channel is absent.
-    Messages that cannot be the run's (another run id, a NaN, the wrong shape: auvsim.logs.read_log)
+    Messages that cannot be the run's (another run id, a NaN, the wrong shape: auvbus.eventlog.read_log)
     are left out and counted in `log_messages_skipped`.
     With the mission channels in the log: `pois`, `coverage_min` ... (auvsim.mission_metrics; `mission`
     is mission.json, for the camera model of the true-trajectory coverage and the hidden targets;
@@ -53,7 +53,7 @@ def compute_metrics(log_path: Path, channel_prefix: str = "", mission: dict | No
         "sim_time_s": max(m.utime for m in timed) * 1e-6 if timed else 0.0,
         "ticks": _tick_count(clocks, timed),
         "time_source": "AUV_STATE" if states else "AUV_NAV" if nav else "none",
-        # messages left out as not the run's own (auvsim.logs.read_log): {channel: {reason: count}}
+        # messages left out as not the run's own (auvbus.eventlog.read_log): {channel: {reason: count}}
         "log_messages_skipped": skipped,
     }
     if thr:
@@ -190,7 +190,7 @@ def _measured_step_responses(status: list, reference) -> dict:
     if reference is None or not status or reference[0].mode not in _STEP_MODES:
         return out
     ref, since_utime = reference
-    # The autopilot uses a reference from the tick after its publication on (auvsim.bus.Latched):
+    # The autopilot uses a reference from the tick after its publication on (auvbus.participant.Latched):
     # its status at the publication tick still answers the previous one.
     status = [m for m in status if m.utime > since_utime]
     if len(status) < 2:

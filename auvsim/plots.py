@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from auv import nav_t  # noqa: E402
-from auvsim.logs import read_log  # noqa: E402
+from auvbus.eventlog import read_log  # noqa: E402
 
 # nav_t validity bits of the plotted fields
 _VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE, _VALID_VELOCITY, _VALID_ANGULAR_VELOCITY = (

@@ -24,7 +24,7 @@ from typing import Callable, Optional
 import yaml
 
 from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, find_vehicle_file,
-                           free_bytes_at, load_scenario, read_yaml, run_size_problem, yaml_value)
+                           free_bytes_at, load_scenario, read_scenario_chain, run_size_problem, yaml_value)
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -67,11 +67,13 @@ def _sets_text(combo: dict) -> str:
 def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
     """(the --set values, the variant scenario mapping) per combination; ValueError on a --set
     path the scenario cannot take."""
-    base = read_yaml(scenario)  # the scenario loader's own reading: a key given twice is an error
+    chain = read_scenario_chain(scenario)  # the scenario loader's own reading, with the files it extends
+    base = chain.merged
     if isinstance(base.get("vehicle"), dict) and "file" in base["vehicle"]:
         file = base["vehicle"]["file"]  # where the scenario finds it (a shipped vehicle's bare name too)
-        found = find_vehicle_file(scenario, file) if isinstance(file, str) else None
-        base["vehicle"]["file"] = str((found or scenario.parent / str(file)).resolve())
+        named_in = chain.origin("vehicle.file")  # a base file's folder for an inherited vehicle.file
+        found = find_vehicle_file(named_in, file) if isinstance(file, str) else None
+        base["vehicle"]["file"] = str((found or named_in.parent / str(file)).resolve())
     out = []
     keys = [k for k, _ in sets]
     for i, values in enumerate(itertools.product(*[v for _, v in sets])):
@@ -252,7 +254,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
         print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
-    from auvsim.bus import DEFAULT_LCM_URL
+    from auvbus.channels import DEFAULT_LCM_URL
     from auvsim.isolation import IsolationUnavailable, RunNamespace
     try:  # each run gets a private bus (README: Isolation); a host that gives none runs no variant
         RunNamespace(DEFAULT_LCM_URL).close()

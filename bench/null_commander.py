@@ -13,8 +13,9 @@ import argparse
 import sys
 
 from auv import autopilot_status_t, nav_t, sim_clock_t, thruster_command_t
-from auvsim.bus import (AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_THRUSTER_CMD, BusConfig, LockstepParticipant,
-                        add_run_id_argument)
+from auvbus.channels import AUV_AUTOPILOT_STATUS, AUV_NAV, AUV_THRUSTER_CMD, BusConfig
+from auvbus.cli import add_run_id_argument
+from auvbus.participant import LockstepParticipant
 
 DOF_NAMES = ("surge", "sway", "heave", "yaw")
 

@@ -26,7 +26,8 @@ from pathlib import Path
 import lcm
 
 from auv import autopilot_reference_t, heartbeat_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL, RUN_ID_ENV
+from auvbus.channels import AUV_HEARTBEAT, AUV_REFERENCE, DEFAULT_LCM_URL
+from auvbus.runid import RUN_ID_ENV
 from auvsim.isolation import isolate
 
 REPO = Path(__file__).resolve().parents[1]

@@ -46,6 +46,10 @@ from dataclasses import dataclass, fields
 from enum import Enum
 from typing import Optional
 
+from auvbus.angles import wrap_angle
+from auvbus.contract import (VALID_ALTITUDE, VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION,
+                             VALID_VELOCITY)
+
 TAG = "NAV"
 MAX_DATAGRAM_BYTES = 1024
 FIELD_NAMES = ("t_s", "north_m", "east_m", "depth_m", "heading_deg", "altitude_m", "u_m_s", "v_m_s", "w_m_s",
@@ -55,14 +59,6 @@ MAX_ABS_DEPTH_M = 1.2e4
 MAX_ABS_SPEED_M_S = 100.0
 MAX_ABS_RATE_DEG_S = 3600.0
 MAX_T_S = 9.2e12  # keeps utime inside int64
-
-# auv.nav_t validity bits (the test checks they equal the generated constants)
-VALID_POSITION = 1
-VALID_DEPTH = 2
-VALID_ALTITUDE = 4
-VALID_ATTITUDE = 8
-VALID_VELOCITY = 16
-VALID_ANGULAR_VELOCITY = 32
 
 _GROUPS = (("north_m", "east_m"), ("u_m_s", "v_m_s", "w_m_s"), ("roll_deg", "pitch_deg"),
            ("p_deg_s", "q_deg_s", "r_deg_s"))
@@ -198,12 +194,6 @@ def format_datagram(d: NavDatagram) -> str:
     while values and values[-1] is None:
         values.pop()
     return ",".join([TAG] + ["" if v is None else repr(float(v)) for v in values]) + "\n"
-
-
-def wrap_angle(rad: float) -> float:
-    """Angle -> (-pi, pi]."""
-    a = math.remainder(rad, 2.0 * math.pi)
-    return math.pi if a <= -math.pi else a
 
 
 def to_nav_fields(d: NavDatagram) -> NavFields:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from auvsim.bus import bus_config, participant_parser, read_config
+from auvbus.cli import bus_config, participant_parser, read_config
 from mission_planner.config import from_json
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode

@@ -32,10 +32,13 @@ from typing import Optional
 
 from auv import (autopilot_reference_t, mission_plan_t, mission_status_t, nav_t, poi_detection_t,
                  sim_clock_t, thruster_state_t)
-from auvsim.bus import (AUV_MISSION_PLAN, AUV_MISSION_STATUS, AUV_NAV, AUV_POI_DETECTION, AUV_REFERENCE,
-                        AUV_THRUSTER_STATE, BusConfig, LockstepParticipant)
-from mission_planner.core import MissionPlanner, Nav, Output, Phase, Plan, PoiDetection, Reference
-from mission_planner.core.geometry import wrap_angle
+from auvbus.channels import (AUV_MISSION_PLAN, AUV_MISSION_STATUS, AUV_NAV, AUV_POI_DETECTION, AUV_REFERENCE,
+                             AUV_THRUSTER_STATE, BusConfig)
+from auvbus.participant import LockstepParticipant
+from auvbus.angles import wrap_angle
+from auvbus.contract import VALID_ALL, Phase
+from auvbus.values import Nav, Reference
+from mission_planner.core import MissionPlanner, Output, Plan, PoiDetection
 
 REFERENCE_REPEAT_US = 1_000_000  # the reference is re-sent at least once per simulated second
 
@@ -51,9 +54,13 @@ def nav_from_msg(m: nav_t) -> Optional[Nav]:
     """nav_t -> the core's Nav; None when a value is NaN or infinite."""
     if not nav_valid(m):
         return None
-    return Nav(position_ned_m=(float(m.position_ned[0]), float(m.position_ned[1]), float(m.position_ned[2])),
-               depth_m=float(m.depth), heading_rad=float(m.rpy[2]), altitude_m=float(m.altitude),
-               valid=int(m.valid) & 63)
+    return Nav(time_s=m.utime * 1e-6,
+               position_ned_m=(float(m.position_ned[0]), float(m.position_ned[1]), float(m.position_ned[2])),
+               depth_m=float(m.depth), rpy_rad=(float(m.rpy[0]), float(m.rpy[1]), float(m.rpy[2])),
+               velocity_body_m_s=(float(m.velocity_body[0]), float(m.velocity_body[1]), float(m.velocity_body[2])),
+               angular_velocity_body_rad_s=(float(m.angular_velocity_body[0]), float(m.angular_velocity_body[1]),
+                                            float(m.angular_velocity_body[2])),
+               valid=int(m.valid) & VALID_ALL, altitude_m=float(m.altitude))
 
 
 def reference_msg(ref: Reference, utime: int) -> autopilot_reference_t:

@@ -4,7 +4,9 @@ from __future__ import annotations
 import sys
 
 from auv import thruster_command_t, sim_clock_t
-from auvsim.bus import AUV_THRUSTER_CMD, LockstepParticipant, bus_config, participant_parser, read_config
+from auvbus.channels import AUV_THRUSTER_CMD
+from auvbus.cli import bus_config, participant_parser, read_config
+from auvbus.participant import LockstepParticipant
 from open_loop.schedule import CommandSchedule, ScheduleStep
 
 

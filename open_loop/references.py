@@ -9,7 +9,9 @@ import math
 import sys
 
 from auv import autopilot_reference_t, sim_clock_t
-from auvsim.bus import AUV_REFERENCE, LockstepParticipant, bus_config, participant_parser, read_config
+from auvbus.channels import AUV_REFERENCE
+from auvbus.cli import bus_config, participant_parser, read_config
+from auvbus.participant import LockstepParticipant
 from auvsim.schema import ReferenceStep
 
 MODES = {"idle": autopilot_reference_t.MODE_IDLE, "hold_pose": autopilot_reference_t.MODE_HOLD_POSE,

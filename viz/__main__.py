@@ -8,7 +8,7 @@ from pathlib import Path
 import viz  # noqa: F401  (turns Rerun analytics off before rerun is imported)
 import rerun as rr
 
-from auvsim.bus import add_bus_arguments, bus_config
+from auvbus.cli import add_bus_arguments, bus_config
 from viz.node import LOOPBACK, RecorderNode, spawn_viewer
 from viz.recording import Recorder, VehicleInfo, make_blueprint, open_stream
 from viz.replay import RRD_NAME

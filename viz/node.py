@@ -9,7 +9,7 @@ closes the file. SIGTERM/SIGINT close it too.
 
 A message that cannot be the run's own is not recorded, and is counted in the heartbeat's
 messages_invalid (README, *The bus*): one with a NaN/Inf value or an out-of-range field
-(auvsim.logs.message_problem), one of another run id, and one whose names differ from those the
+(auvbus.eventlog.message_problem), one of another run id, and one whose names differ from those the
 first message of its channel carried (the plant's thrusters, the autopilot's DOFs).
 """
 from __future__ import annotations
@@ -23,8 +23,9 @@ from pathlib import Path
 from typing import Optional
 
 from auv import sim_clock_t
-from auvsim.bus import BusConfig, LockstepParticipant
-from auvsim.logs import CHANNEL_TYPES, SHAPE_KEYS, message_problem
+from auvbus.channels import BusConfig
+from auvbus.participant import LockstepParticipant
+from auvbus.eventlog import CHANNEL_TYPES, SHAPE_KEYS, message_problem
 from viz import _analytics
 from viz.recording import RECORDED_CHANNELS, Recorder
 

@@ -53,6 +53,7 @@ from typing import Callable, Iterable, Optional, Sequence
 import numpy as np
 import yaml
 
+from auvbus.contract import VALID_ALTITUDE, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, VALID_VELOCITY, Mode, Phase
 from viz import _analytics
 
 _analytics.disable()  # before Rerun is imported (also when viz/__init__ did not run first)
@@ -72,13 +73,7 @@ TRAJECTORY_ENTITIES = ("/auv/state/trajectory", "/auv/nav/trajectory")
 FOOTPRINT_ENTITY = "/mission/camera/footprint"
 FOOTPRINT_STEP_M = 0.25           # a new footprint after this much travel ...
 FOOTPRINT_STEP_RAD = math.radians(10.0)   # ... or this much turn
-PHASE_MAPPING = 4                 # mission_status_t.PHASE_MAPPING
 
-# nav_t validity bits
-VALID_POSITION, VALID_DEPTH, VALID_ALTITUDE, VALID_ATTITUDE, VALID_VELOCITY = 1, 2, 4, 8, 16
-# autopilot_reference_t modes
-MODE_IDLE, MODE_HOLD_POSE, MODE_TRACK_LINE, MODE_SURGE_SPEED = 0, 1, 2, 3
-PHASES = ("IDLE", "DIVE", "SURVEY", "TRANSIT", "MAPPING", "END_ACTION", "DONE", "FAILED")
 DEG = 180.0 / math.pi
 
 COLOR_TRUTH = (60, 140, 255)
@@ -484,7 +479,7 @@ class Recorder:
         if self.pose_source != "nav" and _finite(q):
             self._pose_row(utime, p, (q[1], q[2], q[3], q[0]))
         self._trails["/auv/state/trajectory"].add(utime, p)
-        if self._mission.phase == PHASE_MAPPING:
+        if self._mission.phase == Phase.MAPPING:
             self._footprint(utime, p, m.rpy[2])
         row = self._row
         row("/plots/position/north/truth", utime, (p[0],))
@@ -576,13 +571,13 @@ class Recorder:
         dofs = ",".join(d for d, on in zip(("surge", "sway", "heave", "yaw"),
                                            (m.enable_surge, m.enable_sway, m.enable_heave, m.enable_yaw)) if on)
         p = [float(x) for x in m.pose_ned]
-        if m.mode in (MODE_HOLD_POSE, MODE_SURGE_SPEED):
-            what = "hold pose" if m.mode == MODE_HOLD_POSE else f"surge {m.speed:g} m/s at depth"
+        if m.mode in (Mode.HOLD_POSE, Mode.SURGE_SPEED):
+            what = "hold pose" if m.mode == Mode.HOLD_POSE else f"surge {m.speed:g} m/s at depth"
             label = f"{what} N {p[0]:g} E {p[1]:g} D {p[2]:g} heading {m.heading * DEG:.1f} deg"
             if _finite(p):
                 self.rec.log("/auv/reference/pose", rr.Points3D([p], radii=[0.05], colors=[(40, 200, 90)], labels=[label]))
             self.rec.log("/auv/reference/line", rr.Clear(recursive=False))
-        elif m.mode == MODE_TRACK_LINE:
+        elif m.mode == Mode.TRACK_LINE:
             a, b = [float(x) for x in m.line_start_ned], [float(x) for x in m.line_end_ned]
             label = f"track line ({a[0]:g}, {a[1]:g}, {a[2]:g}) -> ({b[0]:g}, {b[1]:g}, {b[2]:g}) at {m.speed:g} m/s"
             if _finite(a + b):
@@ -679,7 +674,7 @@ class Recorder:
             self._series("/plots/mission/coverage", [f"POI {i}" for i in ids])
             self._row("/plots/mission/coverage", utime, tuple(m.poi_coverage))
         if m.phase != st.phase:
-            name = PHASES[m.phase] if 0 <= m.phase < len(PHASES) else str(m.phase)
+            name = Phase(m.phase).name if 0 <= m.phase <= max(Phase) else str(m.phase)
             self._text("/mission/status", utime, f"phase {name} (POI {m.current_poi}, leg {m.current_leg})")
             st.phase = m.phase
         if m.current_poi != st.current_poi:

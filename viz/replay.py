@@ -17,7 +17,7 @@ from typing import Optional
 import viz  # noqa: F401  (turns Rerun analytics off before rerun is imported)
 import lcm
 
-from auvsim.logs import CHANNEL_TYPES, iter_events
+from auvbus.eventlog import CHANNEL_TYPES, iter_events
 from viz.recording import RECORDED_CHANNELS, Recorder, VehicleInfo, make_blueprint, open_stream
 
 LOG_NAME = "bus.lcmlog"
@@ -133,7 +133,7 @@ def build_recording(run_dir_or_log: Path, out_rrd: Optional[Path] = None, vehicl
                 continue
             try:
                 msg = CHANNEL_TYPES[ch].decode(data)
-            except Exception:  # noqa: BLE001 - a corrupt event is skipped, as auvsim.logs does
+            except Exception:  # noqa: BLE001 - a corrupt event is skipped, as auvbus.eventlog does
                 bad += 1
                 continue
             recorder.on_message(ch, msg)

@@ -23,7 +23,7 @@ import sys
 from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 
-COMPILED_MODULES = ("angles", "pid", "reference_models", "guidance", "allocation", "autopilot")
+COMPILED_MODULES = ("pid", "reference_models", "guidance", "allocation", "autopilot")
 _GROUP_LIBRARY = "compiled__mypyc"  # the shared library of mypyc's group "autopilot.core.compiled"
 _HERE = Path(__file__).resolve().parent
 RECORD = _HERE / "compiled.json"  # {module: sha256 of its source} of the compiled build

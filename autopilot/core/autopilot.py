@@ -22,17 +22,21 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Final
 
+from auvbus.contract import (VALID_ALTITUDE, VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION,
+                             VALID_VELOCITY)
+from auvbus.values import Nav, Reference
+
 from .allocation import CONTROLLED_AXES, AllocationResult, Allocator, CommandMixer, Thruster
-from .guidance import DOF_NAMES, Guidance, GuidanceConfig, Nav, NavValid, Reference
+from .guidance import DOF_NAMES, Guidance, GuidanceConfig
 from .pid import Pid, PidGains
 from .reference_models import ReferenceModelSpec
 
 # Module constants are Final: mypyc then reads them as constants, not from the module's dict.
 _TIME_EPSILON_S: Final = 1e-9
-_POSITION: Final = int(NavValid.POSITION)
-_VELOCITY: Final = int(NavValid.VELOCITY)
-_DEPTH_ALTITUDE: Final = int(NavValid.DEPTH | NavValid.ALTITUDE)
-_ATTITUDE_RATES: Final = int(NavValid.ATTITUDE | NavValid.ANGULAR_VELOCITY)
+_POSITION: Final = VALID_POSITION
+_VELOCITY: Final = VALID_VELOCITY
+_DEPTH_ALTITUDE: Final = VALID_DEPTH | VALID_ALTITUDE
+_ATTITUDE_RATES: Final = VALID_ATTITUDE | VALID_ANGULAR_VELOCITY
 OUTPUT_LAWS: Final = ("force", "command")  # AutopilotConfig.output
 
 
@@ -200,6 +204,7 @@ class NavDelayLine:
             ),
             angular_velocity_body_rad_s=a.angular_velocity_body_rad_s,
             valid=valid,
+            altitude_m=v.altitude_m,
         )
 
     def _delayed(self, cutoff_s: float) -> Nav:

@@ -14,90 +14,33 @@ taken out by sway (heading along the line) or surge (heading held across it).
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import IntEnum, IntFlag
 from typing import Final
 
-from .angles import wrap_angle
+from auvbus.angles import wrap_angle
+from auvbus.contract import (VALID_ALL, VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION,
+                             VALID_VELOCITY, HeadingPolicy, Mode, NavValid)
+from auvbus.values import Nav, Reference, Vector3
+
 from .reference_models import ReferenceModel, ReferenceModelSpec
 
 DOF_NAMES: Final = ("surge", "sway", "heave", "yaw")
-Vector3 = tuple[float, float, float]
 _MIN_LINE_LENGTH_M: Final = 1e-6
 
 
-class Mode(IntEnum):
-    """autopilot_reference_t.MODE_*"""
-
-    IDLE = 0  # all thrusters zero
-    HOLD_POSE = 1  # hold pose_ned and heading
-    TRACK_LINE = 2  # follow line_start_ned -> line_end_ned at speed
-    SURGE_SPEED = 3  # hold surge speed, depth pose_ned[2] and heading; sway not controlled
-
-
-class HeadingPolicy(IntEnum):
-    """autopilot_reference_t.HEADING_*"""
-
-    HOLD = 0  # keep the reference heading while tracking the line
-    ALONG_LINE = 1  # point the bow along the line
-
-
-class NavValid(IntFlag):
-    """nav_t.VALID_* bits."""
-
-    POSITION = 1
-    DEPTH = 2
-    ALTITUDE = 4
-    ATTITUDE = 8
-    VELOCITY = 16
-    ANGULAR_VELOCITY = 32
-    ALL = 63
-
-
-# The bits as plain integers: the control loop tests them every period, and IntFlag operations
-# cost microseconds each. Module constants are Final: mypyc reads them as constants.
-_POSITION: Final = int(NavValid.POSITION)
-_DEPTH: Final = int(NavValid.DEPTH)
-_ATTITUDE: Final = int(NavValid.ATTITUDE)
-_VELOCITY: Final = int(NavValid.VELOCITY)
-_ANGULAR_VELOCITY: Final = int(NavValid.ANGULAR_VELOCITY)
-_ALL: Final = int(NavValid.ALL)
+# The bits as plain integers (auvbus.contract): the control loop tests them every period, and
+# IntFlag operations cost microseconds each. Module constants are Final: mypyc reads them as
+# constants.
+_POSITION: Final = VALID_POSITION
+_DEPTH: Final = VALID_DEPTH
+_ATTITUDE: Final = VALID_ATTITUDE
+_VELOCITY: Final = VALID_VELOCITY
+_ANGULAR_VELOCITY: Final = VALID_ANGULAR_VELOCITY
+_ALL: Final = VALID_ALL
 
 # The nav_t bits each control loop measures its DOF with (surge and sway: the position in the
 # heading's level axes; surge speed: the DVL; heave: the depth; yaw: the heading).
 MEASURED_WITH: Final = {"surge": _POSITION | _ATTITUDE, "surge_speed": _VELOCITY, "sway": _POSITION | _ATTITUDE,
                  "heave": _DEPTH, "yaw": _ATTITUDE}
-
-
-# A value made every control period: a plain class, not a dataclass, so that mypyc compiles its
-# __init__ (autopilot/core/__init__.py).
-class Nav:
-    """Measured navigation (nav_t), SI units, NED world and FRD body frames."""
-
-    time_s: float  # simulation time of the measurement [s since the run started]
-    position_ned_m: Vector3  # CG north, east, down
-    depth_m: float  # CG depth below the surface, positive down
-    rpy_rad: Vector3  # roll, pitch, heading (ZYX Euler)
-    velocity_body_m_s: Vector3  # u, v, w over ground (DVL)
-    angular_velocity_body_rad_s: Vector3  # p, q, r (gyro)
-    valid: int  # NavValid bits (nav_t's int bit set); a cleared bit's fields are not used
-
-    def __init__(
-        self,
-        time_s: float,
-        position_ned_m: Vector3 = (0.0, 0.0, 0.0),
-        depth_m: float = 0.0,
-        rpy_rad: Vector3 = (0.0, 0.0, 0.0),
-        velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0),
-        angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0),
-        valid: int = NavValid.ALL,
-    ) -> None:
-        self.time_s = time_s
-        self.position_ned_m = position_ned_m
-        self.depth_m = depth_m
-        self.rpy_rad = rpy_rad
-        self.velocity_body_m_s = velocity_body_m_s
-        self.angular_velocity_body_rad_s = angular_velocity_body_rad_s
-        self.valid = valid
 
 
 def nav_from_fields(
@@ -128,31 +71,6 @@ def all_finite(*vectors: Sequence[float]) -> bool:
 def vector3(values: Sequence[float]) -> Vector3:
     """A 3-vector of floats from any sequence of three numbers."""
     return (float(values[0]), float(values[1]), float(values[2]))
-
-
-@dataclass(frozen=True)
-class Reference:
-    """What the autopilot should do (autopilot_reference_t)."""
-
-    mode: Mode | int = Mode.IDLE  # an int (the message's) becomes a Mode
-    pose_ned_m: Vector3 = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth
-    heading_rad: float = 0.0  # heading to hold, from north clockwise
-    line_start_ned_m: Vector3 = (0.0, 0.0, 0.0)
-    line_end_ned_m: Vector3 = (0.0, 0.0, 0.0)
-    speed_m_s: float = 0.0  # along-track speed (track line) or surge speed (surge speed)
-    heading_policy: HeadingPolicy | int = HeadingPolicy.HOLD
-    enable_surge: bool = True  # a disabled DOF gets no demand
-    enable_sway: bool = True
-    enable_heave: bool = True
-    enable_yaw: bool = True
-
-    def __post_init__(self) -> None:  # accepts the message's integers; unknown values raise
-        object.__setattr__(self, "mode", Mode(self.mode))
-        object.__setattr__(self, "heading_policy", HeadingPolicy(self.heading_policy))
-
-    @property
-    def enables(self) -> tuple[bool, bool, bool, bool]:
-        return (self.enable_surge, self.enable_sway, self.enable_heave, self.enable_yaw)
 
 
 def ned_to_level(north: float, east: float, heading_rad: float) -> tuple[float, float]:

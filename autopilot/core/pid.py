@@ -12,7 +12,7 @@ and it is clamped to the output limits.
 import math
 from dataclasses import dataclass
 
-from .angles import wrap_angle
+from auvbus.angles import wrap_angle
 
 
 @dataclass(frozen=True)

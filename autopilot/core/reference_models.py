@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from .angles import wrap_angle
+from auvbus.angles import wrap_angle
 
 
 # A value made every control period: a plain class, not a dataclass, so that mypyc compiles its

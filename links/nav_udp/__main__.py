@@ -29,7 +29,7 @@ import argparse
 import socket
 import sys
 
-from auvsim.bus import add_bus_arguments, bus_config
+from auvbus.cli import add_bus_arguments, bus_config
 
 DEFAULT_LISTEN = "127.0.0.1:9870"
 

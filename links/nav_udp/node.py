@@ -12,7 +12,8 @@ import time
 import lcm
 
 from auv import heartbeat_t, nav_t
-from auvsim.bus import AUV_HEARTBEAT, AUV_NAV, BusConfig, heartbeat_msg
+from auvbus.channels import AUV_HEARTBEAT, AUV_NAV, BusConfig
+from auvbus.participant import heartbeat_msg
 from links.nav_datagram import NavBridgeCore, NavFields
 
 HEARTBEAT_PERIOD_S = 1.0

@@ -39,7 +39,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from auvsim.bus import add_bus_arguments, bus_config
+from auvbus.cli import add_bus_arguments, bus_config
 from links.servo import ServoBridgeCore, parse_channel_map, parse_name_list
 
 

@@ -15,8 +15,9 @@ from typing import Protocol
 import lcm
 
 from auv import heartbeat_t, run_info_t, sim_clock_t, thruster_command_t
-from auvsim.bus import (AUV_HEARTBEAT, AUV_THRUSTER_CMD, AUVSIM_RUN, SIM_CLOCK, BusConfig, InterruptedWait,
-                        heartbeat_msg, run_id_accepted)
+from auvbus.channels import AUV_HEARTBEAT, AUV_THRUSTER_CMD, AUVSIM_RUN, SIM_CLOCK, BusConfig
+from auvbus.participant import InterruptedWait, heartbeat_msg
+from auvbus.runid import run_id_accepted
 from links.servo import ServoBridgeCore, Verdict
 
 HEARTBEAT_PERIOD_S = 1.0

@@ -12,7 +12,10 @@ import math
 
 import numpy as np
 
-from .geometry import EPS_M, Footprint, HeadingPolicy, Leg, Rectangle, course_rad, wrap_angle
+from auvbus.angles import wrap_angle
+from auvbus.contract import HeadingPolicy
+
+from .geometry import EPS_M, Footprint, Leg, Rectangle, course_rad
 
 DEFAULT_CELL_SIZE_M = 0.1
 MAX_CELLS = 4_000_000  # a finer grid is coarsened to this many cells

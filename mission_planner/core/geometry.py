@@ -21,18 +21,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum, IntEnum
+from enum import Enum
 
 import numpy as np
 
+from auvbus.angles import wrap_angle
+from auvbus.contract import HeadingPolicy
+
 Vector3 = tuple[float, float, float]
 EPS_M = 1e-9  # geometric tolerance [m]
-
-
-def wrap_angle(angle_rad: float) -> float:
-    """The angle wrapped into (-pi, pi] [rad]."""
-    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
 
 
 def heading_axes(heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -47,13 +44,6 @@ def course_rad(start_ned_m: Vector3, end_ned_m: Vector3) -> float | None:
     if math.hypot(d_north, d_east) <= EPS_M:
         return None
     return math.atan2(d_east, d_north)
-
-
-class HeadingPolicy(IntEnum):
-    """autopilot_reference_t.HEADING_*"""
-
-    HOLD = 0  # keep `heading` while tracking the line (lanes by sway)
-    ALONG_LINE = 1  # point the bow along the line
 
 
 class LegKind(str, Enum):

@@ -25,36 +25,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from enum import Enum, IntEnum
+from enum import Enum
+
+from auvbus.angles import wrap_angle
+from auvbus.contract import VALID_ALTITUDE, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, HeadingPolicy, Mode, Phase
+from auvbus.values import Nav, Reference
 
 from .coverage import CoverageGrid
 from .detection import DetectionModel, Detector, Target
-from .geometry import (Camera, Footprint, HeadingPolicy, LanePolicy, Leg, LegKind, Rectangle,
-                       Vector3, as_vector3, course_rad, lawnmower_legs, wrap_angle)
+from .geometry import (Camera, Footprint, LanePolicy, Leg, LegKind, Rectangle, Vector3, as_vector3,
+                       course_rad, lawnmower_legs)
 from .survey import survey_legs
 from .tour import EXACT_MAX_N, visit_order
-
-
-class Phase(IntEnum):
-    """mission_status_t.PHASE_*"""
-
-    IDLE = 0
-    DIVE = 1
-    SURVEY = 2
-    TRANSIT = 3
-    MAPPING = 4
-    END_ACTION = 5
-    DONE = 6
-    FAILED = 7
-
-
-class Mode(IntEnum):
-    """autopilot_reference_t.MODE_*"""
-
-    IDLE = 0
-    HOLD_POSE = 1
-    TRACK_LINE = 2
-    SURGE_SPEED = 3
 
 
 class EndAction(str, Enum):
@@ -70,38 +52,7 @@ class PoiState(str, Enum):
     FAILED = "failed"
 
 
-# nav_t.VALID_* bits
-VALID_POSITION, VALID_DEPTH, VALID_ALTITUDE, VALID_ATTITUDE = 1, 2, 4, 8
-VALID_ALL = 63
-_NEEDED = VALID_POSITION | VALID_DEPTH | VALID_ATTITUDE
-
-
-@dataclass(frozen=True)
-class Nav:
-    """Measured navigation (from nav_t), NED [m], heading from north clockwise [rad]."""
-
-    position_ned_m: Vector3
-    depth_m: float
-    heading_rad: float
-    altitude_m: float = math.nan  # above the seabed; used if VALID_ALTITUDE is set
-    valid: int = VALID_ALL  # nav_t.VALID_* bit set
-
-
-@dataclass(frozen=True)
-class Reference:
-    """What to publish on AUV_REFERENCE (autopilot_reference_t fields, SI units)."""
-
-    mode: Mode = Mode.IDLE
-    pose_ned_m: Vector3 = (0.0, 0.0, 0.0)  # HOLD_POSE: N, E, depth (TRACK_LINE: the line end)
-    heading_rad: float = 0.0  # HOLD: heading to keep; ALONG_LINE: the line's direction
-    line_start_ned_m: Vector3 = (0.0, 0.0, 0.0)
-    line_end_ned_m: Vector3 = (0.0, 0.0, 0.0)
-    speed_m_s: float = 0.0
-    heading_policy: HeadingPolicy = HeadingPolicy.HOLD
-    enable_surge: bool = True
-    enable_sway: bool = True
-    enable_heave: bool = True
-    enable_yaw: bool = True
+_NEEDED = VALID_POSITION | VALID_DEPTH | VALID_ATTITUDE  # what a usable navigation has
 
 
 @dataclass(frozen=True)

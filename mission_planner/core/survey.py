@@ -5,7 +5,9 @@ bow along every lane and transfer line."""
 
 from __future__ import annotations
 
-from .geometry import (HeadingPolicy, Lanes, Leg, LegKind, Rectangle, Vector3, course_rad,
+from auvbus.contract import HeadingPolicy
+
+from .geometry import (Lanes, Leg, LegKind, Rectangle, Vector3, course_rad,
                        lane_spacing_m, lawnmower_lanes)
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, sim_ack_t, sim_clock_t, thruster_command_t, thruster_state_t, vehicle_state_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 

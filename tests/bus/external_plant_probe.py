@@ -30,7 +30,8 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t, thruster_command_t
-from auvsim.bus import AUVSIM_RUN, DEFAULT_LCM_URL, run_id_accepted
+from auvbus.channels import AUVSIM_RUN, DEFAULT_LCM_URL
+from auvbus.runid import run_id_accepted
 from auvsim.isolation import isolate
 
 DT_S = 0.05                        # control period of the external plant

@@ -1,5 +1,5 @@
 """The start-up handshake from a participant's side: on a private network namespace it starts the
-scripted references process (a Python lockstep participant, auvsim.bus), waits for its first
+scripted references process (a Python lockstep participant, auvbus.participant), waits for its first
 heartbeat, then plays a plant waiting before tick 0: TRIALS times, STARTING heartbeats named
 "plant" SPACING_S apart, timing how long the participant takes to send a heartbeat after each.
 Writes the delays and the answers' states as JSON.
@@ -20,7 +20,7 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 TRIALS = 8

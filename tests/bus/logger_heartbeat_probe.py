@@ -23,7 +23,7 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, sim_ack_t, sim_clock_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 PREFIX = "HB_"

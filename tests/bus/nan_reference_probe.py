@@ -23,7 +23,7 @@ from pathlib import Path
 import lcm
 
 from auv import autopilot_reference_t, sim_clock_t, thruster_state_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 RUN_TIMEOUT_S = 240.0

@@ -13,7 +13,8 @@ import time
 import lcm
 
 from auv import heartbeat_t
-from auvsim.bus import DEFAULT_LCM_URL, BusConfig, LockstepParticipant
+from auvbus.channels import DEFAULT_LCM_URL, BusConfig
+from auvbus.participant import LockstepParticipant
 from auvsim.isolation import isolate
 
 MESSAGES = 200

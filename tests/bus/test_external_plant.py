@@ -10,7 +10,7 @@ from pathlib import Path
 
 import yaml
 
-from auvsim.logs import read_log
+from auvbus.eventlog import read_log
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]

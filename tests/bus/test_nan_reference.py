@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from auvsim.logs import raw_channel, read_log
+from auvbus.eventlog import raw_channel, read_log
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -83,7 +83,7 @@ def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
     assert r["clean_exit"] == 0, r
     clean, hostile = Path(r["clean_dir"]) / "bus.lcmlog", Path(r["hostile_dir"]) / "bus.lcmlog"
     beats = read_log(hostile, ["AUV_HEARTBEAT"])["AUV_HEARTBEAT"]
-    # The Python participants (auvsim.bus) counted both. The C++ logger refuses them too (else the run
+    # The Python participants (auvbus.participant) counted both. The C++ logger refuses them too (else the run
     # stalls at the forged seq: "logger did not answer"), but its last heartbeat in the log may come
     # before them (it stops recording before its DONE heartbeat), so its count is not read here.
     for name in ("autopilot", "references"):

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from auvsim.logs import raw_channel, read_log
+from auvbus.eventlog import raw_channel, read_log
 from auvsim.schema import load_scenario
 
 HERE = Path(__file__).resolve().parent

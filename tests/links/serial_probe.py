@@ -30,7 +30,7 @@ import lcm
 from auv import heartbeat_t, thruster_command_t
 
 RUN_ID = 0x5E41A1  # the run the bridge drives (--run-id): commands of any other run id are dropped
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 REPO = Path(__file__).resolve().parents[2]

@@ -6,16 +6,11 @@ import math
 import pytest
 
 from auv import nav_t
-from links import nav_datagram as nd
+from auvbus.angles import wrap_angle
 from links.nav_datagram import (DatagramError, NavBridgeCore, NavDatagram, Rejection, format_datagram,
-                                parse_datagram, to_nav_fields, wrap_angle)
+                                parse_datagram, to_nav_fields)
 
 FULL = "NAV,12.5,3.2,-1.05,2.0,87.5,8.1,0.12,-0.02,0.0,1.5,-2.0,0.1,-0.3,4.5\n"
-
-
-def test_validity_bits_are_nav_t_constants():
-    for name in ("POSITION", "DEPTH", "ALTITUDE", "ATTITUDE", "VELOCITY", "ANGULAR_VELOCITY"):
-        assert getattr(nd, "VALID_" + name) == getattr(nav_t, "VALID_" + name)
 
 
 def test_parse_full():

@@ -20,7 +20,7 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, nav_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
 
 REPO = Path(__file__).resolve().parents[2]

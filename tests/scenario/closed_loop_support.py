@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 import yaml
 
-from auvsim.logs import read_log
+from auvbus.eventlog import read_log
 from conftest import auvsim_command, shipped
 
 REPO = Path(__file__).resolve().parents[2]

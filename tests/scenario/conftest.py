@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from auvsim.logs import raw_channel, read_log
+from auvbus.eventlog import raw_channel, read_log
 
 REPO = Path(__file__).resolve().parents[2]
 VEHICLE_FILE = REPO / "vehicles" / "gavia_tested.yaml"

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from auvsim.logs import read_log
+from auvbus.eventlog import read_log
 from auvsim.step_response import average_power, energy, overshoot, settling_time, steady_state_error
 from closed_loop_support import first_time, run_variants, shipped, variant, yaw_moment
 

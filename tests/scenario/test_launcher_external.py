@@ -100,7 +100,7 @@ def test_a_run_ticked_on_navigation_ends_at_duration_s(tmp_path):
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     r = _probe(path, tmp_path / "runs", tmp_path / "nav.json", "--nav-only")
     assert r["launcher_exit"] == 0, r["metrics"]["reason"]
-    from auvsim.logs import read_log
+    from auvbus.eventlog import read_log
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD"], run_id=0)
     last = max(c.utime for c in log["AUV_THRUSTER_CMD"]) * 1e-6
     assert 10.0 - 0.05 <= last <= 10.0 + 1.0, last
@@ -110,7 +110,7 @@ def test_a_run_ticked_on_navigation_ends_at_duration_s(tmp_path):
 
 def main(argv: list[str]) -> int:
     from auvsim.isolation import isolate  # first: the namespace before any thread
-    from auvsim.bus import DEFAULT_LCM_URL
+    from auvbus.channels import DEFAULT_LCM_URL
     url, _ = isolate(DEFAULT_LCM_URL)
     import lcm
     from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t

@@ -43,7 +43,7 @@ import numpy as np
 import pytest
 import yaml
 
-from auvsim.logs import raw_channel, read_log
+from auvbus.eventlog import raw_channel, read_log
 from conftest import auvsim_command, shipped
 from auvsim.schema import ScenarioError, load_scenario
 from mission_planner.core import CoverageGrid, Rectangle

@@ -23,7 +23,8 @@ import yaml
 
 import autopilot.core
 from autopilot.core.autopilot import Autopilot, AutopilotConfig, DofControl, NavDelay
-from autopilot.core.guidance import Mode, Nav, Reference
+from auvbus.contract import Mode
+from auvbus.values import Nav, Reference
 from autopilot.core.pid import PidGains
 from autopilot.core.reference_models import ReferenceModelSpec
 

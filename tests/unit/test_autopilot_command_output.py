@@ -12,7 +12,8 @@ import yaml
 from autopilot.config import autopilot_config
 from autopilot.core.allocation import Allocator, CommandMixer, Thruster
 from autopilot.core.autopilot import Autopilot, AutopilotConfig, DofControl
-from autopilot.core.guidance import Mode, Nav, Reference
+from auvbus.contract import Mode
+from auvbus.values import Nav, Reference
 from autopilot.core.pid import PidGains
 from autopilot.core.reference_models import ReferenceModelSpec
 from auvsim.schema import Autopilot as AutopilotSection

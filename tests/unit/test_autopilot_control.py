@@ -10,7 +10,8 @@ import yaml
 
 from autopilot.core.allocation import configuration_matrix
 from autopilot.core.autopilot import Autopilot, AutopilotConfig, DofControl, Fault, NavDelay
-from autopilot.core.guidance import Mode, Nav, NavValid, Reference
+from auvbus.contract import Mode, NavValid
+from auvbus.values import Nav, Reference
 from autopilot.core.pid import PidGains
 from autopilot.core.reference_models import ReferenceModelSpec
 

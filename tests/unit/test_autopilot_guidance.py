@@ -7,14 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from auvbus.contract import HeadingPolicy, Mode, NavValid
+from auvbus.values import Nav, Reference
 from autopilot.core.guidance import (
     Guidance,
     GuidanceConfig,
-    HeadingPolicy,
-    Mode,
-    Nav,
-    NavValid,
-    Reference,
     body_to_ned,
     heading_rate,
     level_to_ned,

@@ -5,7 +5,9 @@ import math
 from auv import autopilot_reference_t, nav_t
 
 from autopilot.core.autopilot import Autopilot
-from autopilot.core.guidance import DOF_NAMES, HeadingPolicy, Mode, Nav
+from auvbus.contract import HeadingPolicy, Mode
+from auvbus.values import Nav
+from autopilot.core.guidance import DOF_NAMES
 from autopilot.node import nav_from_msg, reference_from_msg, status_msg
 from test_autopilot_control import FAR, config, gavia_thrusters
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.core.angles import wrap_angle
+from auvbus.angles import wrap_angle
 from autopilot.core.reference_models import (
     FirstOrderReference,
     ReferenceModelSpec,

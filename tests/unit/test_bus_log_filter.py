@@ -1,4 +1,4 @@
-"""The run's log as metrics read it (auvsim.logs.read_log, auvsim.metrics.compute_metrics): messages
+"""The run's log as metrics read it (auvbus.eventlog.read_log, auvsim.metrics.compute_metrics): messages
 of the wrong shape, with NaN/Inf, or of another run id, as a broken or hostile sender on a shared
 bus may publish (issue 14 item 15), are skipped and counted, and the rest gives the run's figures.
 The logs are written by hand with LCM's event log writer: no simulation."""
@@ -11,7 +11,7 @@ import lcm
 import pytest
 
 from auv import autopilot_reference_t, autopilot_status_t, mission_status_t, sim_clock_t, thruster_state_t
-from auvsim.logs import read_log
+from auvbus.eventlog import read_log
 from auvsim.metrics import compute_metrics
 
 RUN, OTHER = 4242, 777

@@ -9,7 +9,7 @@ import pytest
 
 from auv import (autopilot_reference_t, autopilot_status_t, nav_t, sim_clock_t, thruster_command_t,
                  thruster_state_t)
-from auvsim.bus import BusConfig
+from auvbus.channels import BusConfig
 from autopilot.core.autopilot import Autopilot
 from autopilot.node import AutopilotNode, reference_from_msg
 from mission_planner.core import MissionPlanner

@@ -1,5 +1,5 @@
 """The lockstep participant's handling of the run id, of SIM_CLOCK seq jumps and of the start-up
-handshake (auvsim.bus.LockstepParticipant), on LCM's in-process `memq://` bus: no network."""
+handshake (auvbus.participant.LockstepParticipant), on LCM's in-process `memq://` bus: no network."""
 from __future__ import annotations
 
 import subprocess
@@ -9,9 +9,9 @@ import time
 import pytest
 
 from auv import heartbeat_t, run_info_t, sim_ack_t, sim_clock_t
-from auvsim import bus
-from auvsim.bus import (AUV_HEARTBEAT, AUVSIM_RUN, SIM_ACK, BusConfig, Latched,
-                        LockstepParticipant)
+from auvbus import cli, participant
+from auvbus.channels import AUV_HEARTBEAT, AUVSIM_RUN, SIM_ACK, BusConfig
+from auvbus.participant import Latched, LockstepParticipant
 
 RUN = 0x1234_5678_9ABC_DEF0   # this run's id
 OTHER = 0x0FED_CBA9_8765_4321  # another run's
@@ -209,29 +209,29 @@ def test_a_starting_plant_heartbeat_is_answered_at_once_and_rate_limited():
     assert [hb.state for hb in h.heartbeats] == [heartbeat_t.STATE_STARTING]
     h.send(AUV_HEARTBEAT, plant_heartbeat(heartbeat_t.STATE_STARTING))  # within 0.1 s: no second answer
     assert len(h.heartbeats) == 1
-    time.sleep(bus.STARTING_REPLY_MIN_S + 0.02)
+    time.sleep(participant.STARTING_REPLY_MIN_S + 0.02)
     h.send(AUV_HEARTBEAT, plant_heartbeat(heartbeat_t.STATE_STARTING))
     assert len(h.heartbeats) == 2
-    time.sleep(bus.STARTING_REPLY_MIN_S + 0.02)
+    time.sleep(participant.STARTING_REPLY_MIN_S + 0.02)
     h.send(AUV_HEARTBEAT, plant_heartbeat(heartbeat_t.STATE_RUNNING))  # a running plant needs no answer
     assert len(h.heartbeats) == 2
 
 
 def test_run_id_option_defaults_to_the_environment(monkeypatch):
-    parser = bus.participant_parser("p", "d", "probe", "c")
+    parser = cli.participant_parser("p", "d", "probe", "c")
     monkeypatch.setenv("AUVSIM_RUN_ID", str(RUN))
-    parser = bus.participant_parser("p", "d", "probe", "c")
-    assert bus.bus_config(parser.parse_args(["--config", "x"])).run_id == RUN
-    assert bus.bus_config(parser.parse_args(["--config", "x", "--run-id", "7"])).run_id == 7
+    parser = cli.participant_parser("p", "d", "probe", "c")
+    assert cli.bus_config(parser.parse_args(["--config", "x"])).run_id == RUN
+    assert cli.bus_config(parser.parse_args(["--config", "x", "--run-id", "7"])).run_id == 7
     monkeypatch.delenv("AUVSIM_RUN_ID")
-    parser = bus.participant_parser("p", "d", "probe", "c")
-    assert bus.bus_config(parser.parse_args(["--config", "x"])).run_id == 0
+    parser = cli.participant_parser("p", "d", "probe", "c")
+    assert cli.bus_config(parser.parse_args(["--config", "x"])).run_id == 0
 
 
 @pytest.mark.integration  # an interpreter of its own reads the environment
 @pytest.mark.parametrize("value", ["0", "-3", "abc", str(2**63)])
 def test_a_bad_run_id_in_the_environment_is_refused_naming_it(value):
-    code = "from auvsim.bus import participant_parser; participant_parser('p', 'd', 'n', 'c').parse_args(['--config', 'x'])"
+    code = "from auvbus.cli import participant_parser; participant_parser('p', 'd', 'n', 'c').parse_args(['--config', 'x'])"
     r = subprocess.run([sys.executable, "-c", code], env={**__import__("os").environ, "AUVSIM_RUN_ID": value},
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2

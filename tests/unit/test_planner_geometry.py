@@ -6,10 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from auvbus.angles import wrap_angle
+from auvbus.contract import HeadingPolicy
 from mission_planner.core.geometry import (
-    Camera, Footprint, HeadingPolicy, LanePolicy, LegKind, Rectangle, camera_footprint,
+    Camera, Footprint, LanePolicy, LegKind, Rectangle, camera_footprint,
     footprint_on_lanes, footprint_size_m, lane_offsets_m, lane_spacing_m, lawnmower_legs,
-    mapping_lanes, wrap_angle,
+    mapping_lanes,
 )
 
 TOL = 1e-9

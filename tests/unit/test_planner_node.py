@@ -6,7 +6,8 @@ import json
 import math
 
 from auv import nav_t
-from mission_planner.core import MissionPlanner, Nav, Rectangle
+from auvbus.values import Nav
+from mission_planner.core import MissionPlanner, Rectangle
 from mission_planner.core.state_machine import Plan
 from mission_planner.node import nav_from_msg, outcome, plan_msg, status_msg, status_reason, write_atomically
 from auvsim.schema import Mission
@@ -42,7 +43,7 @@ def _mission(**changes) -> Mission:
 
 def test_status_reason_and_done_file(tmp_path):
     planner = MissionPlanner(mission_config(_mission(), seabed_depth_m=8.0))
-    nav = Nav((0.0, 0.0, 0.0), 0.0, 0.0, altitude_m=8.0)
+    nav = Nav(0.0, (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), altitude_m=8.0)
     out = planner.step(0.0, nav)
     t = 0.0
     while not out.done:  # the vehicle never moves: the dive times out, the mission fails

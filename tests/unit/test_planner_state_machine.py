@@ -8,10 +8,12 @@ import time
 import pytest
 
 from mission_planner.core.detection import DetectionModel, Target
-from mission_planner.core.geometry import (Camera, HeadingPolicy, LanePolicy, LegKind, Rectangle,
-                                           wrap_angle)
+from auvbus.angles import wrap_angle
+from auvbus.contract import VALID_ATTITUDE, VALID_POSITION, HeadingPolicy, Mode, Phase
+from auvbus.values import Nav
+from mission_planner.core.geometry import Camera, LanePolicy, LegKind, Rectangle
 from mission_planner.core.state_machine import (
-    EndAction, MappingConfig, MissionConfig, MissionPlanner, Mode, Nav, Phase, Poi, PoiState,
+    EndAction, MappingConfig, MissionConfig, MissionPlanner, Poi, PoiState,
     SurveyConfig, Tolerances,
 )
 
@@ -31,7 +33,7 @@ class FakeVehicle:
         self.frozen = False
 
     def nav(self) -> Nav:
-        return Nav((self.n, self.e, self.d), self.d, wrap_angle(self.h),
+        return Nav(0.0, (self.n, self.e, self.d), self.d, (0.0, 0.0, wrap_angle(self.h)),
                    altitude_m=SEABED_M - self.d)
 
     def move(self, ref, dt=DT_S):
@@ -247,11 +249,11 @@ def test_dive_timeout_fails_the_mission():
 def test_idle_until_navigation_is_usable_and_no_pois_surfaces():
     config = MissionConfig(mapping=mapping(), tolerances=TOLERANCES, transit_depth_m=3.0)
     planner = MissionPlanner(config)
-    bad = Nav((math.nan, 0.0, 0.0), 0.0, 0.0)
+    bad = Nav(0.0, (math.nan, 0.0, 0.0), 0.0)
     out = planner.step(0.0, bad)
     assert out.phase == Phase.IDLE and out.reference.mode == Mode.IDLE and not out.done
     assert all(math.isfinite(v) for v in out.reference.pose_ned_m)
-    out = planner.step(0.1, Nav((1.0, 2.0, 0.0), 0.0, 0.5, valid=1 | 8))  # no depth
+    out = planner.step(0.1, Nav(0.1, (1.0, 2.0, 0.0), 0.0, (0.0, 0.0, 0.5), valid=VALID_POSITION | VALID_ATTITUDE))  # no depth
     assert out.phase == Phase.IDLE
     vehicle = FakeVehicle(north=1.0, east=2.0)
     outputs, _ = run(planner, vehicle)
@@ -268,7 +270,7 @@ def test_planning_is_fast_with_many_pois():
         pois = tuple(Poi(i, (10.0 * (i % 5), 12.0 * (i // 5), SEABED_M)) for i in range(n))
         config = MissionConfig(mapping=mapping(LanePolicy.SWAY_BETWEEN_LANES), known_pois=pois)
         t0 = time.perf_counter()
-        out = MissionPlanner(config).step(0.0, Nav((0.0, 0.0, 0.0), 0.0, 0.0))
+        out = MissionPlanner(config).step(0.0, Nav(0.0))
         assert time.perf_counter() - t0 < 0.5
         assert len(out.plan.visit_order) == n and out.plan_changed
 

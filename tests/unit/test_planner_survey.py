@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from mission_planner.core.geometry import HeadingPolicy, LegKind, Rectangle
+from auvbus.contract import HeadingPolicy
+from mission_planner.core.geometry import LegKind, Rectangle
 from mission_planner.core.survey import survey_lane_spacing_m, survey_lanes, survey_legs
 
 

@@ -19,9 +19,9 @@ from pathlib import Path
 import lcm
 
 from auv import heartbeat_t, sim_ack_t, sim_clock_t
-from auvsim.bus import DEFAULT_LCM_URL
+from auvbus.channels import DEFAULT_LCM_URL
 from auvsim.isolation import isolate
-from auvsim.logs import iter_events
+from auvbus.eventlog import iter_events
 
 ACK_TIMEOUT_S = 10.0
 START_TIMEOUT_S = 30.0

@@ -18,8 +18,8 @@ import pytest
 from viz_fixtures import SHORT_DURATION_S, blueprint_entities, read_rrd, run_short_case_study
 
 from auv import mission_plan_t, mission_status_t, poi_detection_t, sim_ack_t
-from auvsim.bus import BusConfig
-from auvsim.logs import iter_events, read_log
+from auvbus.channels import BusConfig
+from auvbus.eventlog import iter_events, read_log
 from viz.node import RecorderNode
 from viz.recording import (TRAJECTORY_ENTITIES, Recorder, VehicleInfo, make_blueprint, open_stream,
                            quat_xyzw_from_rpy)
