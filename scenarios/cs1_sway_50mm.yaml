@@ -7,36 +7,16 @@
 # command per metre of error, and its thrust is 12 N c|c| (case_study.yaml, propeller law).
 # Every tunnel thruster is switched to the 50 mm model (tables 6.1/6.2 differ only in the
 # thruster size). Sensors as cs1_sway_100mm.yaml (table 6.3 resolution, delay and rate).
+extends: cs1_sway_100mm.yaml
 name: cs1_sway_50mm
 description: Case study 1, sway 1 m, 50 mm TSL thrusters, P = 70 servo deg/m (kp 70/90 /m, command output)
-seed: 1
-duration_s: 60
 vehicle:
-  file: ../vehicles/case_study.yaml
   overrides:
     thrusters:
       sway_fore: {model: tsl_50mm}
       sway_aft: {model: tsl_50mm}
       heave_fore: {model: tsl_50mm}
       heave_aft: {model: tsl_50mm}
-environment:
-  seabed_depth_m: 20.0
-initial_state:
-  position_ned_m: [0.0, 0.0, 2.0]
-sensors:                 # thesis table 6.3
-  position: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  depth: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  heading: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
-clock:
-  control_period_s: 0.01   # table 6.3 rate
-  physics_timestep_s: 0.005
-processes:
-  commander: autopilot
-  references: scripted
 autopilot:
-  output: command          # the PID's output is the servo command / 90, as the thesis's
   dofs:
-    sway: {kp: 0.777777777778}   # P = 70 servo deg per m over 90 deg
-references:
-  - {t_s: 0, mode: hold_pose, pose_ned_m: [0.0, 1.0, 2.0], heading_deg: 0,
-     enable: {surge: false, sway: true, heave: false, yaw: false}}
+    sway: {kp: 0.777777777778}

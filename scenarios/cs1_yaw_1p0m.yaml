@@ -13,34 +13,16 @@
 # pair's kp in N m/rad, which is why it turns faster and overshoots more (fig. 6.3a).
 # Sensors: table 6.3 (heading 0.6 deg, 0.25 s delay, 0.01 s); no computational delay, as in
 # cs1_sway_100mm.yaml (case study 2 studies delay). The heave pair stays at 0.5 m (unused).
+extends: cs1_yaw_0p5m.yaml
 name: cs1_yaw_1p0m
 description: Case study 1, yaw 90 deg on the spot, 100 mm pair at 1.0 m, P = 1 (71.3 N m/rad)
-seed: 1
-duration_s: 60
 vehicle:
-  file: ../vehicles/case_study.yaml
   overrides:
     thrusters:
-      sway_fore: {position_body_m: [1.0, 0.0, 0.0]}
-      sway_aft: {position_body_m: [-1.0, 0.0, 0.0]}
-environment:
-  seabed_depth_m: 20.0
-initial_state:
-  position_ned_m: [0.0, 0.0, 2.0]
-sensors:                 # thesis table 6.3
-  position: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  depth: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  heading: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
-  attitude: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
-clock:
-  control_period_s: 0.01   # table 6.3 rate
-  physics_timestep_s: 0.005
-processes:
-  commander: autopilot
-  references: scripted
+      sway_fore:
+        position_body_m: [1.0, 0.0, 0.0]
+      sway_aft:
+        position_body_m: [-1.0, 0.0, 0.0]
 autopilot:
   dofs:
     yaw: {kp: 71.3}
-references:
-  - {t_s: 0, mode: hold_pose, pose_ned_m: [0.0, 0.0, 2.0], heading_deg: 90,
-     enable: {surge: false, sway: false, heave: false, yaw: true}}

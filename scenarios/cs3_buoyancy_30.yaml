@@ -10,31 +10,8 @@
 # neutral and only 0.2 m depth (0.8 m shortfall) at 30 N. A P controller's shortfall is
 # (B - W) / kp, and 30 N / 0.8 m = 37.5 N/m: the figure fits kp = 37.33 N/m, so it is used here.
 # Start: CG 0.1 m deep (the hull's top at the surface). Sensors: table 6.3.
+extends: cs3_buoyancy_0.yaml
 name: cs3_buoyancy_30
 description: Case study 3, dive to 1 m, 100 mm vertical pair, kp 37.33 N/m (P = 30), net buoyancy 30 N
-seed: 1
-duration_s: 60
 vehicle:
-  file: ../vehicles/case_study.yaml
-  overrides:
-    net_buoyancy_n: 30.0
-environment:
-  seabed_depth_m: 20.0
-initial_state:
-  position_ned_m: [0.0, 0.0, 0.1]
-sensors:                 # thesis table 6.3
-  position: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  depth: {sample_period_s: 0.01, delay_s: 0.25, resolution_m: 0.1}
-  heading: {sample_period_s: 0.01, delay_s: 0.25, resolution_deg: 0.6}
-clock:
-  control_period_s: 0.01   # table 6.3 rate
-  physics_timestep_s: 0.005
-processes:
-  commander: autopilot
-  references: scripted
-autopilot:
-  dofs:
-    heave: {kp: 37.33}
-references:
-  - {t_s: 0, mode: hold_pose, pose_ned_m: [0.0, 0.0, 1.0], heading_deg: 0,
-     enable: {surge: false, sway: false, heave: true, yaw: false}}
+  overrides: {net_buoyancy_n: 30.0}

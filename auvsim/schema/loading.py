@@ -13,7 +13,7 @@ from pydantic import ValidationError
 
 from auvsim.schema.base import ScenarioError, _PathError
 from auvsim.schema.feasibility import _check_actuated, _check_hull_placement, _check_speeds
-from auvsim.schema.messages import _format
+from auvsim.schema.messages import _format, _in_overrides
 from auvsim.schema.scenario import ResolvedScenario, Scenario
 from auvsim.schema.vehicle import Thruster, Vehicle
 from auvsim.schema.yaml_files import _file_kind, _parse_yaml, _Refused, deep_merge, read_yaml
@@ -46,14 +46,15 @@ def find_vehicle_file(scenario_path: Path, value: str) -> Optional[Path]:
     return next((p for p in vehicle_candidates(scenario_path, value) if os.path.lexists(p)), None)
 
 
-def _read_vehicle_file(path: Path, value: str) -> tuple[Path, dict]:
+def _read_vehicle_file(path: Path, value: str, relative_to: Optional[Path] = None) -> tuple[Path, dict]:
     """(the vehicle file a scenario names, its mapping); ScenarioError naming the scenario, the field
     vehicle.file, the value and the resolved path. The file must exist, be a regular file (a FIFO
     would block the read, a device is no file) and be named *.yaml or *.yml (so that no path, a
     typo or a hostile scenario's, makes a run as root read a system file such as /etc/shadow): all
-    checked by stat and name before the file is opened."""
-    candidates = vehicle_candidates(path, value)
-    found = find_vehicle_file(path, value)
+    checked by stat and name before the file is opened. `relative_to`: the scenario file whose folder
+    a relative value is taken in (default `path`; a base file for an inherited vehicle.file)."""
+    candidates = vehicle_candidates(relative_to or path, value)
+    found = find_vehicle_file(relative_to or path, value)
     field = f"{path}: field 'vehicle.file': '{value}'"
     if found is None:
         if len(candidates) == 1:
@@ -91,16 +92,112 @@ def _read_vehicle_file(path: Path, value: str) -> tuple[Path, dict]:
     return found, data
 
 
-def load_scenario(path: str | Path) -> ResolvedScenario:
-    """Reads and validates a scenario and its vehicle; raises ScenarioError on any bad input."""
+# A scenario may be a variant of another: `extends: base.yaml` (a path relative to the variant's
+# folder) takes the base file's mapping and deep-merges the variant's over it: mappings merge key by
+# key, any other value (a number, a text, a list) replaces the base's whole. A base may extend
+# another; a chain is at most MAX_EXTENDS files deep and may not come back to a file of its own.
+# Each file of a chain is read with the limits of read_yaml (size, nesting, aliases, NUL bytes).
+EXTENDS_KEY = "extends"
+MAX_EXTENDS = 8
+
+
+class ScenarioChain:
+    """A scenario file and the files it extends: `files` from the base to the file loaded, each with
+    its own mapping (without `extends:`); `merged` the mapping they make together."""
+
+    def __init__(self, files: list[tuple[Path, dict]]):
+        self.files = files
+        self.path = files[-1][0]
+        merged: dict = {}
+        for _, data in files:
+            merged = deep_merge(merged, data)
+        self.merged = merged
+
+    def origin(self, field: str) -> Path:
+        """The file that gives the value of a field path ("mission.camera.depth_m", "references.2.t_s"):
+        the last of the chain that sets it (or a list or value holding it); the file loaded for a field
+        no file sets (a default, a missing field)."""
+        for file, data in reversed(self.files):
+            if _in_overrides(data, field):
+                return file
+        return self.path
+
+    def attribute(self, message: str) -> str:
+        """A message's lines of the form "<file loaded>: field 'x': ..." name instead the file the
+        value of x comes from, when that is a base file ("<base>: field 'x' (extended by <file>): ...")."""
+        if len(self.files) == 1:
+            return message
+        prefix = f"{self.path}: field '"
+        lines = []
+        for line in message.split("\n"):
+            if line.startswith(prefix):
+                field = line[len(prefix):].split("'", 1)[0]
+                origin = self.origin(field)
+                if origin != self.path:
+                    line = f"{origin}: field '{field}' (extended by {self.path})" + line[len(prefix) + len(field) + 1:]
+            lines.append(line)
+        return "\n".join(lines)
+
+
+def read_scenario_chain(path: str | Path) -> ScenarioChain:
+    """A scenario file and the chain of files it `extends:`; ScenarioError naming the file and the
+    field 'extends' for a base that is missing, not a *.yaml or *.yml file, a vehicle file, a file
+    already in the chain (a cycle) or one more than MAX_EXTENDS files deep."""
     path = Path(path)
-    raw = read_yaml(path)
+    files: list[tuple[Path, dict]] = []
+    seen: list[Path] = []
+    current, data = path, read_yaml(path)
+    while True:
+        data = dict(data)
+        value = data.pop(EXTENDS_KEY, None)
+        files.append((current, data))
+        seen.append(current.resolve())
+        if value is None:
+            break
+        field = f"{current}: field '{EXTENDS_KEY}'"
+        if not isinstance(value, str) or not value.endswith(VEHICLE_SUFFIXES):
+            raise ScenarioError(f"{field}: expected the path of the scenario file this one varies (*.yaml or "
+                                f"*.yml, relative to this file's folder), not {value!r}")
+        base = current.parent / value
+        if base.resolve() in seen:
+            cycle = " -> ".join(str(f) for f, _ in files) + f" -> {base}"
+            raise ScenarioError(f"{field}: '{value}' ({base}) is already in the chain of files it extends "
+                                f"({cycle}): a file may not extend itself, directly or through others")
+        if len(files) >= MAX_EXTENDS:
+            raise ScenarioError(f"{field}: '{value}' would make a chain of more than {MAX_EXTENDS} files "
+                                f"({' -> '.join(str(f) for f, _ in files)} -> {base}): expected at most "
+                                f"{MAX_EXTENDS}")
+        try:
+            data = _parse_yaml(base)
+        except _Refused as e:
+            raise ScenarioError(f"{field}: '{value}' ({base}): {e.message}") from None
+        if _vehicle_keys(data):
+            raise ScenarioError(f"{field}: '{value}' ({base}) is a vehicle file, not a scenario: 'extends' names "
+                                f"the scenario this one varies (a vehicle goes in vehicle.file)")
+        current = base
+    files.reverse()
+    return ScenarioChain(files)
+
+
+def load_scenario(path: str | Path) -> ResolvedScenario:
+    """Reads and validates a scenario (with the files it extends) and its vehicle; raises
+    ScenarioError on any bad input, naming the file each wrong value comes from."""
+    chain = read_scenario_chain(path)
+    try:
+        return _load_resolved(chain)
+    except ScenarioError as e:
+        raise ScenarioError(chain.attribute(str(e))) from None
+
+
+def _load_resolved(chain: ScenarioChain) -> ResolvedScenario:
+    path, raw = chain.path, chain.merged
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as e:
         raise ScenarioError(_format(path, e)) from None
 
-    vehicle_path, vfile = _read_vehicle_file(path, scenario.vehicle.file)
+    # vehicle.file is relative to the file that names it (a base file for an inherited one)
+    vehicle_path, vfile = _read_vehicle_file(path, scenario.vehicle.file, chain.origin("vehicle.file"))
     over, known = scenario.vehicle.overrides.get("thrusters"), vfile.get("thrusters")
     if isinstance(over, dict) and isinstance(known, dict):
         for name in over:
@@ -158,5 +255,14 @@ def _vehicle_keys(data: dict) -> bool:
 
 
 def json_schema() -> dict:
-    """JSON Schema of scenario files, for editors."""
-    return Scenario.model_json_schema()
+    """JSON Schema of scenario files, for editors: a file with `extends:` (a variant) need not
+    repeat the keys its base gives."""
+    schema = Scenario.model_json_schema()
+    required = schema.pop("required", [])
+    schema["properties"][EXTENDS_KEY] = {
+        "type": "string", "title": "Extends",
+        "description": "path of the scenario file this one varies, relative to this file's folder: its values "
+                       "are taken, and this file's merged over them (mappings key by key, a list replaced whole)"}
+    schema["if"] = {"not": {"required": [EXTENDS_KEY]}}
+    schema["then"] = {"required": required}
+    return schema
