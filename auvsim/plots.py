@@ -11,12 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from auv import nav_t  # noqa: E402
+from auvbus.contract import (VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION,  # noqa: E402
+                             VALID_VELOCITY)
 from auvbus.eventlog import read_log  # noqa: E402
 
-# nav_t validity bits of the plotted fields
-_VALID_POSITION, _VALID_DEPTH, _VALID_ATTITUDE, _VALID_VELOCITY, _VALID_ANGULAR_VELOCITY = (
-    nav_t.VALID_POSITION, nav_t.VALID_DEPTH, nav_t.VALID_ATTITUDE, nav_t.VALID_VELOCITY, nav_t.VALID_ANGULAR_VELOCITY)
 
 
 def _degrees(series: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -86,8 +84,8 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
     if not states:  # navigation: what its validity bits leave out is a gap (the position panels
         # draw the measured line alone, masked there)
         valid = np.array([n.valid for n in nav])
-        for bits, values in ((_VALID_ATTITUDE, heading_rad[:, None]), (_VALID_VELOCITY, vel),
-                             (_VALID_ANGULAR_VELOCITY, rate_deg[:, None])):
+        for bits, values in ((VALID_ATTITUDE, heading_rad[:, None]), (VALID_VELOCITY, vel),
+                             (VALID_ANGULAR_VELOCITY, rate_deg[:, None])):
             values[(valid & bits) == 0] = np.nan
     heading_deg = _unwrapped_deg(heading_rad)
     thr = msgs.get("AUV_THRUSTER_STATE", [])
@@ -99,10 +97,10 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
     ref_ned = _status_reference_ned(status)
     horizontal = ((ref_ned[0], ref_ned[1]), (ref_ned[0], ref_ned[2])) if ref_ned is not None else (None, None)
     panels = [
-        (axes[0, 0], "North [m]", pos[:, 0], lambda n: n.position_ned[0], _VALID_POSITION, horizontal[0]),
-        (axes[0, 1], "East [m]", pos[:, 1], lambda n: n.position_ned[1], _VALID_POSITION, horizontal[1]),
-        (axes[1, 0], "Depth [m]", pos[:, 2], lambda n: n.depth, _VALID_DEPTH, _status_reference(status, "heave")),
-        (axes[1, 1], "Heading [deg]", heading_deg, lambda n: np.degrees(n.rpy[2]), _VALID_ATTITUDE,
+        (axes[0, 0], "North [m]", pos[:, 0], lambda n: n.position_ned[0], VALID_POSITION, horizontal[0]),
+        (axes[0, 1], "East [m]", pos[:, 1], lambda n: n.position_ned[1], VALID_POSITION, horizontal[1]),
+        (axes[1, 0], "Depth [m]", pos[:, 2], lambda n: n.depth, VALID_DEPTH, _status_reference(status, "heave")),
+        (axes[1, 1], "Heading [deg]", heading_deg, lambda n: np.degrees(n.rpy[2]), VALID_ATTITUDE,
          _degrees(_status_reference(status, "yaw"))),
     ]
     for ax, label, truth, measured, bit, ref in panels:
