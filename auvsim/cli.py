@@ -109,7 +109,11 @@ def _cmd_replay(args) -> int:
 
 def _cmd_schema(args) -> int:
     from auvsim.schema import Vehicle
-    text = json.dumps(Vehicle.model_json_schema() if args.vehicle else json_schema(), indent=2)
+    if args.markdown:
+        from auvsim.schema.docs import scenario_markdown
+        text = scenario_markdown().rstrip("\n")
+    else:
+        text = json.dumps(Vehicle.model_json_schema() if args.vehicle else json_schema(), indent=2)
     if args.output:
         Path(args.output).write_text(text + "\n")
     else:
@@ -198,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("schema", help="print the JSON Schema of scenario files, or of vehicle files (for editors)")
     p.add_argument("-o", "--output", help="write to this file instead of stdout")
     p.add_argument("--vehicle", action="store_true", help="the schema of vehicle files (vehicles/*.yaml)")
+    p.add_argument("--markdown", action="store_true", help="the reference of scenario and vehicle files as Markdown "
+                                                           "(docs/scenario.md)")
     p.set_defaults(func=_cmd_schema)
 
     args = parser.parse_args(argv)

@@ -19,6 +19,7 @@ expected. One module per part, each importing only those above it:
     yaml_files    reading a YAML file within the loading limits
     loading       load_scenario, load_vehicle, extends:, the JSON Schema
     estimate      what a run will take (ticks, log bytes, wall time)
+    docs          the file reference docs/scenario.md, generated from the models
 
 The names below are the public API; import them from `auvsim.schema`.
 """
