@@ -24,10 +24,12 @@ lcm_wrap_types(
   ${AUV_LCM_FILES})
 lcm_add_library(auv_lcmtypes CPP ${AUV_LCM_CPP_HEADERS})
 target_include_directories(auv_lcmtypes INTERFACE ${CMAKE_BINARY_DIR}/lcmtypes)
-# The bus every program joins when neither --lcm-url nor LCM_DEFAULT_URL says otherwise: the same
-# URL as the Python processes' (auvsim/bus.py DEFAULT_LCM_URL). TTL 0: nothing leaves the host.
-target_compile_definitions(auv_lcmtypes INTERFACE
-  AUVSIM_DEFAULT_LCM_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
+# The bus every program joins when neither --lcm-url nor LCM_DEFAULT_URL says otherwise, defined
+# once in lcmtypes/default_lcm_url.txt (the Python processes read the same file: auvbus.channels).
+# TTL 0: nothing leaves the host.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes/default_lcm_url.txt AUVSIM_DEFAULT_LCM_URL LIMIT_COUNT 1)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes/default_lcm_url.txt)
+target_compile_definitions(auv_lcmtypes INTERFACE AUVSIM_DEFAULT_LCM_URL="${AUVSIM_DEFAULT_LCM_URL}")
 add_custom_target(auv_lcmtypes_python ALL DEPENDS ${AUV_LCM_PY_SOURCES})
 
 enable_testing()
