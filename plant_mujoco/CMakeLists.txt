@@ -44,6 +44,7 @@ add_executable(plant_core_tests
   tests/thruster_test.cpp
   tests/sensor_test.cpp
   tests/hull_sim_test.cpp
+  tests/mujoco_ownership_test.cpp
   tests/timing_stats_test.cpp
   tests/run_id_test.cpp)
 target_link_libraries(plant_core_tests PRIVATE auvsim_hull auvsim_node_logic GTest::gtest_main)

@@ -56,8 +56,16 @@ void unregisterSim(const mjData* d) {
   }
 }
 
-mjModel* loadFromString(const std::string& xml) {
-  auto vfs = std::make_unique<mjVFS>();
+// An mjVFS (a large struct, so on the heap) whose files are freed with it.
+struct VfsDeleter {
+  void operator()(mjVFS* vfs) const {
+    mj_deleteVFS(vfs);
+    delete vfs;
+  }
+};
+
+MjModelPtr loadFromString(const std::string& xml) {
+  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
   mj_defaultVFS(vfs.get());
   const char* name = "hull.xml";
   if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
@@ -66,24 +74,32 @@ mjModel* loadFromString(const std::string& xml) {
   const int idx = mj_findFileVFS(vfs.get(), name);
   std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
   char error[1000] = "";
-  mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof(error));
-  mj_deleteVFS(vfs.get());
+  MjModelPtr m(mj_loadXML(name, vfs.get(), error, sizeof(error)));
   if (!m) throw std::runtime_error(std::string("MuJoCo rejected the generated model: ") + error);
   return m;
 }
 
 }  // namespace
 
-HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
-    : cfg_(cfg), hydro_(hydrodynamics), mjcf_(hullMjcf(cfg)), rng_(cfg.seed) {
-  model_ = loadFromString(mjcf_);
-  if (model_->nv != 6) throw std::runtime_error("hull model must have exactly one free joint");
+MjModelPtr loadHullModel(const std::string& mjcf) {
+  MjModelPtr model = loadFromString(mjcf);
+  if (model->nv != 6) throw std::runtime_error("hull model must have exactly one free joint");
   // MuJoCo marks DOFs whose body inertial frame coincides with the body frame as "simple" and
   // then ignores off-diagonal mass-matrix entries in mj_factorM / mj_solveLD / mj_mulM. The
   // rotated added-mass block has off-diagonal entries, so clear the flag (test
   //  HullSim.MassMatrixHoldsRotatedAddedMass).
-  for (int i = 0; i < model_->nv; ++i) model_->dof_simplenum[i] = 0;
-  data_ = mj_makeData(model_);
+  for (int i = 0; i < model->nv; ++i) model->dof_simplenum[i] = 0;
+  return model;
+}
+
+void HullSim::PassiveUnregister::operator()(const mjData* d) const { unregisterSim(d); }
+
+HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
+    : cfg_(cfg), hydro_(hydrodynamics), mjcf_(hullMjcf(cfg)), rng_(cfg.seed) {
+  // Every MuJoCo object is owned from the moment it exists: a throw anywhere below frees it.
+  model_ = loadHullModel(mjcf_);
+  data_.reset(mj_makeData(model_.get()));
+  if (!data_) throw std::runtime_error("MuJoCo could not allocate the simulation data");
   // Initial velocity: linear DOFs are world-frame, angular DOFs body-frame.
   const Mat3 R = rotationNedBody();
   const Vec3 v_world = R * cfg.initial.velocity_body_m_s;
@@ -99,16 +115,16 @@ HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
                               SensorChannel(s.heading), SensorChannel(s.velocity), SensorChannel(s.velocity),
                               SensorChannel(s.velocity), SensorChannel(s.angular_velocity),
                               SensorChannel(s.angular_velocity), SensorChannel(s.angular_velocity)});
-  if (hydro_) registerSim(data_, this);
-  mj_forward(model_, data_);
+  if (hydro_) {
+    registerSim(data_.get(), this);
+    passive_registration_.reset(data_.get());
+  }
+  mj_forward(model_.get(), data_.get());
   sampleSensors();
 }
 
-HullSim::~HullSim() {
-  if (hydro_) unregisterSim(data_);
-  mj_deleteData(data_);
-  mj_deleteModel(model_);
-}
+// The members go in reverse order: the registration, then the data, then the model.
+HullSim::~HullSim() = default;
 
 void HullSim::setThrusterCommands(const std::vector<double>& commands) {
   if (commands.size() != thrusters_.size()) throw std::invalid_argument("one command per thruster expected");
@@ -119,7 +135,7 @@ void HullSim::step() {
   for (auto& t : thrusters_) t.step(model_->opt.timestep);
   const double t_s = data_->time;
   const int bad_before = data_->warning[mjWARN_BADQACC].number;
-  mj_step(model_, data_);
+  mj_step(model_.get(), data_.get());
   if (data_->warning[mjWARN_BADQACC].number != bad_before) {
     std::ostringstream text;
     text << "the simulation diverged in the step from t = " << t_s
@@ -198,8 +214,8 @@ Mat6 HullSim::addedMassJointSpace() const {
 }
 
 void HullSim::passive() {
-  const mjModel* m = model_;
-  mjData* d = data_;
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
   // 1. Added mass into qM (lower triangle, per DOF row along the parent chain:
   //    qM[dof_Madr[i] + k] = M(i, j_k), j_0 = i, j_{k+1} = parent(j_k)), then refactor.
   //    If the passive stage ran without a fresh mass matrix, qM still holds our sum: skip.

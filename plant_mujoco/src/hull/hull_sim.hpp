@@ -2,7 +2,8 @@
 // MuJoCo's; added mass goes into the joint-space inertia matrix inside mjcb_passive so the
 // solve is implicit; damping, buoyancy at CB, the added-mass frame terms and thrust go into
 // qfrc_passive (as a force -M_A v' from the last step the added mass would be explicit and
-// diverge once it exceeds the rigid mass, as Y_v' does). One HullSim owns one mjModel / mjData.
+// diverge once it exceeds the rigid mass, as Y_v' does). One HullSim owns one mjModel / mjData
+// (through MjModelPtr / MjDataPtr, freed however the constructor or the object ends).
 #pragma once
 
 #include <memory>
@@ -32,6 +33,21 @@ struct NavMeasurement {
   Vec3 angular_velocity_body_rad_s = Vec3::Zero();
 };
 
+// Owning handles of MuJoCo's C objects: mj_deleteModel / mj_deleteData when they go.
+struct MjModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct MjDataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using MjModelPtr = std::unique_ptr<mjModel, MjModelDeleter>;
+using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
+
+// The hull's MJCF (hullMjcf) as a MuJoCo model, checked to be one free body (nv = 6) and with
+// every DOF's "simple" flag cleared (see HullSim::HullSim); throws std::runtime_error when MuJoCo
+// rejects the text or the model is not one free body (the model is freed either way).
+MjModelPtr loadHullModel(const std::string& mjcf);
+
 // The physics produced NaN, Inf or a huge acceleration: MuJoCo then resets the state, so the
 // run cannot go on as if nothing happened.
 class SimulationDiverged : public std::runtime_error {
@@ -55,8 +71,8 @@ class HullSim {
   double time() const { return data_->time; }
   const std::string& mjcf() const { return mjcf_; }
   const PlantConfig& config() const { return cfg_; }
-  const mjModel* model() const { return model_; }
-  mjData* data() { return data_; }
+  const mjModel* model() const { return model_.get(); }
+  mjData* data() { return data_.get(); }
   const std::vector<Thruster>& thrusters() const { return thrusters_; }
 
   // Ground truth.
@@ -89,8 +105,15 @@ class HullSim {
   PlantConfig cfg_;
   bool hydro_;
   std::string mjcf_;
-  mjModel* model_ = nullptr;
-  mjData* data_ = nullptr;
+  // Declared in this order so that they go in the reverse one: the mjcb_passive registration
+  // first, then the data, then the model it was made from.
+  MjModelPtr model_;
+  MjDataPtr data_;
+  struct PassiveUnregister {
+    void operator()(const mjData* d) const;
+  };
+  // The mjcb_passive registration of data_ (hydrodynamics on), undone when it goes.
+  std::unique_ptr<const mjData, PassiveUnregister> passive_registration_;
   std::vector<Thruster> thrusters_;
   double buoyancy_full_n_ = 0.0;
   std::vector<mjtNum> qm_after_add_;     // guard against adding M_A twice to one mass matrix
