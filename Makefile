@@ -1,5 +1,6 @@
 # auvsim: `make demo` sets everything up and runs the default scenario; `make test` sets up and
-# runs every test; `make bench` prints the performance figures. A second call rebuilds nothing.
+# runs every test; `make test-unit` only the unit lane (no process, no bus: tests/conftest.py);
+# `make bench` prints the performance figures. A second call rebuilds nothing.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -7,7 +8,7 @@ BUILD := build
 VPY := $(VENV)/bin/python
 DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
-.PHONY: setup demo test bench bench-realtime clean
+.PHONY: setup demo test test-unit test-integration bench bench-realtime clean
 
 setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
@@ -33,6 +34,13 @@ demo: setup
 test: setup
 	ctest --test-dir $(BUILD) --output-on-failure
 	$(VENV)/bin/pytest -q tests
+
+test-unit: setup
+	$(VENV)/bin/pytest -q -m unit tests
+
+test-integration: setup
+	ctest --test-dir $(BUILD) --output-on-failure
+	$(VENV)/bin/pytest -q -m integration tests
 
 bench: setup
 	$(VPY) bench/bench.py

@@ -27,6 +27,8 @@ from typing import Callable, Optional
 
 import pytest
 
+pytest_plugins = ["pytester"]  # tests/unit/test_lanes.py collects small trees under these rules
+
 TESTS = Path(__file__).resolve().parent
 LANES = ("unit", "integration")
 FOLDER_LANES = {  # tests/<folder> -> the lane of its tests that carry no lane marker

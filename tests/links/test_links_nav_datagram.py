@@ -10,6 +10,8 @@ from auvbus.angles import wrap_angle
 from links.nav_datagram import (DatagramError, NavBridgeCore, NavDatagram, Rejection, format_datagram,
                                 parse_datagram, to_nav_fields)
 
+pytestmark = pytest.mark.unit  # a pure core: no process, no bus
+
 FULL = "NAV,12.5,3.2,-1.05,2.0,87.5,8.1,0.12,-0.02,0.0,1.5,-2.0,0.1,-0.3,4.5\n"
 
 

@@ -9,6 +9,8 @@ import pytest
 from links.servo import (RateLimiter, ServoBridgeCore, Staleness, Verdict, all_stop, command_to_degrees,
                          degrees_to_command, format_line, parse_channel_map, parse_line, parse_name_list)
 
+pytestmark = pytest.mark.unit  # a pure core: no process, no bus
+
 
 class FakeClock:
     def __init__(self, t: float = 100.0) -> None:

@@ -211,6 +211,7 @@ def test_nav_and_thruster_state_only_log_replays(run_dir, log, tmp_path):
     assert seabed.columns["Boxes3D:centers"][0][0][2] == pytest.approx(SEABED_DEPTH_M, abs=0.11)
 
 
+@pytest.mark.unit  # in this process, on memq://
 def test_quaternion_from_rpy_rotates_body_into_ned():
     """Heading 90 deg: the bow (body x) points east; pitch up 90 deg: the bow points up (-z)."""
     def rotate(q, v):
@@ -243,6 +244,7 @@ def test_live_node_end_to_end(run_dir, replayed, tmp_path):
         assert (live[path].rows, live[path].times_ns) == (rep[path].rows, rep[path].times_ns), path
 
 
+@pytest.mark.unit  # in this process, on memq://
 def test_mission_channels_become_plan_and_text_entries(tmp_path):
     """Synthetic planner traffic: the plan's legs and POI rectangles are geometry at the plan's time, coverage
     a time series, and phase changes, 10 % coverage steps, detections and the end text entries."""
@@ -300,6 +302,7 @@ def test_mission_channels_become_plan_and_text_entries(tmp_path):
     assert seabed.times_ns == [0] and seabed.columns["Boxes3D:centers"][0] == [[5.0, 2.0, 20.0]]
 
 
+@pytest.mark.unit  # in this process, on memq://
 def test_camera_footprints_are_drawn_on_the_seabed_while_mapping(tmp_path):
     """While the mission is MAPPING, the camera footprint at the true pose is drawn on the seabed:
     half sizes h tan(fov / 2) along and across the heading, h the true altitude; none before
@@ -414,6 +417,7 @@ def check_plan_timeline(e: dict) -> None:
     assert e["/world/surface"].static == {} and e["/world/surface"].times_ns == [t0, t1, t2]
 
 
+@pytest.mark.unit  # in this process, on memq://
 def test_plan_changes_are_on_the_timeline(tmp_path):
     """Each AUV_MISSION_PLAN is logged at its own utime on sim_time, in both recording modes (the
     replay of the bus log and the live recorder on the bus): scrubbing shows the plan as it was."""
