@@ -180,6 +180,7 @@ def check_ok(run: Run) -> None:
 
 # ------------------------------------------------------------------------- the demo
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_demo_mission_completes_with_coverage(runs):
     run = runs["poi_survey"]
     check_ok(run)
@@ -197,6 +198,7 @@ def test_demo_mission_completes_with_coverage(runs):
     assert run.metrics["coverage_min"] == pytest.approx(min(run.poi_metrics[i]["coverage"] for i in coverage))
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_demo_cross_track_on_mapping_lanes(runs):
     run = runs["poi_survey"]
     check_ok(run)
@@ -210,6 +212,7 @@ def test_demo_cross_track_on_mapping_lanes(runs):
     assert reported["rms_m"] <= 0.15
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_demo_energy_and_time_per_poi(runs):
     run = runs["poi_survey"]
     check_ok(run)
@@ -231,6 +234,7 @@ def test_demo_energy_and_time_per_poi(runs):
         [run.poi_metrics[i]["energy_J_planner"] for i in run.final_status.poi_id])
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_demo_detections_planning_time_and_end_of_run(runs):
     run = runs["poi_survey"]
     check_ok(run)
@@ -256,6 +260,7 @@ def test_demo_detections_planning_time_and_end_of_run(runs):
     assert all(p["exit_status"] == 0 for p in run.metrics["processes"].values())
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_the_demo_runs_the_same_twice(runs):
     """Determinism of a whole mission, run side by side: the same ground truth, navigation,
     commands, references and mission status byte for byte (but for the run id each run draws), to
@@ -274,6 +279,7 @@ def test_the_demo_runs_the_same_twice(runs):
 
 # ------------------------------------------------------------------------- variants
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_cross_current_keeps_coverage(runs):
     run = runs["poi_survey_current"]
     check_ok(run)
@@ -284,6 +290,7 @@ def test_cross_current_keeps_coverage(runs):
         assert c >= 0.90, f"POI {i}: true coverage {c:.3f} with the current"
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_unreachable_point_fails_alone_with_reason(runs):
     run = runs["mission_unreachable"]
     assert run.returncode == 1 and run.run_dir is not None, f"exit {run.returncode}\n{run.stderr[-3000:]}"
@@ -303,6 +310,7 @@ def test_unreachable_point_fails_alone_with_reason(runs):
     assert "POI 7: transit leg" in run.metrics["reason"]
 
 
+@pytest.mark.slow  # needs the five missions of `runs`
 def test_failed_mission_fails_the_run(runs):
     run = runs["mission_dive_fails"]
     assert run.returncode == 1 and run.run_dir is not None
