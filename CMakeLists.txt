@@ -32,6 +32,16 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 target_compile_definitions(auv_lcmtypes INTERFACE AUVSIM_DEFAULT_LCM_URL="${AUVSIM_DEFAULT_LCM_URL}")
 add_custom_target(auv_lcmtypes_python ALL DEPENDS ${AUV_LCM_PY_SOURCES})
 
-enable_testing()
+# The C++ unit tests need GoogleTest; without them (-DAUVSIM_BUILD_TESTS=OFF) the plant and the
+# bus logger build from LCM, MuJoCo, Eigen and nlohmann_json alone.
+option(AUVSIM_BUILD_TESTS "Build the C++ unit tests (needs GoogleTest)" ON)
+if(AUVSIM_BUILD_TESTS)
+  find_package(GTest)
+  if(NOT GTest_FOUND)
+    message(FATAL_ERROR "GoogleTest not found: install it (Debian: libgtest-dev), or configure with "
+                        "-DAUVSIM_BUILD_TESTS=OFF to build the programs without their unit tests")
+  endif()
+  enable_testing()
+endif()
 add_subdirectory(plant_mujoco)
 add_subdirectory(bus_logger)

@@ -299,7 +299,9 @@ TEST(SubmergedPart, MatchesACountOfTheWetVolume) {
     const SubmergedPart part = submergedPart(R, depth, kLength, kDiameter);
     const double counted = static_cast<double>(wet) / inside;
     EXPECT_NEAR(part.fraction, counted, 3e-3);
-    if (wet > 0) EXPECT_LT((part.centroid_body_m - sum / wet).norm(), 3e-3 * semi.x());
+    if (wet > 0) {
+      EXPECT_LT((part.centroid_body_m - sum / wet).norm(), 3e-3 * semi.x());
+    }
   }
 }
 

@@ -1,4 +1,4 @@
-// PlantNode: LCM wiring, clock and watchdog around HullSim.
+// PlantNode: LCM wiring and the clock around HullSim, CommandGate and TickPacer.
 #include "node/plant_node.hpp"
 
 #include <sched.h>
@@ -28,12 +28,23 @@ double wallSeconds() {
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
+namespace {
+std::vector<std::string> thrusterNames(const PlantConfig& cfg) {
+  std::vector<std::string> names;
+  for (const auto& t : cfg.vehicle.thrusters) names.push_back(t.name);
+  return names;
+}
+}  // namespace
+
 PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
-    : cfg_(cfg), options_(std::move(options)), lcm_(options_.lcm_url), sim_(cfg) {
+    : cfg_(cfg),
+      options_(std::move(options)),
+      lcm_(options_.lcm_url),
+      sim_(cfg),
+      commands_(thrusterNames(cfg), cfg.watchdog_timeout_s),
+      pacer_(cfg.clock.control_period_s, cfg.clock.realtime_factor, SideThread::kDetailSlots) {
   if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + options_.lcm_url + "'");
   steps_per_tick_ = static_cast<int>(std::lround(cfg.clock.control_period_s / cfg.timestep_s));
-  for (std::size_t i = 0; i < cfg.vehicle.thrusters.size(); ++i) thruster_index_[cfg.vehicle.thrusters[i].name] = i;
-  commanded_.assign(cfg.vehicle.thrusters.size(), 0.0);
   setParticipants(options_.participants);
   run_id_ = options_.run_id;
   // Commands and acks are handled every tick; the capacity (LCM's default is 30 unhandled
@@ -124,7 +135,7 @@ void PlantNode::onCommandRaw(const lcm::ReceiveBuffer* rbuf, const std::string&)
   auv::thruster_command_t msg;
   if (msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
     ++messages_dropped_;
-    ++commands_invalid_;
+    commands_.countUndecodable();
     return;
   }
   onCommand(msg);
@@ -141,36 +152,12 @@ void PlantNode::onAckRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
 }
 
 void PlantNode::onCommand(const auv::thruster_command_t& m) {
-  const auv::thruster_command_t* msg = &m;
   // Another run's, or (lockstep) not an answer to this tick (run_id.hpp): ignored and counted.
-  if (!commandAdmitted(m.run_id, m.seq, run_id_, cfg_.clock.lockstep, seq_, last_accepted_seq_)) {
-    ++commands_foreign_;
+  if (!commandAdmitted(m.run_id, m.seq, run_id_, cfg_.clock.lockstep, seq_, commands_.lastAcceptedSeq())) {
+    commands_.countForeign();
     return;
   }
-  // Validate the whole message first: it is applied entirely or not at all.
-  bool valid = msg->num_thrusters >= 0 && static_cast<std::size_t>(msg->num_thrusters) == msg->names.size() &&
-               msg->names.size() == msg->command.size();
-  std::vector<std::pair<int, double>> updates;
-  bool clamped = false;
-  for (std::size_t i = 0; valid && i < msg->names.size(); ++i) {
-    const auto it = thruster_index_.find(msg->names[i]);
-    const double c = msg->command[i];
-    if (it == thruster_index_.end() || !std::isfinite(c)) {
-      valid = false;
-      break;
-    }
-    if (c > 1.0 || c < -1.0) clamped = true;
-    updates.emplace_back(it->second, std::clamp(c, -1.0, 1.0));
-  }
-  if (!valid) {
-    ++commands_invalid_;
-    return;
-  }
-  if (clamped) ++commands_clamped_;
-  ++commands_accepted_;
-  last_accepted_seq_ = std::max(last_accepted_seq_, m.seq);
-  for (const auto& [idx, c] : updates) commanded_[idx] = c;
-  last_command_time_s_ = sim_.time();
+  commands_.offer(m.num_thrusters, m.names, m.command, m.seq, sim_.time());
 }
 
 void PlantNode::onAck(const auv::sim_ack_t& msg) {
@@ -190,22 +177,15 @@ bool PlantNode::awaited(const std::string& participant) const {
 }
 
 void PlantNode::applyCommandsAndWatchdog() {
-  // Until the first command the watchdog counts from t = 0 (the thrusters are at zero anyway): a
-  // commander that answers a few ticks late in real time does not trip it at the start.
-  const double since_s = last_command_time_s_ < 0.0 ? 0.0 : last_command_time_s_;
-  const bool stale = sim_.time() - since_s > cfg_.watchdog_timeout_s + 1e-9;
-  if (stale && !watchdog_tripped_) {
+  const CommandGate::Watchdog w = commands_.updateWatchdog(sim_.time());
+  if (w.just_tripped) {
     std::ostringstream text;
     text << "plant: watchdog: no valid thruster command for " << cfg_.watchdog_timeout_s << " s at t = " << sim_.time()
-         << " s" << (last_command_time_s_ < 0.0 ? " (none since the start)" : "") << "; thrusters held at zero";
+         << " s" << (commands_.lastCommandTimeS() < 0.0 ? " (none since the start)" : "")
+         << "; thrusters held at zero";
     side_->log(text.str());
   }
-  watchdog_tripped_ = stale;
-  if (stale) {
-    sim_.setThrusterCommands(std::vector<double>(commanded_.size(), 0.0));
-  } else {
-    sim_.setThrusterCommands(commanded_);
-  }
+  sim_.setThrusterCommands(commands_.applied());
 }
 
 void PlantNode::publishTick(bool final_tick) {
@@ -262,12 +242,13 @@ void PlantNode::publishTick(bool final_tick) {
     ts.energy.push_back(t.energy());
     ts.energy_total += t.energy();
   }
-  ts.watchdog_tripped = watchdog_tripped_;
-  ts.last_command_utime = last_command_time_s_ < 0 ? -1 : static_cast<int64_t>(std::llround(last_command_time_s_ * 1e6));
-  ts.commands_accepted = commands_accepted_;
-  ts.commands_invalid = commands_invalid_;
-  ts.commands_clamped = commands_clamped_;
-  ts.commands_foreign = commands_foreign_;
+  ts.watchdog_tripped = commands_.watchdogTripped();
+  const double last_command_s = commands_.lastCommandTimeS();
+  ts.last_command_utime = last_command_s < 0 ? -1 : static_cast<int64_t>(std::llround(last_command_s * 1e6));
+  ts.commands_accepted = commands_.acceptedCount();
+  ts.commands_invalid = commands_.invalidCount();
+  ts.commands_clamped = commands_.clampedCount();
+  ts.commands_foreign = commands_.foreignCount();
   lcm_.publish(ch("AUV_THRUSTER_STATE"), &ts);
 
   publishClock(final_tick);
@@ -295,14 +276,14 @@ void PlantNode::publishHeartbeat(int8_t state, const std::string& text) {
   h.status_text = text;
   h.messages_received = messages_received_;
   h.messages_dropped = messages_dropped_;
-  h.messages_invalid = commands_invalid_;
+  h.messages_invalid = commands_.invalidCount();
   lcm_.publish(ch("AUV_HEARTBEAT"), &h);
   last_heartbeat_wall_s_ = wallSeconds();
 }
 
 void PlantNode::maybeHeartbeat() {
   if (wallSeconds() - last_heartbeat_wall_s_ >= 1.0) {
-    publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, watchdog_tripped_ ? "watchdog tripped" : "");
+    publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, commands_.watchdogTripped() ? "watchdog tripped" : "");
     // One progress line per wall second: the launcher shows it without listening to the bus.
     std::ostringstream text;
     text << "plant: progress t = " << sim_.time() << " s";
@@ -345,47 +326,23 @@ bool PlantNode::waitForAcks() {
   return true;
 }
 
-void PlantNode::paceToWallClock() {
-  const double target = wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor;
-  for (;;) {
-    const double remaining = target - wallSeconds();
-    if (remaining <= 0.0 || stop_requested_) return;
-    if (remaining > 0.002) {
-      // Serve the bus until about 1 ms before the tick (handleTimeout has millisecond resolution) ...
-      lcm_.handleTimeout(static_cast<int>((remaining - 0.001) * 1000.0));
-      maybeHeartbeat();
-    } else {
-      // ... then sleep to the exact instant.
-      std::this_thread::sleep_for(std::chrono::duration<double>(remaining));
-      return;
-    }
-  }
+double PlantNode::Host::wallNowS() { return wallSeconds(); }
+
+void PlantNode::Host::serveBus(int timeout_ms) {
+  node_.lcm_.handleTimeout(timeout_ms);
+  node_.maybeHeartbeat();
+}
+
+void PlantNode::Host::sleepFor(double duration_s) {
+  std::this_thread::sleep_for(std::chrono::duration<double>(duration_s));
 }
 
 void PlantNode::recordTickStart() {
-  tick_start_wall_s_ = wallSeconds();
-  start_late_s_.add(tick_start_wall_s_ - (wall_start_s_ + sim_.time() / cfg_.clock.realtime_factor));
-  if (previous_tick_start_s_ >= 0.0) {
-    const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
-    const double deviation = tick_start_wall_s_ - previous_tick_start_s_ - period;
-    period_deviation_s_.add(std::abs(deviation));
-    if (deviation > period) {  // a tick later than a whole period
-      const int slot = missed_detail_.size() < static_cast<std::size_t>(SideThread::kDetailSlots)
-                           ? static_cast<int>(missed_detail_.size()) : -1;
-      if (slot >= 0) {
-        missed_detail_.push_back({tick_start_wall_s_ - wall_start_s_, deviation + period, previous_tick_work_s_});
-      }
-      ++missed_ticks_;
-      const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
-      side_->noteLateTick(previous_tick_start_s_ - window_s, tick_start_wall_s_ + window_s, slot);
-    }
+  const std::optional<TickPacer::LateTick> late = pacer_.tickStarted(wallSeconds(), sim_.time());
+  if (late) {
+    const double window_s = 0.06;  // a steal sample period (50 ms) and a margin on either side
+    side_->noteLateTick(late->previous_start_s - window_s, late->start_s + window_s, late->slot);
   }
-  previous_tick_start_s_ = tick_start_wall_s_;
-}
-
-void PlantNode::recordTickWorkDone() {
-  previous_tick_work_s_ = wallSeconds() - tick_start_wall_s_;
-  tick_work_s_.add(previous_tick_work_s_);
 }
 
 namespace {
@@ -398,35 +355,36 @@ nlohmann::json msJson(const QuantileHistogram& h) {
 nlohmann::json PlantNode::timingJson() const {
   nlohmann::json j;
   j["mode"] = cfg_.clock.lockstep ? "lockstep" : "realtime";
-  if (cfg_.clock.lockstep || period_deviation_s_.count() < 1) return j;
-  const double period = cfg_.clock.control_period_s / cfg_.clock.realtime_factor;
+  if (cfg_.clock.lockstep || pacer_.periodDeviationS().count() < 1) return j;
+  const double period = pacer_.wallPeriodS();
   j["realtime_factor"] = cfg_.clock.realtime_factor;
   j["keep_cpu_awake"] = kept_awake_;  // asked for (clock.keep_cpu_awake) and running
   j["loop_cpu"] = loop_cpu_ >= 0 ? nlohmann::json(loop_cpu_) : nlohmann::json(nullptr);
   j["sched_fifo"] = options_.granted.sched_fifo;        // what the plant was granted, which the
   j["memory_locked"] = options_.granted.memory_locked;  // figures below depend on
   j["wall_period_ms"] = period * 1e3;
-  j["periods"] = period_deviation_s_.count();
+  j["periods"] = pacer_.periodDeviationS().count();
   // Quantiles from fixed histograms (the memory does not grow with the run): within 0.5 us or
   // 0.5 % of the value, whichever is larger; the maxima are exact.
   j["quantile_resolution"] = {{"absolute_ms", 0.5 * QuantileHistogram::kLinearBinS * 1e3}, {"relative", 0.005}};
-  j["period_deviation_ms"] = msJson(period_deviation_s_);
+  j["period_deviation_ms"] = msJson(pacer_.periodDeviationS());
   // How late each tick started against its target instant, and the loop's own work per tick:
   // a late tick after short work was a late wake-up (scheduler, hypervisor), not the loop.
-  j["start_late_ms"] = msJson(start_late_s_);
-  j["tick_work_ms"] = msJson(tick_work_s_);
+  j["start_late_ms"] = msJson(pacer_.startLateS());
+  j["tick_work_ms"] = msJson(pacer_.tickWorkS());
   if (steal_start_s_ >= 0 && steal_end_s_ >= 0) {  // /proc/stat counts in 10 ms ticks
     j["cpu_steal_ms"] = std::round((steal_end_s_ - steal_start_s_) * 1e3);
   }
   nlohmann::json detail = nlohmann::json::array();
-  for (std::size_t k = 0; k < missed_detail_.size(); ++k) {
-    const MissedTick& m = missed_detail_[k];
+  const std::vector<TickPacer::MissedTick>& missed = pacer_.missedDetail();
+  for (std::size_t k = 0; k < missed.size(); ++k) {
+    const TickPacer::MissedTick& m = missed[k];
     detail.push_back({{"wall_since_start_s", m.wall_since_start_s},
                       {"period_ms", m.period_s * 1e3},
                       {"previous_tick_work_ms", m.previous_tick_work_s >= 0 ? m.previous_tick_work_s * 1e3 : -1.0},
                       {"cpu_steal_nearby_ms", (side_ ? side_->stolenAround(static_cast<int>(k)) : -1.0) * 1e3}});
   }
-  j["missed_ticks"] = missed_ticks_;
+  j["missed_ticks"] = pacer_.missedTicks();
   j["missed_ticks_with_cpu_steal"] = side_ ? side_->lateTicksWithSteal() : 0;
   j["missed_tick_detail"] = detail;
   return j;
@@ -472,8 +430,8 @@ int PlantNode::run() {
   lcm_.unsubscribe(heartbeat_sub_);
   lcm_.unsubscribe(run_info_sub_);
   if (!cfg_.clock.lockstep) {
-    // Reserved up front: no allocation in the tick loop (the statistics are fixed histograms).
-    missed_detail_.reserve(SideThread::kDetailSlots);
+    // No allocation in the tick loop: the pacer's statistics are fixed histograms and its
+    // missed-tick details reserved up front.
     steal_start_s_ = cpuStealSeconds();
     if (cfg_.clock.keep_cpu_awake && options_.loop_cpu != kNoLoopCpu) {
       // After LCM started its receive thread, which stays unpinned.
@@ -489,6 +447,7 @@ int PlantNode::run() {
     }
   }
   wall_start_s_ = wallSeconds();
+  pacer_.start(wall_start_s_);
   publishHeartbeat(auv::heartbeat_t::STATE_RUNNING, "starting");
   for (seq_ = 0;; ++seq_) {
     const bool final_tick = seq_ >= total_ticks || stop_requested_ || end_requested_;
@@ -515,8 +474,8 @@ int PlantNode::run() {
     applyCommandsAndWatchdog();
     for (int i = 0; i < steps_per_tick_; ++i) sim_.step();
     if (!cfg_.clock.lockstep) {
-      recordTickWorkDone();
-      paceToWallClock();
+      pacer_.tickWorkDone(wallSeconds());
+      pacer_.waitForTick(sim_.time(), pacing_host_);
     }
     maybeHeartbeat();
   }
@@ -525,8 +484,9 @@ int PlantNode::run() {
   if (!cfg_.clock.lockstep) steal_end_s_ = cpuStealSeconds();
   side_->stop();  // every queued line written before the final ones
   std::cerr << "plant: done at t = " << sim_.time() << " s after " << wall << " s wall ("
-            << (wall > 0 ? sim_.time() / wall : 0.0) << "x real time), " << commands_accepted_
-            << " commands accepted, " << commands_invalid_ << " invalid, " << commands_clamped_ << " clamped\n";
+            << (wall > 0 ? sim_.time() / wall : 0.0) << "x real time), " << commands_.acceptedCount()
+            << " commands accepted, " << commands_.invalidCount() << " invalid, " << commands_.clampedCount()
+            << " clamped\n";
   publishHeartbeat(auv::heartbeat_t::STATE_DONE,
                    stop_requested_ ? "stopped" : end_requested_ ? "ended by a participant" : "duration reached");
   return kExitOk;

@@ -1,6 +1,7 @@
-// The plant on the bus: owns the LCM subscriptions and publications, the clock (lockstep or
-// real time), the command watchdog and the validation of incoming commands. The physics lives
-// in HullSim; this file adds no physics.
+// The plant on the bus: owns the LCM subscriptions and publications and the clock (lockstep or
+// real time). The physics lives in HullSim; the validation of incoming commands and the watchdog
+// in CommandGate, the real-time pacing and its statistics in TickPacer (pure units, no LCM);
+// this file wires them to the bus and adds no physics.
 #pragma once
 
 #include <csignal>
@@ -19,9 +20,10 @@
 #include "auv/sim_ack_t.hpp"
 #include "auv/thruster_command_t.hpp"
 #include "hull/hull_sim.hpp"
+#include "node/command_gate.hpp"
 #include "node/keep_awake.hpp"
 #include "node/side_thread.hpp"
-#include "node/timing_stats.hpp"
+#include "node/tick_pacer.hpp"
 
 namespace auvsim {
 
@@ -46,7 +48,7 @@ struct NodeOptions {
 };
 constexpr int kNoLoopCpu = -2;
 
-// Messages one LCM subscription may hold unhandled before LCM discards more (as auvsim/bus.py).
+// Messages one LCM subscription may hold unhandled before LCM discards more (as auvbus/participant.py).
 constexpr int kQueueCapacity = 10000;
 
 // Exit codes of the plant process.
@@ -87,9 +89,7 @@ class PlantNode {
   void applyCommandsAndWatchdog();
   bool waitForAcks();  // lockstep: false on timeout (a fault)
   bool awaited(const std::string& participant) const;  // must answer tick seq_
-  void paceToWallClock();
   void recordTickStart();
-  void recordTickWorkDone();
   std::string ch(const std::string& name) const { return options_.channel_prefix + name; }
   int64_t utime() const;
 
@@ -100,13 +100,7 @@ class PlantNode {
   int steps_per_tick_;
   int64_t seq_ = 0;
   bool current_final_tick_ = false;
-  std::map<std::string, int> thruster_index_;
-  std::vector<double> commanded_;         // latest valid command per thruster
-  double last_command_time_s_ = -1.0;     // simulation time of the last valid command
-  bool watchdog_tripped_ = false;
-  int64_t commands_accepted_ = 0, commands_invalid_ = 0, commands_clamped_ = 0;
-  int64_t commands_foreign_ = 0;          // another run id, or not the tick's seq (commandAdmitted)
-  int64_t last_accepted_seq_ = -1;        // seq of the newest command applied
+  CommandGate commands_;  // validation, the latest command per thruster, the counts, the watchdog
   int64_t run_id_ = 0;
   std::set<std::string> heartbeats_heard_;  // names on AUV_HEARTBEAT before tick 0
   bool run_info_received_ = false;
@@ -122,18 +116,20 @@ class PlantNode {
   std::string missing_text_;
   double wall_start_s_ = 0.0;
   double last_heartbeat_wall_s_ = -1e9;
-  double tick_start_wall_s_ = -1.0;
-  // Real time, in memory that does not grow with the run (timing_stats.hpp):
-  QuantileHistogram period_deviation_s_;  // |wall period between tick starts - nominal period|
-  QuantileHistogram start_late_s_;        // each tick's start minus its target instant
-  QuantileHistogram tick_work_s_;         // the loop's work in a tick (publish, bus, physics)
-  double previous_tick_start_s_ = -1.0;
-  double previous_tick_work_s_ = -1.0;
-  long missed_ticks_ = 0;                 // periods longer than twice the nominal one
-  struct MissedTick {
-    double wall_since_start_s, period_s, previous_tick_work_s;
+  TickPacer pacer_;  // real time: tick deadlines and the clock statistics
+  // The pacer's view of the plant: the steady clock, the bus (with heartbeats), the stop request.
+  class Host : public PacingHost {
+   public:
+    explicit Host(PlantNode& node) : node_(node) {}
+    double wallNowS() override;
+    void serveBus(int timeout_ms) override;
+    void sleepFor(double duration_s) override;
+    bool stopRequested() override { return stop_requested_ != 0; }
+
+   private:
+    PlantNode& node_;
   };
-  std::vector<MissedTick> missed_detail_;  // the first SideThread::kDetailSlots (reserved up front)
+  Host pacing_host_{*this};
   double steal_start_s_ = -1.0, steal_end_s_ = -1.0;
   std::unique_ptr<SideThread> side_;   // stderr and steal sampling, off the tick loop
   std::unique_ptr<KeepAwake> keep_awake_;  // real time (clock.keep_cpu_awake): the loop's CPU never halts
