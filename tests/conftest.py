@@ -13,7 +13,8 @@ A test's lane is the lane marker it carries (on the test, its class, or its modu
 or none in a folder the table does not name, fails the collection: a new folder picks its lane
 here. `slow` may be added on top of a lane (`-m "not slow"` leaves those out).
 
-While a `unit` test runs (its fixtures' set-up and teardown too) a guard refuses to start a
+While a `unit` test runs (its fixtures' set-up too; not the teardown, where a module's fixtures
+that an earlier integration test started may be stopped) a guard refuses to start a
 process (subprocess, os.fork, os.posix_spawn, os.system, os.exec*, multiprocessing) or to open an
 LCM bus other than `memq://`: the test fails naming the call. So the unit lane starts no process
 whichever command runs it, and a test that needs one has to be marked `integration`.
@@ -136,7 +137,7 @@ class ProcessGuard:
 
 
 def _guarded(item: pytest.Item):
-    """Runs one phase of a test (set-up, call or teardown) under the guard if the test is a unit test."""
+    """Runs one phase of a test (set-up or call) under the guard if the test is a unit test."""
     if item.get_closest_marker("unit") is None:
         return (yield)
     guard = ProcessGuard(item.nodeid)
@@ -157,9 +158,4 @@ def pytest_runtest_setup(item: pytest.Item):
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_call(item: pytest.Item):
-    return (yield from _guarded(item))
-
-
-@pytest.hookimpl(wrapper=True)
-def pytest_runtest_teardown(item: pytest.Item, nextitem: Optional[pytest.Item]):
     return (yield from _guarded(item))
