@@ -23,7 +23,8 @@ add_library(auvsim_hull STATIC
   src/hull/mjcf.cpp
   src/hull/hull_sim.cpp)
 target_include_directories(auvsim_hull PUBLIC src)
-target_link_libraries(auvsim_hull PUBLIC auvsim_core mujoco::mujoco nlohmann_json::nlohmann_json)
+# auv_lcmtypes: the generated headers, for the contract's constants only (nav_t::VALID_*); nothing is sent here
+target_link_libraries(auvsim_hull PUBLIC auvsim_core auv_lcmtypes mujoco::mujoco nlohmann_json::nlohmann_json)
 target_compile_options(auvsim_hull PRIVATE -Wall -Wextra)
 
 # The node's pure parts (no LCM, no MuJoCo): thruster command validation and the watchdog, the

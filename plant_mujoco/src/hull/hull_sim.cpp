@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "auv/nav_t.hpp"  // the valid bits (header only: the hull layer sends nothing)
 #include "core/hydrodynamics.hpp"
 #include "hull/mjcf.hpp"
 
@@ -292,17 +293,17 @@ NavMeasurement HullSim::measure() const {
   const double t = data_->time;
   const Channels& s = *sensors_;
   NavMeasurement n;
-  // Bits as in nav_t.lcm.
-  if (s.north.valid(t) && s.east.valid(t)) n.valid_mask |= 1;
-  if (s.depth.valid(t)) n.valid_mask |= 2;
-  if (s.altitude.valid(t)) n.valid_mask |= 4;
+  // The bits are the bus contract's (the generated nav_t header), defined once in lcmtypes/nav_t.lcm.
+  if (s.north.valid(t) && s.east.valid(t)) n.valid_mask |= auv::nav_t::VALID_POSITION;
+  if (s.depth.valid(t)) n.valid_mask |= auv::nav_t::VALID_DEPTH;
+  if (s.altitude.valid(t)) n.valid_mask |= auv::nav_t::VALID_ALTITUDE;
   // VALID_ATTITUDE vouches for the heading. Without an attitude sensor (a compass alone, as the
   // thesis's Gavia link gave), roll and pitch read 0, the passively level hull, as the
   // navigation bridge does; with one, they must be valid too.
   const bool roll_pitch = !cfg_.sensors.attitude.enabled || (s.roll.valid(t) && s.pitch.valid(t));
-  if (s.heading.valid(t) && roll_pitch) n.valid_mask |= 8;
-  if (s.u.valid(t) && s.v.valid(t) && s.w.valid(t)) n.valid_mask |= 16;
-  if (s.p.valid(t) && s.q.valid(t) && s.r.valid(t)) n.valid_mask |= 32;
+  if (s.heading.valid(t) && roll_pitch) n.valid_mask |= auv::nav_t::VALID_ATTITUDE;
+  if (s.u.valid(t) && s.v.valid(t) && s.w.valid(t)) n.valid_mask |= auv::nav_t::VALID_VELOCITY;
+  if (s.p.valid(t) && s.q.valid(t) && s.r.valid(t)) n.valid_mask |= auv::nav_t::VALID_ANGULAR_VELOCITY;
   n.depth_m = s.depth.read(t);
   n.position_ned_m = Vec3(s.north.read(t), s.east.read(t), n.depth_m);
   n.altitude_m = s.altitude.read(t);
