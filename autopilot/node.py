@@ -3,7 +3,7 @@ out, once per SIM_CLOCK tick. Uses measured navigation only, never AUV_STATE.
 
 Invalid input is dropped, counted in the heartbeat's messages_invalid, and the last valid one
 kept: a navigation message with a NaN/Inf value, a reference with a NaN/Inf value, an unknown
-mode or heading policy, a negative speed, or another run's id (README, *The bus*). A reference is
+mode or heading policy, a negative speed, or another run's id (docs/bus.md, *Invalid input*). A reference is
 checked when it arrives, so a bad one never replaces the reference the autopilot follows.
 """
 from __future__ import annotations
