@@ -1,5 +1,5 @@
 """The bus library: what every process of a run shares about the LCM bus, below all of them
-(lcmtypes -> auvbus -> process cores -> process nodes; README, *The bus*).
+(lcmtypes -> auvbus -> process cores -> process nodes; docs/bus.md, docs/layout.md).
 
 Pure modules (no LCM; the process cores may import them):
 - `angles`: `wrap_angle`, the one angle wrapping of the tree.
