@@ -1,4 +1,4 @@
-"""Angle wrapping: headings are from north, clockwise, in radians (README, frames and units).
+"""Angle wrapping: headings are from north, clockwise, in radians (docs/physics.md, *Frames and units*).
 
 Pure (no LCM): the process cores use it. Typed for mypyc: the autopilot's compiled core calls it
 every control period.
