@@ -1,7 +1,7 @@
 """The event-log reader: a run's LCM event log (lcm-logger format) into decoded messages.
 
 `read_log` skips, besides events that do not decode, messages that cannot be the run's own
-(README, *The bus*: a shared bus may carry a broken or hostile sender's messages):
+(docs/bus.md, *What the metrics read from the log*: a shared bus may carry a broken or hostile sender's messages):
 - of another run: a type with a `run_id` whose id is not the run's (the run id the plant stamped
   on most SIM_CLOCKs of the log, or the one given), untagged (0) ones included;
 - with a NaN or infinite number in a field;
@@ -194,7 +194,7 @@ def _nested_pois(statuses: list, skips: Counter) -> list:
 def raw_channel(path: Path, channel: str, channel_prefix: str = "", clear_run_id: bool = False) -> list[bytes]:
     """The raw bytes of every event on one channel: for bit-identity checks. `clear_run_id`: each
     message re-encoded with its run_id set to 0, to compare two runs (each draws its own run id,
-    README *The bus*) of a channel whose type carries one."""
+    docs/bus.md, *Run id*) of a channel whose type carries one."""
     raw = [data for ch, data in iter_events(path, channel_prefix) if ch == channel]
     msg_type = CHANNEL_TYPES[channel]
     if not clear_run_id or "run_id" not in msg_type.__slots__:
