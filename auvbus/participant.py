@@ -42,7 +42,7 @@ from .runid import RUN_ID_MAX, run_id_accepted
 STARTING_REPLY_MIN_S = 0.1     # answers to a STARTING plant heartbeat: at most one per this wall time
 # Real time: the plant sends one tick per control period of wall time (divided by the factor) and
 # catches up at once after a late one; a seq further ahead than that, plus this much wall time of
-# slack, did not come from it (README: a hand-started plant may be late; nothing legitimately
+# slack, did not come from it (docs/bus.md, *Seq policy*: a hand-started plant may be late; nothing legitimately
 # skips more).
 REALTIME_SEQ_SLACK_S = 1.0
 
@@ -262,7 +262,7 @@ class LockstepParticipant:
         (we cannot know where the plant is). In real time the plant sends one tick per control period
         of wall time (divided by the factor) and catches up after a late one: a seq further ahead than
         the wall time since our last tick allows, plus REALTIME_SEQ_SLACK_S, is refused. A clock of
-        the run's id is trusted otherwise (LCM has no authentication: README, *The bus*)."""
+        the run's id is trusted otherwise (LCM has no authentication: docs/bus.md, *Run id*)."""
         if not self.accepts_run_id(clock.run_id):
             return f"run id {clock.run_id}, not this run's {self.run_id}"
         if clock.mode not in (sim_clock_t.MODE_LOCKSTEP, sim_clock_t.MODE_REALTIME):
