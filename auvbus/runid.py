@@ -1,4 +1,4 @@
-"""The run id rules (README, *The bus*): every run has a nonzero nonce that the plant stamps on
+"""The run id rules (docs/bus.md, *Run id*): every run has a nonzero nonce that the plant stamps on
 SIM_CLOCK and the participants carry back on SIM_ACK, AUV_THRUSTER_CMD and AUV_REFERENCE. A
 message of another run id, or untagged (0: a sender that does not carry the run id), is no
 message of the run. Pure (no LCM).
