@@ -22,7 +22,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def _tick_count(clocks: list, timed: list) -> int:
     """The plant's ticks: the distinct SIM_CLOCK seqs (a re-sent tick counts once) of the instants the
     plant published its state or navigation for, so a clock forged with a seq and utime of its own
-    (README, *The bus*: the seq policy) is not a tick; without clocks, the published instants."""
+    (docs/bus.md, *Seq policy*) is not a tick; without clocks, the published instants."""
     if not clocks:
         return len(timed)
     instants = {m.utime for m in timed}
