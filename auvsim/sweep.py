@@ -256,7 +256,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
         return 2
     from auvbus.channels import DEFAULT_LCM_URL
     from auvsim.isolation import IsolationUnavailable, RunNamespace
-    try:  # each run gets a private bus (README: Isolation); a host that gives none runs no variant
+    try:  # each run gets a private bus (docs/running.md, *The private bus*); a host that gives none runs no variant
         RunNamespace(DEFAULT_LCM_URL).close()
     except IsolationUnavailable as e:
         print(f"auvsim sweep: cannot isolate the runs' bus: {e}", file=sys.stderr)
