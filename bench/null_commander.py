@@ -1,6 +1,6 @@
 """A commander with no control in it, for `bench.py`: the bus cost of any Python autopilot.
 
-It plays the external `commander` role (README: External roles) as participant `autopilot`: it
+It plays the external `commander` role (docs/external.md, *Playing a role*) as participant `autopilot`: it
 decodes every AUV_NAV and, each tick, publishes a fixed AUV_THRUSTER_CMD (all thrusters at 0)
 and a fixed AUV_AUTOPILOT_STATUS of the same sizes as the autopilot's, then acks. What a tick
 costs with it, against the autopilot's tick, is what the control itself costs.
