@@ -1,7 +1,7 @@
 """The thruster serial bridge on the bus: AUV_THRUSTER_CMD in, servo lines out on a serial port,
 AUV_HEARTBEAT with counters. Runs on the wall clock (a real link, not a lockstep participant).
 
-Run id (README, *The bus*): with `--run-id` (or AUVSIM_RUN_ID), or once it has heard the first
+Run id (docs/bus.md, *Run id*): with `--run-id` (or AUVSIM_RUN_ID), or once it has heard the first
 AUVSIM_RUN or SIM_CLOCK, a command of another run id is not driven: it is counted as invalid in
 the heartbeat, and the held commands stay."""
 from __future__ import annotations
