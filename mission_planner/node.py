@@ -9,7 +9,7 @@ AUV_MISSION_PLAN (when the plan changes), AUV_POI_DETECTION (per detection), AUV
 (every tick).
 
 Invalid input is dropped, counted in the heartbeat's messages_invalid, and the last valid one
-kept (README, *The bus*): an AUV_NAV with a NaN/Inf value (as the autopilot), an
+kept (docs/bus.md, *Invalid input*): an AUV_NAV with a NaN/Inf value (as the autopilot), an
 AUV_THRUSTER_STATE whose energy_total is NaN/Inf or negative. The AUV_REFERENCE it publishes
 carries the run id.
 
