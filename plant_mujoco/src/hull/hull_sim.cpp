@@ -258,7 +258,8 @@ void HullSim::passive() {
     d->qfrc_passive[3 + i] += load[3 + i];
   }
   // 4. At the surface only (a waterplane exists): the radiation-like heave damping, along the
-  //    vertical at the CG against the heave rate relative to the water (README "Physics").
+  //    vertical at the CG against the heave rate relative to the water (docs/physics.md,
+  //    "Buoyancy and the surface").
   //    Nothing is added to a hull all wet or all dry, so their motion is the same to the bit.
   if (wet.waterplane_area_m2 > 0.0 && cfg_.vehicle.surface_heave_damping_ratio > 0.0) {
     const double b = surfaceHeaveDampingCoefficient(cfg_.vehicle.surface_heave_damping_ratio,
