@@ -1,4 +1,4 @@
-// Thruster commands as the plant takes them (thruster_command_t.lcm, README "The bus"): the
+// Thruster commands as the plant takes them (thruster_command_t.lcm, docs/bus.md, "Faults"): the
 // validation of a command's content, its clamping, the latest command per thruster, the counts
 // the plant reports on AUV_THRUSTER_STATE, and the command watchdog. Pure (no LCM, no MuJoCo):
 // the node decodes a message, asks run_id.hpp's commandAdmitted whether it belongs to the run
