@@ -1,4 +1,4 @@
-// Real-time pacing of the plant's tick loop and its statistics (README "Real time"). Tick k
+// Real-time pacing of the plant's tick loop and its statistics (docs/realtime.md, "How a tick goes"). Tick k
 // starts at the wall instant wall_start + t_k / realtime_factor, t_k its simulated time: every
 // target is counted from the start, so a late tick does not shift the ones after it (the loop
 // catches up by not waiting). Pure (no LCM, no MuJoCo): the wall clock, the bus and sleeping are
