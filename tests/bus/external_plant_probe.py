@@ -1,10 +1,10 @@
-"""An external plant written only from the README and the message types: a decoupled 4-DOF
-Gavia model (thesis ch. 5 coefficients) that publishes SIM_CLOCK (lockstep), AUV_NAV and
-AUV_HEARTBEAT as "plant", and applies AUV_THRUSTER_CMD. It runs `auvsim run --lcm-url URL`
+"""An external plant written only from docs/external.md, docs/bus.md and the message types: a
+decoupled 4-DOF Gavia model (thesis ch. 5 coefficients) that publishes SIM_CLOCK (lockstep),
+AUV_NAV and AUV_HEARTBEAT as "plant", and applies AUV_THRUSTER_CMD. It runs `auvsim run --lcm-url URL`
 (the scenario's plant is `external`) next to itself on a private network namespace, and writes
 the launcher's exit status and the run folder as JSON.
 
-Run id (README, *The bus*): it takes the run id of the first AUVSIM_RUN it hears while it waits
+Run id (docs/bus.md, *Run id*): it takes the run id of the first AUVSIM_RUN it hears while it waits
 for the participants' heartbeats (the launcher announces it from before it starts anything);
 without one by then it draws its own, which the participants adopt from its first SIM_CLOCK. It
 stamps the run id on every SIM_CLOCK and ignores commands and acks of another run id (and, in
@@ -98,8 +98,9 @@ def main() -> int:
 
     launcher = subprocess.Popen([sys.executable, "-m", "auvsim.cli", "run", scenario, "--runs-dir", runs_dir,
                                  "--lcm-url", url, "--quiet", "--print-run-dir"], stdout=subprocess.PIPE, text=True)
-    # Announce ourselves and start once every participant has sent its heartbeat (README: the
-    # launcher waits for ours before it carries on; the bus logger announces itself too).
+    # Announce ourselves and start once every participant has sent its heartbeat (docs/external.md,
+    # *A lockstep plant of your own*: the launcher waits for ours before it carries on; the bus
+    # logger announces itself too).
     deadline = time.monotonic() + 120.0
     last_beat = 0.0
     while not set(participants) <= alive and time.monotonic() < deadline:
