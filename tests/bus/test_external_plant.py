@@ -1,4 +1,4 @@
-"""A plant of our own, written from the README and the types, replaces the simulator
+"""A plant of our own, written from docs/external.md, docs/bus.md and the types, replaces the simulator
 (`processes.plant: external`): the launcher starts the rest, waits for its heartbeat, and the
 autopilot holds station 1 m east on its navigation (external_plant_probe.py)."""
 from __future__ import annotations
