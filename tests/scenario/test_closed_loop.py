@@ -31,7 +31,7 @@ CS1_SERVO_P = {"50mm": 70.0, "100mm": 30.0}    # sec. 6.1: servo degrees per met
 SEABOTIX_BACKWARD_N = 13.0        # gavia_tested.yaml ASSUMPTION: Seabotix backward slope
 CS3_KP_N_M = 37.33                # cs3_buoyancy_*.yaml
 CS3_HIGH_KP_N_M = 186.67          # sec. 6.3's text, P = 150: 150 * 2 * 56 / 90
-CS_MASS_HEAVE_KG = 95.0 + 93.42   # m + Z_wdot' (ellipse, PHYSICS.md test vector) of the case-study vehicle
+CS_MASS_HEAVE_KG = 95.0 + 93.42   # m + Z_wdot' of the case-study vehicle (ellipse; docs/physics.md, Added mass)
 
 # The horizontal pair of each vehicle as the test states it (vehicle files and scenario overrides):
 # (position_body_m, direction_body) per thruster; thrusters not listed add no yaw moment here.
@@ -220,15 +220,15 @@ def test_case_study_1_pairs_give_similar_peak_thrust_the_50mm_pair_slightly_more
 
 def test_case_study_1_power_ratio_of_the_50mm_to_the_100mm_pair(runs):
     """Sec. 6.1, fig. 6.2d reports average power 10 W (50 mm) against 5 W (100 mm), a ratio of 2.
-    With the plant's momentum-theory power, P = P_rated |T / T_rated|^1.5 (PHYSICS.md), that ratio
-    cannot come out next to fig. 6.2b's thrusts: at equal thrust the ratio is (100 W / 300 W)
-    (56 N / 12 N)^1.5 = 3.36, and the 50 mm pair pushes a little harder, not less; at equal error
+    With the plant's momentum-theory power, P = P_rated |T / T_rated|^1.5 (docs/physics.md,
+    Thrusters), that ratio cannot come out next to fig. 6.2b's thrusts: at equal thrust the ratio
+    is (100 W / 300 W) (56 N / 12 N)^1.5 = 3.36, and the 50 mm pair pushes a little harder, not less; at equal error
     (commands in the ratio 7/3, power P_rated |c|^3) it would be 4.24, and as the 50 mm pair closes
     the error a little faster the run lies between the two. The thesis's 2 is what a power
     proportional to thrust (P_rated |T| / T_rated, 8.3 W/N against 5.4 W/N) gives for these thrust
     histories: between 1.56 (equal thrust) and 1.81 (equal error) by the same argument. Both are
-    averaged over the same 40 s from the thrust and power telemetry; the README says why the
-    plant keeps the momentum law."""
+    averaged over the same 40 s from the thrust and power telemetry; docs/autopilot.md (Case study 1:
+    the command law and power) says why the plant keeps the momentum law."""
     momentum, proportional = {}, {}
     for size in ("50mm", "100mm"):
         run = runs[f"sway_{size}"]
