@@ -1,8 +1,8 @@
-"""An external plant (a process of one's own, README: External roles) judged by the launcher:
+"""An external plant (a process of one's own, docs/external.md) judged by the launcher:
 one that ends before duration_s fails the run, naming it; one that ignores end_run does not keep
 the run going past the mission's end, and the outcome says so.
 
-The plant is this file run as a script (below): written from the README and the message types,
+The plant is this file run as a script (below): written from docs/external.md, docs/bus.md and the message types,
 it learns the run id and the lockstep participants from AUVSIM_RUN, waits for their heartbeats,
 then ticks a vehicle that does not move. It starts `auvsim run --lcm-url` beside itself in a
 network namespace of its own."""
