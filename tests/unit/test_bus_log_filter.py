@@ -122,7 +122,7 @@ def test_out_of_range_references_are_skipped(tmp_path):
 
 
 def test_untagged_references_are_skipped(tmp_path):
-    """run id 0 is no run's (README, *The bus*): the reference of the run stays, the untagged one goes."""
+    """run id 0 is no run's (docs/bus.md, *Run id*): the reference of the run stays, the untagged one goes."""
     log = write_log(tmp_path / "bus.lcmlog", run_events({3: [("AUV_REFERENCE", reference(300_000, run_id=0))]}))
     skipped: dict = {}
     assert len(read_log(log, ["AUV_REFERENCE"], skipped=skipped)["AUV_REFERENCE"]) == 1
