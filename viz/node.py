@@ -8,7 +8,7 @@ wait for it. After the final tick the node keeps listening until the bus has bee
 closes the file. SIGTERM/SIGINT close it too.
 
 A message that cannot be the run's own is not recorded, and is counted in the heartbeat's
-messages_invalid (README, *The bus*): one with a NaN/Inf value or an out-of-range field
+messages_invalid (docs/bus.md, *Invalid input*): one with a NaN/Inf value or an out-of-range field
 (auvbus.eventlog.message_problem), one of another run id, and one whose names differ from those the
 first message of its channel carried (the plant's thrusters, the autopilot's DOFs).
 """
