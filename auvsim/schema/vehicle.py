@@ -88,7 +88,7 @@ class Damping(Strict):
     surface_heave_damping_ratio: NonNegativeFloat = Field(
         1.0, description="surface (wave-making) heave damping while the hull pierces the surface, as the fraction "
                          "of critical damping of its heave mode at the waterline, 2 sqrt(rho g A_wp (m + Z_w')) "
-                         "[-]; 0: none (README, Physics)")
+                         "[-]; 0: none (docs/physics.md, Buoyancy and the surface)")
 
 
 class Lag(Strict):
