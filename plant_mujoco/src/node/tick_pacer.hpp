@@ -1,9 +1,9 @@
-// Real-time pacing of the plant's tick loop and its statistics (docs/realtime.md, "How a tick goes"). Tick k
-// starts at the wall instant wall_start + t_k / realtime_factor, t_k its simulated time: every
-// target is counted from the start, so a late tick does not shift the ones after it (the loop
-// catches up by not waiting). Pure (no LCM, no MuJoCo): the wall clock, the bus and sleeping are
-// the PacingHost's, which the tests replace by a fake clock. Times in seconds; "wall" is the
-// host's monotonic clock.
+// Real-time pacing of the plant's tick loop and its statistics (docs/realtime.md, "How a tick
+// goes"). Tick k starts at the wall instant wall_start + t_k / realtime_factor, t_k its simulated
+// time: every target is counted from the start, so a late tick does not shift the ones after it
+// (the loop catches up by not waiting). Pure (no LCM, no MuJoCo): the wall clock, the bus and
+// sleeping are the PacingHost's, which the tests replace by a fake clock. Times in seconds; "wall"
+// is the host's monotonic clock.
 #pragma once
 
 #include <cstdint>
