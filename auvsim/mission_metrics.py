@@ -31,10 +31,10 @@ MIN_LANE_LENGTH_M = 0.5
 
 
 def camera_model(mission: dict) -> dict:
-    """Camera, cell size and max altitude from mission.json ({"mission", "seabed_depth_m", ...})."""
-    from auvsim.schema import Mission
+    """Camera, cell size and max altitude from mission.json (the planner's config: mission_planner/config.py)."""
+    from auvbus.configfile import ConfigFile
     from mission_planner.config import mapping_config
-    mapping = mapping_config(Mission.model_validate(mission["mission"]), float(mission["seabed_depth_m"]))
+    mapping = mapping_config(ConfigFile(mission["mapping"], "mission.json", "mapping"), float(mission["seabed_depth_m"]))
     return {"camera": mapping.camera, "cell_size_m": mapping.cell_size_m, "footprint": mapping.footprint,
             "max_altitude_m": mapping.max_altitude_m, "seabed_depth_m": mapping.seabed_depth_m}
 
@@ -82,8 +82,8 @@ def _targets(mission: Optional[dict]) -> dict[int, tuple[float, float]]:
     """The hidden targets' true (north, east) by id, from mission.json."""
     if mission is None:
         return {}
-    return {int(t["id"]): (float(t["position_ne_m"][0]), float(t["position_ne_m"][1]))
-            for t in mission["mission"].get("hidden_targets", [])}
+    return {int(t["id"]): (float(t["position_ned_m"][0]), float(t["position_ned_m"][1]))
+            for t in mission.get("hidden_targets", [])}
 
 
 def mission_metrics(msgs: dict, mission: Optional[dict] = None, outcome: Optional[dict] = None) -> dict:

@@ -94,14 +94,13 @@ def autopilot_step_us(run_dir: str) -> float:
     import lcm
 
     from auv import nav_t
-    from auvsim.schema import Autopilot as AutopilotSection
-    from autopilot.config import autopilot_config
+    from autopilot.config import read
     from autopilot.core.autopilot import Autopilot
     from autopilot.node import nav_from_msg, reference_from_msg
     from pair import first_reference
 
-    cfg = json.loads((Path(run_dir) / "autopilot.json").read_text())
-    core = Autopilot(autopilot_config(AutopilotSection.model_validate(cfg["autopilot"])), cfg["thrusters"])
+    config = read(str(Path(run_dir) / "autopilot.json"))
+    core = Autopilot(config.core, config.thrusters)
     reference = reference_from_msg(first_reference(Path(run_dir), 1))  # the core does not check the run id
     navs = [nav_from_msg(nav_t.decode(e.data)) for e in lcm.EventLog(str(Path(run_dir) / "bus.lcmlog"))
             if e.channel == "AUV_NAV"]

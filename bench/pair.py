@@ -39,9 +39,9 @@ def first_reference(run_dir: Path, run_id: int) -> autopilot_reference_t:
     """The run's first scripted reference as the references process publishes it, stamped -1."""
     # imported here, after isolate(): they import numpy, whose threads would keep the process from
     # making a user namespace
-    from auvsim.schema import ReferenceStep
     from open_loop.references import reference_msg
-    m = reference_msg(ReferenceStep.model_validate(json.loads((run_dir / "references.json").read_text())[0]), -1)
+    from open_loop.references_config import read
+    m = reference_msg(read(str(run_dir / "references.json"))[0], -1)
     m.run_id = run_id
     return m
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from auvbus.cli import bus_config, participant_parser, read_config
-from mission_planner.config import from_json
+from auvbus.cli import bus_config, participant_parser
+from mission_planner.config import read
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode
 
@@ -19,15 +19,14 @@ def main(argv: list[str] | None = None) -> int:
         "once per SIM_CLOCK tick, and acks it on SIM_ACK. When the mission is done or failed it writes --done-file, "
         "then ends the run in that tick's ack (sim_ack_t.end_run).",
         "planner",
-        "JSON with 'mission' (the scenario's mission section), 'seabed_depth_m' and 'seed'; `auvsim run` writes "
-        "it as mission.json")
+        "JSON with the mission in SI units (radians, points on the seabed); `auvsim run` writes it as "
+        "mission.json (keys and units: mission_planner/config.py)")
     parser.add_argument("--done-file", type=Path, default=None,
                         help="written (atomically) once the mission is done or failed: outcome, reason, per-POI "
                              "results; `auvsim run` passes <run folder>/mission_done.json and reads the outcome "
                              "from it")
     args = parser.parse_args(argv)
-    cfg = read_config(args.config)
-    planner = MissionPlanner(from_json(cfg))
+    planner = MissionPlanner(read(args.config))
     return MissionPlannerNode(args.name, bus_config(args), planner, args.done_file).run()
 
 

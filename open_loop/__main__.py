@@ -5,9 +5,9 @@ import sys
 
 from auv import thruster_command_t, sim_clock_t
 from auvbus.channels import AUV_THRUSTER_CMD
-from auvbus.cli import bus_config, participant_parser, read_config
+from auvbus.cli import bus_config, participant_parser
 from auvbus.participant import LockstepParticipant
-from open_loop.schedule import CommandSchedule, ScheduleStep
+from open_loop.config import read
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -17,11 +17,9 @@ def main(argv: list[str] | None = None) -> int:
         "tick on SIM_ACK.",
         "open_loop",
         "JSON with 'thrusters' (names), 'schedule' ([{t_s, commands}]) and optional 'stop_commands_after_s'; "
-        "`auvsim run` writes it as open_loop.json")
+        "`auvsim run` writes it as open_loop.json (keys and units: open_loop/config.py)")
     args = parser.parse_args(argv)
-    cfg = read_config(args.config)
-    schedule = CommandSchedule(cfg["thrusters"], [ScheduleStep(s["t_s"], s["commands"]) for s in cfg["schedule"]],
-                               cfg.get("stop_commands_after_s"))
+    schedule = read(args.config)
     bus = bus_config(args)
 
     def on_tick(clock: sim_clock_t) -> None:

@@ -10,9 +10,9 @@ import sys
 
 from auv import autopilot_reference_t, sim_clock_t
 from auvbus.channels import AUV_REFERENCE
-from auvbus.cli import bus_config, participant_parser, read_config
+from auvbus.cli import bus_config, participant_parser
 from auvbus.participant import LockstepParticipant
-from auvsim.schema import ReferenceStep
+from open_loop.references_config import ReferenceStep, read
 
 MODES = {"idle": autopilot_reference_t.MODE_IDLE, "hold_pose": autopilot_reference_t.MODE_HOLD_POSE,
          "track_line": autopilot_reference_t.MODE_TRACK_LINE, "surge_speed": autopilot_reference_t.MODE_SURGE_SPEED}
@@ -24,7 +24,7 @@ def reference_msg(step: ReferenceStep, utime: int) -> autopilot_reference_t:
     m.utime = utime
     m.mode = MODES[step.mode]
     m.pose_ned = list(step.pose_ned_m)
-    m.heading = math.radians(step.heading_deg)
+    m.heading = step.heading_rad
     m.line_start_ned = list(step.line_start_ned_m)
     m.line_end_ned = list(step.line_end_ned_m)
     m.speed = step.speed_m_s
@@ -58,9 +58,9 @@ def next_tick(steps: list[ReferenceStep], repeat_utime: int | None, clock: sim_c
 def main(argv: list[str] | None = None) -> int:
     parser = participant_parser("python -m open_loop.references",
                                 "Publishes a scripted reference schedule on AUV_REFERENCE.", "references",
-                                "JSON list of reference steps (references.json)")
+                                "JSON with 'steps', the reference schedule (references.json; keys and units: open_loop/references_config.py)")
     args = parser.parse_args(argv)
-    steps = [ReferenceStep.model_validate(s) for s in read_config(args.config)]
+    steps = read(args.config)
 
     last = {"step": None, "utime": -10**12}
     repeat_us = 1_000_000

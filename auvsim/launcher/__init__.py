@@ -39,11 +39,16 @@ from auvbus.runid import RUN_ID_ENV, run_id_accepted
 from auvsim.isolation import IsolationUnavailable, RunNamespace
 from auvsim.metrics import compute_metrics
 from auvsim.plots import summary_plot
+from auvsim.launcher.configs import autopilot_json, mission_json, open_loop_json, references_json
 from auvsim.schema import ResolvedScenario
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PR_SET_PDEATHSIG = 1
 MISSION_END_GRACE_S = 10.0  # wall time a plant gets to end by itself after the mission ended
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2))
 
 
 def plant_binary() -> Path:
@@ -414,19 +419,13 @@ class Launcher:
         (run_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         (run_dir / "plant_config.json").write_text(json.dumps(self.r.plant_config(), indent=2))
         if self.s.open_loop is not None:
-            ol = {"thrusters": [t.name for t in self.r.thrusters],
-                  "schedule": [st.model_dump(mode="json") for st in self.s.open_loop.schedule],
-                  "stop_commands_after_s": self.s.open_loop.stop_commands_after_s}
-            (run_dir / "open_loop.json").write_text(json.dumps(ol, indent=2))
+            _write_json(run_dir / "open_loop.json", open_loop_json(self.r))
         if self.s.autopilot is not None:
-            ap = {"thrusters": [t.model_dump(mode="json") for t in self.r.thrusters],
-                  "autopilot": self.s.autopilot.model_dump(mode="json")}
-            (run_dir / "autopilot.json").write_text(json.dumps(ap, indent=2))
+            _write_json(run_dir / "autopilot.json", autopilot_json(self.r))
         if self.s.references is not None:
-            refs = [r.model_dump(mode="json") for r in self.s.references]
-            (run_dir / "references.json").write_text(json.dumps(refs, indent=2))
+            _write_json(run_dir / "references.json", references_json(self.r))
         if self.s.mission is not None:
-            (run_dir / "mission.json").write_text(json.dumps(self._mission_json(), indent=2))
+            _write_json(run_dir / "mission.json", self._mission_json())
 
     # ------------------------------------------------------------------ processes
     def _processes(self, run_dir: Path, url: str) -> tuple[Proc, list[Proc], Optional[Proc]]:
@@ -921,9 +920,8 @@ class Launcher:
 
     # ------------------------------------------------------------------ missions
     def _mission_json(self) -> dict:
-        """mission.json: what the planner (mission_planner.config.from_json) and the metrics read."""
-        return {"mission": self.s.mission.model_dump(mode="json"),
-                "seabed_depth_m": self.s.environment.seabed_depth_m, "seed": self.s.seed}
+        """mission.json: what the planner (mission_planner.config) and the metrics read."""
+        return mission_json(self.r)
 
     def _mission_end_seen(self, plant: Optional[Proc]) -> bool:
         """Whether the planner has written its done file. The file appears whole (the planner

@@ -351,10 +351,10 @@ def test_bad_mission_sections_are_rejected(tmp_path, change, expected):
 
 
 def test_mission_section_maps_onto_the_core_config():
-    from mission_planner.config import mission_config
+    from auvsim.launcher.configs import mission_json
+    from mission_planner.config import from_json
     r = load_scenario(SCENARIOS / "poi_survey.yaml")
-    m = r.scenario.mission
-    cfg = mission_config(m, r.scenario.environment.seabed_depth_m, r.scenario.seed)
+    cfg = from_json(mission_json(r))
     assert cfg.transit_depth_m == 3.0 and cfg.transit_speed_m_s == 0.5
     assert cfg.mapping.mapping_altitude_m == 2.5 and cfg.mapping.mapping_depth_m == 5.5
     assert cfg.mapping.lane_policy.value == "turn_on_spot"

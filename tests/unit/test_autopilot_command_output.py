@@ -10,6 +10,8 @@ import pytest
 import yaml
 
 from autopilot.config import autopilot_config
+from auvbus.configfile import ConfigFile
+from auvsim.launcher.configs import autopilot_section_json
 from autopilot.core.allocation import Allocator, CommandMixer, Thruster
 from autopilot.core.autopilot import Autopilot, AutopilotConfig, DofControl
 from auvbus.contract import Mode
@@ -141,16 +143,21 @@ def test_the_integrator_does_not_wind_up_when_the_shared_pair_scales_its_command
     assert sway_pid.integral == pytest.approx(0.0, abs=1e-12)
 
 
+def _core_config(section: AutopilotSection) -> AutopilotConfig:
+    """The scenario section as the autopilot gets it: translated to autopilot.json, then read."""
+    return autopilot_config(ConfigFile(autopilot_section_json(section, []), "autopilot.json")).core
+
+
 def test_output_command_needs_limits_within_one_and_the_scenario_section_gives_them():
     with pytest.raises(ValueError, match="within \\[-1, 1\\]"):
         command_config(sway=PidGains(kp=1.0))  # unlimited: a force's limits, not a command's
     section = AutopilotSection.model_validate({"output": "command", "dofs": {"sway": {"kp": 0.5},
                                                                                "yaw": {"kp": 1.0, "max_demand": 0.4}}})
-    config = autopilot_config(section)
+    config = _core_config(section)
     assert config.output == "command"
     assert (config.sway.gains.output_min, config.sway.gains.output_max) == (-1.0, 1.0)
     assert (config.yaw.gains.output_min, config.yaw.gains.output_max) == (-0.4, 0.4)
-    force = autopilot_config(AutopilotSection.model_validate({"dofs": {"sway": {"kp": 37.33}}}))
+    force = _core_config(AutopilotSection.model_validate({"dofs": {"sway": {"kp": 37.33}}}))
     assert force.output == "force" and force.sway.gains.output_max == math.inf
 
 

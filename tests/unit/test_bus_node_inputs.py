@@ -13,7 +13,8 @@ from auvbus.channels import BusConfig
 from autopilot.core.autopilot import Autopilot
 from autopilot.node import AutopilotNode, reference_from_msg
 from mission_planner.core import MissionPlanner
-from mission_planner.config import mission_config
+from auvsim.launcher.configs import mission_section_json
+from mission_planner.config import from_json
 from mission_planner.node import MissionPlannerNode
 from test_autopilot_control import config, gavia_thrusters
 from test_planner_node import _mission
@@ -127,7 +128,7 @@ def test_the_autopilot_refuses_an_untagged_reference():
 class PlannerHarness:
     def __init__(self) -> None:
         self.node = MissionPlannerNode("planner", BusConfig("memq://", run_id=RUN),
-                                       MissionPlanner(mission_config(_mission(), seabed_depth_m=20.0)))
+                                       MissionPlanner(from_json(mission_section_json(_mission(), seabed_depth_m=20.0))))
         self.lc = self.node.participant.lc
         self.references: list[autopilot_reference_t] = []
         self.lc.subscribe("AUV_REFERENCE", lambda _c, d: self.references.append(autopilot_reference_t.decode(d)))

@@ -11,7 +11,8 @@ from mission_planner.core import MissionPlanner, Rectangle
 from mission_planner.core.state_machine import Plan
 from mission_planner.node import nav_from_msg, outcome, plan_msg, status_msg, status_reason, write_atomically
 from auvsim.schema import Mission
-from mission_planner.config import mission_config
+from auvsim.launcher.configs import mission_section_json
+from mission_planner.config import from_json
 
 
 def test_plan_message_gives_the_long_side_along_poi_heading():
@@ -42,7 +43,7 @@ def _mission(**changes) -> Mission:
 
 
 def test_status_reason_and_done_file(tmp_path):
-    planner = MissionPlanner(mission_config(_mission(), seabed_depth_m=8.0))
+    planner = MissionPlanner(from_json(mission_section_json(_mission(), seabed_depth_m=8.0)))
     nav = Nav(0.0, (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), altitude_m=8.0)
     out = planner.step(0.0, nav)
     t = 0.0

@@ -77,10 +77,12 @@ def detection(poi_id: int, north: float, east: float) -> poi_detection_t:
 
 
 def mission_json(hidden_targets: list[dict]) -> dict:
-    """mission.json of the shipped demo with these hidden targets."""
+    """mission.json of the shipped demo with these hidden targets (as the launcher translates it)."""
+    from auvsim.launcher.configs import mission_section_json
+    from auvsim.schema import Mission
     spec = yaml.safe_load((REPO / "scenarios" / "poi_survey.yaml").read_text())
-    return {"mission": spec["mission"] | {"hidden_targets": hidden_targets},
-            "seabed_depth_m": spec["environment"]["seabed_depth_m"]}
+    return mission_section_json(Mission.model_validate(spec["mission"] | {"hidden_targets": hidden_targets}),
+                                spec["environment"]["seabed_depth_m"])
 
 
 def test_detected_pois_are_linked_to_their_hidden_targets_only_through_the_planners_outcome():
