@@ -10,6 +10,8 @@
    default) and spread; the plant with the autopilot, and with the commander without control,
    alone on their bus (bench/pair.py: no logger, no references process); and the autopilot's
    control step alone.
+5. Start-up and fixed costs (bench/startup.py): each process's start-up from exec to its first
+   heartbeat, the biggest imports of each main module, a 1 s scenario's wall time phase by phase.
 """
 from __future__ import annotations
 
@@ -186,7 +188,9 @@ def main() -> int:
     print(f"  the autopilot's control step alone ({how}, replaying that run's navigation): "
           f"{autopilot_step_us(m['run_dir']):.1f} us")
     print(f"(run folders under {runs})")
-    return 0
+    import startup
+
+    return startup.main()
 
 
 if __name__ == "__main__":
