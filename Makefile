@@ -1,6 +1,7 @@
 # auvsim: `make demo` sets everything up and runs the default scenario; `make test` sets up and
 # runs every test; `make test-unit` only the unit lane (no process, no bus: tests/conftest.py);
-# `make bench` prints the performance figures. A second call rebuilds nothing.
+# `make bench` prints the performance figures (`make bench-startup` only the start-up and fixed
+# costs). A second call rebuilds nothing.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -8,7 +9,7 @@ BUILD := build
 VPY := $(VENV)/bin/python
 DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
-.PHONY: setup demo test test-unit test-integration bench bench-realtime clean
+.PHONY: setup demo test test-unit test-integration bench bench-startup bench-realtime clean
 
 setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
@@ -44,6 +45,9 @@ test-integration: setup
 
 bench: setup
 	$(VPY) bench/bench.py
+
+bench-startup: setup
+	$(VPY) bench/startup.py
 
 bench-realtime: setup
 	$(VPY) bench/realtime_jitter.py
