@@ -8,12 +8,12 @@ dataclass's generated __init__ would run interpreted in a compiled build).
 
 import math
 from dataclasses import dataclass
-from typing import Final
 
 from .contract import VALID_ALL, HeadingPolicy, Mode
 
 Vector3 = tuple[float, float, float]
-_ZERO3: Final = (0.0, 0.0, 0.0)
+# The zero vectors of the defaults are written out: mypyc 2.4.1 compiles a Final tuple of floats as a
+# default argument so that reading it always fails ("value for final name ... was not set").
 
 
 class Nav:
@@ -31,11 +31,11 @@ class Nav:
     def __init__(
         self,
         time_s: float,
-        position_ned_m: Vector3 = _ZERO3,
+        position_ned_m: Vector3 = (0.0, 0.0, 0.0),
         depth_m: float = 0.0,
-        rpy_rad: Vector3 = _ZERO3,
-        velocity_body_m_s: Vector3 = _ZERO3,
-        angular_velocity_body_rad_s: Vector3 = _ZERO3,
+        rpy_rad: Vector3 = (0.0, 0.0, 0.0),
+        velocity_body_m_s: Vector3 = (0.0, 0.0, 0.0),
+        angular_velocity_body_rad_s: Vector3 = (0.0, 0.0, 0.0),
         valid: int = VALID_ALL,
         altitude_m: float = math.nan,
     ) -> None:
@@ -59,10 +59,10 @@ class Reference:
     """What the autopilot should do (autopilot_reference_t), SI units, NED world frame."""
 
     mode: Mode | int = Mode.IDLE  # an int (the message's) becomes a Mode
-    pose_ned_m: Vector3 = _ZERO3  # hold: N, E, depth; speed: [2] depth (track line: the line end)
+    pose_ned_m: Vector3 = (0.0, 0.0, 0.0)  # hold: N, E, depth; speed: [2] depth (track line: the line end)
     heading_rad: float = 0.0  # heading to hold, from north clockwise (along line: the line's direction)
-    line_start_ned_m: Vector3 = _ZERO3
-    line_end_ned_m: Vector3 = _ZERO3
+    line_start_ned_m: Vector3 = (0.0, 0.0, 0.0)
+    line_end_ned_m: Vector3 = (0.0, 0.0, 0.0)
     speed_m_s: float = 0.0  # along-track speed (track line) or surge speed (surge speed)
     heading_policy: HeadingPolicy | int = HeadingPolicy.HOLD
     enable_surge: bool = True  # a disabled DOF gets no demand
