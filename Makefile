@@ -53,4 +53,4 @@ bench-realtime: setup
 	$(VPY) bench/realtime_jitter.py
 
 clean:
-	rm -rf $(BUILD) $(VENV) autopilot/core/*.so autopilot/core/compiled.json
+	rm -rf $(BUILD) $(VENV) autopilot/core/*.so autopilot/core/compiled.json auvbus/*.so auvbus/compiled.json

@@ -12,6 +12,8 @@ Pure modules (no LCM; the process cores may import them):
   import.
 - `runid`: the run id rules (`run_id_accepted`, the environment variable, the range).
 - `cli`: the bus command-line options, the participant's parser and JSON config.
+- `compiled_guard`: the rule for modules compiled with mypyc (used only while they were built from
+  the sources as they are), for `angles`, `contract` and `values` here and for the autopilot core.
 
 On LCM:
 - `participant`: `LockstepParticipant` (the lockstep loop on the plant's clock, heartbeats, the
@@ -19,5 +21,16 @@ On LCM:
 - `eventlog`: reading a run's event log (`iter_events`, `read_log` and its filters of messages
   that are not the run's, `raw_channel`, `CHANNEL_TYPES`).
 
-This file imports nothing, so importing a pure module loads no LCM.
+`make setup` compiles `angles`, `contract` and `values` with mypyc (the autopilot's compiled core
+works on them every control period; scripts/compile_autopilot_core.py): `COMPILED` loads their
+sources instead while the extension modules were built from other sources, or with
+AUVSIM_CORE_SOURCES=1. Both run the same; the other processes work with either.
+
+This file imports only `compiled_guard` (no LCM, and it reads no file at import).
 """
+import os as _os
+
+from .compiled_guard import CompiledModules as _CompiledModules
+
+COMPILED = _CompiledModules(__name__, _os.path.dirname(_os.path.abspath(__file__)), ("angles", "contract", "values"))
+COMPILED.install()
