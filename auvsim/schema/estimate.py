@@ -78,18 +78,23 @@ class RunEstimate(BaseModel):
         return self.duration_s > LONG_RUN_SIMULATED_S or self.log_bytes > LONG_RUN_LOG_BYTES
 
 
+def _figure(v: float) -> str:
+    """An estimate for people: two significant digits below 100, whole numbers above (never 7.1e+02)."""
+    return f"{v:.0f}" if v >= 100.0 else f"{v:.2g}"
+
+
 def _size(n: float) -> str:
     for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n >= scale:
-            return f"{n / scale:.2g} {unit}"
+            return f"{_figure(n / scale)} {unit}"
     return f"{n:.0f} B"
 
 
 def _duration(seconds: float) -> str:
     for unit, scale in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
         if seconds >= scale:
-            return f"{seconds / scale:.2g} {unit}"
-    return f"{seconds:.2g} s"
+            return f"{_figure(seconds / scale)} {unit}"
+    return f"{_figure(seconds)} s"
 
 
 def estimate_run(resolved: "ResolvedScenario", live_recorder: bool = False) -> RunEstimate:

@@ -69,3 +69,11 @@ def test_the_cap_and_the_free_space(tmp_path):
     assert run_size_problem(r_long, long, 10**15, tmp_path, long_run=True) is None
     big = e.model_copy(update={"log_bytes": CAP_LOG_BYTES + 1.0})
     assert "without --long-run" in run_size_problem(r, big, 10**15, tmp_path, long_run=False)
+
+
+@pytest.mark.parametrize("value", [0.004, 0.93, 7.1, 71.0, 710.0, 7100.0, 9.9e5, 3.7e8, 4.2e11, 8.6e13])
+def test_estimates_read_without_exponents(value):
+    """A person reads "710 MB" or "19 min", never "7.1e+02 MB"."""
+    from auvsim.schema import _duration, _size
+    for text in (_size(value), _duration(value)):
+        assert "e+" not in text and "e-" not in text, text
