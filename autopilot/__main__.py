@@ -5,6 +5,7 @@ import sys
 
 import autopilot.core
 from auvbus.cli import bus_config, participant_parser
+from auvbus.configfile import ConfigError
 from autopilot.config import read
 from autopilot.core.autopilot import Autopilot
 from autopilot.node import AutopilotNode
@@ -20,7 +21,10 @@ def main(argv: list[str] | None = None) -> int:
         "JSON with the resolved thrusters, the gains per DOF and the loop's settings; `auvsim run` writes it "
         "as autopilot.json (keys and units: autopilot/config.py)")
     args = parser.parse_args(argv)
-    config = read(args.config)
+    try:
+        config = read(args.config)
+    except ConfigError as e:
+        parser.error(str(e))
     core = Autopilot(config.core, config.thrusters)
     which = "compiled (mypyc)" if autopilot.core.STATE == "compiled" else "from the Python sources"
     print(f"{args.name}: control core {which}", file=sys.stderr)

@@ -55,7 +55,7 @@ class ConfigFile:
         if name in self.data:
             return self.data[name]
         if default is _MISSING:
-            raise self.error(name, "a value")
+            raise ConfigError(f"{self.path}: {self.key(name)}: the key is missing")
         return default
 
     def float(self, name: str, default: Any = _MISSING) -> float:

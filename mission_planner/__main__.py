@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 from auvbus.cli import bus_config, participant_parser
+from auvbus.configfile import ConfigError
 from mission_planner.config import read
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode
@@ -26,7 +27,10 @@ def main(argv: list[str] | None = None) -> int:
                              "results; `auvsim run` passes <run folder>/mission_done.json and reads the outcome "
                              "from it")
     args = parser.parse_args(argv)
-    planner = MissionPlanner(read(args.config))
+    try:
+        planner = MissionPlanner(read(args.config))
+    except ConfigError as e:
+        parser.error(str(e))
     return MissionPlannerNode(args.name, bus_config(args), planner, args.done_file).run()
 
 

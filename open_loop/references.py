@@ -11,6 +11,7 @@ import sys
 from auv import autopilot_reference_t, sim_clock_t
 from auvbus.channels import AUV_REFERENCE
 from auvbus.cli import bus_config, participant_parser
+from auvbus.configfile import ConfigError
 from auvbus.participant import LockstepParticipant
 from open_loop.references_config import ReferenceStep, read
 
@@ -60,7 +61,10 @@ def main(argv: list[str] | None = None) -> int:
                                 "Publishes a scripted reference schedule on AUV_REFERENCE.", "references",
                                 "JSON with 'steps', the reference schedule (references.json; keys and units: open_loop/references_config.py)")
     args = parser.parse_args(argv)
-    steps = read(args.config)
+    try:
+        steps = read(args.config)
+    except ConfigError as e:
+        parser.error(str(e))
 
     last = {"step": None, "utime": -10**12}
     repeat_us = 1_000_000

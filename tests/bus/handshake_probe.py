@@ -35,7 +35,10 @@ def main() -> int:
     if "namespace" not in how:
         raise SystemExit(f"cannot isolate the bus here: {how}")
     refs = Path(tempfile.mkdtemp()) / "references.json"
-    refs.write_text(json.dumps([{"t_s": 0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.0, 2.0], "heading_deg": 0}]))
+    from auvsim.launcher.configs import reference_step_json  # after isolate(): it imports numpy
+    from auvsim.schema import ReferenceStep
+    step = ReferenceStep.model_validate({"t_s": 0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.0, 2.0], "heading_deg": 0})
+    refs.write_text(json.dumps({"steps": [reference_step_json(step)]}))
     lc = lcm.LCM(url)
     beats: list[tuple[float, int]] = []  # (monotonic time, state) of the participant's heartbeats
 

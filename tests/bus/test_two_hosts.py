@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from auvbus.eventlog import raw_channel, read_log
+from auvsim.launcher.configs import autopilot_json
 from auvsim.schema import load_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -58,8 +59,7 @@ def test_two_hosts_lockstep_matches_one_host(tmp_path, hosts):
     # The autopilot's config, as the launcher would write it (autopilot.json).
     resolved = load_scenario(split)
     ap_cfg = tmp_path / "autopilot.json"
-    ap_cfg.write_text(json.dumps({"thrusters": [t.model_dump(mode="json") for t in resolved.thrusters],
-                                  "autopilot": resolved.scenario.autopilot.model_dump(mode="json")}))
+    ap_cfg.write_text(json.dumps(autopilot_json(resolved)))  # as the launcher writes it
 
     autopilot = subprocess.Popen(["ip", "netns", "exec", host_b, sys.executable, "-m", "autopilot", "--config",
                                   str(ap_cfg), "--lcm-url", URL_TTL1], stdout=subprocess.DEVNULL,
