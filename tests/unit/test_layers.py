@@ -9,6 +9,7 @@ schema, and passes on the same tree without them."""
 from __future__ import annotations
 
 import re
+import sys
 import tomllib
 from pathlib import Path
 
@@ -23,8 +24,23 @@ def _lint(config: Path) -> int:
     return lint_imports(config_filename=str(config), no_cache=True, no_logo=True)
 
 
+def _packages_from_the_tree(monkeypatch) -> None:
+    """The linter finds each root package through the import system: a root package imported
+    from elsewhere (the test folder tests/links/ is a namespace package `links` once tests/ is on
+    sys.path) is set aside for the lint, so it reads the project's own."""
+    for name in CONTRACTS["root_packages"]:
+        module = sys.modules.get(name)
+        where = [str(p) for p in (getattr(module, "__path__", None) or [])]
+        if module is not None and not any(p.startswith(str(REPO)) and not p.startswith(str(REPO / "tests"))
+                                          for p in where):
+            for sub in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
+                monkeypatch.delitem(sys.modules, sub)
+    monkeypatch.syspath_prepend(str(REPO))
+
+
 def test_the_tree_keeps_its_layers(monkeypatch, capsys):
     monkeypatch.chdir(REPO)
+    _packages_from_the_tree(monkeypatch)
     assert _lint(REPO / "pyproject.toml") == 0, capsys.readouterr().out
     out = capsys.readouterr().out
     assert "3 kept, 0 broken" in out, out
