@@ -23,8 +23,8 @@ from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, find_vehicle_file,
-                           free_bytes_at, load_scenario, read_scenario_chain, run_size_problem, yaml_value)
+from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, free_bytes_at,
+                           load_scenario, run_size_problem, standalone_mapping, yaml_value)
 
 
 def parse_set(text: str) -> tuple[str, list]:
@@ -67,13 +67,7 @@ def _sets_text(combo: dict) -> str:
 def variants(scenario: Path, sets: list[tuple[str, list]]) -> list[tuple[dict, dict]]:
     """(the --set values, the variant scenario mapping) per combination; ValueError on a --set
     path the scenario cannot take."""
-    chain = read_scenario_chain(scenario)  # the scenario loader's own reading, with the files it extends
-    base = chain.merged
-    if isinstance(base.get("vehicle"), dict) and "file" in base["vehicle"]:
-        file = base["vehicle"]["file"]  # where the scenario finds it (a shipped vehicle's bare name too)
-        named_in = chain.origin("vehicle.file")  # a base file's folder for an inherited vehicle.file
-        found = find_vehicle_file(named_in, file) if isinstance(file, str) else None
-        base["vehicle"]["file"] = str((found or named_in.parent / str(file)).resolve())
+    base = standalone_mapping(scenario)  # the loader's own reading, with the files it extends
     out = []
     keys = [k for k, _ in sets]
     for i, values in enumerate(itertools.product(*[v for _, v in sets])):

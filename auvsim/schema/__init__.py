@@ -35,7 +35,7 @@ from auvsim.schema.estimate import (CAP_LOG_BYTES, CAP_SIMULATED_S, LONG_RUN_LOG
 from auvsim.schema.feasibility import MODE_LOOPS, SENSOR_OF_BIT, quadratic_drag, top_speed_m_s
 from auvsim.schema.loading import (EXTENDS_KEY, MAX_EXTENDS, SHIPPED_VEHICLES_DIR, VEHICLE_SUFFIXES, ScenarioChain,
                                    find_vehicle_file, is_vehicle_file, json_schema, load_scenario, load_vehicle,
-                                   read_scenario_chain, shipped_vehicles, vehicle_candidates)
+                                   read_scenario_chain, shipped_vehicles, standalone_mapping, vehicle_candidates)
 from auvsim.schema.mission import (MAX_COVERAGE_CELLS, FieldOfView, Fraction, Mission, MissionArea, MissionCamera,
                                    MissionDetection, MissionLanes, MissionLegTimeout, MissionOrigin, MissionPoint,
                                    MissionRectangle, MissionSurvey, MissionTolerances, MissionTransit, Overlap, Success,

@@ -179,6 +179,21 @@ def read_scenario_chain(path: str | Path) -> ScenarioChain:
     return ScenarioChain(files)
 
 
+def standalone_mapping(path: str | Path) -> dict:
+    """A scenario file as one mapping that stands on its own, wherever it is written: the files it
+    extends merged in (as the loader merges them) and vehicle.file made an absolute path, found from
+    the folder of the file that names it (a shipped vehicle's bare name too). For variants written
+    elsewhere: sweeps, tests."""
+    chain = read_scenario_chain(path)
+    data = chain.merged
+    vehicle = data.get("vehicle")
+    if isinstance(vehicle, dict) and isinstance(vehicle.get("file"), str):
+        named_in = chain.origin("vehicle.file")  # a base file's folder for an inherited vehicle.file
+        found = find_vehicle_file(named_in, vehicle["file"])
+        vehicle["file"] = str((found or named_in.parent / vehicle["file"]).resolve())
+    return data
+
+
 def load_scenario(path: str | Path) -> ResolvedScenario:
     """Reads and validates a scenario (with the files it extends) and its vehicle; raises
     ScenarioError on any bad input, naming the file each wrong value comes from."""

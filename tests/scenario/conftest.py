@@ -30,11 +30,10 @@ RUN_TIMEOUT_S = 120.0  # wall-time limit of one `auvsim run` subprocess
 
 
 def shipped(name: str) -> dict:
-    """A shipped scenario (scenarios/<name>.yaml) as a mapping, its vehicle path made absolute."""
-    path = REPO / "scenarios" / f"{name}.yaml"
-    spec = yaml.safe_load(path.read_text())
-    spec["vehicle"]["file"] = str((path.parent / spec["vehicle"]["file"]).resolve())
-    return spec
+    """A shipped scenario (scenarios/<name>.yaml) as a mapping that stands on its own: the files it
+    extends merged in, its vehicle path made absolute (auvsim.schema.standalone_mapping)."""
+    from auvsim.schema import standalone_mapping
+    return standalone_mapping(REPO / "scenarios" / f"{name}.yaml")
 
 
 def auvsim_command() -> list[str]:
