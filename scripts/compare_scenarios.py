@@ -66,6 +66,8 @@ def _differences(a: object, b: object, path: str) -> list[str]:
         return [d for i, (x, y) in enumerate(zip(a, b)) for d in _differences(x, y, f"{path}[{i}]")]
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return []
+    if path.endswith(".scenario_file") and isinstance(a, str) and isinstance(b, str):
+        return [] if Path(a).name == Path(b).name else [f"{path}: {a!r} -> {b!r}"]  # two checkouts: other folders
     return [] if a == b else [f"{path}: {a!r} -> {b!r}"]
 
 
