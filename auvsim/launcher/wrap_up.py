@@ -20,7 +20,6 @@ from auvsim.launcher.run_folder import RunOptions, RunResult
 from auvsim.launcher.startup import RunRefused
 from auvsim.launcher.supervision import _last_progress
 from auvsim.metrics import compute_metrics
-from auvsim.plots import summary_plot
 from auvsim.schema import ResolvedScenario
 
 def success_criteria(success) -> list[str]:
@@ -263,6 +262,7 @@ class WrapUp:
             if self.skip_signal is not None or timed_out:
                 raise _SkipRest(self.skip_signal or "wall-time limit")
             if plot:
+                from auvsim.plots import summary_plot  # matplotlib takes about 0.37 s to import: only for a plot
                 try:
                     title = f"{self.s.name}: {self.s.description}" if self.s.description else self.s.name
                     summary_plot(log, run_dir / "summary.png", title, self.o.channel_prefix)
