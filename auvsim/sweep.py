@@ -261,7 +261,7 @@ def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quie
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
     resolved = [(combo, r.model_copy(update={"path": _write(data, out_dir)})) for combo, data, r in checked]
-    mission = any(r.scenario.processes.references == "planner" for _, r in resolved)  # mission columns
+    mission = any(r.scenario.processes.references == "mission_planner" for _, r in resolved)  # mission columns
     rows = []
     stopped = ""
     for i, (combo, r) in enumerate(resolved, 1):

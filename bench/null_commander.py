@@ -44,7 +44,7 @@ def main() -> int:
         status.fault, status.fault_text = 0, ""
         participant.publish(AUV_AUTOPILOT_STATUS, status)
 
-    participant = LockstepParticipant("autopilot", BusConfig(args.lcm_url, run_id=args.run_id or 0), on_tick)
+    participant = LockstepParticipant("commander", BusConfig(args.lcm_url, run_id=args.run_id or 0), on_tick)
     participant.subscribe(AUV_NAV, nav_t, lambda _nav: None)
     return participant.run()
 

@@ -36,11 +36,11 @@ HEARTBEAT_TIMEOUT_S = 30.0
 
 
 def first_reference(run_dir: Path, run_id: int) -> autopilot_reference_t:
-    """The run's first scripted reference as the references process publishes it, stamped -1."""
+    """The run's first scripted reference as the scripted references publish it, stamped -1."""
     # imported here, after isolate(): they import numpy, whose threads would keep the process from
     # making a user namespace
-    from open_loop.references import reference_msg
-    from open_loop.references_config import read
+    from scripted_references.config import read
+    from scripted_references.node import reference_msg
     m = reference_msg(read(str(run_dir / "references.json"))[0], -1)
     m.run_id = run_id
     return m
@@ -59,6 +59,7 @@ def main() -> int:
                  "ack": [sys.executable, str(REPO / "bench" / "null_commander.py"), "--thrusters", names,
                          "--ack-only"],
                  "plant": None}[which]
+    name = "autopilot" if which == "autopilot" else "commander"  # the null commander acks as the role
     plant = [str(PLANT), "--config", str(run_dir / "plant_config.json"), "--lcm-url", url]
     proc = None
     try:
@@ -68,7 +69,7 @@ def main() -> int:
             heard = []
             subscription = lc.subscribe(AUV_HEARTBEAT, lambda _ch, data: heard.append(heartbeat_t.decode(data).name))
             deadline = time.monotonic() + HEARTBEAT_TIMEOUT_S
-            while "autopilot" not in heard:
+            while name not in heard:
                 if time.monotonic() > deadline or proc.poll() is not None:
                     raise SystemExit(f"no heartbeat from the {which} commander within {HEARTBEAT_TIMEOUT_S:.0f} s")
                 lc.handle_timeout(100)
@@ -76,7 +77,7 @@ def main() -> int:
                 lc.publish(AUV_REFERENCE, first_reference(run_dir, run_id).encode())
             lc.unsubscribe(subscription)
             del lc  # leaves the bus: a third receiver of every message would slow the pair down
-            plant += ["--participants", "autopilot"]
+            plant += ["--participants", name]
         out = subprocess.run(plant, capture_output=True, text=True, timeout=600, check=True, env=env)
         if proc is not None:
             proc.wait(timeout=30)

@@ -19,7 +19,7 @@ def main(argv: list[str] | None = None) -> int:
         "AUV_REFERENCE, AUV_MISSION_PLAN (when it changes), AUV_MISSION_STATUS (every tick) and AUV_POI_DETECTION "
         "once per SIM_CLOCK tick, and acks it on SIM_ACK. When the mission is done or failed it writes --done-file, "
         "then ends the run in that tick's ack (sim_ack_t.end_run).",
-        "planner",
+        "mission_planner",
         "JSON with the mission in SI units (radians, points on the seabed); `auvsim run` writes it as "
         "mission.json (keys and units: mission_planner/config.py)")
     parser.add_argument("--done-file", type=Path, default=None,

@@ -31,7 +31,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: scripted
+  references: scripted_references
 autopilot:
   dofs:
     sway: {kp: 19.56, kd: 9.78}

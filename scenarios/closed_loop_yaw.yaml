@@ -32,7 +32,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: scripted
+  references: scripted_references
 autopilot:
   dofs:
     yaw: {kp: 33.61, kd: 6.72}

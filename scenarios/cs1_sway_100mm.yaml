@@ -24,7 +24,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: scripted
+  references: scripted_references
 autopilot:
   output: command          # the PID's output is the servo command / 90, as the thesis's
   dofs:

@@ -22,7 +22,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: scripted
+  references: scripted_references
 autopilot:
   computational_delay: {horizontal_s: 0.0}
   dofs:

@@ -27,7 +27,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: scripted
+  references: scripted_references
 autopilot:
   dofs:
     surge:

@@ -58,7 +58,7 @@ clock:
   physics_timestep_s: 0.005
 processes:
   commander: autopilot
-  references: planner
+  references: mission_planner
 autopilot:
   dofs:
     surge:

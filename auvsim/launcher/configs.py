@@ -1,7 +1,8 @@
 """The translators: a resolved scenario -> each process's own config file (JSON).
 
 One function per process; each returns the JSON object that process's config module reads
-(autopilot/config.py, mission_planner/config.py, open_loop/config.py, open_loop/references_config.py:
+(autopilot/config.py, mission_planner/config.py, open_loop/config.py,
+scripted_references/config.py:
 their docstrings list the keys and units). The processes never read the scenario
 schema: every default is filled in and every unit converted here (degrees -> radians with
 math.radians, as the processes did before; a float survives JSON exactly, so the cores get the
@@ -62,7 +63,7 @@ def reference_step_json(step: ReferenceStep) -> dict:
 
 
 def references_json(r: ResolvedScenario) -> dict:
-    """references.json of a run (processes.references: scripted)."""
+    """references.json of a run (processes.references: scripted_references)."""
     return {"steps": [reference_step_json(s) for s in r.scenario.references]}
 
 
@@ -112,7 +113,7 @@ def mission_section_json(m: Mission, seabed_depth_m: float, seed: int = 0) -> di
 
 
 def mission_json(r: ResolvedScenario) -> dict:
-    """mission.json of a run (processes.references: planner); the metrics read it too."""
+    """mission.json of a run (processes.references: mission_planner); the metrics read it too."""
     s = r.scenario
     return mission_section_json(s.mission, s.environment.seabed_depth_m, s.seed)
 

@@ -1,6 +1,8 @@
 """The process table: which process plays which role in a run, in ONE place.
 
-Each entry names a process by its SIM_ACK / heartbeat name (also its log, logs/<name>.log), says
+Each entry names a process by its folder: `python -m <name>`, its SIM_ACK / heartbeat name, its log
+(logs/<name>.log), its metrics.json `processes.<name>` entry and, for a role, the value of the
+scenario's processes.<role> that selects it (docs/layout.md, "Names"). The entry says
 when a run starts it, how it is started (its module and any options of its own; every process then
 gets the bus options and --tick-on), which config file it reads and the translator that writes that
 file from the resolved scenario (auvsim/launcher/configs.py), and whether it is a lockstep
@@ -21,7 +23,7 @@ from auvsim.launcher.configs import autopilot_json, mission_json, open_loop_json
 from auvsim.launcher.procs import Proc, bus_logger_binary, plant_binary
 from auvsim.schema import ResolvedScenario, Scenario
 
-DONE_FILE = "mission_done.json"  # the planner writes it when the mission has ended
+DONE_FILE = "mission_done.json"  # the mission planner writes it when the mission has ended
 
 
 @dataclass(frozen=True)
@@ -56,9 +58,10 @@ class ProcessEntry:
 PROCESSES: tuple[ProcessEntry, ...] = (
     ProcessEntry("open_loop", "commander", lambda ctx: ctx.scenario.processes.commander == "open_loop",
                  "open_loop", "open_loop.json", open_loop_json, "open_loop"),
-    ProcessEntry("references", "references", lambda ctx: ctx.scenario.processes.references == "scripted",
-                 "open_loop.references", "references.json", references_json, "references"),
-    ProcessEntry("planner", "references", lambda ctx: ctx.scenario.processes.references == "planner",
+    ProcessEntry("scripted_references", "references",
+                 lambda ctx: ctx.scenario.processes.references == "scripted_references",
+                 "scripted_references", "references.json", references_json, "references"),
+    ProcessEntry("mission_planner", "references", lambda ctx: ctx.scenario.processes.references == "mission_planner",
                  "mission_planner", "mission.json", mission_json, "mission",
                  options=lambda ctx: ["--done-file", str(ctx.run_dir / DONE_FILE)]),
     ProcessEntry("autopilot", "commander", lambda ctx: ctx.scenario.processes.commander == "autopilot",

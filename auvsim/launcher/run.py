@@ -139,7 +139,7 @@ class Launcher(Handshakes, Supervision, WrapUp):
                 lc.subscribe(self.o.channel_prefix + AUV_NAV, self._on_nav)
         logger, participants, plant, self.lockstep_participants = run_processes(
             RunContext(self.s, run_dir, self.o.recorder, self.spawn_viewer), url, self.o.channel_prefix)
-        if any(p.name == "planner" for p in participants):
+        if any(p.name == "mission_planner" for p in participants):
             self.done_file = run_dir / DONE_FILE
         if not self.o.quiet and self.lockstep_participants:
             print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)

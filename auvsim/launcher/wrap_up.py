@@ -68,7 +68,7 @@ class WrapUp:
             self.run_id = int(info["run_id"])
         except (OSError, ValueError, KeyError, TypeError):
             self.run_id = 0  # a folder of a launcher before run.json: the log's own id is used
-        if self.s.processes.references == "planner":
+        if self.s.processes.references == "mission_planner":
             self.done_file = run_dir / DONE_FILE
             self._mission_end_seen(None)
         return self

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, PositiveFloat, field_validator, model_validator
 
 from auvsim.schema.base import FieldError, Strict
 
@@ -76,9 +76,10 @@ class Processes(Strict):
                                 "real vehicle) publishes SIM_CLOCK / AUV_NAV")
     commander: Literal["open_loop", "autopilot", "none", "external"] = Field(
         "open_loop", description="what sends AUV_THRUSTER_CMD")
-    references: Literal["scripted", "none", "external", "planner"] = Field(
-        "none", description="what sends AUV_REFERENCE: the scenario's 'references' schedule, nothing, or a process "
-                            "of your own; planner: the mission planner flies the 'mission' section")
+    references: Literal["scripted_references", "none", "external", "mission_planner"] = Field(
+        "none", description="what sends AUV_REFERENCE: scripted_references plays the scenario's 'references' "
+                            "schedule; mission_planner flies the 'mission' section; none; or external, a process "
+                            "of your own")
     external_timeout_s: PositiveFloat = Field(
         30.0, description="wall time to wait for an external role's first heartbeat, and the longest silence "
                           "allowed after it (an external plant)")
@@ -87,6 +88,17 @@ class Processes(Strict):
                                  "or (real time only) each new AUV_NAV, for a real vehicle or a plant of your own "
                                  "that publishes no simulation clock")
 
+    @field_validator("references", mode="before")
+    @classmethod
+    def _renamed(cls, value, info):
+        """A value of an earlier release, which named a process differently from its folder: refused
+        with the name it has now."""
+        new_name = RENAMED_PROCESSES.get(info.field_name, {}).get(value) if isinstance(value, str) else None
+        if new_name is not None:
+            raise FieldError("", f"'{value}' is now '{new_name}' (a process is named for its folder: "
+                                 f"python -m {new_name}); write processes.{info.field_name}: {new_name}")
+        return value
+
     def external_roles(self) -> list[str]:
         """Names an external process must use in its AUV_HEARTBEAT (and SIM_ACK, in lockstep)."""
         return ([EXTERNAL_ROLE_NAMES["plant"]] if self.plant == "external" else []) + \
@@ -94,5 +106,9 @@ class Processes(Strict):
             ([EXTERNAL_ROLE_NAMES["references"]] if self.references == "external" else [])
 
 
-# The participant / heartbeat name of a role played by a process of your own.
-EXTERNAL_ROLE_NAMES = {"plant": "plant", "commander": "autopilot", "references": "planner"}
+# The participant / heartbeat name of a role played by a process of your own: the role's name (a
+# process the launcher starts acks under its folder's name, docs/layout.md).
+EXTERNAL_ROLE_NAMES = {"plant": "plant", "commander": "commander", "references": "references"}
+
+# processes.<role> values of earlier releases -> the process's name now.
+RENAMED_PROCESSES = {"references": {"scripted": "scripted_references", "planner": "mission_planner"}}

@@ -112,9 +112,9 @@ def estimate_run(resolved: "ResolvedScenario", live_recorder: bool = False) -> R
         per_tick += command_b + ack
     if s.processes.commander == "autopilot":
         per_tick += _AUTOPILOT_STATUS_TICK_B
-    if s.processes.references == "planner":
+    if s.processes.references == "mission_planner":
         per_tick += _PLANNER_TICK_B + ack
-    elif s.processes.references == "scripted":
+    elif s.processes.references == "scripted_references":
         per_tick += _SCRIPTED_REFERENCES_TICK_B + (_SCRIPTED_ACK_TICK_B if lockstep else 0)
     if live_recorder:
         per_tick += ack

@@ -11,7 +11,7 @@ from auvsim.schema.base import FieldError, Strict, Vec2
 
 
 # ---------------------------------------------------------------------------------- mission
-# The `mission` section (processes.references: planner): thesis case study 1 (sec. 6.1) as data.
+# The `mission` section (processes.references: mission_planner): thesis case study 1 (sec. 6.1) as data.
 # mission_planner/config.py maps it onto the planner core's MissionConfig. NED world frame with
 # its origin at the simulation's origin; positions are (north, east) [m], POIs lie on the seabed
 # (environment.seabed_depth_m); headings in degrees from north clockwise.

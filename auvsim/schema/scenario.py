@@ -57,9 +57,10 @@ class Scenario(Strict):
     autopilot: Optional[Autopilot] = Field(
         None, description="the autopilot's gains, reference models and allocation (processes.commander: autopilot)")
     references: Optional[list[ReferenceStep]] = Field(None, min_length=1,
-        description="the scripted references schedule (processes.references: scripted): at least one entry, times "
-                    "increasing")
-    mission: Optional[Mission] = Field(None, description="the mission the planner flies (processes.references: planner)")
+        description="the scripted references schedule (processes.references: scripted_references): at least one "
+                    "entry, times increasing")
+    mission: Optional[Mission] = Field(
+        None, description="the mission the planner flies (processes.references: mission_planner)")
     success: Optional[Success] = Field(None, description="pass/fail criteria of the run's metrics")
 
     @field_validator("seed")
@@ -89,19 +90,22 @@ class Scenario(Strict):
             raise FieldError("processes.commander", "is 'open_loop' but there is no 'open_loop' section")
         if self.processes.commander == "autopilot" and self.autopilot is None:
             raise FieldError("processes.commander", "is 'autopilot' but there is no 'autopilot' section")
-        if self.processes.references == "scripted" and self.references is None:
-            raise FieldError("processes.references", "is 'scripted' but there is no 'references' schedule")
-        if self.references is not None and self.processes.references != "scripted":
+        if self.processes.references == "scripted_references" and self.references is None:
+            raise FieldError("processes.references", "is 'scripted_references' but there is no 'references' schedule")
+        if self.references is not None and self.processes.references != "scripted_references":
             raise FieldError("references", f"this schedule is unused: processes.references is "
-                                           f"'{self.processes.references}', and only 'scripted' plays it (set "
-                                           f"processes.references: scripted, or remove the section)")
+                                           f"'{self.processes.references}', and only 'scripted_references' plays "
+                                           f"it (set processes.references: scripted_references, or remove the "
+                                           f"section)")
         if self.open_loop is not None and self.processes.commander != "open_loop":
             raise FieldError("open_loop", f"this section is unused: processes.commander is "
                                           f"'{self.processes.commander}', and only 'open_loop' plays its schedule "
                                           f"(set processes.commander: open_loop, or remove the section)")
-        if self.processes.references == "scripted" and self.processes.commander not in ("autopilot", "external"):
-            raise FieldError("processes.commander", f"processes.references 'scripted' needs processes.commander "
-                                                    f"'autopilot' or 'external', not '{self.processes.commander}' "
+        if (self.processes.references == "scripted_references"
+                and self.processes.commander not in ("autopilot", "external")):
+            raise FieldError("processes.commander", f"processes.references 'scripted_references' needs "
+                                                    f"processes.commander 'autopilot' or 'external', not "
+                                                    f"'{self.processes.commander}' "
                                                     f"(something must follow its references)")
         ticks = self.duration_s / self.clock.control_period_s
         if abs(ticks - round(ticks)) > 1e-6:  # the division's own error is ~1e-16 x ticks
@@ -151,13 +155,13 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _mission_consistent(self) -> "Scenario":
         m, refs = self.mission, self.processes.references
-        if refs == "planner" and m is None:
-            raise FieldError("processes.references", "is 'planner' but there is no 'mission' section")
-        if m is not None and refs not in ("planner", "external"):
-            raise FieldError("mission", f"a 'mission' section needs processes.references 'planner' (or 'external'), "
-                                        f"not '{refs}'")
-        if refs == "planner" and self.processes.commander not in ("autopilot", "external"):
-            raise FieldError("processes.commander", "processes.references 'planner' needs processes.commander "
+        if refs == "mission_planner" and m is None:
+            raise FieldError("processes.references", "is 'mission_planner' but there is no 'mission' section")
+        if m is not None and refs not in ("mission_planner", "external"):
+            raise FieldError("mission", f"a 'mission' section needs processes.references 'mission_planner' (or "
+                                        f"'external'), not '{refs}'")
+        if refs == "mission_planner" and self.processes.commander not in ("autopilot", "external"):
+            raise FieldError("processes.commander", "processes.references 'mission_planner' needs processes.commander "
                                                     "'autopilot' or 'external' (something must follow its references)")
         # after the check that something follows the references, the more telling error
         if self.autopilot is not None and self.processes.commander in ("open_loop", "none"):

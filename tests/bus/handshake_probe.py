@@ -44,10 +44,10 @@ def main() -> int:
 
     def on_heartbeat(_c, data):
         hb = heartbeat_t.decode(data)
-        if hb.name == "references":
+        if hb.name == "scripted_references":
             beats.append((time.monotonic(), hb.state))
     lc.subscribe("AUV_HEARTBEAT", on_heartbeat)
-    proc = subprocess.Popen([sys.executable, "-m", "open_loop.references", "--config", str(refs), "--lcm-url", url],
+    proc = subprocess.Popen([sys.executable, "-m", "scripted_references", "--config", str(refs), "--lcm-url", url],
                             stderr=subprocess.PIPE, text=True)
     delays, states = [], []
     try:

@@ -22,7 +22,7 @@ def station_keeping_scenario(path: Path, **clock_and_processes) -> Path:
         "name": path.stem, "duration_s": 30.0, "seed": 0,
         "vehicle": {"file": str(REPO / "vehicles" / "gavia_tested.yaml")},
         "clock": {"control_period_s": 0.05, **clock_and_processes.get("clock", {})},
-        "processes": {"plant": "external", "commander": "autopilot", "references": "scripted",
+        "processes": {"plant": "external", "commander": "autopilot", "references": "scripted_references",
                       "external_timeout_s": 20.0, **clock_and_processes.get("processes", {})},
         # kp = P 40 deg/m * 2 * 22 N / 90 deg (table 4.4), kd from D 20; yaw from table 4.5, P 2, D 0.4.
         "autopilot": {"dofs": {"sway": {"kp": 19.56, "kd": 9.78}, "yaw": {"kp": 33.61, "kd": 6.72}}},
@@ -51,7 +51,7 @@ def run_probe_and_check_the_station(tmp_path: Path, scenario: Path, participants
 
 def test_external_plant_station_keeping(tmp_path):
     scenario = station_keeping_scenario(tmp_path / "external_plant.yaml")
-    r = run_probe_and_check_the_station(tmp_path, scenario, "logger,references,autopilot")
+    r = run_probe_and_check_the_station(tmp_path, scenario, "logger,scripted_references,autopilot")
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV", "AUV_REFERENCE", "SIM_ACK"],
                    run_id=0)  # every message, whatever its run id
     assert len(log["AUV_THRUSTER_CMD"]) == len(log["AUV_NAV"]) == round(30.0 / 0.05) + 1
@@ -69,7 +69,7 @@ def test_vehicle_without_a_clock_drives_the_autopilot_on_its_navigation(tmp_path
     The probe's own time runs 5x the wall clock, and it applies whatever command came last."""
     scenario = station_keeping_scenario(tmp_path / "vehicle_nav_only.yaml", clock={"mode": "realtime"},
                                         processes={"tick_on": "nav"})
-    r = run_probe_and_check_the_station(tmp_path, scenario, "references,autopilot", "--nav-only")
+    r = run_probe_and_check_the_station(tmp_path, scenario, "scripted_references,autopilot", "--nav-only")
     log = read_log(Path(r["run_dir"]) / "bus.lcmlog", ["AUV_THRUSTER_CMD", "AUV_NAV", "SIM_CLOCK", "AUV_REFERENCE"])
     assert not log["SIM_CLOCK"]
     nav_times = {n.utime for n in log["AUV_NAV"]}
@@ -95,7 +95,7 @@ def test_a_plant_stuck_waiting_for_an_ack_is_reported_with_the_participants_time
     scenario = station_keeping_scenario(tmp_path / "stuck_plant.yaml", processes={"external_timeout_s": 3.0})
     out = tmp_path / "probe.json"
     probe = subprocess.run([sys.executable, str(HERE / "external_plant_probe.py"), str(scenario),
-                            str(tmp_path / "runs"), str(out), "logger,references,autopilot", "--also-wait-for", "ghost"],
+                            str(tmp_path / "runs"), str(out), "logger,scripted_references,autopilot", "--also-wait-for", "ghost"],
                            timeout=180)
     assert probe.returncode == 1
     r = json.loads(out.read_text())

@@ -26,7 +26,7 @@ def step_scenario(tmp_path: Path) -> Path:
         "vehicle": {"file": str(REPO / "vehicles" / "gavia_tested.yaml")},
         "initial_state": {"position_ned_m": [0.0, 0.0, 2.0]},
         "clock": {"control_period_s": PERIOD_S},
-        "processes": {"commander": "autopilot", "references": "scripted"},
+        "processes": {"commander": "autopilot", "references": "scripted_references"},
         # gains of tests/bus/test_external_plant.py (thesis tables 4.4, 4.5 converted)
         "autopilot": {"dofs": {"sway": {"kp": 19.56, "kd": 9.78}, "yaw": {"kp": 33.61, "kd": 6.72}}},
         # a step 1 m east at 2 s: a reference the autopilot must not miss
@@ -86,7 +86,7 @@ def test_forged_clocks_leave_the_trajectory_bit_identical(tmp_path):
     # The Python participants (auvbus.participant) counted both. The C++ logger refuses them too (else the run
     # stalls at the forged seq: "logger did not answer"), but its last heartbeat in the log may come
     # before them (it stops recording before its DONE heartbeat), so its count is not read here.
-    for name in ("autopilot", "references"):
+    for name in ("autopilot", "scripted_references"):
         assert [h for h in beats if h.name == name][-1].messages_invalid == 2, name
     metrics = json.loads((Path(r["hostile_dir"]) / "metrics.json").read_text())
     assert r["hostile_exit"] == 0, metrics["reason"]

@@ -28,7 +28,7 @@ def scenario(commander: str) -> dict:
         "initial_state": {"position_ned_m": [0.0, 0.0, 2.0]},
         "sensors": {"position": {"sample_period_s": 0.01, "delay_s": 0.25, "resolution_m": 0.1}},
         "clock": {"control_period_s": 0.02},
-        "processes": {"commander": commander, "references": "scripted", "external_timeout_s": 30.0},
+        "processes": {"commander": commander, "references": "scripted_references", "external_timeout_s": 30.0},
         "autopilot": {"dofs": {"sway": {"kp": 37.33}}},
         "references": [{"t_s": 0, "mode": "hold_pose", "pose_ned_m": [0.0, 1.0, 2.0],
                         "enable": {"surge": False, "sway": True, "heave": False, "yaw": False}}],
@@ -62,7 +62,7 @@ def test_two_hosts_lockstep_matches_one_host(tmp_path, hosts):
     ap_cfg.write_text(json.dumps(autopilot_json(resolved)))  # as the launcher writes it
 
     autopilot = subprocess.Popen(["ip", "netns", "exec", host_b, sys.executable, "-m", "autopilot", "--config",
-                                  str(ap_cfg), "--lcm-url", URL_TTL1], stdout=subprocess.DEVNULL,
+                                  str(ap_cfg), "--name", "commander", "--lcm-url", URL_TTL1], stdout=subprocess.DEVNULL,
                                  stderr=subprocess.PIPE, text=True)
     try:
         a = subprocess.run(["ip", "netns", "exec", host_a, sys.executable, "-m", "auvsim.cli", "run", str(split),

@@ -57,7 +57,7 @@ def good_closed_loop() -> dict:
     """The same vehicle under the autopilot, one scripted reference: 0.5 m to starboard."""
     s = scenario("bad_input_closed_loop", 1.0, autopilot={"dofs": {"sway": {"kp": 20.0, "kd": 10.0}}},
                  references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0]}])
-    s["processes"] = {"commander": "autopilot", "references": "scripted"}
+    s["processes"] = {"commander": "autopilot", "references": "scripted_references"}
     return s
 
 
@@ -281,6 +281,17 @@ def _scripted_references_nothing_follows(s):
     del s["autopilot"]
 
 
+def _old_spelling_of_the_scripted_references(s):
+    _closed_loop(s)
+    s["processes"]["references"] = "scripted"  # the name before the process was named for its folder
+
+
+def _old_spelling_of_the_mission_planner(s):
+    _closed_loop(s)
+    del s["references"]
+    s["processes"]["references"] = "planner"
+
+
 def _unused_autopilot_section(s):
     s["autopilot"] = {"dofs": {"sway": {"kp": 20.0}}}  # processes.commander is 'open_loop'
 
@@ -391,6 +402,9 @@ CASES = {
     "zero_inertia": (_zero_inertia, "vehicle.overrides.inertia_kgm2.roll", True),
     "unused_open_loop_section": (_unused_open_loop_section, "open_loop", False),
     "unused_references": (_unused_references, "references", False),
+    "old_spelling_of_the_scripted_references": (_old_spelling_of_the_scripted_references, "processes.references",
+                                                False),
+    "old_spelling_of_the_mission_planner": (_old_spelling_of_the_mission_planner, "processes.references", False),
     "schedule_entry_at_the_end": (_schedule_entry_at_the_end, "open_loop.schedule.1.t_s", False),
     "reference_after_the_end": (_reference_after_the_end, "references.1.t_s", False),
     "track_line_negative_speed": (_track_line_negative_speed, "references.0.speed_m_s", False),
@@ -451,8 +465,13 @@ EXPECTED = {
                                   "MuJoCo's soft contact", "0.005 s"),
     "duration_not_a_multiple_of_the_period": ("1.005 s is not a whole multiple of clock.control_period_s (0.01 s)",
                                               "cut to 1 s", "the nearest being 1 s or 1.01 s"),
-    "scripted_references_nothing_follows": ("processes.references 'scripted' needs processes.commander 'autopilot' "
-                                            "or 'external', not 'none'", "something must follow its references"),
+    "scripted_references_nothing_follows": ("processes.references 'scripted_references' needs processes.commander "
+                                            "'autopilot' or 'external', not 'none'",
+                                            "something must follow its references"),
+    "old_spelling_of_the_scripted_references": ("'scripted' is now 'scripted_references'",
+                                                "write processes.references: scripted_references"),
+    "old_spelling_of_the_mission_planner": ("'planner' is now 'mission_planner'",
+                                            "write processes.references: mission_planner"),
     "unused_autopilot_section": ("this section is unused: processes.commander is 'open_loop'",
                                  "set processes.commander: autopilot, or remove the section"),
     "realtime_factor_in_lockstep": ("5 is unused: clock.mode is 'lockstep'", "set clock.mode: realtime"),

@@ -367,7 +367,7 @@ def test_scripted_references_answer_only_the_ticks_they_publish_on(runs):
     clocks = run.log["SIM_CLOCK"]
     period_us = clocks[0].control_period_us
     published = [r.utime // period_us for r in run.log["AUV_REFERENCE"]]
-    acked = [a.seq for a in run.log["SIM_ACK"] if a.participant == "references"]
+    acked = [a.seq for a in run.log["SIM_ACK"] if a.participant == "scripted_references"]
     assert acked == sorted(set(published) | {clocks[-1].seq})
     changes = [math.ceil(t_s * 1e6 / period_us) for t_s, _ in REFERENCE_SCHEDULE]  # 0, 235, 750
     assert set(changes) <= set(published)

@@ -57,7 +57,7 @@ def test_an_external_plant_that_ends_early_fails_the_run(tmp_path):
 
 def test_an_external_plant_that_ignores_end_run_ends_at_the_mission_end(tmp_path):
     """A mission whose dive cannot make its 2 s leg timeout (the plant's vehicle does not move)
-    fails at about 2 s, and the planner's ack carries end_run. A plant that ticks on regardless:
+    fails at about 2 s, and the mission planner's ack carries end_run. A plant that ticks on regardless:
     the launcher stops its processes at the mission's end (the log ends within a few ticks of it,
     not at duration_s = 120 s), and the outcome says the plant did not honour end_run. The same
     plant honouring end_run: the mission's own failure, without that remark."""

@@ -252,7 +252,7 @@ def test_demo_detections_planning_time_and_end_of_run(runs):
     assert end_s == pytest.approx(done["time_s"])
     done_tick = next(s.utime for s in run.log["AUV_MISSION_STATUS"] if s.done)
     assert done_tick == done["utime"]
-    assert [a.seq for a in run.log["SIM_ACK"] if a.participant == "planner" and a.end_run] == \
+    assert [a.seq for a in run.log["SIM_ACK"] if a.participant == "mission_planner" and a.end_run] == \
         [done_tick // run.log["SIM_CLOCK"][0].control_period_us]
     final = run.log["SIM_CLOCK"][-1]
     assert final.final_tick and final.utime == done_tick + final.control_period_us
@@ -343,7 +343,7 @@ def _bad(tmp_path: Path, change) -> str:
     (lambda s: s["mission"]["lanes"].update(policy="zigzag"), "mission.lanes.policy"),
     (lambda s: s["mission"]["tolerances"].update(heading_rad=0.1), "unknown key"),
     (lambda s: s["mission"]["hidden_targets"].append({"id": 0, "position_ne_m": [1.0, 1.0]}), "ids must be unique"),
-    (lambda s: s["processes"].update(references="scripted"), "'references' schedule"),
+    (lambda s: s["processes"].update(references="scripted_references"), "'references' schedule"),
     (lambda s: s["processes"].update(commander="none"), "needs processes.commander"),
 ])
 def test_bad_mission_sections_are_rejected(tmp_path, change, expected):
@@ -365,4 +365,4 @@ def test_mission_section_maps_onto_the_core_config():
     assert cfg.hidden_targets[0].position_ned_m == (15.0, -4.0, 8.0)
     for name in ("poi_survey_known", "poi_survey_current", "poi_survey_50mm", "poi_survey_gavia"):
         s = load_scenario(SCENARIOS / f"{name}.yaml").scenario
-        assert s.processes.references == "planner" and s.mission is not None
+        assert s.processes.references == "mission_planner" and s.mission is not None

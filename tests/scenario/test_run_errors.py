@@ -199,10 +199,10 @@ def test_the_plant_ack_timeout_line_is_parsed():
     from auvsim.launcher import plant_exit_reason
 
     log = ("plant: progress t = 44.0 s\n"
-           "plant: lockstep participant(s) autopilot, planner did not answer tick 4473 within 10.000000 s\n")
+           "plant: lockstep participant(s) autopilot, mission_planner did not answer tick 4473 within 10.000000 s\n")
     assert plant_exit_reason(3, log) == (
-        "autopilot, planner did not answer tick 4473 within 10 s: the plant stopped the run (exit 3)",
-        ["autopilot", "planner"])
+        "autopilot, mission_planner did not answer tick 4473 within 10 s: the plant stopped the run (exit 3)",
+        ["autopilot", "mission_planner"])
     assert plant_exit_reason(3, "garbled")[0].startswith("a lockstep participant did not answer")
     assert plant_exit_reason(2, "") == ("plant exited with status 2", [])
     assert plant_exit_reason(-11, "") == ("plant was killed by SIGSEGV", [])
@@ -344,7 +344,7 @@ def test_a_sweep_that_cannot_run_every_variant_runs_none(runner, tmp_path):
     a runs folder that is a file) before it makes its folder: exit 2, nothing run or written."""
     spec = scenario("sweep_refused", 1.0, autopilot={"dofs": {"sway": {"kp": 20.0}}},
                     references=[{"t_s": 0.0, "mode": "hold_pose", "pose_ned_m": [0.0, 0.5, 5.0]}])
-    spec["processes"] = {"commander": "autopilot", "references": "scripted"}
+    spec["processes"] = {"commander": "autopilot", "references": "scripted_references"}
     path = runner.write(spec)
     sweep = [*auvsim_command(), "sweep", str(path)]
     a_file = tmp_path / "a_file"

@@ -127,7 +127,7 @@ def test_the_autopilot_refuses_an_untagged_reference():
 
 class PlannerHarness:
     def __init__(self) -> None:
-        self.node = MissionPlannerNode("planner", BusConfig("memq://", run_id=RUN),
+        self.node = MissionPlannerNode("mission_planner", BusConfig("memq://", run_id=RUN),
                                        MissionPlanner(from_json(mission_section_json(_mission(), seabed_depth_m=20.0))))
         self.lc = self.node.participant.lc
         self.references: list[autopilot_reference_t] = []

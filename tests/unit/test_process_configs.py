@@ -14,7 +14,7 @@ import pytest
 import autopilot.config
 import mission_planner.config
 import open_loop.config
-import open_loop.references_config
+import scripted_references.config
 from auvbus.configfile import ConfigError, ConfigFile
 from auvsim.launcher.configs import autopilot_json, mission_json, open_loop_json, references_json
 from auvsim.schema import load_scenario
@@ -26,7 +26,7 @@ READERS = {  # scenario section -> (translator, the process's reader)
     "autopilot": (autopilot_json, autopilot.config.autopilot_config),
     "mission": (mission_json, mission_planner.config.mission_config),
     "open_loop": (open_loop_json, lambda c: vars(open_loop.config.command_schedule(c))),
-    "references": (references_json, open_loop.references_config.reference_steps),
+    "references": (references_json, scripted_references.config.reference_steps),
 }
 
 
@@ -47,7 +47,7 @@ def test_every_shipped_scenario_reaches_its_processes_through_the_file_unchanged
 
 def test_the_references_heading_is_converted_once_as_the_publisher_did():
     r = load_scenario(REPO / "scenarios" / "closed_loop_yaw.yaml")
-    steps = open_loop.references_config.reference_steps(ConfigFile(references_json(r), "references.json"))
+    steps = scripted_references.config.reference_steps(ConfigFile(references_json(r), "references.json"))
     assert [s.heading_rad for s in steps] == [math.radians(s.heading_deg) for s in r.scenario.references]
     assert any(s.heading_rad != 0.0 for s in steps)
 
@@ -89,9 +89,9 @@ def test_a_file_that_is_not_json_or_not_there_is_refused_by_name(tmp_path):
     bad = tmp_path / "references.json"
     bad.write_text("[{")
     with pytest.raises(ConfigError, match="references.json: not JSON"):
-        open_loop.references_config.read(str(bad))
+        scripted_references.config.read(str(bad))
     with pytest.raises(ConfigError, match="missing.json: cannot read the config file"):
         open_loop.config.read(str(tmp_path / "missing.json"))
     bad.write_text("[]")
     with pytest.raises(ConfigError, match="references.json: the file: expected a JSON object, got a list"):
-        open_loop.references_config.read(str(bad))
+        scripted_references.config.read(str(bad))

@@ -44,7 +44,7 @@ BASE = f"""\
 name: base
 duration_s: 10
 vehicle: {{file: {ROOT / 'vehicles' / 'gavia_tested.yaml'}}}
-processes: {{commander: autopilot, references: scripted}}
+processes: {{commander: autopilot, references: scripted_references}}
 sensors:
   position: {{delay_s: 0.25, resolution_m: 0.1}}
 autopilot:

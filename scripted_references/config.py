@@ -15,35 +15,11 @@ Reads nothing but this file: no scenario schema, no launcher.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from auvbus.configfile import ConfigFile
+from scripted_references.core import DofEnables, ReferenceStep
 
 MODES = ("idle", "hold_pose", "track_line", "surge_speed")
 HEADING_POLICIES = ("hold", "along_line")
-
-
-@dataclass(frozen=True)
-class DofEnables:
-    surge: bool = True
-    sway: bool = True
-    heave: bool = True
-    yaw: bool = True
-
-
-@dataclass(frozen=True)
-class ReferenceStep:
-    """One entry of the schedule, holding from t_s until the next one's t_s."""
-
-    t_s: float
-    mode: str  # MODES
-    pose_ned_m: tuple[float, float, float]
-    heading_rad: float
-    line_start_ned_m: tuple[float, float, float]
-    line_end_ned_m: tuple[float, float, float]
-    speed_m_s: float
-    heading_policy: str  # HEADING_POLICIES
-    enable: DofEnables
 
 
 def reference_step(c: ConfigFile) -> ReferenceStep:
