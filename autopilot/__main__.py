@@ -4,8 +4,7 @@ from __future__ import annotations
 import sys
 
 import autopilot.core
-from auvbus.cli import bus_config, participant_parser
-from auvbus.configfile import ConfigError
+from auvbus.cli import bus_config, participant_parser, read_config
 from autopilot.config import read
 from autopilot.core.autopilot import Autopilot
 from autopilot.node import AutopilotNode
@@ -21,10 +20,7 @@ def main(argv: list[str] | None = None) -> int:
         "JSON with the resolved thrusters, the gains per DOF and the loop's settings; `auvsim run` writes it "
         "as autopilot.json (keys and units: autopilot/config.py)")
     args = parser.parse_args(argv)
-    try:
-        config = read(args.config)
-    except ConfigError as e:
-        parser.error(str(e))
+    config = read_config(parser, args.config, read)
     core = Autopilot(config.core, config.thrusters)
     which = "compiled (mypyc)" if autopilot.core.STATE == "compiled" else "from the Python sources"
     print(f"{args.name}: control core {which}", file=sys.stderr)

@@ -1,14 +1,17 @@
 """The bus command line every process takes (--lcm-url, --channel-prefix, --tick-on, --run-id),
-the parser a lockstep participant's main starts from, and its JSON config. Pure (no LCM).
+the parser a lockstep participant's main starts from, and the reading of its config file. Pure (no LCM).
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
+from typing import Callable, TypeVar
 
 from .channels import DEFAULT_LCM_URL, BusConfig
+from .configfile import ConfigError
 from .runid import RUN_ID_ENV, RUN_ID_MAX
+
+T = TypeVar("T")
 
 
 def run_id_argument(text: str) -> int:
@@ -51,10 +54,13 @@ def participant_parser(prog: str, description: str, name: str, config_help: str)
     return parser
 
 
-def read_config(path: str) -> dict:
-    """A participant's JSON config."""
-    with open(path) as f:
-        return json.load(f)
+def read_config(parser: argparse.ArgumentParser, path: str, reader: Callable[[str], T]) -> T:
+    """A participant's config file (`--config`) through its process's reader: a bad file (ConfigError,
+    naming the file, the key and what was expected) ends the process with exit 2 and that one line."""
+    try:
+        return reader(path)
+    except ConfigError as e:
+        parser.error(str(e))
 
 
 def bus_config(args) -> BusConfig:

@@ -4,8 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from auvbus.cli import bus_config, participant_parser
-from auvbus.configfile import ConfigError
+from auvbus.cli import bus_config, participant_parser, read_config
 from mission_planner.config import read
 from mission_planner.core import MissionPlanner
 from mission_planner.node import MissionPlannerNode
@@ -27,10 +26,7 @@ def main(argv: list[str] | None = None) -> int:
                              "results; `auvsim run` passes <run folder>/mission_done.json and reads the outcome "
                              "from it")
     args = parser.parse_args(argv)
-    try:
-        planner = MissionPlanner(read(args.config))
-    except ConfigError as e:
-        parser.error(str(e))
+    planner = MissionPlanner(read_config(parser, args.config, read))
     return MissionPlannerNode(args.name, bus_config(args), planner, args.done_file).run()
 
 

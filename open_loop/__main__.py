@@ -5,8 +5,7 @@ import sys
 
 from auv import thruster_command_t, sim_clock_t
 from auvbus.channels import AUV_THRUSTER_CMD
-from auvbus.cli import bus_config, participant_parser
-from auvbus.configfile import ConfigError
+from auvbus.cli import bus_config, participant_parser, read_config
 from auvbus.participant import LockstepParticipant
 from open_loop.config import read
 
@@ -20,10 +19,7 @@ def main(argv: list[str] | None = None) -> int:
         "JSON with 'thrusters' (names), 'schedule' ([{t_s, commands}]) and optional 'stop_commands_after_s'; "
         "`auvsim run` writes it as open_loop.json (keys and units: open_loop/config.py)")
     args = parser.parse_args(argv)
-    try:
-        schedule = read(args.config)
-    except ConfigError as e:
-        parser.error(str(e))
+    schedule = read_config(parser, args.config, read)
     bus = bus_config(args)
 
     def on_tick(clock: sim_clock_t) -> None:

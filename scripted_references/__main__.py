@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from auvbus.cli import bus_config, participant_parser
-from auvbus.configfile import ConfigError
+from auvbus.cli import bus_config, participant_parser, read_config
 from scripted_references.config import read
 from scripted_references.node import ScriptedReferencesNode
 
@@ -19,10 +18,7 @@ def main(argv: list[str] | None = None) -> int:
         "JSON with 'steps', the reference schedule; `auvsim run` writes it as references.json (keys and units: "
         "scripted_references/config.py)")
     args = parser.parse_args(argv)
-    try:
-        steps = read(args.config)
-    except ConfigError as e:
-        parser.error(str(e))
+    steps = read_config(parser, args.config, read)
     return ScriptedReferencesNode(args.name, bus_config(args), steps).run()
 
 
