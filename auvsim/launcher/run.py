@@ -267,7 +267,7 @@ class Launcher(Handshakes, Supervision, WrapUp):
         try:
             if failed and not self.o.quiet:
                 print(failure_report(reason, failed), file=sys.stderr)
-            metrics = self._finish(run_dir, status, reason, wall_time)
+            metrics = self._finish(run_dir, status, reason, wall_time, self.o.plots)
         finally:
             self.wrap_up = "done"
             if handlers:

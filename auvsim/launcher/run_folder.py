@@ -24,6 +24,7 @@ class RunOptions:
     quiet: bool = False
     recorder: str = "after"    # after: recording built from the log; live: recorder is a lockstep participant; none
     spawn_viewer: bool = False  # live recorder also streams to a Rerun viewer it spawns (127.0.0.1)
+    plots: bool = True         # draw the summary plot after the run (a sweep turns it off unless asked)
 
 @dataclass
 class RunResult:
