@@ -87,7 +87,13 @@ def _cmd_finish(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from auvsim.sweep import parse_set, run_sweep
+    batch = {"jobs": args.jobs, "engine": args.engine, "ray_address": args.ray_address,
+             "recorder": args.recorder, "plots": args.plots, "timeout_s": args.timeout_s}
+    if not args.set:  # a sweep file
+        from auvsim.batch.cli import run_sweep_file
+        return run_sweep_file(Path(args.scenario), Path(args.runs_dir), args.quiet, args.long_run, batch)
+    from auvsim.batch.cli import run_set_sweep
+    from auvsim.sweep import parse_set
     try:
         sets = [parse_set(s) for s in args.set]
     except ValueError as e:
@@ -98,7 +104,12 @@ def _cmd_sweep(args) -> int:
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
-    return run_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet, args.long_run)
+    return run_set_sweep(Path(args.scenario), sets, Path(args.runs_dir), args.quiet, args.long_run, **batch)
+
+
+def _cmd_compare(args) -> int:
+    from auvsim.compare.command import run
+    return run(args)
 
 
 def _cmd_replay(args) -> int:
@@ -168,19 +179,41 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no summary on stderr")
     p.set_defaults(func=_cmd_finish)
 
-    p = sub.add_parser("sweep", help="run a scenario over a grid of parameter values",
-                       description="Run SCENARIO once per combination of the --set values; print a table and write "
-                                   "sweep.csv / sweep.json next to the run folders. Example: auvsim sweep "
-                                   "scenarios/cs1_sway_100mm.yaml --set sensors.position.delay_s=0.25,0.5,1.0")
-    p.add_argument("scenario")
-    p.add_argument("--set", action="append", required=True, metavar="PATH=V1,V2,...",
-                   help="dotted field path of the scenario file and its values (repeatable: grid)")
+    p = sub.add_parser("sweep", help="run a sweep file, or a scenario over a grid of --set values",
+                       description="Run a sweep file (docs/sweeps.md: a base scenario, grid axes, samples, "
+                                   "replicates, what each run keeps, pass/fail criteria), or SCENARIO once per "
+                                   "combination of the --set values; runs go side by side (-j) on this machine or "
+                                   "on Ray; print a table and write sweep.csv / sweep.json (and summary.csv over "
+                                   "replicates) next to the run folders. Exit 0 every run ok (and passed), 1 some "
+                                   "did not or the sweep was interrupted, 2 bad input (nothing started). Example: "
+                                   "auvsim sweep scenarios/cs1_sway_100mm.yaml --set sensors.position.delay_s=0.25,0.5")
+    p.add_argument("scenario", metavar="SWEEP_FILE|SCENARIO")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2,...",
+                   help="with a scenario: dotted field path of the scenario file and its values (repeatable: grid)")
+    p.add_argument("-j", "--jobs", type=int, default=None,
+                   help="runs at a time (default: the CPUs this process may use); a lockstep run waits for a CPU "
+                        "no other run has claimed")
+    p.add_argument("--engine", choices=("pool", "ray"), default="pool",
+                   help="pool: worker processes on this machine (default); ray: a Ray task per run")
+    p.add_argument("--ray-address", default=None,
+                   help="the Ray cluster (default: RAY_ADDRESS; without either a local Ray on 127.0.0.1)")
+    p.add_argument("--recorder", choices=("none", "after"), default="none",
+                   help="each run's recording.rrd: none (default) or after (built from its log)")
+    p.add_argument("--plots", action="store_true", help="draw each run's summary.png (default: none)")
+    p.add_argument("--timeout-s", type=float, default=None,
+                   help="wall-time limit of each run (default: the sweep file's timeout_s, 3600 s)")
     p.add_argument("--runs-dir", default="runs", help="parent folder (default: %(default)s)")
-    p.add_argument("--quiet", action="store_true", help="no per-run progress")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--long-run", action="store_true",
                    help="allow variants beyond the cap of auvsim run --long-run (over a simulated day or 10 GB of "
                         "estimated bus log); logs larger than the free space, one or all together, are refused anyway")
     p.set_defaults(func=_cmd_sweep)
+
+    from auvsim.compare.command import DESCRIPTION, add_arguments  # argparse only
+    p = sub.add_parser("compare", help="figures that compare runs: a signal per variant, a metric against a parameter",
+                       description=DESCRIPTION)
+    add_arguments(p)
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("replay", help="build a Rerun recording from a run folder or any LCM event log",
                        description="Build recording.rrd (same layout as a live recording) from a run folder's "

@@ -1,4 +1,6 @@
-"""`auvsim sweep`: run one scenario over a grid of parameter values and tabulate the results.
+"""`auvsim sweep SCENARIO --set ...`: the grid of --set values as variants of one scenario, and
+what every sweep's table is made of (a row's metrics columns, sweep.csv, the printed table). A
+sweep file and the running of both forms are auvsim/batch/ (docs/sweeps.md).
 
 Each `--set PATH=V1,V2,...` names a field of the scenario file by its dotted path (vehicle
 overrides too: `vehicle.overrides.net_buoyancy_n=0,10,20`); the sweep runs every combination
@@ -15,9 +17,7 @@ import csv
 import itertools
 import json
 import math
-import sys
 import tempfile
-from datetime import datetime
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -200,10 +200,13 @@ def row(combo: dict, metrics: dict, mission: bool = False) -> dict:
     return r
 
 
+LAST = ("unmet", "reason", "run_dir", "log")  # the columns of text and paths, after every number
+
+
 def columns(rows: list[dict]) -> list[str]:
-    """Every row's keys in first-seen order, `reason` and `run_dir` last."""
+    """Every row's keys in first-seen order, `unmet`, `reason`, `run_dir` and `log` last."""
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    return [k for k in keys if k not in ("reason", "run_dir")] + [k for k in ("reason", "run_dir") if k in keys]
+    return [k for k in keys if k not in LAST] + [k for k in LAST if k in keys]
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
@@ -218,7 +221,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
 def table(rows: list[dict]) -> str:
     """The printed table: sweep.csv's columns but the run folder, aligned; the reason only for a
     run that did not end ok (cut at REASON_WIDTH), and only if some run did not."""
-    shown = [c for c in columns(rows) if c != "run_dir"]
+    shown = [c for c in columns(rows) if c not in ("run_dir", "log")]
     if all(r.get("status") == "ok" for r in rows):
         shown = [c for c in shown if c != "reason"]
 
@@ -232,57 +235,3 @@ def table(rows: list[dict]) -> str:
     lines = [shown] + [[cell(r, c) for c in shown] for r in rows]
     widths = [max(len(line[i]) for line in lines) for i in range(len(shown))]
     return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)).rstrip() for line in lines)
-
-
-def run_sweep(scenario: Path, sets: list[tuple[str, list]], runs_dir: Path, quiet: bool,
-              long_run: bool = False) -> int:
-    from auvsim.launcher import Launcher, RunOptions, RunRefused, check_run  # imports lcm bindings: only when running
-    try:
-        # Every variant as the launcher will take it too (an external role, the runs folder), before
-        # the sweep's folder is made: a sweep runs all of its variants or none.
-        checked = check_variants(scenario, sets, lambda r: check_run(r, RunOptions(runs_dir=runs_dir, quiet=quiet)))
-        problem = sweep_size_problem(checked, runs_dir, long_run)
-        if problem:
-            raise ScenarioError(f"auvsim sweep: {problem}")
-    except (ValueError, ScenarioError) as e:
-        print(f"{e}" if isinstance(e, ScenarioError) else f"auvsim sweep: {e}", file=sys.stderr)
-        print("auvsim: nothing was started", file=sys.stderr)
-        return 2
-    from auvbus.channels import DEFAULT_LCM_URL
-    from auvsim.isolation import IsolationUnavailable, RunNamespace
-    try:  # each run gets a private bus (docs/running.md, *The private bus*); a host that gives none runs no variant
-        RunNamespace(DEFAULT_LCM_URL).close()
-    except IsolationUnavailable as e:
-        print(f"auvsim sweep: cannot isolate the runs' bus: {e}", file=sys.stderr)
-        print("auvsim: nothing was started", file=sys.stderr)
-        return 2
-    if not quiet or any(estimate_run(r).long for _, _, r in checked):
-        print(describe_sweep(checked), file=sys.stderr)
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out_dir = _unique_dir(runs_dir, f"{scenario.stem}-sweep-{stamp}")
-    resolved = [(combo, r.model_copy(update={"path": _write(data, out_dir)})) for combo, data, r in checked]
-    mission = any(r.scenario.processes.references == "mission_planner" for _, r in resolved)  # mission columns
-    rows = []
-    stopped = ""
-    for i, (combo, r) in enumerate(resolved, 1):
-        print(f"auvsim sweep: [{i}/{len(resolved)}] {_sets_text(combo).replace('--set ', '')}", file=sys.stderr)
-        try:
-            result = Launcher(r, RunOptions(runs_dir=out_dir, quiet=quiet)).run()
-        except KeyboardInterrupt:  # between two runs, where no run's handler takes it
-            stopped = "interrupted (Ctrl-C)"
-            break
-        except RunRefused as e:  # e.g. a CPU claim file that is not ours: no later run would start either
-            stopped = f"refused: {e}"
-            break
-        rows.append(row(combo, result.metrics, mission) | {"run_dir": str(result.run_dir)})
-        if result.reason.startswith("interrupted by"):  # the user stopped this run: the sweep too
-            stopped = result.reason
-            break
-    if stopped:
-        print(f"auvsim sweep: {stopped}: stopped after {len(rows)} of {len(resolved)} runs; the table has those",
-              file=sys.stderr)
-    (out_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
-    write_csv(rows, out_dir / "sweep.csv")
-    print(table(rows))
-    print(f"auvsim sweep: {out_dir / 'sweep.csv'}", file=sys.stderr)
-    return 1 if stopped or not all(r["status"] == "ok" for r in rows) else 0

@@ -1,0 +1,262 @@
+"""The sweep file (docs/sweeps.md): its schema, and its expansion into variants.
+
+A sweep file names a base scenario and what varies: `grid` axes (every combination), `samples`
+(random or Latin-hypercube points in ranges, scipy.stats.qmc), `replicates` (the same point again
+with its own scenario seed). `load_sweep` reads it within the scenario files' limits
+(auvsim.schema.read_yaml), validates it strictly, expands it and validates every variant as a
+scenario, raising ScenarioError naming the file, the field path and what was expected before
+anything starts.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Literal, Optional, Union
+
+import numpy as np
+from pydantic import Field, PositiveInt, ValidationError, model_validator
+
+from auvsim.schema import INT64_MAX, ScenarioError, Strict, read_yaml, standalone_mapping
+from auvsim.schema.messages import _format
+
+DottedPath = Annotated[str, Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]
+Scalar = Union[bool, int, float, str]
+MAX_VARIANTS = 100_000  # a sweep file of more runs than this is a typing error (1000 runs of 60 s take ~15 min)
+
+
+class LinearRange(Strict):
+    """`num` values from `start` to `stop`, both included (numpy.linspace)."""
+    start: float = Field(description="first value")
+    stop: float = Field(description="last value (included)")
+    num: PositiveInt = Field(description="how many values")
+
+    def values(self) -> list[float]:
+        return [_clean(v) for v in np.linspace(self.start, self.stop, self.num)]
+
+
+class StepRange(Strict):
+    """`start`, `start + step`, ... up to `stop` (included when it falls on a step)."""
+    start: float = Field(description="first value")
+    stop: float = Field(description="last value, included when start + k step reaches it")
+    step: float = Field(description="the spacing; its sign must lead from start to stop")
+
+    @model_validator(mode="after")
+    def _leads_to_stop(self):
+        if self.step == 0 or (self.stop - self.start) * self.step < 0:
+            raise ValueError(f"step: expected a nonzero step leading from start {self.start:g} to stop "
+                             f"{self.stop:g}, not {self.step:g}")
+        if (self.stop - self.start) / self.step >= MAX_VARIANTS:
+            raise ValueError(f"step: {self.step:g} from {self.start:g} to {self.stop:g} makes more than "
+                             f"{MAX_VARIANTS} values")
+        return self
+
+    def values(self) -> list[float]:
+        n = math.floor((self.stop - self.start) / self.step * (1 + 1e-12) + 1e-9)  # a float step landing on stop
+        return [_clean(self.start + k * self.step) for k in range(n + 1)]
+
+
+def _clean(v: float) -> float:
+    """A range's value as people write it: 0.30000000000000004 -> 0.3 (12 significant digits)."""
+    return float(f"{float(v):.12g}")
+
+
+class Samples(Strict):
+    method: Literal["random", "latin_hypercube"] = Field(
+        description="random: uniform in the ranges (numpy's generator); latin_hypercube: one sample per slice "
+                    "of every range (scipy.stats.qmc.LatinHypercube)")
+    count: PositiveInt = Field(description="how many points")
+    seed: int = Field(0, ge=0, description="seed of the sampler: the same seed gives the same points")
+    ranges: dict[DottedPath, tuple[float, float]] = Field(
+        description="dotted scenario path: [low, high]; each point draws every path in its range", min_length=1)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        for path, (low, high) in self.ranges.items():
+            if not low < high:
+                raise ValueError(f"ranges.{path}: expected [low, high] with low < high, not [{low:g}, {high:g}]")
+        return self
+
+    def points(self) -> list[dict]:
+        """`count` points, each {path: value}, in the order the sampler draws them."""
+        paths = list(self.ranges)
+        low = np.array([self.ranges[p][0] for p in paths])
+        high = np.array([self.ranges[p][1] for p in paths])
+        if self.method == "latin_hypercube":
+            from scipy.stats import qmc  # only a sweep that samples pays for scipy's import
+            unit = qmc.LatinHypercube(d=len(paths), seed=np.random.default_rng(self.seed)).random(self.count)
+        else:
+            unit = np.random.default_rng(self.seed).random((self.count, len(paths)))
+        values = low + unit * (high - low)
+        return [{p: _clean(v) for p, v in zip(paths, row)} for row in values]
+
+
+class Replicates(Strict):
+    count: PositiveInt = Field(description="runs per point, each with its own scenario seed")
+    seed: int = Field(0, ge=0, description="the sweep's seed: replicate i's scenario seed comes from (seed, i)")
+
+
+class Criterion(Strict):
+    metric: DottedPath = Field(description="a number of metrics.json by its dotted path, e.g. tracking.sway.rms "
+                                           "(SI units, angles in rad, as metrics.json has them)")
+    min: Optional[float] = Field(None, description="the run passes only if the metric is at least this")
+    max: Optional[float] = Field(None, description="the run passes only if the metric is at most this")
+
+    @model_validator(mode="after")
+    def _a_bound(self):
+        if self.min is None and self.max is None:
+            raise ValueError("expected min, max or both")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise ValueError(f"min {self.min:g} is above max {self.max:g}")
+        return self
+
+
+class Keep(Strict):
+    what: Literal["all", "metrics"] = Field(
+        "all", description="all: the whole run folder; metrics: metrics.json, the inputs, the process logs and "
+                           "the bus log thinned to log_rate_hz (bus.thin.lcmlog, which the figures read)")
+    log_rate_hz: float = Field(10.0, gt=0, description="keep: metrics: the thinned log's rate per channel [Hz]")
+
+
+class SweepFile(Strict):
+    description: str = Field("", description="what the sweep shows (free text)")
+    base: str = Field(description="the scenario every variant starts from, relative to the sweep file")
+    grid: dict[DottedPath, Union[list[Scalar], LinearRange, StepRange]] = Field(
+        {}, description="dotted scenario path: a list of values, {start, stop, num} or {start, stop, step}; "
+                        "every combination of the axes is a point")
+    samples: Optional[Samples] = Field(None, description="random or Latin-hypercube points (crossed with the grid)")
+    replicates: Optional[Replicates] = Field(None, description="each point this many times, each its own seed")
+    keep: Union[Literal["all", "metrics"], Keep] = Field("all", description="what each run keeps: all, metrics, "
+                                                                            "or {what, log_rate_hz}")
+    criteria: list[Criterion] = Field([], description="pass/fail over metrics.json: a run passes when it ended ok "
+                                                      "and meets every criterion (the table's pass column)")
+    timeout_s: float = Field(3600.0, gt=0, description="wall-time limit of each run, its wrap-up included [s]")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        for path, values in self.grid.items():
+            if isinstance(values, list) and not values:
+                raise ValueError(f"grid.{path}: expected at least one value")
+        sampled = set(self.samples.ranges) if self.samples else set()
+        both = sorted(set(self.grid) & sampled)
+        if both:
+            raise ValueError(f"samples.ranges.{both[0]}: also a grid axis; a path is either swept or sampled")
+        if self.replicates and "seed" in set(self.grid) | sampled:
+            raise ValueError("replicates: the grid or the samples set `seed`, which replicates give each run; "
+                             "expected one or the other")
+        if not self.grid and not self.samples and not self.replicates:
+            raise ValueError("grid: expected grid, samples or replicates (a sweep of one run is `auvsim run`)")
+        return self
+
+    def keep_options(self) -> Keep:
+        return self.keep if isinstance(self.keep, Keep) else Keep(what=self.keep)
+
+
+def replicate_seed(sweep_seed: int, index: int) -> int:
+    """The scenario seed of replicate `index`: 63 bits of numpy's SeedSequence(sweep_seed,
+    spawn_key=(index,)), the same for every point (the replicates of two points meet the same noise,
+    currents and detections, so their differences are the swept values') and on every machine."""
+    state = np.random.SeedSequence(sweep_seed, spawn_key=(index,)).generate_state(2, np.uint64)
+    return int(state[0]) & INT64_MAX
+
+
+@dataclass
+class Variant:
+    """One run of a sweep: its number, its point (replicates of one point share it), the values it
+    sets (swept and sampled), its replicate and seed, and its scenario mapping."""
+    index: int
+    point: int
+    values: dict
+    replicate: Optional[int]
+    seed: Optional[int]
+    data: dict = field(repr=False)
+    set_form: bool = False  # made by `auvsim sweep SCENARIO --set ...` (errors name its --set values)
+
+    @property
+    def sets(self) -> dict:
+        """Every dotted path this variant sets, the seed of a replicate too."""
+        return self.values | ({"seed": self.seed} if self.replicate is not None else {})
+
+
+def set_path(data: dict, dotted: str, value) -> None:
+    """data[k0][k1]... = value (auvsim.sweep's --set rule: missing sections are made, a list entry
+    is named by its index); ValueError naming the path otherwise."""
+    from auvsim.sweep import _set
+    _set(data, dotted, value)
+
+
+def expand(base: dict, spec: SweepFile) -> list[Variant]:
+    """The variants of `spec` over the scenario mapping `base`, grid outermost, then samples, then
+    replicates; each named <base name>-<index> and described by its values."""
+    axes = [(p, v if isinstance(v, list) else v.values()) for p, v in spec.grid.items()]
+    grid_points = [dict(zip([p for p, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
+    samples = spec.samples.points() if spec.samples else [{}]
+    points = [g | s for g in grid_points for s in samples]
+    reps = list(range(spec.replicates.count)) if spec.replicates else [None]
+    total = len(points) * len(reps)
+    if total > MAX_VARIANTS:
+        raise ValueError(f"the sweep makes {total} runs; expected at most {MAX_VARIANTS}")
+    width = max(2, len(str(total - 1)))
+    name = base.get("name", "sweep")
+    out = []
+    for p, values in enumerate(points):
+        for r in reps:
+            i = len(out)
+            seed = replicate_seed(spec.replicates.seed, r) if r is not None else None
+            data = json.loads(json.dumps(base))
+            for path, value in values.items():
+                try:
+                    set_path(data, path, value)
+                except ValueError as e:
+                    section = "grid" if path in spec.grid else "samples.ranges"
+                    raise ValueError(f"field '{section}.{path}': {str(e).split(': ', 1)[-1]}") from None
+            if seed is not None:
+                data["seed"] = seed
+            what = " ".join(f"{k}={v}" for k, v in values.items())
+            if r is not None:
+                what = f"{what} replicate={r} seed={seed}".strip()
+            data["name"] = f"{name}-{i:0{width}d}"
+            data["description"] = f"{base.get('description') or ''} [sweep: {what}]".strip()
+            out.append(Variant(i, p, values, r, seed, data))
+    return out
+
+
+@dataclass
+class SweepPlan:
+    """A sweep file read and expanded: where it is, what it says, its base scenario and variants."""
+    path: Path
+    spec: SweepFile
+    base_path: Path
+    variants: list[Variant]
+
+    @property
+    def parameters(self) -> list[str]:
+        """The table's swept columns: the grid's paths, then the sampled ones."""
+        return list(self.spec.grid) + (list(self.spec.samples.ranges) if self.spec.samples else [])
+
+
+def read_sweep(path: Union[str, Path]) -> SweepPlan:
+    """The sweep file at `path`, validated and expanded (its variants not yet validated as scenarios:
+    auvsim.batch.runner does that with the launcher's checks); ScenarioError naming the file, the field
+    path and what was expected."""
+    path = Path(path)
+    raw = read_yaml(path)
+    try:
+        spec = SweepFile.model_validate(raw)
+    except ValidationError as e:
+        raise ScenarioError(_format(path, e, model=SweepFile)) from None
+    base_path = (path.parent / spec.base)
+    if not base_path.is_file():
+        raise ScenarioError(f"{path}: field 'base': {spec.base!r} is not a file (looked for {base_path}); expected "
+                            f"a scenario file, relative to the sweep file")
+    try:
+        base = standalone_mapping(base_path)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: field 'base': the scenario is invalid:\n{e}") from None
+    try:
+        variants = expand(base, spec)
+    except ValueError as e:
+        raise ScenarioError(f"{path}: {e}") from None
+    return SweepPlan(path, spec, base_path, variants)
