@@ -1,5 +1,5 @@
 # plant_mujoco: the MuJoCo 2.2 hull process.
-#   core/   pure hydrodynamics, thrusters, sensors (Eigen only)       -> auvsim_core
+#   core/   pure hydrodynamics, thrusters, sensors, the water current (Eigen only)       -> auvsim_core
 #   hull/   vehicle config, MJCF generation, MuJoCo stepping with added mass (no LCM) -> auvsim_hull
 #   node/   its pure parts (no LCM, no MuJoCo): command validation and watchdog, real-time
 #           pacing and clock statistics, run ids                      -> auvsim_node_logic
@@ -13,7 +13,8 @@ add_library(auvsim_core STATIC
   src/core/added_mass.cpp
   src/core/hydrodynamics.cpp
   src/core/thruster.cpp
-  src/core/sensor.cpp)
+  src/core/sensor.cpp
+  src/core/current.cpp)
 target_include_directories(auvsim_core PUBLIC src)
 target_link_libraries(auvsim_core PUBLIC Eigen3::Eigen)
 target_compile_options(auvsim_core PRIVATE -Wall -Wextra)
@@ -54,6 +55,8 @@ if(AUVSIM_BUILD_TESTS)
     tests/hydrodynamics_test.cpp
     tests/thruster_test.cpp
     tests/sensor_test.cpp
+    tests/current_test.cpp
+    tests/current_hull_test.cpp
     tests/hull_sim_test.cpp
     tests/mujoco_ownership_test.cpp)
   target_link_libraries(plant_core_tests PRIVATE auvsim_hull GTest::gtest_main)

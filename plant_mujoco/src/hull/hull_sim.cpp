@@ -96,7 +96,8 @@ MjModelPtr loadHullModel(const std::string& mjcf) {
 void HullSim::PassiveUnregister::operator()(const mjData* d) const { unregisterSim(d); }
 
 HullSim::HullSim(const PlantConfig& cfg, bool hydrodynamics)
-    : cfg_(cfg), hydro_(hydrodynamics), mjcf_(hullMjcf(cfg)), rng_(cfg.seed) {
+    : cfg_(cfg), hydro_(hydrodynamics), mjcf_(hullMjcf(cfg)), rng_(cfg.seed),
+      current_(currentSpec(cfg.environment), cfg.seed) {
   // Every MuJoCo object is owned from the moment it exists: a throw anywhere below frees it.
   model_ = loadHullModel(mjcf_);
   data_.reset(mj_makeData(model_.get()));
@@ -135,6 +136,7 @@ void HullSim::setThrusterCommands(const std::vector<double>& commands) {
 void HullSim::step() {
   for (auto& t : thrusters_) t.step(model_->opt.timestep);
   const double t_s = data_->time;
+  current_.beginStep(t_s, model_->opt.timestep);  // the Gauss-Markov part's value at the step's end
   const int bad_before = data_->warning[mjWARN_BADQACC].number;
   mj_step(model_.get(), data_.get());
   if (data_->warning[mjWARN_BADQACC].number != bad_before) {
@@ -171,7 +173,7 @@ Vec6 HullSim::nuBody() const {
 
 Vec6 HullSim::nuWaterBody() const {
   Vec6 nu = nuBody();
-  nu.head<3>() -= rotationNedBody().transpose() * cfg_.environment.current_ned_m_s;
+  nu.head<3>() -= rotationNedBody().transpose() * currentNed();
   return nu;
 }
 
@@ -247,6 +249,18 @@ void HullSim::passive() {
     load.head<3>() += f;
     load.tail<3>() += t.spec().position_body_m.cross(f);
   }
+  // Water that accelerates (a Gauss-Markov current; a vertical current through a shear): the
+  // added mass acts on the acceleration relative to the water, so it gains M_A,lin R^T a_w, and
+  // the pressure gradient that accelerates the water pushes on the displaced (wet) volume at its
+  // centroid, rho V_wet a_w (Froude-Krylov): a neutral hull at rest in the water moves with it.
+  // a_w is the water's own acceleration (WaterCurrent::accelerationNed). Without it nothing is added.
+  if (current_.accelerates()) {
+    const Vec3 a_w = R.transpose() * current_.accelerationNed(d->time, d->qpos[2]);
+    const Vec3 f_added = ma.head<3>().asDiagonal() * a_w;
+    const Vec3 f_pressure = (buoyancy_full_n_ / cfg_.environment.gravity_m_s2) * wet.fraction * a_w;
+    load.head<3>() += f_added + f_pressure;
+    load.tail<3>() += (cfg_.vehicle.r_cb_body_m + wet.centroid_body_m).cross(f_pressure);
+  }
   // 3. The linear DOFs are world-frame, so qM's R M_A R^T v_world' misses the rotation of the
   //    body-frame added momentum: add R M_A,lin (omega x nu_r,lin) (d/dt of R p_body is
   //    R (p_body' + omega x p_body)). This is needed
@@ -265,7 +279,7 @@ void HullSim::passive() {
     const double b = surfaceHeaveDampingCoefficient(cfg_.vehicle.surface_heave_damping_ratio,
                                                     cfg_.environment.rho_kg_m3, cfg_.environment.gravity_m_s2,
                                                     wet.waterplane_area_m2, cfg_.vehicle.mass_kg + ma[kHeave]);
-    d->qfrc_passive[2] -= b * (d->qvel[2] - cfg_.environment.current_ned_m_s.z());
+    d->qfrc_passive[2] -= b * (d->qvel[2] - currentNed().z());
   }
 }
 

@@ -15,6 +15,7 @@
 #include <mujoco/mujoco.h>
 #include <Eigen/Geometry>
 
+#include "core/current.hpp"
 #include "core/hydrodynamics.hpp"
 #include "core/sensor.hpp"
 #include "core/thruster.hpp"
@@ -82,6 +83,10 @@ class HullSim {
   Vec3 rpy() const;                      // ZYX roll, pitch, yaw [rad]
   Vec6 nuBody() const;                   // [u v w p q r] over ground, body frame
   Vec6 nuWaterBody() const;              // relative to the water
+  // The water's velocity over ground at the CG now, NED [m/s] (core/current.hpp: the constant part,
+  // the table against depth at the CG's depth and the Gauss-Markov part).
+  Vec3 currentNed() const { return current_.velocityNed(data_->time, data_->qpos[2]); }
+  const WaterCurrent& current() const { return current_; }
   Vec6 nuDotBody() const;                // time derivative of nuBody at the last step
   SubmergedPart submergedPart() const { return submergedPart(rotationNedBody()); }  // hull below the surface
   double submergedFraction() const { return submergedPart().fraction; }
@@ -118,6 +123,7 @@ class HullSim {
   double buoyancy_full_n_ = 0.0;
   std::vector<mjtNum> qm_after_add_;     // guard against adding M_A twice to one mass matrix
   std::mt19937_64 rng_;
+  WaterCurrent current_;  // its own generator, seeded from cfg.seed (core/current.hpp)
   struct Channels {
     SensorChannel north, east, depth, altitude, roll, pitch, heading, u, v, w, p, q, r;
   };

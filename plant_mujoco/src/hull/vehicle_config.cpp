@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -73,6 +74,47 @@ class Reader {
   std::string source_;
   std::string path_;
 };
+
+// A Gauss-Markov process of the plant config: mean_<unit>, std_<unit>, mu_per_s, and optional
+// min_<unit>, max_<unit> (absent or null: no limit), all SI.
+GaussMarkovSpec readGaussMarkov(const Reader& r, const std::string& unit) {
+  GaussMarkovSpec g;
+  g.mean = r.num("mean_" + unit);
+  g.std = r.nonNegative("std_" + unit, 0.0);
+  g.mu_per_s = r.positive("mu_per_s");
+  g.min = r.num("min_" + unit, -std::numeric_limits<double>::infinity());
+  g.max = r.num("max_" + unit, std::numeric_limits<double>::infinity());
+  if (g.min > g.mean) r.fail("min_" + unit, "a limit at or below mean_" + unit);
+  if (g.max < g.mean) r.fail("max_" + unit, "a limit at or above mean_" + unit);
+  return g;
+}
+
+// environment.current_profile (absent or null: none) and current_gauss_markov (absent or null: off).
+void readVaryingCurrent(const Reader& env, EnvironmentParams& e) {
+  if (env.has("current_profile")) {
+    const json& rows = env.raw().at("current_profile");
+    if (!rows.is_array() || rows.empty()) env.fail("current_profile", "a list of at least one row");
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const std::string key = "current_profile[" + std::to_string(i) + "]";
+      if (!rows[i].is_object()) env.fail(key, "an object {depth_m, speed_m_s, direction_rad}");
+      const Reader row(rows[i], env.source(), env.join(key));
+      CurrentProfileRow p;
+      p.depth_m = row.num("depth_m");
+      p.speed_m_s = row.nonNegative("speed_m_s", 0.0);
+      p.direction_rad = row.num("direction_rad");
+      if (!e.current_profile.empty() && !(p.depth_m > e.current_profile.back().depth_m)) {
+        row.fail("depth_m", "a depth greater than the row before's (depths strictly increasing)");
+      }
+      e.current_profile.push_back(p);
+    }
+  }
+  if (env.has("current_gauss_markov")) {
+    const Reader gm = env.child("current_gauss_markov");
+    e.current_gauss_markov = true;
+    e.current_speed = readGaussMarkov(gm.child("speed"), "m_s");
+    e.current_direction = readGaussMarkov(gm.child("direction"), "rad");
+  }
+}
 
 const char* kDofNames[6] = {"surge", "sway", "heave", "roll", "pitch", "yaw"};
 
@@ -195,6 +237,7 @@ PlantConfig parsePlantConfig(const json& j, const std::string& source) {
   c.environment.current_ned_m_s = env.vec3("current_ned_m_s");
   c.environment.seabed_depth_m = env.positive("seabed_depth_m");
   c.environment.seabed_friction = env.nonNegative("seabed_friction", 0.5);
+  readVaryingCurrent(env, c.environment);
 
   c.vehicle = readVehicle(root.child("vehicle"), c.environment);
 
@@ -238,6 +281,16 @@ PlantConfig parsePlantConfig(const json& j, const std::string& source) {
   }
   c.seed = j.at("seed").get<std::uint64_t>();
   return c;
+}
+
+CurrentSpec currentSpec(const EnvironmentParams& env) {
+  CurrentSpec spec;
+  spec.constant_ned_m_s = env.current_ned_m_s;
+  spec.profile = env.current_profile;
+  spec.gauss_markov = env.current_gauss_markov;
+  spec.speed = env.current_speed;
+  spec.direction = env.current_direction;
+  return spec;
 }
 
 PlantConfig loadPlantConfig(const std::string& path) {

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/current.hpp"
 #include "core/hydrodynamics.hpp"
 #include "core/sensor.hpp"
 #include "core/thruster.hpp"
@@ -38,6 +39,12 @@ struct EnvironmentParams {
   double rho_kg_m3 = 1000.0;
   double gravity_m_s2 = 9.81;
   Vec3 current_ned_m_s = Vec3::Zero();    // constant water velocity over ground, NED
+  // Added to it (core/current.hpp): the horizontal current against depth (empty: none) and the
+  // Gauss-Markov speed [m/s] and direction [rad, towards which the water flows, from north] (off: none).
+  std::vector<CurrentProfileRow> current_profile;
+  bool current_gauss_markov = false;
+  GaussMarkovSpec current_speed;
+  GaussMarkovSpec current_direction;
   double seabed_depth_m = 50.0;           // depth of the flat seabed below the surface
   double seabed_friction = 0.5;           // sliding friction coefficient hull-seabed [-] (MuJoCo contact)
 };
@@ -87,6 +94,9 @@ PlantConfig parsePlantConfig(const nlohmann::json& j, const std::string& source_
 
 // The resolved coefficients as the plant uses them (added mass, damping, buoyancy, thrusters).
 nlohmann::json coefficientsJson(const PlantConfig& cfg);
+
+// The current of an environment, its three parts together (core/current.hpp).
+CurrentSpec currentSpec(const EnvironmentParams& env);
 
 // Buoyancy of the fully submerged hull: W + (B - W) [N].
 inline double fullBuoyancyN(const PlantConfig& cfg) {

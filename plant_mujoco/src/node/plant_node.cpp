@@ -196,6 +196,7 @@ void PlantNode::publishTick(bool final_tick) {
   const Vec6 nu = sim_.nuBody();
   const Vec6 nudot = sim_.nuDotBody();
   const Vec6 nur = sim_.nuWaterBody();
+  const Vec3 current = sim_.currentNed();
 
   auv::vehicle_state_t s{};
   s.utime = t_us;
@@ -207,6 +208,7 @@ void PlantNode::publishTick(bool final_tick) {
     s.acceleration_body[i] = nudot[i];
     s.angular_acceleration_body[i] = nudot[3 + i];
     s.velocity_water_body[i] = nur[i];
+    s.current_ned[i] = current[i];
   }
   s.quat_wxyz_ned_body[0] = q.w();
   s.quat_wxyz_ned_body[1] = q.x();
