@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
 import numpy as np
-from pydantic import Field, PositiveInt, ValidationError, model_validator
+from pydantic import Field, PositiveInt, ValidationError, field_validator, model_validator
 
-from auvsim.schema import INT64_MAX, ScenarioError, Strict, read_yaml, standalone_mapping
+from auvsim.schema import INT64_MAX, FieldError, ScenarioError, Strict, read_yaml, standalone_mapping
 from auvsim.schema.messages import _format
 
 DottedPath = Annotated[str, Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]
@@ -46,10 +46,10 @@ class StepRange(Strict):
     @model_validator(mode="after")
     def _leads_to_stop(self):
         if self.step == 0 or (self.stop - self.start) * self.step < 0:
-            raise ValueError(f"step: expected a nonzero step leading from start {self.start:g} to stop "
+            raise FieldError("step", f"expected a nonzero step leading from start {self.start:g} to stop "
                              f"{self.stop:g}, not {self.step:g}")
         if (self.stop - self.start) / self.step >= MAX_VARIANTS:
-            raise ValueError(f"step: {self.step:g} from {self.start:g} to {self.stop:g} makes more than "
+            raise FieldError("step", f"{self.step:g} from {self.start:g} to {self.stop:g} makes more than "
                              f"{MAX_VARIANTS} values")
         return self
 
@@ -76,7 +76,7 @@ class Samples(Strict):
     def _ordered(self):
         for path, (low, high) in self.ranges.items():
             if not low < high:
-                raise ValueError(f"ranges.{path}: expected [low, high] with low < high, not [{low:g}, {high:g}]")
+                raise FieldError(f"ranges.{path}", f"expected [low, high] with low < high, not [{low:g}, {high:g}]")
         return self
 
     def points(self) -> list[dict]:
@@ -126,6 +126,42 @@ class SweepFile(Strict):
     grid: dict[DottedPath, Union[list[Scalar], LinearRange, StepRange]] = Field(
         {}, description="dotted scenario path: a list of values, {start, stop, num} or {start, stop, step}; "
                         "every combination of the axes is a point")
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _axes(cls, grid):
+        """Each axis as what it is (a list, or a range told by its num or step key), so that an error
+        names the axis's own field rather than every shape it could have had."""
+        if not isinstance(grid, dict):
+            return grid
+        out = {}
+        for path, axis in grid.items():
+            if isinstance(axis, list):
+                for i, value in enumerate(axis):
+                    if not isinstance(value, (bool, int, float, str)):
+                        raise FieldError(f"{path}.{i}", f"expected a number, text or boolean, not {value!r}")
+                out[path] = axis
+                continue
+            if not isinstance(axis, dict) or ("num" in axis) == ("step" in axis):
+                raise FieldError(str(path), f"expected a list of values, {{start, stop, num}} or {{start, stop, "
+                                            f"step}}, not {axis!r}")
+            model = LinearRange if "num" in axis else StepRange
+            try:
+                out[path] = model.model_validate(axis)
+            except ValidationError as e:
+                first = e.errors()[0]
+                where = ".".join(str(p) for p in first["loc"] if p != "function-after")
+                cause = (first.get("ctx") or {}).get("error")
+                if isinstance(cause, FieldError):
+                    where, message = ".".join(p for p in (where, cause.path) if p), str(cause)
+                elif first["type"] == "missing":
+                    message = "missing required field"
+                elif first["type"] == "extra_forbidden":
+                    message = f"unknown key (allowed here: {', '.join(model.model_fields)})"
+                else:
+                    message = f"{first['msg']} (got {first.get('input')!r})"
+                raise FieldError(".".join(p for p in (str(path), where) if p), message) from None
+        return out
+
     samples: Optional[Samples] = Field(None, description="random or Latin-hypercube points (crossed with the grid)")
     replicates: Optional[Replicates] = Field(None, description="each point this many times, each its own seed")
     keep: Union[Literal["all", "metrics"], Keep] = Field("all", description="what each run keeps: all, metrics, "

@@ -1,0 +1,197 @@
+"""Sweep files in-process (no run): the schema's errors name the file, the field path and what was
+expected and start nothing; ranges, samples and replicates expand as documented (docs/sweeps.md);
+replicate seeds are fixed by (sweep seed, replicate index); criteria and the per-point summary;
+the thinned log keeps what the figures read."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import lcm
+import numpy as np
+import pytest
+import yaml
+
+from auv import nav_t, sim_ack_t, sim_clock_t
+from auvsim.batch.results import judge, summary
+from auvsim.batch.spec import Criterion, read_sweep, replicate_seed
+from auvsim.batch.thin import thin_log
+from auvsim.schema import ScenarioError
+
+REPO = Path(__file__).resolve().parents[2]
+BASE = REPO / "scenarios" / "cs3_buoyancy_0.yaml"
+
+
+def _write(tmp_path: Path, body: dict, name: str = "s.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump({"base": str(BASE)} | body, sort_keys=False))
+    return path
+
+
+def _error(path: Path) -> str:
+    with pytest.raises(ScenarioError) as e:
+        read_sweep(path)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("body, field, expected", [
+    ({"grid": {"seed": [1]}, "gird": {}}, "gird", "unknown key"),
+    ({"grid": {"seed": []}}, "grid.seed", "at least one value"),
+    ({"grid": {"duration_s": {"start": 1, "stop": 3}}}, "grid.duration_s'", "expected a list of values, {start"),
+    ({"grid": {"duration_s": {"start": 1, "stop": 3, "num": "3"}}}, "grid.duration_s.num'", "remove the quotes"),
+    ({"grid": {"duration_s": {"start": 1, "stop": 3, "step": -1}}}, "grid.duration_s.step'", "leading from start"),
+    ({"grid": {"duration_s": [[1]]}}, "grid.duration_s.0'", "expected a number, text or boolean"),
+    ({"samples": {"method": "sobol", "count": 2, "ranges": {"seed": [0, 1]}}}, "samples.method", "random"),
+    ({"samples": {"method": "random", "count": 2, "ranges": {"duration_s": [3, 1]}}},
+     "samples.ranges.duration_s'", "low < high"),
+    ({"replicates": {"count": 0}}, "replicates.count", "greater than 0"),
+    ({"grid": {"seed": [1, 2]}, "replicates": {"count": 2}}, "replicates", "one or the other"),
+    ({"grid": {"seed": [1]}, "criteria": [{"metric": "energy_J.total"}]}, "criteria.0", "min, max or both"),
+    ({"grid": {"seed": [1]}, "keep": "everything"}, "keep", "all"),
+    ({"grid": {"seed": [1]}, "timeout_s": "10"}, "timeout_s", "remove the quotes"),
+    ({"description": "nothing varies"}, "grid", "expected grid, samples or replicates"),
+    ({"grid": {"duration_s.x": [1]}}, "grid.duration_s.x", "'duration_s' is not a section"),
+])
+def test_a_bad_sweep_file_is_refused_naming_the_file_and_the_field(tmp_path, body, field, expected):
+    path = _write(tmp_path, body)
+    message = _error(path)
+    assert message.startswith(f"{path}: ") and f"'{field}" in message and expected in message, message
+
+
+def test_a_missing_base_is_named_with_where_it_was_looked_for(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("base: nowhere.yaml\ngrid: {seed: [1]}\n")
+    message = _error(path)
+    assert "field 'base'" in message and str(tmp_path / "nowhere.yaml") in message, message
+
+
+def test_the_file_limits_of_scenarios_hold_for_sweep_files(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("base: a.yaml\nbase: b.yaml\n")
+    assert "given twice" in _error(path)
+    path.write_text("grid: " + "[" * 60 + "]" * 60 + "\n")
+    assert "nested" in _error(path) or "levels" in _error(path)
+
+
+def test_ranges_expand_as_linspace_and_steps_with_both_ends():
+    from auvsim.batch.spec import LinearRange, StepRange
+    assert LinearRange(start=0.0, stop=30.0, num=4).values() == [0.0, 10.0, 20.0, 30.0]
+    # 0.25 + 3 * 0.25 lands on 1.0 in exact arithmetic; the float sum must not drop it
+    assert StepRange(start=0.25, stop=1.0, step=0.25).values() == [0.25, 0.5, 0.75, 1.0]
+    assert StepRange(start=0.1, stop=0.3, step=0.1).values() == [0.1, 0.2, 0.3]
+    assert StepRange(start=1.0, stop=0.0, step=-0.5).values() == [1.0, 0.5, 0.0]
+
+
+def test_grid_samples_and_replicates_make_every_combination_in_order(tmp_path):
+    path = _write(tmp_path, {
+        "grid": {"duration_s": [1, 2], "vehicle.overrides.net_buoyancy_n": {"start": 0, "stop": 10, "num": 2}},
+        "samples": {"method": "latin_hypercube", "count": 3, "seed": 5,
+                    "ranges": {"autopilot.dofs.heave.kp": [10.0, 20.0]}},
+        "replicates": {"count": 2, "seed": 9}})
+    plan = read_sweep(path)
+    assert len(plan.variants) == 2 * 2 * 3 * 2
+    assert plan.parameters == ["duration_s", "vehicle.overrides.net_buoyancy_n", "autopilot.dofs.heave.kp"]
+    first = plan.variants[0]
+    assert (first.index, first.point, first.replicate) == (0, 0, 0)
+    assert [v.point for v in plan.variants[:4]] == [0, 0, 1, 1]
+    assert [v.replicate for v in plan.variants[:4]] == [0, 1, 0, 1]
+    # the grid's first axis is outermost
+    assert [v.values["duration_s"] for v in plan.variants] == [1] * 12 + [2] * 12
+    for v in plan.variants:
+        assert v.data["duration_s"] == v.values["duration_s"]
+        assert v.data["vehicle"]["overrides"]["net_buoyancy_n"] == v.values["vehicle.overrides.net_buoyancy_n"]
+        assert v.data["autopilot"]["dofs"]["heave"]["kp"] == v.values["autopilot.dofs.heave.kp"]
+        assert v.data["seed"] == v.seed == replicate_seed(9, v.replicate)
+        assert v.data["name"] == f"cs3_buoyancy_0-{v.index:02d}"
+        assert Path(v.data["vehicle"]["file"]).is_absolute()
+    # Latin hypercube: each of the 3 points in its own third of [10, 20]
+    kps = sorted({v.values["autopilot.dofs.heave.kp"] for v in plan.variants})
+    assert len(kps) == 3 and all(10 + 10 * k / 3 <= kp < 10 + 10 * (k + 1) / 3 for k, kp in enumerate(kps))
+    # the same file gives the same sweep
+    again = read_sweep(path)
+    assert [(v.values, v.seed) for v in again.variants] == [(v.values, v.seed) for v in plan.variants]
+
+
+def test_random_samples_are_uniform_in_their_ranges_and_fixed_by_their_seed(tmp_path):
+    body = {"samples": {"method": "random", "count": 200, "seed": 1, "ranges": {"duration_s": [1.0, 3.0]}}}
+    values = [v.values["duration_s"] for v in read_sweep(_write(tmp_path, body)).variants]
+    assert all(1.0 <= x <= 3.0 for x in values)
+    # uniform on [1, 3]: mean 2, standard error 2 / sqrt(12 * 200) = 0.041; 5 standard errors
+    assert abs(np.mean(values) - 2.0) < 5 * 2 / math.sqrt(12 * 200)
+    body["samples"]["seed"] = 2
+    assert [v.values["duration_s"] for v in read_sweep(_write(tmp_path, body)).variants] != values
+
+
+def test_replicate_seeds_differ_fit_the_plant_and_do_not_depend_on_anything_but_seed_and_index():
+    seeds = [replicate_seed(16, i) for i in range(100)]
+    assert len(set(seeds)) == 100 and all(0 <= s <= 2**63 - 1 for s in seeds)
+    assert seeds[:3] == [replicate_seed(16, i) for i in range(3)]  # no hidden state between calls
+    assert replicate_seed(17, 0) != seeds[0]
+    # SeedSequence's own output, so another implementation can reproduce a table's seeds
+    assert seeds[0] == int(np.random.SeedSequence(16, spawn_key=(0,)).generate_state(2, np.uint64)[0]) & (2**63 - 1)
+
+
+def test_a_variant_the_scenario_schema_refuses_is_named_by_the_sweep_file_and_its_values(tmp_path):
+    from auvsim.batch.runner import check_all
+    plan = read_sweep(_write(tmp_path, {"grid": {"vehicle.overrides.net_buoyancy_n": [0, "abc"]}}))
+    with pytest.raises(ScenarioError) as e:
+        check_all(plan.variants, str(plan.path), tmp_path / "runs", quiet=True)
+    named = f"{plan.path} (variant 1: vehicle.overrides.net_buoyancy_n=abc)"
+    assert f"{named} is invalid" in str(e.value) and "auvsim-sweep-" not in str(e.value), e.value
+    assert not (tmp_path / "runs").exists()
+
+
+def test_criteria_pass_only_an_ok_run_within_every_bound():
+    criteria = [Criterion(metric="tracking.heave.rms", max=0.1), Criterion(metric="energy_J.total", min=1.0)]
+    ok = {"status": "ok", "tracking": {"heave": {"rms": 0.05}}, "energy_J": {"total": 3.0}}
+    assert judge(ok, criteria) == (True, "")
+    assert judge(ok, []) == (None, "")
+    high = ok | {"tracking": {"heave": {"rms": 0.2}}}
+    assert judge(high, criteria) == (False, "tracking.heave.rms 0.2 > max 0.1")
+    assert judge(ok | {"status": "failed"}, criteria)[0] is False
+    passed, unmet = judge({"status": "ok", "energy_J": {"total": 3.0}}, criteria)
+    assert passed is False and "tracking.heave.rms: no number" in unmet
+
+
+def test_the_summary_gives_each_points_statistics_over_its_ok_replicates():
+    rows = [{"kp": 1, "point": 0, "replicate": r, "seed": r, "status": "ok", "pass": True, "x_m": x}
+            for r, x in enumerate([1.0, 2.0, 3.0, 4.0])]
+    rows += [{"kp": 2, "point": 1, "replicate": 0, "seed": 0, "status": "ok", "pass": False, "x_m": 7.0},
+             {"kp": 2, "point": 1, "replicate": 1, "seed": 1, "status": "failed", "pass": False, "x_m": 100.0}]
+    first, second = summary(rows, ["kp"])
+    # 1, 2, 3, 4: mean 2.5, sample std sqrt(5/3), linear percentiles 1.15, 2.5, 3.85
+    assert first["kp"] == 1 and first["runs"] == 4 and first["runs_ok"] == 4 and first["pass_frac"] == 1.0
+    assert first["x_m_mean"] == 2.5 and first["x_m_std"] == pytest.approx(math.sqrt(5 / 3), abs=1e-6)
+    assert (first["x_m_p5"], first["x_m_p50"], first["x_m_p95"]) == pytest.approx((1.15, 2.5, 3.85))
+    # the failed run's value is left out; one ok run has std 0
+    assert second["runs_ok"] == 1 and second["x_m_mean"] == 7.0 and second["x_m_std"] == 0.0
+    assert second["pass_frac"] == 0.0 and "seed_mean" not in second and "replicate_mean" not in second
+
+
+def _log(path: Path, ticks: int, period_us: int) -> None:
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for k in range(ticks):
+        clock, ack, nav = sim_clock_t(), sim_ack_t(), nav_t()
+        clock.utime = ack.utime = nav.utime = k * period_us
+        clock.seq = ack.seq = k
+        clock.run_id = ack.run_id = 7
+        for ch, msg in (("SIM_CLOCK", clock), ("SIM_ACK", ack), ("AUV_NAV", nav)):
+            log.write_event(k, ch, msg.encode())
+    log.close()
+
+
+def test_the_thinned_log_keeps_each_channel_at_its_rate_and_its_last_message(tmp_path):
+    from auvbus.eventlog import read_log
+    src, dst = tmp_path / "bus.lcmlog", tmp_path / "bus.thin.lcmlog"
+    _log(src, ticks=1001, period_us=10_000)  # 10 s at 100 Hz, t = 0 ... 10.00 s
+    read, written = thin_log(src, dst, rate_hz=10.0)
+    msgs = read_log(dst, ["SIM_CLOCK", "AUV_NAV", "SIM_ACK"])
+    assert read == 3 * 1001 and not msgs.get("SIM_ACK")
+    for ch in ("SIM_CLOCK", "AUV_NAV"):
+        t = [m.utime for m in msgs[ch]]
+        assert t == list(range(0, 10_000_001, 100_000))  # every 0.1 s of simulated time, the last tick too
+    assert written == 2 * 101
+    # a last message between two slots is kept as well
+    _log(src, ticks=1006, period_us=10_000)
+    thin_log(src, dst, rate_hz=10.0)
+    assert read_log(dst, ["AUV_NAV"])["AUV_NAV"][-1].utime == 10_050_000
