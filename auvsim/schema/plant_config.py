@@ -16,7 +16,7 @@ def plant_config_json(resolved: ResolvedScenario) -> dict:
     vehicle["thrusters"] = [t.as_plant_dict() for t in resolved.thrusters]
     return {
         "vehicle": vehicle,
-        "environment": s.environment.model_dump(mode="json"),
+        "environment": s.environment.plant_si(),
         "initial_state": {
             "position_ned_m": list(s.initial_state.position_ned_m),
             "rpy_rad": [math.radians(a) for a in s.initial_state.rpy_deg],
