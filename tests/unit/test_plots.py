@@ -1,17 +1,156 @@
-"""The summary plot's heading panel: a heading through +-180 deg plots without a jump, and the
-measured heading and the reference plot beside it, not a whole turn apart."""
+"""summary.png's data: honest ranges (a quantity that moves less than its floor gets a fixed range),
+angles without wrap jumps, mission-phase bands, one colour per quantity, curves that coincide,
+legends above the data, time in seconds. Numbers come from the geometry of the cases (stated)."""
+import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
-from auvsim.plots import _beside, _unwrapped_deg
+import auv
+from auvbus.contract import Phase
+from auvsim.plots import style
+from auvsim.plots.series import (DEFAULT_FLOORS, FLOOR_RANGE_MULTIPLE, beside, coinciding, floor_for, honest_limits,
+                                 phase_runs, status_reference_ned, unwrapped_deg, wrapped_difference_deg)
+
+CASE_STUDY_THRUSTERS = ("stern", "sway_fore", "sway_aft", "heave_fore", "heave_aft")  # vehicles/case_study.yaml
 
 
 def test_a_heading_through_180_deg_plots_without_a_jump_and_its_reference_beside_it():
     heading_rad = np.radians([170.0, 179.0, -179.0, -170.0, math.nan, -160.0])
-    unwrapped = _unwrapped_deg(heading_rad)
+    unwrapped = unwrapped_deg(heading_rad)
     assert np.allclose(unwrapped[[0, 1, 2, 3, 5]], [170.0, 179.0, 181.0, 190.0, 200.0])
     assert math.isnan(unwrapped[4])  # a gap stays a gap
+    assert np.all(np.abs(np.diff(unwrapped[[0, 1, 2, 3, 5]])) <= 10.0 + 1e-9)  # steps of the data, no 358 deg jump
     t = np.arange(6.0)
-    reference = _beside(t, unwrapped, np.array([2.0, 3.0]), np.array([180.0, -180.0]))
+    reference = beside(t, unwrapped, np.array([2.0, 3.0]), np.array([180.0, -180.0]))
     assert np.allclose(reference, [180.0, 180.0])  # +-180 is the same heading: drawn at 180, by 181 and 190
+
+
+def test_the_wrapped_difference_of_minus_180_and_plus_180_is_zero():
+    assert wrapped_difference_deg(-180.0, 180.0) == pytest.approx(0.0)
+    assert wrapped_difference_deg(179.0, -179.0) == pytest.approx(-2.0)  # 2 deg the short way round
+    assert wrapped_difference_deg(-179.0, 179.0) == pytest.approx(2.0)
+
+
+def test_a_1e_16_m_signal_gets_the_floor_range_and_a_real_step_its_own():
+    north = 1.5e-16 * np.sin(np.linspace(0.0, 6.0, 200))  # cs1_sway_100mm's North: rounding, not motion
+    low, high = honest_limits([north], floor_for("m"))
+    half = FLOOR_RANGE_MULTIPLE * DEFAULT_FLOORS["m"]  # +-5 mm about the mean
+    assert (low, high) == pytest.approx((north.mean() - half, north.mean() + half))
+    # with the scenario's 0.1 m position sensor the floor is its resolution: +-0.5 m
+    assert honest_limits([north], floor_for("m", 0.1)) == pytest.approx((-0.5, 0.5), abs=1e-12)
+    # a 1 m sway step moves by more than any floor: scaled to its data
+    assert honest_limits([np.linspace(0.0, 1.0, 50)], floor_for("m", 0.1)) is None
+    # the mean is taken over every curve of the panel, NaN gaps left out
+    assert honest_limits([np.array([2.0, np.nan]), np.array([2.0])], 1e-3) == pytest.approx((1.995, 2.005))
+    assert honest_limits([np.array([np.nan])], 1e-3) is None
+
+
+def test_floors_are_the_sensor_resolution_else_a_floor_per_unit():
+    assert floor_for("m", 0.1) == 0.1
+    assert floor_for("m", 0.0) == DEFAULT_FLOORS["m"] == 1e-3  # 1 mm
+    assert floor_for("deg", None) == 0.01 and floor_for("m/s") == 1e-3
+    from auvsim.plots.summary import panel_floors
+    floors = panel_floors({"position": 0.1, "heading": math.radians(0.6), "velocity": 0.0})  # table 6.3 sensors
+    assert floors["north"] == floors["east"] == 0.1
+    assert floors["heading"] == pytest.approx(0.6)  # the plant's config is in radians, the panel in degrees
+    assert floors["velocity"] == 1e-3 and floors["depth"] == 1e-3  # no resolution given: the unit's floor
+
+
+def test_sensor_resolutions_come_from_the_run_folders_plant_config(tmp_path):
+    from auvsim.plots.summary import sensor_resolutions
+    (tmp_path / "plant_config.json").write_text(json.dumps(
+        {"sensors": {"position": {"resolution": 0.1}, "heading": {"resolution": 0.0104719755}, "depth": {}}}))
+    assert sensor_resolutions(tmp_path) == {"position": 0.1, "heading": 0.0104719755}
+    assert sensor_resolutions(tmp_path / "missing") == {}
+
+
+def test_phase_runs_split_a_mission_into_bands():
+    t = np.arange(8) * 0.5
+    phase = np.array([Phase.DIVE] * 2 + [Phase.SURVEY] * 3 + [Phase.MAPPING] * 2 + [Phase.DONE])
+    assert phase_runs(t, phase) == [(0.0, 1.0, Phase.DIVE), (1.0, 2.5, Phase.SURVEY), (2.5, 3.5, Phase.MAPPING),
+                                    (3.5, 3.5, Phase.DONE)]
+    assert phase_runs(np.zeros(0), np.zeros(0)) == []
+
+
+def test_a_pair_holding_depth_together_is_found_coinciding():
+    t = np.linspace(0.0, 10.0, 101)
+    fore = 3.0 * np.sin(t)
+    curves = {"stern": np.cos(t), "heave_fore": fore, "heave_aft": fore + 1e-4, "sway_fore": fore + 0.5}
+    assert coinciding(curves, tolerance=0.01) == {"heave_aft": "heave_fore"}
+
+
+def test_one_colour_per_quantity_and_the_two_of_a_pair_apart():
+    styles = {n: style.thruster_style(n, CASE_STUDY_THRUSTERS) for n in CASE_STUDY_THRUSTERS}
+    assert len(set(styles.values())) == len(CASE_STUDY_THRUSTERS)  # every thruster drawn its own way
+    assert styles["heave_fore"][0] == styles["heave_aft"][0] == style.DOF_COLOURS["heave"]
+    assert styles["heave_fore"][1] != styles["heave_aft"][1]  # distinguishable where the curves coincide
+    # a thruster has the colour of the velocity it drives: stern -> u, sway pair -> v, heave pair -> w
+    assert styles["stern"][0] == style.VELOCITY_COLOURS["u"]
+    assert styles["sway_fore"][0] == style.VELOCITY_COLOURS["v"]
+    assert styles["heave_aft"][0] == style.VELOCITY_COLOURS["w"]
+    assert len({style.TRUTH, style.MEASURED, style.REFERENCE}) == 3
+    flown = (Phase.DIVE, Phase.SURVEY, Phase.TRANSIT, Phase.MAPPING, Phase.END_ACTION)
+    colours = [style.phase_colour(p) for p in flown]
+    assert len(set(colours)) == len(flown) and style.MEASURED not in colours  # the nav track stays apart
+    assert style.SEEN_CELL != style.phase_colour(Phase.MAPPING)  # the mapping track shows on the cells it saw
+    assert style.thruster_style("thruster_7", ["thruster_7"])[0] in style.OTHER_THRUSTER_COLOURS
+
+
+def test_the_horizontal_reference_is_rotated_from_body_to_ned():
+    # the autopilot reports surge/sway references on the level axes of its measured heading:
+    # heading 90 deg (east), 1 m forward and 2 m to starboard is (north -2, east 1)
+    m = SimpleNamespace(utime=1_000_000, dof_names=["surge", "sway", "heave", "yaw"], enabled=[True, True, True, True],
+                        reference=[1.0, 2.0, 0.0, 0.0], measured=[0.0, 0.0, 0.0, math.pi / 2])
+    t, north, east = status_reference_ned([m])
+    assert (t[0], north[0], east[0]) == pytest.approx((1.0, -2.0, 1.0))
+
+
+# ----------------------------------------------------------------------------- the figure itself
+
+def _state(utime: int, north: float, east: float, heading: float):
+    s = auv.vehicle_state_t()
+    s.utime = utime
+    s.position_ned = [north, east, 2.0]
+    s.rpy = [0.0, 0.0, heading]
+    s.velocity_body = [0.0, 0.1, 0.0]
+    return s
+
+
+def test_the_summary_figure_draws_rounding_flat_and_labels_time_in_seconds():
+    """cs1_sway_100mm in miniature: 1 m of sway east, North 1e-16 m of rounding, the heading across
+    +-180 deg; with a mission status the phases are background bands."""
+    pytest.importorskip("matplotlib")
+    from auvsim.plots.summary import summary_figure
+    n = 200
+    heading = np.radians(np.linspace(170.0, 190.0, n))
+    heading = (heading + math.pi) % (2 * math.pi) - math.pi  # as the bus carries it: (-pi, pi]
+    states = [_state(k * 50_000, 1e-16 * (k % 3), k / (n - 1), heading[k]) for k in range(n)]
+    statuses = []
+    for k in range(n):
+        m = auv.mission_status_t()
+        m.utime, m.phase = k * 50_000, Phase.SURVEY if k < n // 2 else Phase.MAPPING
+        statuses.append(m)
+    fig = summary_figure({"AUV_STATE": states, "AUV_MISSION_STATUS": statuses}, "mini", {"position": 0.1})
+    try:
+        north, east, _, head = fig.axes[0], fig.axes[1], fig.axes[2], fig.axes[3]
+        assert north.get_ylim() == pytest.approx((-0.5, 0.5), abs=1e-9)  # 5 floors of the 0.1 m sensor
+        assert east.get_ylim()[1] - east.get_ylim()[0] < 1.5  # the 1 m step fills its panel
+        fig.canvas.draw()
+        assert north.yaxis.get_offset_text().get_text() == ""  # no hidden offset or exponent
+        line = head.get_lines()[0].get_ydata()
+        assert np.max(np.abs(np.diff(line))) < 1.0  # 20 deg over 200 samples: no 360 deg jump
+        assert line[-1] == pytest.approx(190.0)
+        assert all(ax.get_xlabel() == "t [s]" for ax in fig.axes[-2:])
+        bands = [p for p in north.patches if p.get_alpha() == style.PHASE_BAND_ALPHA]
+        assert len(bands) == 2  # SURVEY, then MAPPING
+        renderer = fig.canvas.get_renderer()
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            if legend is not None:  # above the data, not on it
+                assert legend.get_window_extent(renderer).y0 >= ax.get_window_extent(renderer).y1 - 1.0
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)

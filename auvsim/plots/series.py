@@ -1,0 +1,108 @@
+"""What the time series of summary.png draw, as pure functions (no matplotlib): the vertical range
+of a panel, angles without wrap jumps, mission-phase bands, curves that coincide.
+
+A panel whose curves move by less than a floor is noise or rounding, not motion: it is drawn on a
+fixed range of FLOOR_RANGE_MULTIPLE floors around its mean, so 1e-16 m of North is a flat line
+at 0 on a range of +-0.5 m (with a 0.1 m position sensor), not a full-height curve. The floor is
+the sensor's resolution where the scenario gives one, else DEFAULT_FLOORS for the unit."""
+from __future__ import annotations
+
+from typing import Iterable, Optional
+
+import numpy as np
+
+# Smallest motion worth a panel's full height, per unit, when the scenario gives no sensor
+# resolution for the quantity: 1 mm, 0.01 deg, 1 mm/s, 0.01 deg/s, 0.01 N, 0.01 W.
+DEFAULT_FLOORS = {"m": 1e-3, "deg": 0.01, "m/s": 1e-3, "deg/s": 0.01, "N": 0.01, "W": 0.01, "-": 1e-3}
+FLOOR_RANGE_MULTIPLE = 5.0  # a quiet panel spans +-5 floors about its mean
+
+
+def floor_for(unit: str, resolution: Optional[float] = None) -> float:
+    """The sensor resolution if it is given and positive, else the unit's default floor."""
+    if resolution is not None and np.isfinite(resolution) and resolution > 0.0:
+        return float(resolution)
+    return DEFAULT_FLOORS[unit]
+
+
+def honest_limits(curves: Iterable[np.ndarray], floor: float) -> Optional[tuple[float, float]]:
+    """(low, high) for a panel whose curves together span less than `floor`: +-
+    FLOOR_RANGE_MULTIPLE floors about the mean of their finite values. None when they move by
+    `floor` or more (the panel is scaled to its data) or hold no finite value."""
+    values = [np.asarray(c, dtype=float).ravel() for c in curves]
+    values = [v[np.isfinite(v)] for v in values]
+    finite = np.concatenate(values) if values else np.zeros(0)
+    if finite.size == 0:
+        return None
+    if float(finite.max() - finite.min()) >= floor:
+        return None
+    centre = float(finite.mean())
+    half = FLOOR_RANGE_MULTIPLE * floor
+    return centre - half, centre + half
+
+
+def unwrapped_deg(angle_rad: np.ndarray) -> np.ndarray:
+    """An angle without its +-180 deg jumps (gaps, NaN, kept) [deg]."""
+    angle_rad = np.asarray(angle_rad, dtype=float)
+    out = np.full(angle_rad.shape, np.nan)
+    ok = np.isfinite(angle_rad)
+    out[ok] = np.degrees(np.unwrap(angle_rad[ok]))
+    return out
+
+
+def beside(t_ref: np.ndarray, ref_deg: np.ndarray, t: np.ndarray, deg: np.ndarray) -> np.ndarray:
+    """Angles `deg` moved by whole turns to within 180 deg of the (unwrapped) `ref_deg` at the same
+    times: a heading and its reference then plot side by side, not a turn apart [deg]."""
+    ref_deg = np.asarray(ref_deg, dtype=float)
+    ok = np.isfinite(ref_deg)
+    if not ok.any():
+        return deg
+    near = np.interp(t, np.asarray(t_ref)[ok], ref_deg[ok])
+    return near + (np.asarray(deg, dtype=float) - near + 180.0) % 360.0 - 180.0
+
+
+def wrapped_difference_deg(a_deg: np.ndarray, b_deg: np.ndarray) -> np.ndarray:
+    """a - b as the shortest turn, in [-180, 180) [deg]: -180 and +180 differ by 0."""
+    return (np.asarray(a_deg, dtype=float) - np.asarray(b_deg, dtype=float) + 180.0) % 360.0 - 180.0
+
+
+def phase_runs(t_s: np.ndarray, phase: np.ndarray) -> list[tuple[float, float, int]]:
+    """(start, end, phase) of each stretch of equal phase, in time order: a stretch ends where the
+    next begins (the last at the last time)."""
+    t_s, phase = np.asarray(t_s, dtype=float), np.asarray(phase)
+    if t_s.size == 0:
+        return []
+    starts = np.concatenate([[0], np.flatnonzero(phase[1:] != phase[:-1]) + 1])
+    ends = np.concatenate([starts[1:], [t_s.size - 1]])
+    return [(float(t_s[a]), float(t_s[b]), int(phase[a])) for a, b in zip(starts, ends)]
+
+
+def coinciding(curves: dict[str, np.ndarray], tolerance: float) -> dict[str, str]:
+    """{name: earlier name} for each curve within `tolerance` of an earlier one (in the dict's
+    order) at every sample: the later is drawn over it, and says so in its legend."""
+    out: dict[str, str] = {}
+    names = list(curves)
+    for j, name in enumerate(names):
+        b = np.asarray(curves[name], dtype=float)
+        for earlier in names[:j]:
+            a = np.asarray(curves[earlier], dtype=float)
+            if a.shape == b.shape and np.all(np.abs(a - b) <= tolerance):
+                out[name] = out.get(earlier, earlier)
+                break
+    return out
+
+
+def status_reference_ned(status: list):
+    """(time, north, east) of the autopilot's horizontal reference while surge or sway was
+    enabled: its surge/sway references are on the level axes of the heading it measured (the
+    yaw DOF's measured value), and for a DOF it does not control the reference is the measurement."""
+    if not status or not {"surge", "sway", "yaw"} <= set(status[-1].dof_names):
+        return None
+    names = list(status[-1].dof_names)
+    i_surge, i_sway, i_yaw = names.index("surge"), names.index("sway"), names.index("yaw")
+    rows = [(m.utime * 1e-6, m.reference[i_surge], m.reference[i_sway], m.measured[i_yaw])
+            if m.enabled[i_surge] or m.enabled[i_sway] else (m.utime * 1e-6, np.nan, np.nan, 0.0) for m in status]
+    t, forward, starboard, heading = (np.array(c) for c in zip(*rows))
+    if not np.isfinite(forward).any():
+        return None
+    c, s = np.cos(heading), np.sin(heading)
+    return t, c * forward - s * starboard, s * forward + c * starboard
