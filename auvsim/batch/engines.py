@@ -80,15 +80,16 @@ def run_task(task: Task) -> dict:
     control = Path(task.control_dir)
     out = {"index": task.index, "status": "failed", "reason": "", "metrics": {}, "run_dir": None, "log": None,
            "host": host, "wall_s": 0.0}
-    if (control / CANCEL_FILE).exists():
-        return out | {"reason": "cancelled before it started"}
+    if (control / CANCEL_FILE).exists():  # the pool had queued it before the sweep was cancelled
+        return out | {"reason": "cancelled before it started", "cancelled": True}
     pid_file = control / f"{task.index}.pid"
     pid_file.write_text(f"{os.getpid()} {host}\n")
     try:
         if task.claim_cpu:
             why = _wait_for_cpu(t0 + task.wall_timeout_s, control)
             if why:
-                return out | {"reason": why, "wall_s": round(time.monotonic() - t0, 3)}
+                return out | {"reason": why, "wall_s": round(time.monotonic() - t0, 3),
+                              "cancelled": why.startswith("cancelled")}
         import auvsim
         from auvsim.launcher import RunRefused
         from auvsim.schema import ScenarioError

@@ -190,6 +190,8 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
     progress = Progress(len(tasks), options.quiet)
 
     def add(result: dict) -> None:
+        if result.get("cancelled"):  # never started: no row
+            return
         v = by_index[result["index"]]
         extra = {"wall_s": result.get("wall_s"), "host": result.get("host"), "run_dir": result.get("run_dir"),
                  "log": result.get("log")}
