@@ -178,9 +178,9 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
 
     _targets(ax, view, handles)
     s, e = view.start_ne_m, view.end_ne_m
-    ax.plot(s[1], s[0], "o", ms=11, mfc=style.START, mec="white", mew=1.5, zorder=9)
+    ax.plot(s[1], s[0], "o", ms=12, mfc=style.START, mec=style.BLACK, mew=1.2, zorder=9)
     ax.plot(e[1], e[0], "s", ms=10, mfc=style.END, mec="white", mew=1.5, zorder=9)
-    handles.append(Line2D([], [], marker="o", ls="", ms=9, mfc=style.START, mec="white", label="start"))
+    handles.append(Line2D([], [], marker="o", ls="", ms=10, mfc=style.START, mec=style.BLACK, label="start"))
     handles.append(Line2D([], [], marker="s", ls="", ms=8, mfc=style.END, mec="white", label="end"))
 
     _decorate(ax, fig, title, view)
@@ -189,7 +189,7 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
     fig.savefig(out_png, dpi=DPI)
     w_in, h_in = fig.get_size_inches()
     box = ax.get_position()
-    pixels = MapPixels(int(round(w_in * DPI)), int(round(h_in * DPI)),
+    pixels = MapPixels(int(w_in * DPI), int(h_in * DPI),  # as Agg sizes the canvas
                        (int(round(box.x0 * w_in * DPI)), int(round((1 - box.y1) * h_in * DPI)),
                         int(round(box.x1 * w_in * DPI)), int(round((1 - box.y0) * h_in * DPI))),
                        tuple(ax.get_xlim()), tuple(ax.get_ylim()))

@@ -60,8 +60,8 @@ SURVEY_AREA = BLUE
 TARGET_FOUND = BLACK
 TARGET_MISSED = VERMILLION
 DETECTION = PURPLE
-START = GREEN
-END = VERMILLION
+START = YELLOW  # a yellow dot edged black: no track, cell or target has its colour
+END = BLACK     # a black square edged white
 
 _DOF_WORDS = (("surge", ("surge", "stern", "prop", "main")), ("sway", ("sway", "lateral")),
               ("heave", ("heave", "vert")), ("yaw", ("yaw",)))

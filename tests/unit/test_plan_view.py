@@ -190,3 +190,26 @@ def test_plan_view_puts_it_together_from_the_log():
     # without the mission's camera (no mission.json) the planner's own coverage is shown
     assert pd.plan_view({"AUV_STATE": states, "AUV_MISSION_STATUS": statuses, "AUV_MISSION_PLAN": [plan]}
                         ).pois[0].coverage == 0.5
+
+
+def _write_log(path, east_m: np.ndarray) -> None:
+    """A bus log of AUV_STATE only, the vehicle at north 0 and the given east positions, 0.05 s apart."""
+    import lcm
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for k, e in enumerate(east_m):
+        s = _state(k * 50_000, 0.0, float(e))
+        log.write_event(k * 50_000, "AUV_STATE", s.encode())
+    log.close()
+
+
+@pytest.mark.parametrize("east_m, plan_view", [(1e-16 * np.arange(40), False),  # rounding: no plan view
+                                               (np.linspace(0.0, 1.0, 40), True)])  # 1 m of sway: one
+def test_the_entry_point_writes_a_plan_view_only_for_a_run_that_moved(tmp_path, east_m, plan_view):
+    pytest.importorskip("matplotlib")
+    from auvsim.plots import PLAN_VIEW_PNG, summary_plot
+    _write_log(tmp_path / "bus.lcmlog", east_m)
+    (tmp_path / PLAN_VIEW_PNG).write_bytes(b"left over from an earlier drawing")
+    assert summary_plot(tmp_path / "bus.lcmlog", tmp_path / "summary.png", "t")
+    assert (tmp_path / "summary.png").stat().st_size > 10_000
+    assert (tmp_path / PLAN_VIEW_PNG).exists() == plan_view  # an old one does not stay behind
+    assert not list(tmp_path.glob(".*.tmp*"))  # no temporary file left
