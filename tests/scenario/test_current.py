@@ -26,13 +26,16 @@ def ar1_bounds(n: int, a: float, lags: list[int]) -> tuple[float, float, list[fl
     return mean, var, rho
 
 
-@pytest.mark.parametrize("control_period_s", [0.01, 0.1])
-def test_truth_log_carries_a_gauss_markov_current(runner, control_period_s):
+# (control period, physics step): the process is drawn every physics step, the log has it every
+# control period; both differ between the two runs.
+@pytest.mark.parametrize("control_period_s, physics_timestep_s", [(0.01, 0.005), (0.1, 0.01)])
+def test_truth_log_carries_a_gauss_markov_current(runner, control_period_s, physics_timestep_s):
     """Speed mean 0.25 m/s, sigma 0.05 m/s, mu 2 1/s, direction fixed at north (sigma 0): the
     current's north component is the speed process. Over 200 s its mean, variance and
     autocorrelation at 0.2, 0.5 and 1 s match E = 0.25, Var = 0.0025, rho = e^(-mu tau) within 4
     standard errors of an AR(1) sample (ar1_bounds); east and down stay 0."""
-    spec = scenario("gauss_markov_current", DURATION_S, control_period_s=control_period_s)
+    spec = scenario("gauss_markov_current", DURATION_S, control_period_s=control_period_s,
+                    physics_timestep_s=physics_timestep_s)
     spec["environment"]["current_gauss_markov"] = {
         "speed": {"mean_m_s": MEAN_M_S, "std_m_s": STD_M_S, "mu_per_s": MU_PER_S},
         "direction": {"mean_deg": 0.0, "std_deg": 0.0, "mu_per_s": 1.0}}
