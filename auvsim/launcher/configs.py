@@ -49,7 +49,9 @@ def open_loop_json(r: ResolvedScenario) -> dict:
     ol = r.scenario.open_loop
     return {"thrusters": [t.name for t in r.thrusters],
             "schedule": [{"t_s": st.t_s, "commands": dict(st.commands)} for st in ol.schedule],
-            "stop_commands_after_s": ol.stop_commands_after_s}
+            "stop_commands_after_s": ol.stop_commands_after_s,
+            "prbs": [{"start_s": p.start_s, "end_s": p.end_s, "bit_period_s": p.bit_period_s, "seed": p.seed,
+                      "levels": list(p.levels), "gains": dict(p.gains)} for p in ol.prbs]}
 
 
 def reference_step_json(step: ReferenceStep) -> dict:

@@ -1,5 +1,6 @@
 """The two commanders' sections: `autopilot` (per-DOF PID gains, reference models, allocation,
-delays) and `open_loop` (a schedule of normalized thruster commands)."""
+delays) and `open_loop` (a schedule of normalized thruster commands, and seeded pseudo-random
+excitations over it)."""
 from __future__ import annotations
 
 from typing import Annotated, Literal, Optional
@@ -102,11 +103,40 @@ class OpenLoopStep(Strict):
         description="thruster name -> normalized command [-1, 1]; unnamed thrusters keep their value")
 
 
+class OpenLoopPrbs(Strict):
+    """A seeded pseudo-random level sequence over the schedule (open_loop/schedule.py, Prbs): an
+    excitation for identification logs (docs/identify.md)."""
+    start_s: NonNegativeFloat = Field(description="time of the first bit [s]")
+    end_s: PositiveFloat = Field(description="time at which the thrusters it drives go back to 0 [s]")
+    bit_period_s: PositiveFloat = Field(
+        description="hold of each drawn level [s]; a few time constants of the DOF (mass over linear damping) lets "
+                    "the speed settle at some levels and not at others")
+    seed: Annotated[int, Field(ge=0)] = Field(
+        description="seed of the level draws (Python's random.Random): the same seed, the same sequence")
+    levels: list[Annotated[float, Field(ge=-1.0, le=1.0)]] = Field(
+        min_length=2, description="normalized commands [-1, 1] each bit draws from, uniformly; two: a random binary "
+                                  "sequence; several sizes both ways separate linear from quadratic damping")
+    gains: dict[str, Annotated[float, Field(ge=-1.0, le=1.0)]] = Field(
+        min_length=1, description="thruster name -> gain [-1, 1] applied to the drawn level (a differential pair for "
+                                  "yaw: +1 and -1)")
+
+    @model_validator(mode="after")
+    def _window(self) -> "OpenLoopPrbs":
+        if self.end_s <= self.start_s:
+            raise FieldError("end_s", f"must be after start_s ({self.end_s:g} s is not after {self.start_s:g} s)")
+        if len(set(self.levels)) < 2:
+            raise FieldError("levels", "needs at least two different levels (one level is a step, not an excitation)")
+        return self
+
+
 class OpenLoop(Strict):
     schedule: list[OpenLoopStep] = Field(min_length=1,
         description="thruster commands from times t_s on, times increasing strictly (at least one entry)")
     stop_commands_after_s: Optional[PositiveFloat] = Field(
         None, description="fault injection: stop publishing commands after this time (watchdog tests)")
+    prbs: list[OpenLoopPrbs] = Field(
+        [], description="seeded pseudo-random excitations played over the schedule: inside its window a sequence "
+                        "sets the thrusters it drives (docs/identify.md)")
 
     @model_validator(mode="after")
     def _increasing(self) -> "OpenLoop":

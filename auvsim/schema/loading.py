@@ -241,6 +241,11 @@ def _load_resolved(chain: ScenarioChain) -> ResolvedScenario:
                 if n not in names:
                     raise ScenarioError(f"{path}: field 'open_loop.schedule.{i}.commands.{n}': unknown thruster; "
                                         f"expected one of {', '.join(sorted(names))}")
+        for i, prbs in enumerate(scenario.open_loop.prbs):
+            for n in prbs.gains:
+                if n not in names:
+                    raise ScenarioError(f"{path}: field 'open_loop.prbs.{i}.gains.{n}': unknown thruster; "
+                                        f"expected one of {', '.join(sorted(names))}")
     return ResolvedScenario(path=path, scenario=scenario, vehicle_path=vehicle_path, vehicle=vehicle,
                             thrusters=thrusters)
 
