@@ -118,6 +118,11 @@ def _cmd_replay(args) -> int:
     return replay_main(argv)
 
 
+def _cmd_identify(args) -> int:
+    from auvsim.identify.run import main as identify_main
+    return identify_main(args)
+
+
 def _cmd_schema(args) -> int:
     from auvsim.schema import Vehicle
     if args.markdown:
@@ -225,6 +230,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="output .rrd (default: recording.rrd beside the log)")
     p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")
     p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser("identify", help="identify a vehicle's coefficients from bus logs into a vehicle overlay",
+                       description="Fit the added mass, linear and quadratic damping, net buoyancy (heave) and the "
+                                   "thrusters' lag of each DOF the LOGs excite (surge, sway, heave, yaw); write them "
+                                   "as a vehicle overlay for vehicle.overrides, print each with its 95 %% interval "
+                                   "and what the logs cannot tell apart, and draw measured against predicted per DOF "
+                                   "(OUTPUT's stem + _DOF.png). Exit 0 written, 2 bad input (docs/identify.md).")
+    p.add_argument("logs", nargs="+", metavar="LOG", help="bus log or run folder (repeatable)")
+    p.add_argument("-o", "--output", required=True, help="the overlay to write (YAML)")
+    p.add_argument("--vehicle", help="the starting vehicle file (default: the vehicle the first LOG's run flew)")
+    p.add_argument("--validate", action="append", metavar="LOG",
+                   help="a log not fitted: predict it with the identified and the starting vehicle (repeatable)")
+    p.add_argument("--dofs", help="comma-separated DOFs to fit (default: those the logs excite)")
+    p.add_argument("--delay", action="append", metavar="SIGNAL=SECONDS",
+                   help="a navigation signal's transport delay (position, depth, heading, velocity, "
+                        "angular_velocity; default: the run's sensors, 0 off a run folder)")
+    p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the logs")
+    p.add_argument("--report", help="also write the report as JSON to this file")
+    p.add_argument("--no-plots", action="store_true", help="draw no PNG")
+    p.set_defaults(func=_cmd_identify)
 
     p = sub.add_parser("validate", help="check scenario or vehicle files without running anything",
                        description="Validate each FILE: a scenario with its vehicle file and overrides, or a vehicle "
