@@ -149,7 +149,7 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
         ax.plot(*_en(view.planned_ne_m), ":", color=style.PLANNED, lw=1.0, zorder=2)
         handles.append(Line2D([], [], color=style.PLANNED, ls=":", lw=1.0, label="planned path (final plan)"))
     if view.reference_ne_m is not None:
-        ax.plot(*_en(view.reference_ne_m), style.REFERENCE_STYLE, color=style.REFERENCE, lw=1.0, zorder=4)
+        ax.plot(*_en(view.reference_ne_m), style.REFERENCE_STYLE, color=style.REFERENCE, lw=1.0, zorder=6)  # over the track
         handles.append(Line2D([], [], color=style.REFERENCE, ls=style.REFERENCE_STYLE,
                               label="autopilot reference (smoothed)"))
     for line in view.reference_lines:

@@ -76,6 +76,22 @@ def phase_runs(t_s: np.ndarray, phase: np.ndarray) -> list[tuple[float, float, i
     return [(float(t_s[a]), float(t_s[b]), int(phase[a])) for a, b in zip(starts, ends)]
 
 
+VISIBLE_BAND_FRACTION = 0.005  # a phase band narrower than this part of the time axis (~2 px) is not named
+
+
+def visible_phases(runs: list[tuple[float, float, int]]) -> list[int]:
+    """The phases of `runs` (phase_runs) that last VISIBLE_BAND_FRACTION of the time span or more in
+    all, in the order they first came: the phase legend names only bands one can see (not the one
+    IDLE tick at the start, nor the DONE tick at the end)."""
+    if not runs:
+        return []
+    span = max(runs[-1][1] - runs[0][0], 1e-9)
+    total: dict[int, float] = {}
+    for t0, t1, phase in runs:
+        total[phase] = total.get(phase, 0.0) + (t1 - t0)
+    return [p for p, d in total.items() if d >= VISIBLE_BAND_FRACTION * span]
+
+
 def coinciding(curves: dict[str, np.ndarray], tolerance: float) -> dict[str, str]:
     """{name: earlier name} for each curve within `tolerance` of an earlier one (in the dict's
     order) at every sample: the later is drawn over it, and says so in its legend."""

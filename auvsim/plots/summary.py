@@ -24,7 +24,7 @@ from auvbus.contract import (VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH
                              VALID_VELOCITY)
 from auvsim.plots import style  # noqa: E402
 from auvsim.plots.series import (beside, coinciding, floor_for, honest_limits, phase_runs,  # noqa: E402
-                                 status_reference_ned, unwrapped_deg)
+                                 status_reference_ned, unwrapped_deg, visible_phases)
 
 TIME_LABEL = "t [s]"
 # Sensors of plant_config.json (SI: rad for angles) whose resolution is a panel's floor.
@@ -56,6 +56,11 @@ def panel_floors(resolutions: dict[str, float]) -> dict[str, float]:
             "velocity": floor_for("m/s", res("velocity")),
             "yaw_rate": floor_for("deg/s", res("yaw_rate", np.degrees(1.0))),
             "thrust": floor_for("N"), "power": floor_for("W"), "command": floor_for("-")}
+
+
+def energy_text(energy_j: float) -> str:
+    """An energy as people write it: 81.2 J, 23.1 kJ."""
+    return f"{energy_j:.1f} J" if abs(energy_j) < 1e3 else f"{energy_j / 1e3:.1f} kJ"
 
 
 def _degrees(series):
@@ -94,14 +99,12 @@ def _limit(ax, curves, floor: float, unit: str) -> None:
 
 
 def _phase_bands(axes, runs) -> list:
-    """Faint bands per mission phase on every panel; returns the legend patches of the phases seen."""
-    seen = {}
+    """Faint bands per mission phase on every panel; returns the legend patches of the phases whose
+    bands can be seen (visible_phases)."""
     for t0, t1, phase in runs:
-        colour = style.phase_colour(phase)
         for ax in axes:
-            ax.axvspan(t0, t1, color=colour, alpha=style.PHASE_BAND_ALPHA, lw=0, zorder=0)
-        seen.setdefault(phase, colour)
-    return [Patch(color=c, alpha=0.35, label=style.phase_name(p)) for p, c in seen.items()]
+            ax.axvspan(t0, t1, color=style.phase_colour(phase), alpha=style.PHASE_BAND_ALPHA, lw=0, zorder=0)
+    return [Patch(color=style.phase_colour(p), alpha=0.35, label=style.phase_name(p)) for p in visible_phases(runs)]
 
 
 def draw_summary(msgs: dict, out_png: Path, title: str, resolutions: dict[str, float]) -> bool:
@@ -171,8 +174,12 @@ def summary_figure(msgs: dict, title: str, resolutions: dict[str, float]):
             curves.append(r)
         ax.set_ylabel(label)
         _limit(ax, curves, floors[key], "deg" if angle else "m")
-    for i, (name, dof) in enumerate((("u (surge)", "u"), ("v (sway)", "v"), ("w (heave)", "w"))):
-        axes[2, 0].plot(t, vel[:, i], label=name, color=style.VELOCITY_COLOURS[dof], lw=1.1)
+    components = {"u": vel[:, 0], "v": vel[:, 1], "w": vel[:, 2]}
+    same = coinciding(components, tolerance=floors["velocity"] / 10.0)  # u and w both 0 in a sway: both shown
+    for (dof, curve), name in zip(components.items(), ("u (surge)", "v (sway)", "w (heave)")):
+        label = f"{name} (= {same[dof]})" if dof in same else name
+        axes[2, 0].plot(t, curve, "--" if dof in same else "-", label=label, color=style.VELOCITY_COLOURS[dof],
+                        lw=1.3 if dof in same else 1.1)
     axes[2, 0].set_ylabel("Body velocity [m/s]")
     _limit(axes[2, 0], [vel[:, i] for i in range(3)], floors["velocity"], "m/s")
     axes[2, 1].plot(t, rate_deg, color=style.VELOCITY_COLOURS["r"], label="r (yaw rate)", lw=1.1)
@@ -186,7 +193,7 @@ def summary_figure(msgs: dict, title: str, resolutions: dict[str, float]):
         _thrusters(axes[3, 0], tt, names, thrust, floors["thrust"], "N")
         _thrusters(axes[3, 1], tt, names, power, floors["power"], "W")
     axes[3, 0].set_ylabel("Thrust [N]")
-    axes[3, 1].set_ylabel("Electrical power [W]" + (f"\n(energy {thr[-1].energy_total / 1e3:.2f} kJ)" if thr else ""))
+    axes[3, 1].set_ylabel("Electrical power [W]" + (f"\n(energy {energy_text(thr[-1].energy_total)})" if thr else ""))
     commands = msgs.get("AUV_THRUSTER_CMD", [])
     if not thr and commands:  # a plant without thruster telemetry: what was commanded
         names = sorted({n for m in commands for n in m.names})
@@ -207,7 +214,10 @@ def summary_figure(msgs: dict, title: str, resolutions: dict[str, float]):
     if bands:
         fig.legend(handles=bands, loc="lower center", ncol=len(bands), fontsize=8, frameon=False,
                    title="mission phase (background)", title_fontsize=8, bbox_to_anchor=(0.5, 0.0))
-    fig.tight_layout(rect=(0, 0.035 if bands else 0.0, 1, 1), h_pad=2.2)
+    # fixed margins (tight_layout measured every label twice: most of the figure's cost): room for
+    # the y labels, the legends above each panel and the phase legend at the bottom
+    fig.subplots_adjust(left=0.075, right=0.985, top=0.93, bottom=0.085 if bands else 0.06, hspace=0.32,
+                        wspace=0.2)
     return fig
 
 

@@ -12,7 +12,8 @@ import auv
 from auvbus.contract import Phase
 from auvsim.plots import style
 from auvsim.plots.series import (DEFAULT_FLOORS, FLOOR_RANGE_MULTIPLE, beside, coinciding, floor_for, honest_limits,
-                                 phase_runs, status_reference_ned, unwrapped_deg, wrapped_difference_deg)
+                                 phase_runs, status_reference_ned, unwrapped_deg, visible_phases,
+                                 wrapped_difference_deg)
 
 CASE_STUDY_THRUSTERS = ("stern", "sway_fore", "sway_aft", "heave_fore", "heave_aft")  # vehicles/case_study.yaml
 
@@ -73,6 +74,12 @@ def test_phase_runs_split_a_mission_into_bands():
     assert phase_runs(t, phase) == [(0.0, 1.0, Phase.DIVE), (1.0, 2.5, Phase.SURVEY), (2.5, 3.5, Phase.MAPPING),
                                     (3.5, 3.5, Phase.DONE)]
     assert phase_runs(np.zeros(0), np.zeros(0)) == []
+    # the phase legend names the bands one can see: not a DONE of no duration at the end, nor one
+    # IDLE tick of 0.05 s in a 1000 s mission (under 0.5 % of the time axis)
+    assert visible_phases(phase_runs(t, phase)) == [Phase.DIVE, Phase.SURVEY, Phase.MAPPING]
+    mission = [(0.0, 0.05, Phase.IDLE), (0.05, 400.0, Phase.SURVEY), (400.0, 1000.0, Phase.MAPPING),
+               (1000.0, 1000.0, Phase.DONE)]
+    assert visible_phases(mission) == [Phase.SURVEY, Phase.MAPPING]
 
 
 def test_a_pair_holding_depth_together_is_found_coinciding():
@@ -154,3 +161,8 @@ def test_the_summary_figure_draws_rounding_flat_and_labels_time_in_seconds():
     finally:
         import matplotlib.pyplot as plt
         plt.close(fig)
+
+
+def test_energy_reads_as_people_write_it():
+    from auvsim.plots.summary import energy_text
+    assert energy_text(81.24) == "81.2 J" and energy_text(23051.2) == "23.1 kJ"
