@@ -16,16 +16,27 @@ from typing import TYPE_CHECKING, Union
 
 if TYPE_CHECKING:  # the launcher imports the LCM bindings: only when a run is asked for
     from auvsim.launcher import RunResult
+    from auvsim.schema import ResolvedScenario
 
 
-def run_scenario(path: Union[str, Path], runs_dir: Union[str, Path] = "runs", **options) -> "RunResult":
-    """Validates and runs one scenario file into a new folder under `runs_dir`, as `auvsim run`
-    does; returns RunResult(run_dir, status ('ok' or 'failed'), reason, metrics: the metrics.json
-    mapping). `options` are auvsim.launcher.RunOptions fields: lcm_url, channel_prefix,
-    wall_timeout_s, quiet, recorder ('after', 'live', 'none'), spawn_viewer. Raises
-    auvsim.schema.ScenarioError for a bad scenario and auvsim.launcher.RunRefused for a run that
-    cannot start (nothing was started in either case)."""
+def run_scenario(path_or_resolved: Union[str, Path, "ResolvedScenario"], runs_dir: Union[str, Path] = "runs",
+                 **options) -> "RunResult":
+    """Runs one scenario into a new folder under `runs_dir`, as `auvsim run` does; returns
+    RunResult(run_dir, status ('ok' or 'failed'), reason, metrics: the metrics.json mapping).
+
+    `path_or_resolved`: a scenario file, validated first (auvsim.schema.ScenarioError for a bad
+    one), or a scenario already resolved (auvsim.schema.ResolvedScenario: a sweep's variant, say),
+    run as it is. `options` are auvsim.launcher.RunOptions fields: lcm_url, channel_prefix,
+    wall_timeout_s, quiet, recorder ('after', 'live', 'none'), spawn_viewer, plots (False: no
+    summary plot). Raises auvsim.launcher.RunRefused for a run that cannot start. Nothing was
+    started when either is raised."""
     from auvsim.launcher import Launcher, RunOptions
-    from auvsim.schema import load_scenario
-    resolved = load_scenario(str(path))
+    from auvsim.schema import ResolvedScenario, load_scenario
+    if isinstance(path_or_resolved, ResolvedScenario):
+        resolved = path_or_resolved
+    elif isinstance(path_or_resolved, (str, Path)):
+        resolved = load_scenario(str(path_or_resolved))
+    else:
+        raise TypeError(f"run_scenario: expected a scenario file (str or Path) or an auvsim.schema.ResolvedScenario, "
+                        f"got {type(path_or_resolved).__name__}")
     return Launcher(resolved, RunOptions(runs_dir=Path(runs_dir), **options)).run()

@@ -111,16 +111,29 @@ class RunNamespace:
     """The namespaces of one run, held by an agent process that made them first thing, and the
     launcher's socket on that bus (`subscribe`, `publish`, `handle_timeout` as lcm.LCM's)."""
 
-    def __init__(self, url: str, timeout_s: float = 10.0) -> None:
+    def __init__(self, url: str, timeout_s: float = 10.0, wait: bool = True) -> None:
+        """Starts the agent; with `wait` (the default) also waits until it is ready (wait_ready):
+        without, the caller does other work while the agent starts, and calls wait_ready itself."""
         self.url = url
         self.how = ""
         self.user_ns = False
+        self.ready = False
+        self.timeout_s = timeout_s
         self._handlers: dict[str, list[Callable[[str, bytes], None]]] = {}
         self._buf = b""
         self.agent = subprocess.Popen([sys.executable, "-m", "auvsim.isolation", url], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
                                       preexec_fn=_die_with_parent)
-        line = self._read_line(timeout_s)
+        self.pid = self.agent.pid
+        if wait:
+            self.wait_ready()
+
+    def wait_ready(self) -> None:
+        """Until the agent has made the namespaces (at most timeout_s); IsolationUnavailable saying
+        why when it could not (the agent has then ended)."""
+        if self.ready:
+            return
+        line = self._read_line(self.timeout_s)
         if line is None or not line.startswith(b"ready "):
             err = (line or b"").decode(errors="replace")
             self.close()
@@ -130,7 +143,7 @@ class RunNamespace:
             raise IsolationUnavailable(f"the namespace agent did not start: {err or (stderr or b'').decode()[-500:]}")
         self.how = line[6:].decode().strip()
         self.user_ns = "user" in self.how
-        self.pid = self.agent.pid
+        self.ready = True
 
     # -------------------------------------------------------------- children
     def enter(self) -> None:

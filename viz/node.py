@@ -1,6 +1,11 @@
 """The live recorder on the bus: a lockstep participant ("recorder") that hands every message of
 the recorded channels to a `Recorder`, writes the run's `.rrd` and optionally streams to a viewer.
 
+The recorder may be given ready, or as a `RecorderStart`: built in a thread of its own (importing
+Rerun takes longer than the rest of the process's start), so the node is on the bus, heartbeats
+and acks from its first moment; the messages that come before the recorder is ready are kept in
+order and recorded once it is (at the latest when the recording is closed).
+
 Buffered rows are sent once per `flush_period_s` of simulation time, and only after this tick's
 SIM_ACK has gone out (the send happens when the next message arrives), so the plant does not
 wait for it. After the final tick the node keeps listening until the bus has been quiet for
@@ -18,24 +23,63 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Callable, Optional, Union
 
 from auv import sim_clock_t
 from auvbus.channels import BusConfig
 from auvbus.participant import LockstepParticipant
 from auvbus.eventlog import CHANNEL_TYPES, SHAPE_KEYS, message_problem
 from viz import _analytics
-from viz.recording import RECORDED_CHANNELS, Recorder
+from viz.channels import RECORDED_CHANNELS
+
+if TYPE_CHECKING:
+    from viz.recording import Recorder
 
 LOOPBACK = "127.0.0.1"
+START_SWITCH_INTERVAL_S = 0.0005  # the interpreter's thread switch interval while the recorder is built
+
+
+class RecorderStart:
+    """A Recorder built by `make` in a thread of its own. While it runs, the interpreter switches
+    threads every START_SWITCH_INTERVAL_S (rather than every 5 ms), so the node's acks wait at
+    most that long for the building thread."""
+
+    def __init__(self, make: Callable[[], "Recorder"]) -> None:
+        self._make = make
+        self.recorder: Optional["Recorder"] = None
+        self.error: Optional[BaseException] = None
+        self._interval = sys.getswitchinterval()
+        sys.setswitchinterval(START_SWITCH_INTERVAL_S)
+        self._thread = threading.Thread(target=self._build, name="recorder-start", daemon=True)
+        self._thread.start()
+
+    def _build(self) -> None:
+        try:
+            self.recorder = self._make()
+        except BaseException as e:  # noqa: BLE001 - handed to the node's thread by result()
+            self.error = e
+
+    def ready(self) -> bool:
+        return not self._thread.is_alive()
+
+    def result(self) -> "Recorder":
+        """The recorder (waits for it); the error that stopped its building, raised again."""
+        self._thread.join()
+        sys.setswitchinterval(self._interval)
+        if self.error is not None:
+            raise self.error
+        return self.recorder
 
 
 class RecorderNode:
-    def __init__(self, recorder: Recorder, bus: BusConfig, name: str = "recorder", *, flush_period_s: float = 1.0,
-                 drain_quiet_s: float = 0.2, drain_max_s: float = 2.0) -> None:
-        self.recorder = recorder
+    def __init__(self, recorder: Union["Recorder", RecorderStart], bus: BusConfig, name: str = "recorder", *,
+                 flush_period_s: float = 1.0, drain_quiet_s: float = 0.2, drain_max_s: float = 2.0) -> None:
+        self._start = recorder if isinstance(recorder, RecorderStart) else None
+        self.recorder: Optional["Recorder"] = None if self._start is not None else recorder
+        self._early: list[tuple[str, object]] = []  # messages heard before the recorder was ready
         self.participant = LockstepParticipant(name, bus, self.on_tick)
         self.flush_period_us = int(round(flush_period_s * 1e6))
         self.drain_quiet_s = drain_quiet_s
@@ -65,23 +109,43 @@ class RecorderNode:
             print(f"recorder: {channel} message not recorded: {problem}", file=sys.stderr)
         return False
 
+    def _ready(self) -> bool:
+        """Whether the recorder is there to record into (taking it, and what came before it, when
+        its building has just ended)."""
+        if self.recorder is None and self._start is not None and self._start.ready():
+            self._take()
+        return self.recorder is not None
+
+    def _take(self) -> None:
+        """The built recorder (waiting for it), then the messages that came before it, in order."""
+        self.recorder = self._start.result()
+        early, self._early = self._early, []
+        for channel, msg in early:
+            self._record(channel, msg)
+
     def _handler(self, channel: str):
         def handle(msg) -> None:
             if not self.valid(channel, msg):
                 return
-            t0 = time.perf_counter()
-            try:
-                if self._flush_due:
-                    self._flush_due = False
-                    self.recorder.flush()
-                self.recorder.on_message(channel, msg)
-            except Exception as e:  # noqa: BLE001 - a message we cannot record must not stop the run
-                self.errors += 1
-                self.participant.counters.invalid += 1
-                if self.errors <= 5:
-                    print(f"recorder: cannot record {channel}: {e!r}", file=sys.stderr)
-            self.busy_s += time.perf_counter() - t0
+            if not self._ready():
+                self._early.append((channel, msg))
+                return
+            self._record(channel, msg)
         return handle
+
+    def _record(self, channel: str, msg) -> None:
+        t0 = time.perf_counter()
+        try:
+            if self._flush_due:
+                self._flush_due = False
+                self.recorder.flush()
+            self.recorder.on_message(channel, msg)
+        except Exception as e:  # noqa: BLE001 - a message we cannot record must not stop the run
+            self.errors += 1
+            self.participant.counters.invalid += 1
+            if self.errors <= 5:
+                print(f"recorder: cannot record {channel}: {e!r}", file=sys.stderr)
+        self.busy_s += time.perf_counter() - t0
 
     def on_tick(self, clock: sim_clock_t) -> None:
         self.ticks += 1
@@ -109,6 +173,8 @@ class RecorderNode:
 
     def close(self) -> None:
         t0 = time.perf_counter()
+        if self.recorder is None:
+            self._take()
         self.recorder.close()
         self.busy_s += time.perf_counter() - t0
 
@@ -119,7 +185,7 @@ class RecorderNode:
             if self.participant.finished:
                 self.drain()
         finally:
-            self.close()
+            self.close()  # with a RecorderStart still building: waits for it, records what came, closes
         per_tick = 1e6 * self.busy_s / self.ticks if self.ticks else 0.0
         print(f"recorder: {self.ticks} ticks, {sum(self.recorder.messages.values())} messages recorded, "
               f"{per_tick:.0f} us recorder time per tick (flushes and close included), {self.errors} errors",

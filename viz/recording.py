@@ -55,6 +55,7 @@ import yaml
 
 from auvbus.contract import VALID_ALTITUDE, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, VALID_VELOCITY, Mode, Phase
 from viz import _analytics
+from viz.channels import RECORDED_CHANNELS
 
 _analytics.disable()  # before Rerun is imported (also when viz/__init__ did not run first)
 
@@ -64,9 +65,8 @@ import rerun.blueprint as rrb  # noqa: E402
 TIMELINE = "sim_time"
 APPLICATION_ID = "auvsim"
 
-# Channels the recorder turns into entities (SIM_CLOCK, SIM_ACK and AUV_HEARTBEAT are bus control).
-RECORDED_CHANNELS = ("AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_THRUSTER_CMD", "AUV_REFERENCE",
-                     "AUV_AUTOPILOT_STATUS", "AUV_MISSION_PLAN", "AUV_MISSION_STATUS", "AUV_POI_DETECTION")
+# RECORDED_CHANNELS (viz/channels.py): the channels the recorder turns into entities (SIM_CLOCK,
+# SIM_ACK and AUV_HEARTBEAT are bus control).
 
 TRAJECTORY_ENTITIES = ("/auv/state/trajectory", "/auv/nav/trajectory")
 # Camera footprints on the seabed while mapping (true pose): together they show the area seen.

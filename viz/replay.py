@@ -18,10 +18,10 @@ import viz  # noqa: F401  (turns Rerun analytics off before rerun is imported)
 import lcm
 
 from auvbus.eventlog import CHANNEL_TYPES, iter_events
+from viz.config import RRD_NAME
 from viz.recording import RECORDED_CHANNELS, Recorder, VehicleInfo, make_blueprint, open_stream
 
 LOG_NAME = "bus.lcmlog"
-RRD_NAME = "recording.rrd"
 
 
 LCM_LOG_MAGIC = bytes.fromhex("eda1da01")  # every LCM event log event starts with it (big-endian)

@@ -2,11 +2,10 @@
 
 One function per process; each returns the JSON object that process's config module reads
 (autopilot/config.py, mission_planner/config.py, open_loop/config.py,
-scripted_references/config.py:
-their docstrings list the keys and units). The processes never read the scenario
-schema: every default is filled in and every unit converted here (degrees -> radians with
-math.radians, as the processes did before; a float survives JSON exactly, so the cores get the
-same numbers). The process table (auvsim/launcher/processes.py) names which translator writes
+scripted_references/config.py, viz/config.py: their docstrings list the keys and units). The
+processes never read the scenario schema: every default is filled in and every unit converted
+here (degrees -> radians with math.radians, as the processes did before; a float survives JSON
+exactly, so the cores get the same numbers). The process table (auvsim/launcher/processes.py) names which translator writes
 which file.
 """
 from __future__ import annotations
@@ -119,3 +118,28 @@ def mission_json(r: ResolvedScenario) -> dict:
     s = r.scenario
     return mission_section_json(s.mission, s.environment.seabed_depth_m, s.seed)
 
+
+def recorder_json(r: ResolvedScenario) -> dict:
+    """recorder.json of a run (the live recorder, viz/config.py): what it draws besides the
+    messages. Each thruster's arrow scale is the larger of its forward and backward limits; the
+    camera's altitude limit follows the schema's rule (max_altitude_m, else 1.25 times the mapping
+    altitude, from altitude_m or from the seabed and depth_m; null: none)."""
+    s = r.scenario
+    seabed = s.environment.seabed_depth_m
+    fov, max_altitude = None, None
+    camera = s.mission.camera if s.mission is not None else None
+    if camera is not None:
+        fov = [camera.fov_along_deg, camera.fov_across_deg]
+        if camera.max_altitude_m is not None:
+            max_altitude = camera.max_altitude_m
+        elif camera.altitude_m is not None:
+            max_altitude = 1.25 * camera.altitude_m
+        elif camera.depth_m is not None and seabed is not None:
+            max_altitude = 1.25 * (seabed - camera.depth_m)
+    return {"vehicle_name": r.vehicle.name, "hull_length_m": r.vehicle.hull.length_m,
+            "hull_diameter_m": r.vehicle.hull.diameter_m,
+            "thrusters": [{"name": t.name, "position_body_m": list(t.position_body_m),
+                           "direction_body": list(t.direction_body),
+                           "max_thrust_n": max(t.forward_max_n or 0.0, t.backward_max_n or 0.0)} for t in r.thrusters],
+            "seabed_depth_m": seabed, "initial_position_ned_m": list(s.initial_state.position_ned_m),
+            "camera_fov_deg": fov, "camera_max_altitude_m": max_altitude}

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-from auvsim.launcher.configs import autopilot_json, mission_json, open_loop_json, references_json
+from auvsim.launcher.configs import autopilot_json, mission_json, open_loop_json, recorder_json, references_json
 from auvsim.launcher.procs import Proc, bus_logger_binary, plant_binary
 from auvsim.schema import ResolvedScenario, Scenario
 
@@ -44,7 +44,8 @@ class ProcessEntry:
     module: str                                 # python -m <module>
     config_file: Optional[str] = None           # in the run folder; --config <file>
     translator: Optional[Callable[[ResolvedScenario], dict]] = None  # resolved scenario -> the config file
-    section: str = ""                           # the scenario section the config file is written for
+    section: Optional[str] = None               # the scenario section the config file is written for (None:
+                                                # every run folder gets it)
     options: Callable[[RunContext], list[str]] = field(default=lambda ctx: [])  # after --config
     options_last: Callable[[RunContext], list[str]] = field(default=lambda ctx: [])  # after the bus options
     participant: bool = True                    # a lockstep participant (acks every tick)
@@ -66,7 +67,7 @@ PROCESSES: tuple[ProcessEntry, ...] = (
                  options=lambda ctx: ["--done-file", str(ctx.run_dir / DONE_FILE)]),
     ProcessEntry("autopilot", "commander", lambda ctx: ctx.scenario.processes.commander == "autopilot",
                  "autopilot", "autopilot.json", autopilot_json, "autopilot"),
-    ProcessEntry("recorder", "recorder", lambda ctx: ctx.recorder == "live", "viz",
+    ProcessEntry("recorder", "recorder", lambda ctx: ctx.recorder == "live", "viz", "recorder.json", recorder_json,
                  options=lambda ctx: ["--run-dir", str(ctx.run_dir)],
                  options_last=lambda ctx: ["--spawn"] if ctx.spawn_viewer else []),
 )

@@ -4,67 +4,153 @@ processes of the table (processes), start them in order and meet them (startup's
 supervise (supervision), stop in order, wrap up (wrap_up)."""
 from __future__ import annotations
 
-import math
+import atexit
+import json
 import os
 import signal
-import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 from typing import IO, Optional
 
-from auv import heartbeat_t, sim_clock_t
+import yaml
+
 from auvbus.channels import AUV_HEARTBEAT, AUV_NAV, DEFAULT_LCM_URL, SIM_CLOCK
 from auvbus.runid import RUN_ID_ENV
 from auvsim.isolation import IsolationUnavailable, RunNamespace
-from auvsim.launcher.console import ended_text, failure_report, interrupted_text, signal_name
+from auvsim.launcher.console import ended_text, failure_report, signal_name
 from auvsim.launcher.processes import DONE_FILE, RunContext, run_processes
-from auvsim.launcher.procs import Proc, _Abort
-from auvsim.launcher.run_folder import RunOptions, RunResult, make_run_dir, write_inputs, write_run_json
-from auvsim.launcher.startup import ClaimError, DirectBus, Handshakes, RunRefused, check_run, claim_lockstep_cpu, new_run_id
-from auvsim.launcher.supervision import PlantWatch, Supervision, _last_progress, plant_exit_reason
-from auvsim.launcher.wrap_up import WrapUp, _SkipRest
+from auvsim.launcher.procs import _Abort
+from auvsim.launcher.run_folder import RunOptions, RunResult, input_files, make_run_dir, write_inputs, write_run_json
+from auvsim.launcher.startup import ClaimError, DirectBus, Handshakes, RunRefused, check_run, claim_lockstep_cpu
+from auvsim.launcher.state import RunState
+from auvsim.launcher.supervision import MissionEnd, Supervision
+from auvsim.launcher.wrap_up import WrapUp
 from auvsim.schema import ResolvedScenario
 
 
-class Launcher(Handshakes, Supervision, WrapUp):
-    """One run of one scenario (run) or the wrap-up of a run folder (for_folder, finish_folder)."""
+class SpareNamespace:
+    """The next run's namespace agent, for a process that runs scenarios one after another (a
+    sweep's worker): from a process's second run on, the agent of its next run is started while a
+    run goes, so it is ready when that run begins (a fresh namespace each run all the same: a spare
+    is never one a run has used). A single run (`auvsim run`) never gets one. The spare ends with
+    the process (atexit; and it dies with its parent)."""
+
+    KEEP_AFTER_RUNS = 2
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._spare: Optional[RunNamespace] = None
+        self._runs = 0
+        self._atexit = False
+
+    def take(self, url: str) -> Optional[RunNamespace]:
+        """The spare agent for `url` (it may still be starting), or None."""
+        with self._lock:
+            ns, self._spare = self._spare, None
+        if ns is not None and (ns.url != url or not ns.alive()):
+            ns.close()
+            return None
+        return ns
+
+    def ready(self, ns: RunNamespace) -> RunNamespace:
+        """`ns` once ready; a spare that failed (it dies with the thread that started it) is
+        replaced by a new agent, which raises IsolationUnavailable if that fails too."""
+        try:
+            ns.wait_ready()
+            return ns
+        except IsolationUnavailable:
+            if ns.ready or self._runs < self.KEEP_AFTER_RUNS:
+                raise
+            return RunNamespace(ns.url)
+
+    def ran(self) -> None:
+        """A run with a namespace of its own has ended."""
+        with self._lock:
+            self._runs += 1
+
+    def prepare(self, url: str) -> None:
+        """A run is under way (its processes have met): from a process's second run on, the next
+        run's agent starts now, while this run goes, so it is ready when the next run begins."""
+        with self._lock:
+            if self._runs + 1 < self.KEEP_AFTER_RUNS or self._spare is not None:
+                return
+            try:
+                self._spare = RunNamespace(url, wait=False)
+            except OSError:
+                return  # no spare: the next run starts its own agent (and says why if it cannot)
+            if not self._atexit:
+                atexit.register(self.close)
+                self._atexit = True
+
+    def close(self) -> None:
+        with self._lock:
+            ns, self._spare = self._spare, None
+        if ns is not None:
+            ns.close()
+
+
+_SPARE = SpareNamespace()
+
+
+class Launcher:
+    """One run of one scenario (run) or the wrap-up of a run folder (for_folder, finish_folder):
+    the run context (RunState) and the stages that share it, run in order."""
 
     def __init__(self, resolved: ResolvedScenario, options: RunOptions) -> None:
         self.r = resolved
         self.s = resolved.scenario
         self.o = options
-        self.procs: list[Proc] = []
-        self.cpus: Optional[set[int]] = None  # lockstep: the CPUs the processes are confined to
-        self.interrupted: Optional[str] = None  # the signal that stopped the run ('SIGINT', 'SIGTERM')
+        self.state = RunState(resolved, options)
+        self.handshakes = Handshakes(self.state)
+        self.mission = MissionEnd(self.state)
+        self.supervision = Supervision(self.state, self.handshakes, self.mission)
+        self.wrap = WrapUp(self.state, self.mission, self.handshakes)
         self.spawn_viewer = options.spawn_viewer  # run(): off where no viewer can open
-        self.wrap_up = ""                         # "" running; "metrics", "extras", "done": after the run
-        self.deadline = math.inf                  # --wall-timeout-s from the command's start [monotonic s]
-        self.computing = False                    # in compute_metrics: the wall-time limit interrupts it
-        self.finishing = False                    # `auvsim finish`: no live run, only its folder
-        self.skip_signal: Optional[str] = None    # the signal that cut the wrap-up short
         self.ns: Optional[RunNamespace] = None     # the run's private namespaces (None with --lcm-url)
-        self.bus_info: dict = {}
-        self.run_id = new_run_id()             # this run's nonce (README: External roles, the run id)
-        self.last_announce = -math.inf         # when AUVSIM_RUN was last published [monotonic s]
-        self.announcing = True                 # until the run's processes have been stopped
-        self.last_clock: Optional[sim_clock_t] = None  # an external plant's last SIM_CLOCK of this run
-        self.foreign_clocks = 0                # SIM_CLOCKs of another run id heard (external plant)
-        self.end_run_ignored = ""              # why an external plant counts as not honouring end_run
-        self.nav_utime = -1                    # tick_on nav: the newest AUV_NAV utime heard [us]
-        self.heartbeats: dict[str, heartbeat_t] = {}
-        self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
-        self.lockstep_participants: list[str] = []  # whom the plant waits for (SIM_ACK names)
-        self.done_file: Optional[Path] = None  # the planner writes it when the mission has ended
-        self.mission_end_wall = 0.0            # when the done file was first seen [monotonic s]
-        self.mission_end_signalled = False     # the plant was sent SIGTERM after the grace period
-        self.mission_end: Optional[dict] = None
+
+    @property
+    def run_id(self) -> int:
+        return self.state.run_id
+
+    @classmethod
+    def for_folder(cls, run_dir: Path, options: RunOptions) -> "Launcher":
+        """A launcher for a run folder whose launcher did not finish it (killed, say): the resolved
+        scenario kept in the folder, its run id, its mission's end (if the planner wrote one)."""
+        from auvsim.schema import Scenario, Thruster, Vehicle
+        try:
+            d = yaml.safe_load((run_dir / "scenario.resolved.yaml").read_text())
+            resolved = ResolvedScenario(path=Path(d["source"]["scenario_file"]),
+                                        scenario=Scenario.model_validate(d["scenario"]),
+                                        vehicle_path=Path(d["source"]["vehicle_file"]),
+                                        vehicle=Vehicle.model_validate(d["vehicle"]),
+                                        thrusters=[Thruster.model_validate(t) for t in d["thrusters_resolved"]])
+        except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as e:
+            raise RunRefused(f"{run_dir}: not a run folder auvsim can finish: its scenario.resolved.yaml "
+                             f"cannot be read ({e})") from None
+        self = cls(resolved, options)
+        self.wrap = WrapUp(self.state, self.mission)  # nothing was heard on a bus
+        self.wrap.finishing = True
+        try:
+            info = json.loads((run_dir / "run.json").read_text())
+            self.state.run_id = int(info["run_id"])
+        except (OSError, ValueError, KeyError, TypeError):
+            self.state.run_id = 0  # a folder of a launcher before run.json: the log's own id is used
+        if self.s.processes.references == "mission_planner":
+            self.state.done_file = run_dir / DONE_FILE
+            self.mission.seen(None)
+        return self
+
+    def finish_folder(self, run_dir: Path, plot: bool = True) -> RunResult:
+        """metrics.json (then the plot and the recording) of a run folder, from its log."""
+        return self.wrap.finish_folder(run_dir, plot)
 
     # ------------------------------------------------------------------ main
     def run(self) -> RunResult:
         """Runs the scenario; RunRefused (nothing started) when check_run finds a problem."""
-        self.deadline = time.monotonic() + self.o.wall_timeout_s  # the whole command, wrap-up included
+        st = self.state
+        st.deadline = time.monotonic() + self.o.wall_timeout_s  # the whole command, wrap-up included
         problem = check_run(self.r, self.o)
         if problem:
             raise RunRefused(problem)
@@ -76,22 +162,34 @@ class Launcher(Handshakes, Supervision, WrapUp):
                 loop_cpus, cpu_claim = claim_lockstep_cpu("one")
         except ClaimError as e:
             raise RunRefused(str(e)) from None
-        self.cpus = cpus
+        st.cpus = cpus
         # The bus: a private namespace made for the run's children (never this process: the
         # caller stays where it is), or the network the user asked to join. Before the run folder,
         # so a refusal leaves nothing behind.
+        # The namespace agent starts while the run folder's inputs are made.
         ns: Optional[RunNamespace] = None
         try:
             if self.o.lcm_url:
                 url, how = self.o.lcm_url, "joined an existing LCM network"
                 bus = DirectBus(url)
+                files = input_files(self.r)
             else:
-                ns = RunNamespace(DEFAULT_LCM_URL)
+                ns = _SPARE.take(DEFAULT_LCM_URL) or RunNamespace(DEFAULT_LCM_URL, wait=False)
+                try:
+                    files = input_files(self.r)
+                    ns = _SPARE.ready(ns)
+                except BaseException:
+                    ns.close()
+                    raise
                 url, how, bus = ns.url, ns.how, ns
         except IsolationUnavailable as e:
             if cpu_claim is not None:
                 cpu_claim.close()
             raise RunRefused(f"cannot isolate the run's bus: {e}") from None
+        except BaseException:
+            if cpu_claim is not None:
+                cpu_claim.close()
+            raise
         try:
             run_dir = make_run_dir(self.o.runs_dir, self.s.name)
         except OSError as e:
@@ -100,16 +198,19 @@ class Launcher(Handshakes, Supervision, WrapUp):
             bus.close()
             raise RunRefused(f"--runs-dir {self.o.runs_dir}: cannot create the run folder: {e}") from None
         try:
-            return self._run(run_dir, bus, ns, url, how, cpus, cpu_claim, loop_cpus)
+            return self._run(run_dir, files, bus, ns, url, how, cpus, cpu_claim, loop_cpus)
         finally:
             if cpu_claim is not None:
                 cpu_claim.close()  # the CPU is free for the next run
             bus.close()
+            if ns is not None:
+                _SPARE.ran()
 
-    def _run(self, run_dir: Path, lc, ns: Optional[RunNamespace], url: str, how: str, cpus: Optional[set[int]],
-             cpu_claim: Optional[IO], loop_cpus: Optional[set[int]]) -> RunResult:
+    def _run(self, run_dir: Path, files: dict[str, str], lc, ns: Optional[RunNamespace], url: str, how: str,
+             cpus: Optional[set[int]], cpu_claim: Optional[IO], loop_cpus: Optional[set[int]]) -> RunResult:
         batch = self.s.clock.mode == "lockstep"
-        write_inputs(run_dir, self.r)
+        st, hs = self.state, self.handshakes
+        write_inputs(run_dir, self.r, files)
         self.spawn_viewer = self.o.spawn_viewer
         if self.o.spawn_viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # The viewer would die at once: warn, and record to the file only.
@@ -118,8 +219,8 @@ class Launcher(Handshakes, Supervision, WrapUp):
                   f"{run_dir / 'recording.rrd'} (open it where there is a display: rerun FILE)", file=sys.stderr)
             self.spawn_viewer = False
         self.ns = ns
-        self.bus_info = {"url": url, "isolation": how}
-        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", **{RUN_ID_ENV: str(self.run_id)})
+        self.state.bus_info = {"url": url, "isolation": how}
+        env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", **{RUN_ID_ENV: str(self.state.run_id)})
         if not self.o.quiet:
             print(f"auvsim: run {self.s.name} -> {run_dir}\n  bus: {url} ({how})", file=sys.stderr)
             if self.o.lcm_url and url.startswith("udpm://") and "recv_buf_size" not in url:
@@ -132,17 +233,17 @@ class Launcher(Handshakes, Supervision, WrapUp):
             old_int = signal.signal(signal.SIGINT, self._on_signal)
             old_term = signal.signal(signal.SIGTERM, self._on_signal)
             old_hup = signal.signal(signal.SIGHUP, self._on_signal)  # a closed terminal: as SIGTERM
-        lc.subscribe(self.o.channel_prefix + AUV_HEARTBEAT, self._on_heartbeat)
+        lc.subscribe(self.o.channel_prefix + AUV_HEARTBEAT, hs.on_heartbeat)
         if self.s.processes.plant == "external":
-            lc.subscribe(self.o.channel_prefix + SIM_CLOCK, self._on_clock)
+            lc.subscribe(self.o.channel_prefix + SIM_CLOCK, hs.on_clock)
             if self.s.processes.tick_on == "nav":  # the run's time is the navigation's
-                lc.subscribe(self.o.channel_prefix + AUV_NAV, self._on_nav)
-        logger, participants, plant, self.lockstep_participants = run_processes(
+                lc.subscribe(self.o.channel_prefix + AUV_NAV, hs.on_nav)
+        logger, participants, plant, st.lockstep_participants = run_processes(
             RunContext(self.s, run_dir, self.o.recorder, self.spawn_viewer), url, self.o.channel_prefix)
         if any(p.name == "mission_planner" for p in participants):
-            self.done_file = run_dir / DONE_FILE
-        if not self.o.quiet and self.lockstep_participants:
-            print(f"  lockstep participants: {', '.join(self.lockstep_participants)}", file=sys.stderr)
+            st.done_file = run_dir / DONE_FILE
+        if not self.o.quiet and st.lockstep_participants:
+            print(f"  lockstep participants: {', '.join(st.lockstep_participants)}", file=sys.stderr)
         if plant is not None and not batch and self.s.clock.keep_cpu_awake:
             # Real time: the CPU the plant pins its tick loop to and keeps awake, not another run's.
             plant.argv += ["--loop-cpu", str(min(loop_cpus)) if loop_cpus else "none"]
@@ -154,74 +255,49 @@ class Launcher(Handshakes, Supervision, WrapUp):
                   "  lockstep on any CPU (every CPU is taken by another run)", file=sys.stderr)
         status, reason, failed = "ok", "", []
         wall_start = time.monotonic()
-        write_run_json(run_dir, self.run_id, self.r.path)
-        self._announce(lc)  # before any process starts: a plant of one's own may be waiting for it
+        write_run_json(run_dir, self.state.run_id, self.r.path)
+        hs.announce(lc)  # before any process starts: a plant of one's own may be waiting for it
         try:
-            self.procs = [logger]
+            st.procs = [logger]
             logger.start(env, cpus, batch, self.ns)
+            self.wrap.warm(run_dir)  # the plot's and the recording's imports, while the run's processes start
+            # The logger records once it has subscribed, which it has before its first heartbeat; it
+            # writes the file in chunks (every 0.1 s), so a probe in the file is the slower sign.
             probe = self.o.channel_prefix + "AUVSIM_LOGGER_PROBE"
             log_file = run_dir / "bus.lcmlog"
-            self._wait(lc, lambda: log_file.exists() and log_file.stat().st_size > 0, 10.0, "the bus logger to record",
-                       tick=lambda: lc.publish(probe, b"probe"))
-            self._announce(lc, period_s=0.0)  # once more, now that the log records it
+            hs.wait(lc, lambda: logger.name in hs.heartbeats or (log_file.exists() and log_file.stat().st_size > 0),
+                    10.0, "the bus logger to record", tick=lambda: lc.publish(probe, b"probe"))
+            hs.announce(lc, period_s=0.0)  # once more, now that the log records it
             for p in participants:
-                self.procs.append(p)
+                st.procs.append(p)
                 p.start(env, cpus, batch, self.ns)
-            self._wait(lc, lambda: all(p.name in self.heartbeats for p in participants), 30.0,
-                       "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
+            hs.wait(lc, lambda: all(p.name in hs.heartbeats for p in participants), 30.0,
+                    "the heartbeats of " + (", ".join(p.name for p in participants) or "no one"))
             external = self.s.processes.external_roles()
             if external:
                 if not self.o.quiet:
                     print(f"  waiting for the external {', '.join(external)} (AUV_HEARTBEAT with that name)",
                           file=sys.stderr)
                 local = "ttl=0" in url or "ttl=" not in url  # LCM's default TTL is 0 as well
-                self._wait(lc, lambda: all(n in self.heartbeats for n in external),
-                           self.s.processes.external_timeout_s,
-                           "the heartbeat of the external " + ", ".join(external) + " (see README: external roles"
-                           + ("; the URL's ttl=0 keeps the bus on this host: another host needs ttl=1" if local else "")
-                           + ")")
+                hs.wait(lc, lambda: all(n in hs.heartbeats for n in external),
+                        self.s.processes.external_timeout_s,
+                        "the heartbeat of the external " + ", ".join(external) + " (see README: external roles"
+                        + ("; the URL's ttl=0 keeps the bus on this host: another host needs ttl=1" if local else "")
+                        + ")")
             if plant is not None:
-                self.procs.append(plant)
+                st.procs.append(plant)
                 plant.start(env, cpus, batch, self.ns)
+            if ns is not None:
+                _SPARE.prepare(url)  # a process running scenarios one after another: the next run's agent
             wall_start = time.monotonic()
-            if plant is None and self._supervise_external_plant(lc, logger, participants):
+            if plant is None and self.supervision.follow_external_plant(lc, logger, participants):
                 # No final tick will come (no clock, or the plant did not end the run): stop them.
                 for p in participants:
                     p.stop(signal.SIGTERM)
             # Stop listening: a socket on the bus costs every process a wake-up per message.
             lc.stop_listening()
-            last_progress = 0.0
-            watch = PlantWatch(plant, self.s.clock.ack_timeout_s) if plant is not None else None
-            while plant is not None:
-                if self.interrupted:
-                    raise _Abort(interrupted_text(self.interrupted))
-                self._announce(lc)
-                try:
-                    plant.popen.wait(timeout=0.05 if self.done_file is not None else 0.2)
-                except subprocess.TimeoutExpired:
-                    pass
-                if plant.poll() is not None:
-                    if plant.exit_status != 0:
-                        why, culprits = plant_exit_reason(plant.exit_status, plant.tail(40))
-                        raise _Abort(why, *[p for p in participants if p.name in culprits], plant)
-                    break
-                self._mission_end_seen(plant)
-                now = time.monotonic()
-                for p in participants:
-                    if p.poll() is not None and p.exit_status != 0:
-                        raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
-                if logger.poll() is not None:
-                    raise _Abort(f"logger {ended_text(logger.exit_status)}", logger)
-                stalled = watch.stalled(now)
-                if stalled:
-                    raise _Abort(stalled, plant)
-                if now > self.deadline:
-                    raise _Abort(self._wall_limit_text())
-                if now - last_progress >= 1.0:
-                    t_sim = _last_progress(plant.log_path)
-                    if t_sim is not None:
-                        self._progress(t_sim, now - wall_start)
-                    last_progress = now
+            if plant is not None:
+                self.supervision.follow_plant(lc, plant, logger, participants, wall_start)
             # The plant finished: participants end on the final tick by themselves.
             deadline = time.monotonic() + 10.0
             while any(p.poll() is None for p in participants) and time.monotonic() < deadline:
@@ -232,11 +308,11 @@ class Launcher(Handshakes, Supervision, WrapUp):
                     raise _Abort(f"{p.name} did not exit after the final tick", p)
                 if p.exit_status != 0:
                     raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
-            if self.done_file is not None:
-                status, reason = self._mission_outcome()
-                if self.end_run_ignored and self.s.clock.mode == "lockstep" and \
+            if st.done_file is not None:
+                status, reason = self.mission.outcome()
+                if self.mission.ignored_text and self.s.clock.mode == "lockstep" and \
                         self.s.processes.tick_on == "sim_clock":
-                    status, reason = "failed", f"{self.end_run_ignored} ({reason})"
+                    status, reason = "failed", f"{self.mission.ignored_text} ({reason})"
         except _Abort as e:
             status, reason, failed = "failed", e.reason, e.procs
         finally:
@@ -244,11 +320,11 @@ class Launcher(Handshakes, Supervision, WrapUp):
             # the recording (see _on_signal), and only once metrics.json is written. One that came
             # after the plant had ended, while the participants ended, did not stop the run either:
             # it counts as the first signal of the wrap-up.
-            self.wrap_up = "metrics"
-            if self.interrupted and status == "ok" and self.skip_signal is None:
-                self.skip_signal = self.interrupted
+            self.wrap.phase = "metrics"
+            if st.interrupted and status == "ok" and self.wrap.skip_signal is None:
+                self.wrap.skip_signal = st.interrupted
             wall_time = time.monotonic() - wall_start
-            self.announcing = False  # the run has ended: no more AUVSIM_RUN
+            hs.announcing = False  # the run has ended: no more AUVSIM_RUN
             # The plant first: on SIGTERM it publishes a final tick, on which the participants end
             # by themselves; whoever is still there after a grace period is stopped; the logger last.
             if plant is not None:
@@ -256,7 +332,7 @@ class Launcher(Handshakes, Supervision, WrapUp):
             grace_end = time.monotonic() + 3.0
             while any(p.poll() is None for p in participants) and time.monotonic() < grace_end:
                 time.sleep(0.02)
-            for p in reversed(self.procs):
+            for p in reversed(st.procs):
                 if p is not logger:
                     p.stop(signal.SIGTERM)
             logger.stop(signal.SIGINT)
@@ -267,9 +343,9 @@ class Launcher(Handshakes, Supervision, WrapUp):
         try:
             if failed and not self.o.quiet:
                 print(failure_report(reason, failed), file=sys.stderr)
-            metrics = self._finish(run_dir, status, reason, wall_time, self.o.plots)
+            metrics = self.wrap.finish(run_dir, status, reason, wall_time, self.o.plots)
         finally:
-            self.wrap_up = "done"
+            self.wrap.phase = "done"
             if handlers:
                 signal.signal(signal.SIGINT, old_int)
                 signal.signal(signal.SIGTERM, old_term)
@@ -277,20 +353,11 @@ class Launcher(Handshakes, Supervision, WrapUp):
         return RunResult(run_dir, metrics.get("status", status), metrics.get("reason", reason), metrics)
 
     def _on_signal(self, sig, _frm) -> None:
-        """SIGINT / SIGTERM. While the run goes: stop it (the loops check self.interrupted).
-        In the wrap-up: the first one skips what is left after metrics.json: deferred while the
-        metrics are computed and written, at once (_SkipRest) in the plot and the recording."""
+        """SIGINT / SIGTERM / SIGHUP. While the run goes: stop it (the loops check the run's
+        `interrupted`). In the wrap-up: WrapUp.on_signal (the first one skips what is left after
+        metrics.json)."""
         name = signal_name(sig)
-        if not self.wrap_up:
-            self.interrupted = self.interrupted or name
+        if not self.wrap.phase:
+            self.state.interrupted = self.state.interrupted or name
             return
-        if self.wrap_up == "done" or self.skip_signal is not None:
-            return
-        self.skip_signal = name
-        if not self.o.quiet:  # os.write: no re-entry into sys.stderr's buffer from a handler
-            os.write(2, (f"\nauvsim: {name}: " + ("skipping the rest of the wrap-up (metrics.json is written)"
-                                                  if self.wrap_up == "extras" else
-                                                  "writing metrics.json first, then skipping the plot and the "
-                                                  "recording") + "\n").encode())
-        if self.wrap_up == "extras":
-            raise _SkipRest(name)
+        self.wrap.on_signal(name)

@@ -51,22 +51,36 @@ def make_run_dir(runs_dir: Path, name: str) -> Path:
     return run_dir
 
 
-def write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2))
+# libyaml's dumper writes the same text as PyYAML's own (tests/unit/test_launcher_run_folder.py, every
+# shipped scenario), about five times faster.
+_YAML_DUMPER = yaml.CSafeDumper if getattr(yaml, "__with_libyaml__", False) else yaml.SafeDumper
 
 
-def write_inputs(run_dir: Path, r: ResolvedScenario) -> None:
-    """scenario.resolved.yaml, plant_config.json and the config file of every process of the
-    table whose scenario section is there (whether or not the run starts it)."""
+def resolved_yaml(r: ResolvedScenario) -> str:
+    """scenario.resolved.yaml: the resolved scenario, its vehicle and thrusters, where they came from."""
     resolved = {"scenario": r.scenario.model_dump(mode="json"),
                 "vehicle": r.vehicle.model_dump(mode="json"),
                 "thrusters_resolved": [t.model_dump(mode="json") for t in r.thrusters],
                 "source": {"scenario_file": str(r.path), "vehicle_file": str(r.vehicle_path)}}
-    (run_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    (run_dir / "plant_config.json").write_text(json.dumps(r.plant_config(), indent=2))
+    return yaml.dump(resolved, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
+def input_files(r: ResolvedScenario) -> dict[str, str]:
+    """The run folder's inputs, name -> text: scenario.resolved.yaml, plant_config.json and the
+    config file of every process of the table whose scenario section is there, or that needs none
+    (whether or not the run starts it). Pure: the launcher makes them while the run's namespace
+    agent starts, and writes them once the folder exists."""
+    files = {"scenario.resolved.yaml": resolved_yaml(r), "plant_config.json": json.dumps(r.plant_config(), indent=2)}
     for entry in PROCESSES:
-        if entry.config_file is not None and getattr(r.scenario, entry.section) is not None:
-            write_json(run_dir / entry.config_file, entry.translator(r))
+        if entry.config_file is not None and (entry.section is None or getattr(r.scenario, entry.section) is not None):
+            files[entry.config_file] = json.dumps(entry.translator(r), indent=2)
+    return files
+
+
+def write_inputs(run_dir: Path, r: ResolvedScenario, files: Optional[dict[str, str]] = None) -> None:
+    """Writes the run folder's inputs (input_files; made here unless given)."""
+    for name, text in (files if files is not None else input_files(r)).items():
+        (run_dir / name).write_text(text)
 
 
 def write_run_json(run_dir: Path, run_id: int, scenario_file: Path) -> None:

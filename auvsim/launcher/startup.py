@@ -1,10 +1,11 @@
 """Start-up: the checks before anything starts (check_run), the CPU claims, the run id, the bus
 the launcher joins (a private namespace's agent or DirectBus), and the handshakes: AUVSIM_RUN
-announced from before the first process, heartbeats awaited (Handshakes, a part of Launcher)."""
+announced from before the first process, heartbeats awaited (Handshakes, a stage of its own)."""
 from __future__ import annotations
 
 import errno
 import fcntl
+import math
 import os
 import stat
 import tempfile
@@ -23,6 +24,7 @@ from auvsim.schema import ResolvedScenario
 
 if TYPE_CHECKING:
     from auvsim.launcher.run_folder import RunOptions
+    from auvsim.launcher.state import RunState
 
 class ClaimError(OSError):
     """The folder or file of the CPU claims is not ours: the run must not start."""
@@ -163,47 +165,59 @@ class DirectBus:
 
 
 class Handshakes:
-    """Launcher's part that speaks on the bus before and around the run: AUVSIM_RUN, the
-    heartbeats and an external plant's clock heard, the waits for them."""
+    """The launcher's words on the bus before and around the run: AUVSIM_RUN announced, the
+    heartbeats and an external plant's clock heard, the waits for them. Its state is what it
+    heard; the rest it reads from the run context."""
+
+    def __init__(self, run: "RunState") -> None:
+        self.run = run
+        self.announcing = True                 # until the run's processes have been stopped
+        self.last_announce = -math.inf         # when AUVSIM_RUN was last published [monotonic s]
+        self.heartbeats: dict[str, heartbeat_t] = {}
+        self.heartbeat_wall: dict[str, float] = {}  # monotonic time each name was last heard
+        self.last_clock: Optional[sim_clock_t] = None  # an external plant's last SIM_CLOCK of this run
+        self.foreign_clocks = 0                # SIM_CLOCKs of another run id heard (external plant)
+        self.nav_utime = -1                    # tick_on nav: the newest AUV_NAV utime heard [us]
 
     def run_info(self) -> run_info_t:
         """What AUVSIM_RUN says about this run."""
+        r, s = self.run, self.run.scenario
         info = run_info_t()
-        info.run_id = self.run_id
-        info.scenario = Path(self.r.path).name
-        info.duration_us = round(self.s.duration_s * 1e6)
-        info.control_period_us = round(self.s.clock.control_period_s * 1e6)
-        info.mode = run_info_t.MODE_LOCKSTEP if self.s.clock.mode == "lockstep" else run_info_t.MODE_REALTIME
-        info.participants = list(self.lockstep_participants)
+        info.run_id = r.run_id
+        info.scenario = Path(r.resolved.path).name
+        info.duration_us = round(s.duration_s * 1e6)
+        info.control_period_us = round(s.clock.control_period_s * 1e6)
+        info.mode = run_info_t.MODE_LOCKSTEP if s.clock.mode == "lockstep" else run_info_t.MODE_REALTIME
+        info.participants = list(r.lockstep_participants)
         info.num_participants = len(info.participants)
         return info
 
-    def _announce(self, lc, period_s: float = 1.0) -> None:
+    def announce(self, lc, period_s: float = 1.0) -> None:
         """AUVSIM_RUN about once a wall second while the run goes (from before its first process)."""
         now = time.monotonic()
         if self.announcing and now - self.last_announce >= period_s:
-            lc.publish(self.o.channel_prefix + AUVSIM_RUN, self.run_info().encode())
+            lc.publish(self.run.options.channel_prefix + AUVSIM_RUN, self.run_info().encode())
             self.last_announce = now
 
-    def _on_clock(self, _ch: str, data: bytes) -> None:
+    def on_clock(self, _ch: str, data: bytes) -> None:
         """SIM_CLOCK of an external plant: the last one of this run (another run id is not ours)."""
         try:
             clock = sim_clock_t.decode(data)
         except Exception:  # noqa: BLE001
             return
-        if run_id_accepted(self.run_id, clock.run_id):
+        if run_id_accepted(self.run.run_id, clock.run_id):
             self.last_clock = clock
         else:
             self.foreign_clocks += 1
 
-    def _on_nav(self, _ch: str, data: bytes) -> None:
+    def on_nav(self, _ch: str, data: bytes) -> None:
         """AUV_NAV of an external plant without a clock (tick_on nav): the newest utime."""
         try:
             self.nav_utime = max(self.nav_utime, nav_t.decode(data).utime)
         except Exception:  # noqa: BLE001
             return
 
-    def _on_heartbeat(self, _ch: str, data: bytes) -> None:
+    def on_heartbeat(self, _ch: str, data: bytes) -> None:
         try:
             hb = heartbeat_t.decode(data)
         except Exception:  # noqa: BLE001
@@ -211,22 +225,24 @@ class Handshakes:
         self.heartbeats[hb.name] = hb
         self.heartbeat_wall[hb.name] = time.monotonic()
 
-    def _wait(self, lc: lcm.LCM, cond, timeout_s: float, what: str, tick=None) -> None:
+    def wait(self, lc, cond, timeout_s: float, what: str, tick=None, poll_ms: int = 20) -> None:
+        """Handles the bus until cond() holds; _Abort on a signal, a process that ended, the
+        wall-time limit or `timeout_s`."""
         deadline = time.monotonic() + timeout_s
         while not cond():
-            if self.interrupted:
-                raise _Abort(interrupted_text(self.interrupted))
-            for p in self.procs:
+            if self.run.interrupted:
+                raise _Abort(interrupted_text(self.run.interrupted))
+            for p in self.run.procs:
                 if p.poll() is not None:
                     raise _Abort(f"{p.name} {ended_text(p.exit_status)} while waiting for {what}", p)
-            if time.monotonic() > self.deadline:
-                raise _Abort(self._wall_limit_text() + f" while waiting for {what}")
+            if time.monotonic() > self.run.deadline:
+                raise _Abort(self.run.wall_limit_text() + f" while waiting for {what}")
             if time.monotonic() > deadline:
                 raise _Abort(f"timed out after {timeout_s:.0f} s waiting for {what}")
             if tick:
                 tick()
-            self._announce(lc)
+            self.announce(lc)
             try:
-                lc.handle_timeout(20)
+                lc.handle_timeout(poll_ms)
             except OSError:  # a signal interrupted the wait (EINTR): the loop checks it; the deadline bounds it
                 continue

@@ -1,7 +1,7 @@
 """Supervision while the run goes: the plant's exit status in words (which participant missed an
 ack), our plant's progress from its log (PlantWatch), an external plant followed by its heartbeats,
-the mission's end (the planner's done file) and whether the plant honoured end_run
-(Supervision, a part of Launcher)."""
+the mission's end (the planner's done file) and whether the plant honoured end_run (MissionEnd),
+and the loops that follow our plant or an external one (Supervision)."""
 from __future__ import annotations
 
 import inspect
@@ -9,16 +9,19 @@ import json
 import os
 import re
 import signal
+import subprocess
 import time
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
-import lcm
-
-from auv import heartbeat_t
+from auv import heartbeat_t, sim_clock_t
 from auvbus.participant import LockstepParticipant
 from auvsim.launcher.console import _sim_time_text, ended_text, interrupted_text, print_progress
 from auvsim.launcher.procs import Proc, _Abort
+
+if TYPE_CHECKING:
+    from auvsim.launcher.startup import Handshakes
+    from auvsim.launcher.state import RunState
 
 MISSION_END_GRACE_S = 10.0  # wall time a plant gets to end by itself after the mission ended
 
@@ -128,26 +131,152 @@ def _last_progress(log_path: Path) -> Optional[float]:
     return None
 
 
-class Supervision:
-    """Launcher's part that follows a running run: an external plant, the progress line, the
-    mission's end."""
+class MissionEnd:
+    """The mission's end as the planner tells it (its done file), and whether the plant honoured
+    end_run after it: read by the supervision while the run goes and by the wrap-up after it."""
 
-    def _supervise_external_plant(self, lc: lcm.LCM, logger: Proc, participants: list[Proc]) -> bool:
+    def __init__(self, run: "RunState") -> None:
+        self.run = run
+        self.end: Optional[dict] = None        # the done file's content, once read
+        self.wall = 0.0                        # when the done file was first seen [monotonic s]
+        self.signalled = False                 # the plant was sent SIGTERM after the grace period
+        self.ignored_text = ""                 # why an external plant counts as not honouring end_run
+
+    def seen(self, plant: Optional[Proc]) -> bool:
+        """Whether the planner has written its done file. The file appears whole (the planner
+        renames it into place) after the planner published its final status; the planner's ack
+        of that tick ends the run (sim_ack_t.end_run), so our plant stops by itself on the next
+        tick. Ours is sent SIGTERM if it has not stopped 10 s of wall time after the file appeared
+        (or at once in real-time mode, where no ack carries end_run): it publishes a final tick, on
+        which every participant ends. An external plant is never signalled (see ignored)."""
+        done_file = self.run.done_file
+        if done_file is None:
+            return False
+        if self.end is None:
+            try:
+                self.end = json.loads(done_file.read_text())
+            except (OSError, ValueError):
+                return False
+            self.wall = time.monotonic()
+        if plant is not None and plant.poll() is None and not self.signalled and self.grace_over():
+            plant.popen.send_signal(signal.SIGTERM)
+            self.signalled = True
+        return True
+
+    def ignored(self, last_clock: Optional[sim_clock_t]) -> bool:
+        """An external plant after the mission's end (the planner's ack of tick k carried end_run,
+        so tick k + 1 must be the final one): True once a SIM_CLOCK of this run stamped after
+        tick k + 1 and not final has come (`last_clock`, the last one heard), or, with no clock to
+        judge by (real time, tick_on nav), at once. The run then ends at the mission's end: the
+        launcher stops its processes, and the outcome says the plant did not honour end_run
+        (self.ignored_text)."""
+        if self.ignored_text:
+            return True
+        s = self.run.scenario
+        end_utime = int(self.end.get("utime", -1)) if self.end else -1
+        period_us = round(s.clock.control_period_s * 1e6)
+        clock = last_clock
+        if s.clock.mode == "lockstep" and s.processes.tick_on == "sim_clock":
+            late = clock is not None and clock.utime > end_utime + period_us and not clock.final_tick
+            if not late and not self.grace_over():
+                return False
+            self.ignored_text = (f"the external plant did not honour end_run: the mission ended at t = "
+                                 f"{end_utime * 1e-6:g} s, so its tick at t = {(end_utime + period_us) * 1e-6:g} s "
+                                 f"should have been the final one, but it sent "
+                                 + (f"t = {clock.utime * 1e-6:g} s" if clock is not None else "no final tick")
+                                 + "; the launcher stopped its processes at the mission's end")
+        else:
+            self.ignored_text = "mission ended (no clock: the launcher stopped its processes)"
+        return True
+
+    def grace_over(self) -> bool:
+        """The plant has had its time to end the run after the mission ended (none in real time,
+        where there are no acks to carry end_run)."""
+        grace_s = MISSION_END_GRACE_S if self.run.scenario.clock.mode == "lockstep" else 0.0
+        return time.monotonic() - self.wall >= grace_s
+
+    def outcome(self) -> tuple[str, str]:
+        if not self.seen(None):
+            return "failed", f"the mission did not end within duration_s = {self.run.scenario.duration_s:g} s"
+        end = self.end
+        if end.get("failed"):
+            return "failed", f"mission failed: {end.get('reason', '')}"
+        failed = [p["id"] for p in end.get("pois", []) if p.get("failed")]
+        if failed:  # the mission went on without them, but did not do what it was for
+            return "failed", (f"mission done, but {len(failed)} of {len(end['pois'])} POIs failed "
+                              f"({', '.join(map(str, failed))}): {end.get('reason', '')}")
+        return "ok", f"mission done: {end.get('reason', '')}"
+
+
+class Supervision:
+    """Follows a running run: our plant (its exit, its progress from its log, the mission's end),
+    or an external plant by its heartbeats; the progress line."""
+
+    def __init__(self, run: "RunState", handshakes: "Handshakes", mission: MissionEnd) -> None:
+        self.run = run
+        self.handshakes = handshakes
+        self.mission = mission
+
+    def progress(self, t_sim: float, wall: float, final: bool = False) -> None:
+        if not self.run.options.quiet:
+            print_progress(t_sim, wall, self.run.scenario.duration_s, final)
+
+    def follow_plant(self, lc, plant: Proc, logger: Proc, participants: list[Proc], wall_start: float) -> None:
+        """Our plant runs: until it ends (normally: return; otherwise _Abort naming the culprit),
+        a participant or the logger fails, the plant stalls, the wall-time limit or a signal.
+        The launcher no longer listens (a socket on the bus costs every process a wake-up per
+        message): the plant's progress comes from its log."""
+        r = self.run
+        last_progress = 0.0
+        watch = PlantWatch(plant, r.scenario.clock.ack_timeout_s)
+        while True:
+            if r.interrupted:
+                raise _Abort(interrupted_text(r.interrupted))
+            self.handshakes.announce(lc)
+            try:
+                plant.popen.wait(timeout=0.05 if r.done_file is not None else 0.2)
+            except subprocess.TimeoutExpired:
+                pass
+            if plant.poll() is not None:
+                if plant.exit_status != 0:
+                    why, culprits = plant_exit_reason(plant.exit_status, plant.tail(40))
+                    raise _Abort(why, *[p for p in participants if p.name in culprits], plant)
+                return
+            self.mission.seen(plant)
+            now = time.monotonic()
+            for p in participants:
+                if p.poll() is not None and p.exit_status != 0:
+                    raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
+            if logger.poll() is not None:
+                raise _Abort(f"logger {ended_text(logger.exit_status)}", logger)
+            stalled = watch.stalled(now)
+            if stalled:
+                raise _Abort(stalled, plant)
+            if now > r.deadline:
+                raise _Abort(r.wall_limit_text())
+            if now - last_progress >= 1.0:
+                t_sim = _last_progress(plant.log_path)
+                if t_sim is not None:
+                    self.progress(t_sim, now - wall_start)
+                last_progress = now
+
+    def follow_external_plant(self, lc, logger: Proc, participants: list[Proc]) -> bool:
         """The plant is someone else's: follow its heartbeats until our participants have ended on
         its final tick (False), or until it says it is done, its time reaches duration_s while
         the participants tick on navigation, or the mission has ended (True: they must be
         stopped); fail if it goes silent or one of ours fails."""
-        silence_s = self.s.processes.external_timeout_s
+        r, s, hs = self.run, self.run.scenario, self.handshakes
+        silence_s = s.processes.external_timeout_s
         wall_start = time.monotonic()
         last_beat, last_seen, last_progress = time.monotonic(), None, 0.0
         done_since = None
         while True:
-            if self.interrupted:
-                raise _Abort(interrupted_text(self.interrupted))
-            self._announce(lc)
+            if r.interrupted:
+                raise _Abort(interrupted_text(r.interrupted))
+            hs.announce(lc)
             lc.handle_timeout(100)
             now = time.monotonic()
-            hb = self.heartbeats.get("plant")
+            hb = hs.heartbeats.get("plant")
             # Progress: a running plant's time moves; before it runs, any change of its heartbeat
             # (it may be receiving while it waits to start). Acks alone are no progress: a plant
             # waiting for one keeps receiving the others' repeats.
@@ -156,7 +285,7 @@ class Supervision:
             if progress is not None and progress != last_seen:
                 last_seen, last_beat = progress, now
             if now - last_beat > silence_s:
-                raise _Abort(self._external_plant_stalled(silence_s, now))
+                raise _Abort(self.external_plant_stalled(silence_s, now))
             for p in [logger, *participants]:
                 if p.poll() is not None and p.exit_status != 0:
                     raise _Abort(f"{p.name} {ended_text(p.exit_status)}", p)
@@ -166,98 +295,32 @@ class Supervision:
                 done_since = done_since or now
                 if now - done_since > 5.0:
                     return True
-            if self.s.processes.tick_on == "nav" and max(self.nav_utime, hb.utime if hb else -1) >= \
-                    round(self.s.duration_s * 1e6):
+            if s.processes.tick_on == "nav" and max(hs.nav_utime, hb.utime if hb else -1) >= \
+                    round(s.duration_s * 1e6):
                 # No final tick without a clock: the run ends at duration_s of the plant's time, as
                 # soon as an AUV_NAV (or a heartbeat) stamped there is heard.
                 return True
-            if self._mission_end_seen(None) and self._end_run_ignored():
+            if self.mission.seen(None) and self.mission.ignored(hs.last_clock):
                 return True  # the mission ended and the plant did not end the run: stop ours at its end
-            if now > self.deadline:
-                raise _Abort(self._wall_limit_text())
+            if now > r.deadline:
+                raise _Abort(r.wall_limit_text())
             if now - last_progress >= 1.0 and hb is not None:
-                self._progress(max(hb.utime, 0) * 1e-6, now - wall_start)
+                self.progress(max(hb.utime, 0) * 1e-6, now - wall_start)
                 last_progress = now
 
-    def _external_plant_stalled(self, silence_s: float, now: float) -> str:
+    def external_plant_stalled(self, silence_s: float, now: float) -> str:
         """Why the external plant counts as stopped: silent, or heartbeats that show no progress
         (a lockstep plant waiting for an ack); with the participants' last times, so a missing
         ack shows as the one that stayed behind."""
-        hb, heard = self.heartbeats.get("plant"), self.heartbeat_wall.get("plant")
+        hs = self.handshakes
+        hb, heard = hs.heartbeats.get("plant"), hs.heartbeat_wall.get("plant")
         if hb is None or heard is None or now - heard > silence_s:
             what = f"the external plant sent no heartbeat for {silence_s:.0f} s"
         else:
             what = (f"the external plant made no progress for {silence_s:.0f} s: its heartbeats still come, "
                     f"but its time stays at {_sim_time_text(hb.utime)}")
-        others = [f"{name} at {_sim_time_text(self.heartbeats[name].utime)}" for name in self.lockstep_participants
-                  if name in self.heartbeats]
+        others = [f"{name} at {_sim_time_text(hs.heartbeats[name].utime)}" for name in self.run.lockstep_participants
+                  if name in hs.heartbeats]
         if others:
             what += f" (last heartbeats: {', '.join(others)}; a lockstep plant waits for every participant's SIM_ACK)"
         return what
-
-    def _progress(self, t_sim: float, wall: float, final: bool = False) -> None:
-        if not self.o.quiet:
-            print_progress(t_sim, wall, self.s.duration_s, final)
-
-    def _mission_end_seen(self, plant: Optional[Proc]) -> bool:
-        """Whether the planner has written its done file. The file appears whole (the planner
-        renames it into place) after the planner published its final status; the planner's ack
-        of that tick ends the run (sim_ack_t.end_run), so our plant stops by itself on the next
-        tick. Ours is sent SIGTERM if it has not stopped 10 s of wall time after the file appeared
-        (or at once in real-time mode, where no ack carries end_run): it publishes a final tick, on
-        which every participant ends. An external plant is never signalled (see _end_run_ignored)."""
-        if self.done_file is None:
-            return False
-        if self.mission_end is None:
-            try:
-                self.mission_end = json.loads(self.done_file.read_text())
-            except (OSError, ValueError):
-                return False
-            self.mission_end_wall = time.monotonic()
-        if plant is not None and plant.poll() is None and not self.mission_end_signalled and \
-                self._mission_end_grace_over():
-            plant.popen.send_signal(signal.SIGTERM)
-            self.mission_end_signalled = True
-        return True
-
-    def _end_run_ignored(self) -> bool:
-        """An external plant after the mission's end (the planner's ack of tick k carried end_run,
-        so tick k + 1 must be the final one): True once a SIM_CLOCK of this run stamped after
-        tick k + 1 and not final has come, or, with no clock to judge by (real time, tick_on
-        nav), at once. The run then ends at the mission's end: the launcher stops its processes,
-        and the outcome says the plant did not honour end_run (self.end_run_ignored)."""
-        if self.end_run_ignored:
-            return True
-        end_utime = int(self.mission_end.get("utime", -1)) if self.mission_end else -1
-        period_us = round(self.s.clock.control_period_s * 1e6)
-        clock = self.last_clock
-        if self.s.clock.mode == "lockstep" and self.s.processes.tick_on == "sim_clock":
-            late = clock is not None and clock.utime > end_utime + period_us and not clock.final_tick
-            if not late and not self._mission_end_grace_over():
-                return False
-            self.end_run_ignored = (f"the external plant did not honour end_run: the mission ended at t = "
-                                    f"{end_utime * 1e-6:g} s, so its tick at t = {(end_utime + period_us) * 1e-6:g} s "
-                                    f"should have been the final one, but it sent "
-                                    + (f"t = {clock.utime * 1e-6:g} s" if clock is not None else "no final tick")
-                                    + "; the launcher stopped its processes at the mission's end")
-        else:
-            self.end_run_ignored = "mission ended (no clock: the launcher stopped its processes)"
-        return True
-
-    def _mission_end_grace_over(self) -> bool:
-        """The plant has had its time to end the run after the mission ended (none in real time,
-        where there are no acks to carry end_run)."""
-        grace_s = MISSION_END_GRACE_S if self.s.clock.mode == "lockstep" else 0.0
-        return time.monotonic() - self.mission_end_wall >= grace_s
-
-    def _mission_outcome(self) -> tuple[str, str]:
-        if not self._mission_end_seen(None):
-            return "failed", f"the mission did not end within duration_s = {self.s.duration_s:g} s"
-        end = self.mission_end
-        if end.get("failed"):
-            return "failed", f"mission failed: {end.get('reason', '')}"
-        failed = [p["id"] for p in end.get("pois", []) if p.get("failed")]
-        if failed:  # the mission went on without them, but did not do what it was for
-            return "failed", (f"mission done, but {len(failed)} of {len(end['pois'])} POIs failed "
-                              f"({', '.join(map(str, failed))}): {end.get('reason', '')}")
-        return "ok", f"mission done: {end.get('reason', '')}"

@@ -123,24 +123,24 @@ def _clock(run_id: int, utime: int, final: bool = False) -> bytes:
 def test_the_launcher_takes_only_its_own_runs_clock(tmp_path):
     """What the launcher hears of an external plant's SIM_CLOCK: a clock of another run id (a
     second run on the bus, a replayed log) neither counts as this run's last tick nor ends it."""
-    la = _launcher(tmp_path, plant="external")
-    la._on_clock("SIM_CLOCK", _clock(la.run_id, 1_000_000))
-    la._on_clock("SIM_CLOCK", _clock(la.run_id ^ 1, 2_000_000, final=True))
+    la = _launcher(tmp_path, plant="external").handshakes
+    la.on_clock("SIM_CLOCK", _clock(la.run.run_id, 1_000_000))
+    la.on_clock("SIM_CLOCK", _clock(la.run.run_id ^ 1, 2_000_000, final=True))
     assert la.last_clock.utime == 1_000_000 and not la.last_clock.final_tick
     assert la.foreign_clocks == 1
 
 
 def test_the_launcher_ignores_an_untagged_clock(tmp_path):
-    la = _launcher(tmp_path, plant="external")
-    la._on_clock("SIM_CLOCK", _clock(0, 2_000_000, final=True))
+    la = _launcher(tmp_path, plant="external").handshakes
+    la.on_clock("SIM_CLOCK", _clock(0, 2_000_000, final=True))
     assert la.last_clock is None and la.foreign_clocks == 1
 
 
 def test_run_info_announces_the_run(tmp_path):
     la = _launcher(tmp_path)
-    la.lockstep_participants = ["logger", "open_loop"]
+    la.state.lockstep_participants = ["logger", "open_loop"]
     from auv import run_info_t
-    info = run_info_t.decode(la.run_info().encode())
+    info = run_info_t.decode(la.handshakes.run_info().encode())
     assert (info.run_id, info.scenario, info.duration_us, info.control_period_us, info.mode) == \
         (la.run_id, "listening.yaml", 1_000_000, 50_000, run_info_t.MODE_LOCKSTEP)
     assert list(info.participants) == ["logger", "open_loop"]

@@ -308,21 +308,21 @@ def test_metrics_record_which_success_criteria_were_checked(tmp_path):
     criteria = ["tracking_rms_max.surge_m: <= 0.5", "tracking_rms_max.yaw_deg: <= 2"]
 
     ok = {"status": "ok", "reason": "", "sim_time_s": 1.0, "tracking": {"surge": {"rms": 0.1}, "yaw": {"rms": 0.01}}}
-    assert launcher._judge(ok) == ("ok", "")
+    assert launcher.wrap.judge(ok) == ("ok", "")
     assert ok["success"] == {"checked": criteria, "unmet": [], "met": True}
 
     bad = {"status": "ok", "reason": "", "sim_time_s": 1.0, "tracking": {"surge": {"rms": 0.9}, "yaw": {"rms": 0.01}}}
-    assert launcher._judge(bad)[0] == "failed"
+    assert launcher.wrap.judge(bad)[0] == "failed"
     assert bad["success"]["checked"] == criteria and len(bad["success"]["unmet"]) == 1
     assert bad["success"]["met"] is False
 
     failed = {"status": "failed", "reason": "plant exited with status 4"}
-    launcher._judge(failed)
+    launcher.wrap.judge(failed)
     assert failed["success"]["checked"] == [] and "not_checked" in failed["success"]
 
     # Our plant runs to duration_s (1 s here) unless a mission ends the run: short of it, the run failed.
     short = {"status": "ok", "reason": "", "sim_time_s": 0.5, "tracking": {"surge": {"rms": 0.1}}}
-    assert launcher._judge(short) == ("failed", "the plant ended at t = 0.5 s, before duration_s = 1 s "
+    assert launcher.wrap.judge(short) == ("failed", "the plant ended at t = 0.5 s, before duration_s = 1 s "
                                                 "(see logs/plant.log)")
 
 

@@ -4,7 +4,7 @@ before the next event goes out, as the plant would.
 
     python node_probe.py LOG RUN_DIR OUT_RRD RESULT_JSON
 
-RUN_DIR is handed to the recorder (`--run-dir`, its scenario.resolved.yaml gives the vehicle).
+RUN_DIR is handed to the recorder (`--run-dir`); its config is the played run's recorder.json.
 SIM_ACK and AUV_HEARTBEAT events of the log are not replayed. The result JSON holds the
 recorder's exit status, the ticks played and acked, and the tail of its stderr.
 """
@@ -52,8 +52,10 @@ def main() -> int:
     lc.subscribe("AUV_HEARTBEAT", on_hb)
     stderr_path = out_rrd.with_suffix(".stderr")
     with open(stderr_path, "wb") as err:
+        # the recorder's config as the launcher wrote it for the run whose log is played
         proc = subprocess.Popen([sys.executable, "-m", "viz", "--run-dir", str(run_dir), "--out", str(out_rrd),
-                                 "--lcm-url", url], stdin=subprocess.DEVNULL, stdout=err, stderr=subprocess.STDOUT)
+                                 "--config", str(log.parent / "recorder.json"), "--lcm-url", url],
+                                stdin=subprocess.DEVNULL, stdout=err, stderr=subprocess.STDOUT)
 
     def wait(cond, timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
