@@ -1,7 +1,7 @@
 """nav_udp: thin main of the navigation UDP bridge (the thesis's "Gavia link", Helgason 2012
 sec. 4.2.2: the vehicle's depth, heading and position sent to the autopilot).
 
-    python -m links.nav_udp [--listen 127.0.0.1:9870]
+    python -m links.nav_udp [--listen 127.0.0.1:9870] [--config FILE]
 
 Receives one navigation datagram per UDP packet and publishes it as auv.nav_t on AUV_NAV, with
 a validity bit set only for the fields present; AUV_HEARTBEAT (name --name) once a second with
@@ -28,20 +28,11 @@ from __future__ import annotations
 import argparse
 import socket
 import sys
+from pathlib import Path
 
 from auvbus.cli import add_bus_arguments, bus_config
-
-DEFAULT_LISTEN = "127.0.0.1:9870"
-
-
-def parse_listen(text: str) -> tuple[int, tuple[str, int]]:
-    """'HOST:PORT' or '[V6HOST]:PORT' -> (address family, (host, port))."""
-    host, sep, port_s = text.rpartition(":")
-    if not sep or not host or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
-    if host.startswith("[") and host.endswith("]"):
-        return socket.AF_INET6, (host[1:-1], int(port_s))
-    return socket.AF_INET, (host, int(port_s))
+from auvbus.configfile import ConfigError, ConfigFile
+from links.nav_udp.config import DEFAULT_LISTEN, DEFAULT_NAME, nav_udp_config
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,26 +42,36 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Navigation UDP bridge: UDP navigation datagrams -> auv.nav_t on AUV_NAV.",
         epilog=doc[doc.index("Datagram format"):])
-    parser.add_argument("--listen", type=parse_listen, default=parse_listen(DEFAULT_LISTEN), metavar="HOST:PORT",
+    parser.add_argument("--config", type=Path, metavar="FILE",
+                        help="JSON config with the keys listen and name (links/nav_udp/config.py); an option "
+                             "given here wins over it")
+    parser.add_argument("--listen", type=str, default=None, metavar="HOST:PORT",
                         help=f"UDP address to receive on (default {DEFAULT_LISTEN}: this host only)")
-    parser.add_argument("--name", default="nav_udp", help="process name on AUV_HEARTBEAT")
+    parser.add_argument("--name", default=None, help=f"process name on AUV_HEARTBEAT (default {DEFAULT_NAME})")
     add_bus_arguments(parser, ticks=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    family, address = args.listen
-    label = f"{address[0]}:{address[1]}" if family == socket.AF_INET else f"[{address[0]}]:{address[1]}"
-    sock = socket.socket(family, socket.SOCK_DGRAM)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
-        sock.bind(address)
+        config = nav_udp_config(ConfigFile.read(str(args.config)) if args.config is not None else None,
+                                args.listen, args.name)
+    except ConfigError as e:
+        print(f"nav_udp: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:
+        parser.error(f"argument --listen: {e}")
+    sock = socket.socket(config.family, socket.SOCK_DGRAM)
+    try:
+        sock.bind(config.address)
     except OSError as e:
-        print(f"{args.name}: cannot bind UDP {label}: {e}", file=sys.stderr)
+        print(f"{config.name}: cannot bind UDP {config.label}: {e}", file=sys.stderr)
         sock.close()
         return 4
     from links.nav_udp.node import NavUdpNode
-    return NavUdpNode(args.name, bus_config(args), sock, label).run()
+    return NavUdpNode(config.name, bus_config(args), sock, config.label).run()
 
 
 if __name__ == "__main__":

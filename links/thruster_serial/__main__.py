@@ -39,8 +39,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pathlib import Path
+
 from auvbus.cli import add_bus_arguments, bus_config
+from auvbus.configfile import ConfigError, ConfigFile
 from links.servo import ServoBridgeCore, parse_channel_map, parse_name_list
+from links.thruster_serial.config import DEFAULTS, thruster_serial_config
 
 
 def _positive(text: str) -> float:
@@ -79,26 +83,33 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Thruster serial bridge: AUV_THRUSTER_CMD -> servo angle lines (90 = stop) on a serial port.",
         epilog=epilog)
-    parser.add_argument("--port", required=True,
-                        help="serial device (e.g. /dev/ttyUSB0, /dev/ttyACM0) or a pyserial URL (e.g. loop://)")
-    parser.add_argument("--baud", type=int, default=115200, help="baud rate (default %(default)s)")
-    parser.add_argument("--map", required=True, type=_channel_map, metavar="NAME=CH,...",
-                        help="thruster name (as in the vehicle file) = channel number, e.g. sway_fore=1,sway_aft=2")
-    parser.add_argument("--ignore", type=_names, default=[], metavar="NAME,...",
+    parser.add_argument("--config", type=Path, metavar="FILE",
+                        help="JSON config with the options' keys (port, baud, map, ignore, rate_hz, stale_s, "
+                             "keepalive_s, open_delay_s, name: links/thruster_serial/config.py); an option given "
+                             "here wins over it")
+    parser.add_argument("--port", default=None,
+                        help="serial device (e.g. /dev/ttyUSB0, /dev/ttyACM0) or a pyserial URL (e.g. loop://); "
+                             "needed here or in --config")
+    parser.add_argument("--baud", type=int, default=None, help=f"baud rate (default {DEFAULTS['baud']})")
+    parser.add_argument("--map", type=_channel_map, default=None, metavar="NAME=CH,...",
+                        help="thruster name (as in the vehicle file) = channel number, e.g. sway_fore=1,sway_aft=2; "
+                             "needed here or in --config")
+    parser.add_argument("--ignore", type=_names, default=None, metavar="NAME,...",
                         help="thruster names this link accepts in commands but does not drive (e.g. stern, "
                              "driven by the vehicle's own software); any other unmapped name rejects the message")
-    parser.add_argument("--rate-hz", type=_positive, default=20.0,
-                        help="at most this many update lines per second (default %(default)s)")
-    parser.add_argument("--stale-s", type=_positive, default=0.5,
-                        help="all-stop when no valid command came for this long, wall time (default %(default)s)")
-    parser.add_argument("--keepalive-s", type=_non_negative, default=0.0,
+    parser.add_argument("--rate-hz", type=_positive, default=None,
+                        help=f"at most this many update lines per second (default {DEFAULTS['rate_hz']:g})")
+    parser.add_argument("--stale-s", type=_positive, default=None,
+                        help=f"all-stop when no valid command came for this long, wall time "
+                             f"(default {DEFAULTS['stale_s']:g})")
+    parser.add_argument("--keepalive-s", type=_non_negative, default=None,
                         help="repeat the current line when nothing was written for this long; 0 = off "
-                             "(default %(default)s)")
-    parser.add_argument("--open-delay-s", type=_non_negative, default=0.0,
+                             f"(default {DEFAULTS['keepalive_s']:g})")
+    parser.add_argument("--open-delay-s", type=_non_negative, default=None,
                         help="wait this long after opening the port before the first line (an Arduino resets "
                              "when the port opens and its bootloader eats the first bytes: use 1-2) "
-                             "(default %(default)s)")
-    parser.add_argument("--name", default="thruster_serial", help="process name on AUV_HEARTBEAT")
+                             f"(default {DEFAULTS['open_delay_s']:g})")
+    parser.add_argument("--name", default=None, help=f"process name on AUV_HEARTBEAT (default {DEFAULTS['name']})")
     add_bus_arguments(parser, ticks=False)
     return parser
 
@@ -106,21 +117,31 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    given = {"port": args.port, "baud": args.baud, "map": args.map, "ignore": args.ignore, "rate_hz": args.rate_hz,
+             "stale_s": args.stale_s, "keepalive_s": args.keepalive_s, "open_delay_s": args.open_delay_s,
+             "name": args.name}
     try:
-        core = ServoBridgeCore(args.map, rate_hz=args.rate_hz, stale_s=args.stale_s,
-                               keepalive_s=args.keepalive_s, ignored=tuple(args.ignore))
+        config = thruster_serial_config(ConfigFile.read(str(args.config)) if args.config is not None else None, given)
+    except ConfigError as e:
+        print(f"thruster_serial: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:
+        parser.error(str(e))
+    try:
+        core = ServoBridgeCore(config.channels, rate_hz=config.rate_hz, stale_s=config.stale_s,
+                               keepalive_s=config.keepalive_s, ignored=config.ignore)
     except ValueError as e:
         parser.error(str(e))
     import serial  # pyserial; imported here so --help works without it
 
     from links.thruster_serial.node import ThrusterSerialNode
     try:
-        port = serial.serial_for_url(args.port, baudrate=args.baud, timeout=0, write_timeout=1.0)
+        port = serial.serial_for_url(config.port, baudrate=config.baud, timeout=0, write_timeout=1.0)
     except (serial.SerialException, OSError, ValueError) as e:
-        print(f"{args.name}: cannot open {args.port}: {e}", file=sys.stderr)
+        print(f"{config.name}: cannot open {config.port}: {e}", file=sys.stderr)
         return 4
-    node = ThrusterSerialNode(args.name, bus_config(args), core, port, args.port)
-    return node.run(open_delay_s=args.open_delay_s)
+    node = ThrusterSerialNode(config.name, bus_config(args), core, port, config.port)
+    return node.run(open_delay_s=config.open_delay_s)
 
 
 if __name__ == "__main__":
