@@ -57,7 +57,7 @@ def _cmd_run(args) -> int:
     options = RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url, channel_prefix=args.channel_prefix,
                          wall_timeout_s=args.wall_timeout_s, quiet=args.quiet,
                          recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
-                         spawn_viewer=args.spawn_viewer)
+                         spawn_viewer=args.spawn_viewer, plots=not args.no_plot)
     try:
         result = Launcher(resolved, options).run()  # RunRefused before it starts anything
     except RunRefused as e:
@@ -168,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
                         "--spawn-viewer), 'none'. Both give the same entity layout")
     p.add_argument("--spawn-viewer", action="store_true",
                    help="watch while it runs: live recorder streaming to a Rerun viewer it spawns on 127.0.0.1")
+    p.add_argument("--no-plot", action="store_true",
+                   help="do not draw summary.png (`auvsim finish RUN_DIR` can draw it later)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("finish", help="write metrics.json, the plot and the recording of a run folder from its log",
