@@ -144,3 +144,44 @@ def test_run_info_announces_the_run(tmp_path):
     assert (info.run_id, info.scenario, info.duration_us, info.control_period_us, info.mode) == \
         (la.run_id, "listening.yaml", 1_000_000, 50_000, run_info_t.MODE_LOCKSTEP)
     assert list(info.participants) == ["logger", "open_loop"]
+
+
+def test_no_plot_leaves_the_summary_plot_out_and_the_rest_in(runner):
+    path = runner.write(scenario("no_plot", 1.0, commands={"stern": 0.2}))
+    p = subprocess.run([*runner.argv(path), "--no-plot"], capture_output=True, text=True, timeout=RUN_TIMEOUT_S,
+                       stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stderr
+    run_dir = Path(p.stdout.strip().splitlines()[-1])
+    assert (run_dir / "metrics.json").exists() and (run_dir / "recording.rrd").exists()
+    assert not (run_dir / "summary.png").exists()
+
+
+HOST_KEYS = ("wall_time_s", "realtime_factor", "processes", "run_id", "bus", "cpus", "clock_timing")
+
+
+def test_a_resolved_scenario_runs_as_its_file_does_and_later_runs_find_their_bus_ready(tmp_path):
+    """auvsim.run_scenario with the scenario resolved beforehand (as a sweep's worker does) gives
+    the metrics the file gives (lockstep is deterministic; what measures the host aside). From a
+    process's second run on, the next run's namespace agent is started while a run goes: it is
+    there, alive, once the second run has ended, and the third run's bus is private as ever."""
+    import yaml
+
+    import auvsim
+    from auvsim.launcher import run as launcher_run
+    from auvsim.schema import load_scenario
+    path = tmp_path / "resolved.yaml"
+    path.write_text(yaml.safe_dump(scenario("resolved", 1.0, commands={"stern": 0.2}), sort_keys=False))
+    options = {"recorder": "none", "plots": False, "quiet": True}
+    first = auvsim.run_scenario(path, tmp_path / "runs", **options)
+    assert launcher_run._SPARE._spare is None  # one run: no spare
+    second = auvsim.run_scenario(load_scenario(path), tmp_path / "runs", **options)
+    assert first.status == second.status == "ok", (first.reason, second.reason)
+    same = {k: v for k, v in first.metrics.items() if k not in HOST_KEYS}
+    assert same == {k: v for k, v in second.metrics.items() if k not in HOST_KEYS}
+    spare = launcher_run._SPARE._spare
+    assert spare is not None and spare.alive()
+    third = auvsim.run_scenario(path, tmp_path / "runs", **options)
+    assert third.status == "ok" and third.metrics["bus"]["isolation"].startswith("private")
+    assert not spare.alive()  # the third run's own: it ended with that run
+    assert launcher_run._SPARE._spare is not None and launcher_run._SPARE._spare is not spare  # the fourth's
+    launcher_run._SPARE.close()
