@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +56,7 @@ import yaml
 
 from auvbus.contract import VALID_ALTITUDE, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, VALID_VELOCITY, Mode, Phase
 from viz import _analytics
+from viz.geo import GeoOrigin, nearest_target
 from viz.channels import RECORDED_CHANNELS
 
 _analytics.disable()  # before Rerun is imported (also when viz/__init__ did not run first)
@@ -63,6 +65,7 @@ import rerun as rr  # noqa: E402
 import rerun.blueprint as rrb  # noqa: E402
 
 TIMELINE = "sim_time"
+_UTIME = struct.Struct(">q")
 APPLICATION_ID = "auvsim"
 
 # RECORDED_CHANNELS (viz/channels.py): the channels the recorder turns into entities (SIM_CLOCK,
@@ -76,10 +79,70 @@ FOOTPRINT_STEP_RAD = math.radians(10.0)   # ... or this much turn
 
 DEG = 180.0 / math.pi
 
-COLOR_TRUTH = (60, 140, 255)
-COLOR_NAV = (255, 150, 40)
+# One hue per kind of thing, far apart (tests/viz check their CIE Lab distances): true track blue,
+# navigation orange, the plan's mapping legs violet (survey and transit legs grey), the reference
+# green, POI rectangles pink, detections yellow, hidden targets white (red once missed).
+COLOR_TRUTH = (30, 110, 255)
+COLOR_NAV = (255, 140, 0)
+COLOR_PLAN_MAPPING = (170, 0, 255)
+COLOR_PLAN_OTHER = (170, 170, 170)
+COLOR_REFERENCE = (40, 200, 90)
+COLOR_POI = (240, 60, 170)
+COLOR_DETECTION = (255, 230, 0)
+COLOR_TARGET = (235, 235, 235)
+COLOR_TARGET_MISSED = (230, 30, 30)
 COLOR_HULL = (230, 200, 40)
 COLOR_THRUST = (230, 60, 60)
+COLOR_SWATH = (0, 190, 200, 35)
+COLOR_FOOTPRINT = (80, 220, 120, 60)
+
+# Widths and sizes in ui points (pixels at 100 % UI scale, whatever the zoom): a mission of 50 m
+# and a hull of 3.5 m stay readable in the same view. The hull itself is to scale.
+TRACK_WIDTH_UI = 1.5          # true and navigation tracks, plan legs [ui points, radius]
+MARKER_RADIUS_UI = 6.0        # the vehicle's marker at its CG, seen however far out [ui points]
+POINT_RADIUS_UI = 5.0         # waypoints, detections, targets, the reference [ui points]
+
+# Thinning: the time series, the pose and the thrust arrows get one row per RECORD_PERIOD_S of
+# simulation time (10 Hz: at a viewer's playback rate and a panel's width nothing finer can be told
+# apart in a mission of minutes); the last message of each channel is always recorded. Events
+# (faults, watchdog, phases, coverage steps) are read from every message.
+RECORD_PERIOD_S = 0.1
+# ... and at most this many rows per series over a whole run (the replay, which knows the run's
+# length, thins a long run further: the demo's 1090 s get one row per 0.27 s). A time-series panel
+# is at most about 2000 pixels wide: 4000 rows are two a pixel seen whole.
+MAX_ROWS_PER_SERIES = 4000
+
+
+def record_period_for(span_s: float) -> float:
+    """The thinning period of a recording of `span_s` of simulation time [s]."""
+    return max(RECORD_PERIOD_S, span_s / MAX_ROWS_PER_SERIES)
+# Channels whose messages between two rows are not needed at all (no event in them): the replay
+# does not even decode those (their utime, the first field of every type, says which).
+ROWS_ONLY_CHANNELS = frozenset({"AUV_STATE", "AUV_NAV", "AUV_THRUSTER_CMD"})
+# Channels with events: every message is read, rows are thinned.
+SAMPLED_CHANNELS = frozenset({"AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS", "AUV_MISSION_STATUS"})
+
+# The fields of a sampled channel whose change is an event: a message between two rows whose
+# bytes at those fields (and whose length) are those of the last one decoded is not decoded.
+EVENT_FIELDS = {"AUV_THRUSTER_STATE": ("watchdog_tripped",), "AUV_AUTOPILOT_STATUS": ("fault",)}
+
+# Entities drawn from the start of the run to the cursor (the blueprint's visible time range), so
+# that they build up: the paths, the camera footprints and the survey swath.
+SWATH_ENTITY = "/mission/survey/swath"
+SWATH_STEP_M = 1.0                # a new piece of swath after this much travel while surveying ...
+SWATH_ALONG_RAD = math.radians(20.0)   # ... within this of the heading (or its reverse)
+GEO_TRACK_ENTITIES = ("/geo/track/truth", "/geo/track/nav")
+GEO_TRAIL_STEP_M = 0.5            # the map's tracks: a vertex per this much travel
+GEO_PERIOD_S = 1.0                # the map's vehicle point: one row per this much time
+VIEW_3D_NAME = "3D (NED: x north, y east, z down)"
+VIEW_TOP_NAME = "Top-down (north up)"
+FOV_Y_RAD = math.radians(55.0)    # the Rerun viewer's vertical field of view of a 3D view
+
+
+def utime_of(data: bytes) -> int:
+    """The utime of an encoded message of ours without decoding it: every type's first field is
+    `int64_t utime` (lcmtypes/*.lcm), after LCM's 8-byte fingerprint, big-endian."""
+    return _UTIME.unpack_from(data, 8)[0]
 
 
 # ----------------------------------------------------------------------------- vehicle
@@ -104,6 +167,22 @@ class VehicleInfo:
     known: bool = False  # False: defaults, the run folder said nothing
     camera_fov_deg: Optional[tuple[float, float]] = None  # mission camera (along, across track)
     camera_max_altitude_m: float = math.inf  # images from higher up do not count (as the planner's coverage)
+    hidden_targets: tuple[tuple[int, float, float], ...] = ()  # (id, north, east) [m] of the survey's targets
+    survey_area: Optional[tuple] = None   # ((north, east) centre [m], length [m], width [m], heading [rad])
+    swath_width_m: Optional[float] = None  # the survey sensor's full swath [m]
+    origin: Optional[GeoOrigin] = None     # where NED (0, 0) is on the globe (mission.origin)
+
+    def mission_extent_ne(self) -> Optional[tuple[float, float, float, float]]:
+        """(north min, east min, north max, east max) [m] of the survey area, the targets and the
+        start; None when the vehicle info has no mission."""
+        if self.survey_area is None and not self.hidden_targets:
+            return None
+        pts = [self.initial_position_ned_m[:2]] + [t[1:] for t in self.hidden_targets]
+        if self.survey_area is not None:
+            from viz.geo import rectangle_ne
+            pts += [tuple(c) for c in rectangle_ne(*self.survey_area)]
+        ns_, es = [p[0] for p in pts], [p[1] for p in pts]
+        return min(ns_), min(es), max(ns_), max(es)
 
     @staticmethod
     def from_resolved(resolved: dict) -> "VehicleInfo":
@@ -116,6 +195,10 @@ class VehicleInfo:
             thrusters = vehicle.get("thrusters") or []
         env = scenario.get("environment") or resolved.get("environment") or {}
         init = scenario.get("initial_state") or resolved.get("initial_state") or {}
+        mission = scenario.get("mission") or {}
+        survey = mission.get("survey") or {}
+        area = survey.get("area")
+        swath = (mission.get("detection") or {}).get("swath_width_m") or survey.get("swath_width_m")
         return VehicleInfo(
             name=str(vehicle.get("name", "vehicle")),
             length_m=float(hull.get("length_m", 1.0)),
@@ -129,7 +212,14 @@ class VehicleInfo:
             known=True,
             camera_fov_deg=_camera_fov((scenario.get("mission") or {}).get("camera")),
             camera_max_altitude_m=_camera_max_altitude((scenario.get("mission") or {}).get("camera"),
-                                                       env.get("seabed_depth_m")))
+                                                       env.get("seabed_depth_m")),
+            hidden_targets=tuple((int(t["id"]), float(t["position_ne_m"][0]), float(t["position_ne_m"][1]))
+                                 for t in mission.get("hidden_targets") or []),
+            survey_area=((float(area["center_ne_m"][0]), float(area["center_ne_m"][1])), float(area["length_m"]),
+                         float(area["width_m"]), math.radians(float(area.get("heading_deg", 0.0))))
+            if area else None,
+            swath_width_m=float(swath) if swath else None,
+            origin=GeoOrigin.from_mission(mission))
 
     @staticmethod
     def from_run_dir(run_dir: Path) -> "VehicleInfo":
@@ -158,6 +248,11 @@ def quat_xyzw_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, fl
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
             cr * cp * cy + sr * sp * sy)
+
+
+def _ned_text(p: Sequence[float]) -> str:
+    """A NED position as people read it: N 29.2 E -2.6 D 3.0 (0.1 m)."""
+    return f"N {p[0]:.1f} E {p[1]:.1f} D {p[2]:.1f}"
 
 
 def _finite(values: Iterable[float]) -> bool:
@@ -208,6 +303,71 @@ def _arrows(values: np.ndarray):
     return rr.Arrows3D.columns(vectors=values.reshape(n * (w // 3), 3).astype(np.float32)).partition([w // 3] * n)
 
 
+def _flat_boxes(values: np.ndarray):
+    """Rows of (centre, half sizes, quaternion xyzw) -> one Boxes3D a row (colour and fill static)."""
+    return rr.Boxes3D.columns(centers=values[:, 0:3], half_sizes=values[:, 3:6], quaternions=values[:, 6:10])
+
+
+def _geo_segments(origin: GeoOrigin):
+    """Rows of two NED points -> GeoLineStrings columns (one segment a row), converted about `origin`."""
+    def make(values: np.ndarray):
+        n = len(values)
+        return rr.GeoLineStrings.columns(line_strings=origin.lat_lon(values.reshape(2 * n, 3)).reshape(n, 2, 2))
+    return make
+
+
+def _geo_points(origin: GeoOrigin):
+    """Rows of one NED point -> GeoPoints columns, converted about `origin`."""
+    def make(values: np.ndarray):
+        return rr.GeoPoints.columns(positions=origin.lat_lon(values))
+    return make
+
+
+def _ui(radius: float) -> np.ndarray:
+    return rr.components.Radius.ui_points(radius)
+
+
+_FLIP = {"boolean": lambda v: not v, "int8_t": lambda v: v ^ 0x01, "int16_t": lambda v: v ^ 0x0101,
+         "int32_t": lambda v: v ^ 0x01010101, "int64_t": lambda v: v ^ 0x0101010101010101}
+
+
+class _EventBytes:
+    """Where a channel's event fields are in its encoded messages, learnt from LCM's own encoder:
+    the message is encoded with each field changed in every byte, and the bytes that differ are
+    the field's. `same(data)`: a message of the same length with the same bytes there (so the
+    same event fields as the message learnt from). None of it when the encoding does not give
+    the message's bytes back."""
+    __slots__ = ("length", "checks")
+
+    def __init__(self, msg, data: bytes, fields: Sequence[str]) -> None:
+        self.length = -1
+        self.checks: tuple = ()
+        try:
+            if msg.encode() != data:
+                return
+            checks = []
+            for name in fields:
+                changed = type(msg).decode(data)
+                typename = msg.__typenames__[msg.__slots__.index(name)]
+                setattr(changed, name, _FLIP[typename](getattr(msg, name)))
+                other = changed.encode()
+                if len(other) != len(data):
+                    return
+                checks += [(i, data[i]) for i in range(8, len(data)) if other[i] != data[i]]
+            self.checks = tuple(checks)
+            self.length = len(data) if checks else -1
+        except (AttributeError, KeyError, ValueError, TypeError, struct.error):
+            self.length = -1
+
+    def same(self, data: bytes) -> bool:
+        if len(data) != self.length:
+            return False
+        for i, b in self.checks:
+            if data[i] != b:
+                return False
+        return True
+
+
 class _Trail:
     """A path drawn as segments: a new one whenever the point moved at least `min_step_m`."""
     __slots__ = ("buffer", "min_step2", "last")
@@ -231,17 +391,39 @@ class _Trail:
 
 # ----------------------------------------------------------------------------- blueprint
 
-def make_blueprint(channels: Optional[Iterable[str]] = None) -> rrb.Blueprint:
-    """3D view (with the event log below it) beside tabs of time-series panels. With `channels`,
-    panels of channels that do not occur are left out."""
+def top_down_eye(vehicle: Optional[VehicleInfo]) -> tuple[list[float], list[float]]:
+    """(eye, look target) of the top-down view: straight above the mission's extent (the survey
+    area, the targets and the start), high enough that the viewer's 55 deg field of view holds it
+    with a margin; without a mission, 20 m above the start."""
+    v = vehicle or VehicleInfo()
+    seabed = v.seabed_depth_m if v.seabed_depth_m is not None else 0.0
+    extent = v.mission_extent_ne()
+    if extent is None:
+        n, e = v.initial_position_ned_m[:2]
+        return [n, e, seabed - 20.0], [n, e, seabed]
+    n0, e0, n1, e1 = extent
+    span = max(n1 - n0, e1 - e0, v.length_m) + 10.0          # 5 m of margin on each side
+    height = span / (2.0 * math.tan(FOV_Y_RAD / 2.0))
+    cn, ce = (n0 + n1) / 2.0, (e0 + e1) / 2.0
+    return [cn, ce, seabed - height], [cn, ce, seabed]
+
+
+def make_blueprint(channels: Optional[Iterable[str]] = None, vehicle: Optional[VehicleInfo] = None) -> rrb.Blueprint:
+    """The 3D view and a top-down view of the same scene side by side (the event log below them)
+    beside tabs of time-series panels, and a map tab when the vehicle info has a globe origin. With
+    `channels`, panels of channels that do not occur are left out; `vehicle` places the top-down
+    camera over the mission."""
     have = set(channels) if channels is not None else set(RECORDED_CHANNELS)
     trail_range = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                         end=rrb.TimeRangeBoundary.cursor_relative())
-    view3d = rrb.Spatial3DView(name="3D (NED: x north, y east, z down)", origin="/",
-                               contents=["+ /auv/**", "+ /mission/**", "+ /world/**"],
-                               overrides={**{e: [rr.LineStrips3D.from_fields().visualizer(), trail_range]
-                                             for e in TRAJECTORY_ENTITIES},
-                                          FOOTPRINT_ENTITY: [trail_range]})
+    contents = ["+ /auv/**", "+ /mission/**", "+ /world/**"]
+    overrides = {**{e: [rr.LineStrips3D.from_fields().visualizer(), trail_range] for e in TRAJECTORY_ENTITIES},
+                 FOOTPRINT_ENTITY: [trail_range], SWATH_ENTITY: [trail_range]}
+    view3d = rrb.Spatial3DView(name=VIEW_3D_NAME, origin="/", contents=contents, overrides=overrides)
+    eye, target = top_down_eye(vehicle)
+    top = rrb.Spatial3DView(name=VIEW_TOP_NAME, origin="/", contents=contents, overrides=overrides,
+                            eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=eye,
+                                                           look_target=target, eye_up=[1.0, 0.0, 0.0]))
     events = rrb.TextLogView(name="Events", origin="/", contents=["+ /auv/**", "+ /mission/**"])
 
     def ts(origin: str, name: str) -> rrb.TimeSeriesView:
@@ -267,7 +449,11 @@ def make_blueprint(channels: Optional[Iterable[str]] = None) -> rrb.Blueprint:
         tabs.append(rrb.Grid(*panels, grid_columns=2, name="Thrusters"))
     if "AUV_MISSION_STATUS" in have:
         tabs.append(rrb.Grid(ts("/plots/mission/coverage", "POI coverage [0..1]"), name="Mission"))
-    left = rrb.Vertical(view3d, events, row_shares=[3, 1])
+    if vehicle is not None and vehicle.origin is not None:
+        # OpenStreetMap tiles: the viewer fetches them when this tab is shown, nothing else does
+        tabs.append(rrb.MapView(origin="/geo", name="Map", zoom=19.0, background=rrb.MapProvider.OpenStreetMap,
+                                overrides={e: [trail_range] for e in GEO_TRACK_ENTITIES}))
+    left = rrb.Vertical(rrb.Horizontal(view3d, top), events, row_shares=[3, 1])
     layout = rrb.Horizontal(left, rrb.Tabs(*tabs), column_shares=[3, 2]) if tabs else left
     return rrb.Blueprint(layout, rrb.TimePanel(timeline=TIMELINE), collapse_panels=False)
 
@@ -321,20 +507,28 @@ class Recorder:
     pose_source: "auto" (AUV_NAV drives /auv/body until the first AUV_STATE, AUV_STATE from then
     on), "state" or "nav". flush_period_s: simulation time between column sends; None leaves
     flushing to the caller (`flush()`). Either way a buffer is sent when it holds max_rows rows.
-    trail_step_m: path resolution.
+    trail_step_m: path resolution. record_period_s: the thinning of rows (RECORD_PERIOD_S; 0 records
+    every message).
     """
 
     def __init__(self, rec: rr.RecordingStream, vehicle: Optional[VehicleInfo] = None, *,
                  flush_period_s: Optional[float] = 1.0, max_rows: int = 4096, trail_step_m: float = 0.01,
-                 pose_source: str = "auto") -> None:
+                 pose_source: str = "auto", record_period_s: float = RECORD_PERIOD_S) -> None:
         if pose_source not in ("auto", "state", "nav"):
             raise ValueError(f"pose_source must be auto, state or nav, not {pose_source!r}")
+        if not (math.isfinite(record_period_s) and record_period_s >= 0.0):
+            raise ValueError(f"record_period_s must be >= 0 s, not {record_period_s!r}")
         self.rec = rec
         self.vehicle = vehicle or VehicleInfo()
         self.flush_period_us = int(round(flush_period_s * 1e6)) if flush_period_s is not None else None
+        self.record_period_us = int(round(record_period_s * 1e6))
+        self._next_due: dict[str, int] = {}     # channel -> utime from which its next row is due
+        self._held: dict[str, tuple] = {}       # channel -> (utime, message or raw bytes, decoder) not yet recorded
         self.max_rows = max_rows
         self.pose_source = pose_source
         self.messages: dict[str, int] = {}
+        self.undecodable = 0   # encoded messages (on_encoded) that did not decode
+        self._event_bytes: dict[str, _EventBytes] = {}
         self._buffers: dict[str, _Buffer] = {}
         self._last_flush_utime: Optional[int] = None
         self._seen_state = False
@@ -352,6 +546,15 @@ class Recorder:
         self._seabed_pending: Optional[tuple] = None  # the vehicle's seabed, laid at the first message
         self._plan_shown: set[str] = set()            # plan entities the newest plan drew
         self._last_footprint: Optional[tuple[float, float, float]] = None
+        self._last_swath: Optional[tuple[float, float]] = None
+        self._first_utime: Optional[int] = None
+        self._found_targets: dict[int, tuple[int, float]] = {}   # target id -> (POI id, error [m])
+        self._targets_missed_logged = False
+        origin = self.vehicle.origin
+        self._geo_next_us: Optional[int] = None
+        if origin is not None:
+            self._geo_trails = {e: _Trail(self._buffer(e, _geo_segments(origin), 6), GEO_TRAIL_STEP_M)
+                                for e in GEO_TRACK_ENTITIES}
         self._handlers = {
             "AUV_STATE": self._on_state, "AUV_NAV": self._on_nav, "AUV_THRUSTER_STATE": self._on_thruster_state,
             "AUV_THRUSTER_CMD": self._on_thruster_cmd, "AUV_REFERENCE": self._on_reference,
@@ -367,7 +570,52 @@ class Recorder:
         if handler is None or self._closed:
             return
         self.messages[channel] = self.messages.get(channel, 0) + 1
-        utime = int(msg.utime)
+        self._handle(channel, handler, int(msg.utime), msg)
+
+    def on_encoded(self, channel: str, data: bytes, decode: Callable[[bytes], object]) -> None:
+        """Records one encoded message: as on_message(channel, decode(data)), but a message the
+        thinning leaves out of a rows-only channel is not decoded (the last one is kept, to be
+        recorded at close)."""
+        handler = self._handlers.get(channel)
+        if handler is None or self._closed:
+            return
+        self.messages[channel] = self.messages.get(channel, 0) + 1
+        events = self._event_bytes.get(channel) if channel in EVENT_FIELDS else None
+        if self.record_period_us and (channel in ROWS_ONLY_CHANNELS or events is not None):
+            utime = utime_of(data)
+            if not self._due(channel, utime, peek=True) and (events is None or events.same(data)):
+                self._before(utime)
+                self._held[channel] = (utime, data, decode)
+                self._after(utime)
+                return
+        msg = self._decode(channel, data, decode)
+        if msg is None:
+            return
+        if channel in EVENT_FIELDS and (events is None or not events.same(data)):
+            self._event_bytes[channel] = _EventBytes(msg, data, EVENT_FIELDS[channel])
+        self._handle(channel, handler, int(msg.utime), msg)
+
+    def _decode(self, channel: str, data: bytes, decode: Callable[[bytes], object]):
+        """The decoded message, or None for one that does not decode (counted: `undecodable`)."""
+        try:
+            return decode(data)
+        except Exception:  # noqa: BLE001 - a corrupt event is skipped, as auvbus.eventlog does
+            self.undecodable += 1
+            self.messages[channel] -= 1
+            return None
+
+    def _due(self, channel: str, utime: int, peek: bool = False) -> bool:
+        """Whether a row of `channel` is due at `utime` (the first message, then the first one at
+        least record_period_s after the last row); a due one (unless `peek`) moves the next due time."""
+        due = self._next_due.get(channel)
+        if due is not None and utime < due:
+            return False
+        if not peek:
+            self._next_due[channel] = utime + self.record_period_us
+        return True
+
+    def _before(self, utime: int) -> None:
+        """What every message does first: the periodic flush, the things laid at the first message."""
         if self.flush_period_us is not None:
             last = self._last_flush_utime
             if last is None:
@@ -375,9 +623,48 @@ class Recorder:
             elif utime - last >= self.flush_period_us:
                 self.flush()
                 self._last_flush_utime = utime
-        handler(utime, msg)
+        if self._first_utime is None:
+            self._first_utime = utime
+            self._log_mission_static(utime)
+
+    def _after(self, utime: int) -> None:
+        """What every message does last: the seabed is laid at the first message unless a plan re-laid it."""
         if self._seabed_pending is not None:
             self._log_seabed(utime, *self._seabed_pending)
+
+    def _handle(self, channel: str, handler, utime: int, msg, force: bool = False) -> None:
+        self._before(utime)
+        try:
+            self._dispatch(channel, handler, utime, msg, force)
+        finally:
+            self._after(utime)
+
+    def _dispatch(self, channel: str, handler, utime: int, msg, force: bool) -> None:
+        if not self.record_period_us or channel not in self._held_channels:
+            handler(utime, msg)
+            return
+        if force or self._due(channel, utime):
+            self._held.pop(channel, None)
+            self._next_due[channel] = utime + self.record_period_us
+            if channel in SAMPLED_CHANNELS:
+                handler(utime, msg, True)
+            else:
+                handler(utime, msg)
+        else:
+            self._held[channel] = (utime, msg, None)
+            if channel in SAMPLED_CHANNELS:
+                handler(utime, msg, False)   # its events; no rows
+
+    _held_channels = ROWS_ONLY_CHANNELS | SAMPLED_CHANNELS
+
+    def _record_held(self) -> None:
+        """The last message of each thinned channel, if the thinning left it out: recorded now."""
+        held, self._held = self._held, {}
+        for channel, (utime, msg, decode) in sorted(held.items(), key=lambda kv: kv[1][0]):
+            if decode is not None:
+                msg = self._decode(channel, msg, decode)
+            if msg is not None:
+                self._handle(channel, self._handlers[channel], utime, msg, force=True)
 
     def flush(self) -> None:
         """Sends every buffered row to the stream."""
@@ -389,6 +676,7 @@ class Recorder:
         if self._closed:
             return
         try:
+            self._record_held()
             if self._seabed_pending is not None:  # no message at all: no timeline, the seabed is static
                 self._log_seabed(None, *self._seabed_pending)
             self.flush()
@@ -435,9 +723,22 @@ class Recorder:
         rec.log("/auv/body", rr.TransformAxes3D(0.3 * v.length_m), static=True)
         rec.log("/auv/body/hull", rr.Ellipsoids3D(half_sizes=[[v.length_m / 2, v.diameter_m / 2, v.diameter_m / 2]],
                                                    colors=[COLOR_HULL], fill_mode=rr.components.FillMode.Solid,
-                                                   labels=[v.name]), static=True)
+                                                   labels=[v.name], show_labels=False), static=True)
+        # the marker: a dot of a fixed size on screen at the CG, the vehicle seen from any distance
+        rec.log("/auv/body/marker", rr.Points3D([[0.0, 0.0, 0.0]], radii=_ui(MARKER_RADIUS_UI), colors=[COLOR_HULL]),
+                static=True)
         for entity, color in zip(TRAJECTORY_ENTITIES, (COLOR_TRUTH, COLOR_NAV)):
-            rec.log(entity, rr.LineStrips3D.from_fields(colors=[color], radii=[0.01]), static=True)
+            rec.log(entity, rr.LineStrips3D.from_fields(colors=[color], radii=_ui(TRACK_WIDTH_UI)), static=True)
+        if v.origin is not None:
+            for entity, color in zip(GEO_TRACK_ENTITIES, (COLOR_TRUTH, COLOR_NAV)):
+                rec.log(entity, rr.GeoLineStrings.from_fields(colors=[color], radii=_ui(TRACK_WIDTH_UI)), static=True)
+            rec.log("/geo/vehicle", rr.GeoPoints.from_fields(colors=[COLOR_HULL], radii=_ui(MARKER_RADIUS_UI)),
+                    static=True)
+        for entity, color in ((FOOTPRINT_ENTITY, COLOR_FOOTPRINT), (SWATH_ENTITY, COLOR_SWATH)):
+            if (entity == FOOTPRINT_ENTITY and v.camera_fov_deg is not None) or \
+                    (entity == SWATH_ENTITY and v.swath_width_m is not None):
+                rec.log(entity, rr.Boxes3D.from_fields(colors=[color], fill_mode=rr.components.FillMode.Solid),
+                        static=True)
         if v.thrusters:
             rec.log("/auv/body/thrusters", rr.Arrows3D.from_fields(
                 origins=[t.position_body_m for t in v.thrusters], labels=[t.name for t in v.thrusters],
@@ -450,6 +751,42 @@ class Recorder:
         if v.seabed_depth_m is not None:  # on the timeline (each plan re-lays it): at the first message
             self._seabed_logged = True
             self._seabed_pending = (v.seabed_depth_m, v.initial_position_ned_m[:2], 25.0)
+
+    def _log_mission_static(self, utime: int) -> None:
+        """At the first message: the survey area and the hidden targets, none found yet (on the
+        timeline: their state changes when they are found or missed)."""
+        v, rec = self.vehicle, self.rec
+        depth = v.seabed_depth_m if v.seabed_depth_m is not None else 0.0
+        if v.survey_area is not None:
+            from viz.geo import rectangle_ne
+            ring = [[float(c[0]), float(c[1]), depth - 0.03] for c in rectangle_ne(*v.survey_area)]
+            rec.log("/mission/survey/area", rr.LineStrips3D([ring + ring[:1]], colors=[COLOR_SWATH[:3]],
+                                                            radii=_ui(1.0)), static=True)
+            if v.origin is not None:
+                rec.log("/geo/mission/survey_area", rr.GeoLineStrings(lat_lon=[v.origin.lat_lon(ring + ring[:1])],
+                                                                      colors=[COLOR_SWATH[:3]], radii=_ui(1.0)),
+                        static=True)
+        if v.hidden_targets:
+            self._log_targets(utime)
+
+    def _log_targets(self, utime: int, missed: bool = False) -> None:
+        """The hidden targets on the seabed: grey until found, white once found, red when the mission
+        ended without finding them (labelled then, as their rectangle labels the found ones)."""
+        v = self.vehicle
+        depth = v.seabed_depth_m if v.seabed_depth_m is not None else 0.0
+        grey = (120, 120, 120)
+        colors, labels = [], []
+        for tid, _n, _e in v.hidden_targets:
+            found = tid in self._found_targets
+            colors.append(COLOR_TARGET if found else COLOR_TARGET_MISSED if missed else grey)
+            labels.append(f"T{tid} missed" if missed and not found else "")
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
+        positions = [[n, e, depth - 0.05] for _t, n, e in v.hidden_targets]
+        self.rec.log("/mission/targets", rr.Points3D(positions, radii=_ui(POINT_RADIUS_UI), colors=colors,
+                                                     labels=labels))
+        if v.origin is not None:
+            self.rec.log("/geo/mission/targets", rr.GeoPoints(lat_lon=v.origin.lat_lon(positions),
+                                                             radii=_ui(POINT_RADIUS_UI), colors=colors))
 
     def _log_seabed(self, utime: Optional[int], depth: float, centre_ne: Sequence[float], half_extent: float) -> None:
         """Seabed and surface planes from `utime` on (static when None: a recording without messages)."""
@@ -467,6 +804,10 @@ class Recorder:
 
     def _pose_row(self, utime: int, position: Sequence[float], quat_xyzw: Sequence[float]) -> None:
         self._row("/auv/body", utime, (*position, *quat_xyzw), _pose)
+        origin = self.vehicle.origin
+        if origin is not None and (self._geo_next_us is None or utime >= self._geo_next_us):
+            self._geo_next_us = utime + int(GEO_PERIOD_S * 1e6)
+            self._row("/geo/vehicle", utime, tuple(position), _geo_points(origin))
 
     # ------------------------------------------------------------------ channels
     def _on_state(self, utime: int, m) -> None:
@@ -479,8 +820,15 @@ class Recorder:
         if self.pose_source != "nav" and _finite(q):
             self._pose_row(utime, p, (q[1], q[2], q[3], q[0]))
         self._trails["/auv/state/trajectory"].add(utime, p)
+        if self.vehicle.origin is not None:
+            self._geo_trails["/geo/track/truth"].add(utime, p)
         if self._mission.phase == Phase.MAPPING:
             self._footprint(utime, p, m.rpy[2])
+        elif self._mission.phase == Phase.SURVEY and self._reference_key is not None and \
+                self._reference_key[0] == Mode.TRACK_LINE:
+            self._swath(utime, p, m.rpy[2])
+        else:
+            self._last_swath = None
         row = self._row
         row("/plots/position/north/truth", utime, (p[0],))
         row("/plots/position/east/truth", utime, (p[1],))
@@ -514,10 +862,20 @@ class Recorder:
         if pose[0] is not None and pose[2] is not None:
             position = (pose[0], pose[1], pose[2])
             self._trails["/auv/nav/trajectory"].add(utime, position)
+            if self.vehicle.origin is not None:
+                self._geo_trails["/geo/track/nav"].add(utime, position)
             if self.pose_source == "nav" or (self.pose_source == "auto" and not self._seen_state):
                 self._pose_row(utime, position, quat_xyzw_from_rpy(pose[3], pose[4], pose[5]))
 
-    def _on_thruster_state(self, utime: int, m) -> None:
+    def _on_thruster_state(self, utime: int, m, sample: bool = True) -> None:
+        if m.watchdog_tripped != self._watchdog:
+            if m.watchdog_tripped:
+                self._text("/auv/thrusters", utime, "watchdog tripped: commands stale, thrusters held at zero", "WARN")
+            elif self._watchdog is not None:
+                self._text("/auv/thrusters", utime, "watchdog released: commands fresh again")
+            self._watchdog = bool(m.watchdog_tripped)
+        if not sample:
+            return
         names = tuple(m.names)
         row = self._row
         self._series("/plots/thrusters/command/applied", [f"{n} applied" for n in names])
@@ -536,12 +894,6 @@ class Recorder:
                 f = thrust[i] if i >= 0 and math.isfinite(thrust[i]) else 0.0
                 vectors += (d[0] * f, d[1] * f, d[2] * f)
             row("/auv/body/thrusters", utime, vectors, _arrows)
-        if m.watchdog_tripped != self._watchdog:
-            if m.watchdog_tripped:
-                self._text("/auv/thrusters", utime, "watchdog tripped: commands stale, thrusters held at zero", "WARN")
-            elif self._watchdog is not None:
-                self._text("/auv/thrusters", utime, "watchdog released: commands fresh again")
-            self._watchdog = bool(m.watchdog_tripped)
 
     def _thrusters_for(self, names: tuple) -> tuple:
         """Per vehicle thruster: its index in the message (-1 if absent) and direction scaled to m/N."""
@@ -571,17 +923,21 @@ class Recorder:
         dofs = ",".join(d for d, on in zip(("surge", "sway", "heave", "yaw"),
                                            (m.enable_surge, m.enable_sway, m.enable_heave, m.enable_yaw)) if on)
         p = [float(x) for x in m.pose_ned]
+        # the 3D view gets the short name "ref" (it often sits on the vehicle); the event log the
+        # whole reference, rounded to 0.1 m, 0.01 m/s and 1 deg
         if m.mode in (Mode.HOLD_POSE, Mode.SURGE_SPEED):
-            what = "hold pose" if m.mode == Mode.HOLD_POSE else f"surge {m.speed:g} m/s at depth"
-            label = f"{what} N {p[0]:g} E {p[1]:g} D {p[2]:g} heading {m.heading * DEG:.1f} deg"
+            what = "hold pose" if m.mode == Mode.HOLD_POSE else f"surge {m.speed:.2f} m/s at depth"
+            label = f"{what} {_ned_text(p)} heading {m.heading * DEG:.0f} deg"
             if _finite(p):
-                self.rec.log("/auv/reference/pose", rr.Points3D([p], radii=[0.05], colors=[(40, 200, 90)], labels=[label]))
+                self.rec.log("/auv/reference/pose", rr.Points3D([p], radii=_ui(POINT_RADIUS_UI), colors=[COLOR_REFERENCE],
+                                                                labels=["ref"]))
             self.rec.log("/auv/reference/line", rr.Clear(recursive=False))
         elif m.mode == Mode.TRACK_LINE:
             a, b = [float(x) for x in m.line_start_ned], [float(x) for x in m.line_end_ned]
-            label = f"track line ({a[0]:g}, {a[1]:g}, {a[2]:g}) -> ({b[0]:g}, {b[1]:g}, {b[2]:g}) at {m.speed:g} m/s"
+            label = f"track line {_ned_text(a)} -> {_ned_text(b)} at {m.speed:.2f} m/s"
             if _finite(a + b):
-                self.rec.log("/auv/reference/line", rr.LineStrips3D([[a, b]], colors=[(40, 200, 90)], labels=[label]))
+                self.rec.log("/auv/reference/line", rr.LineStrips3D([[a, b]], colors=[COLOR_REFERENCE],
+                                                                    radii=_ui(TRACK_WIDTH_UI), labels=["ref"]))
             self.rec.log("/auv/reference/pose", rr.Clear(recursive=False))
         else:
             label = "idle"
@@ -589,7 +945,15 @@ class Recorder:
             self.rec.log("/auv/reference/line", rr.Clear(recursive=False))
         self.rec.log("/auv/reference", rr.TextLog(f"reference: {label}; DOFs {dofs or 'none'}", level="INFO"))
 
-    def _on_autopilot_status(self, utime: int, m) -> None:
+    def _on_autopilot_status(self, utime: int, m, sample: bool = True) -> None:
+        if m.fault != self._fault:
+            if m.fault:
+                self._text("/auv/autopilot", utime, f"autopilot fault {m.fault}: {m.fault_text}", "WARN")
+            elif self._fault is not None:
+                self._text("/auv/autopilot", utime, "autopilot fault cleared")
+            self._fault = m.fault
+        if not sample:
+            return
         row = self._row
         names = tuple(m.dof_names)
         for i, dof in enumerate(names):
@@ -602,12 +966,6 @@ class Recorder:
             row(base + "/error", utime, (m.error[i] * k,))
         self._series("/plots/autopilot/demand", names)
         row("/plots/autopilot/demand", utime, tuple(m.demand))
-        if m.fault != self._fault:
-            if m.fault:
-                self._text("/auv/autopilot", utime, f"autopilot fault {m.fault}: {m.fault_text}", "WARN")
-            elif self._fault is not None:
-                self._text("/auv/autopilot", utime, "autopilot fault cleared")
-            self._fault = m.fault
 
     def _on_mission_plan(self, utime: int, m) -> None:
         """The plan from its utime on: legs, waypoints and POI rectangles replace the previous
@@ -615,18 +973,32 @@ class Recorder:
         self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
         wps = [[float(c) for c in w] for w in m.waypoints_ned]
         legs = [[wps[i - 1], wps[i]] for i in range(1, len(wps))]
-        colors = [(255, 120, 0) if m.leg_poi[i] >= 0 else (160, 160, 160) for i in range(1, len(wps))]
-        self._plan_entity("/mission/plan/legs", rr.LineStrips3D(legs, colors=colors, radii=[0.02]) if legs else None)
+        colors = [COLOR_PLAN_MAPPING if m.leg_poi[i] >= 0 else COLOR_PLAN_OTHER for i in range(1, len(wps))]
+        self._plan_entity("/mission/plan/legs", rr.LineStrips3D(legs, colors=colors, radii=_ui(TRACK_WIDTH_UI))
+                          if legs else None)
         self._plan_entity("/mission/plan/waypoints",
-                          rr.Points3D(wps, radii=[0.04], colors=[(200, 200, 200)]) if wps else None)
+                          rr.Points3D(wps, radii=_ui(0.6 * POINT_RADIUS_UI), colors=[COLOR_PLAN_OTHER]) if wps else None)
+        origin = self.vehicle.origin
+        if origin is not None:
+            self._plan_entity("/geo/plan/legs", rr.GeoLineStrings(
+                lat_lon=[origin.lat_lon(leg) for leg in legs], colors=colors, radii=_ui(TRACK_WIDTH_UI))
+                if legs else None)
         pois = None
         if m.num_pois:
             centres = [[float(c) for c in p] for p in m.poi_center_ned]
             quats = [rr.Quaternion(xyzw=[0.0, 0.0, math.sin(h / 2), math.cos(h / 2)]) for h in m.poi_heading]
             halves = [[l / 2, w / 2, 0.02] for l, w in zip(m.poi_length, m.poi_width)]
-            pois = rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[(240, 60, 200)],
-                              labels=[f"POI {i}" for i in m.poi_id])
+            pois = rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[COLOR_POI],
+                              radii=_ui(TRACK_WIDTH_UI), labels=[f"POI {i}" for i in m.poi_id])
         self._plan_entity("/mission/plan/pois", pois)
+        if origin is not None:
+            from viz.geo import rectangle_ne
+            rings = []
+            for c, length, width, h in zip(m.poi_center_ned, m.poi_length, m.poi_width, m.poi_heading):
+                corners = rectangle_ne(c, length, width, h)
+                rings.append(origin.lat_lon(np.vstack([corners, corners[:1]])))
+            self._plan_entity("/geo/plan/pois", rr.GeoLineStrings(lat_lon=rings, colors=[COLOR_POI],
+                                                                  radii=_ui(TRACK_WIDTH_UI)) if rings else None)
         points = wps + [[float(c) for c in p] for p in m.poi_center_ned]
         depth = self.vehicle.seabed_depth_m
         if points and depth is not None:
@@ -661,16 +1033,36 @@ class Recorder:
         self._last_footprint = (p[0], p[1], yaw)
         along = altitude * math.tan(math.radians(fov[0]) / 2.0)
         across = altitude * math.tan(math.radians(fov[1]) / 2.0)
-        self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
-        self.rec.log(FOOTPRINT_ENTITY, rr.Boxes3D(
-            centers=[[p[0], p[1], seabed - 0.02]], half_sizes=[[along, across, 0.0]],
-            quaternions=[rr.Quaternion(xyzw=[0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)])],
-            colors=[(80, 220, 120, 60)], fill_mode="solid"))
+        self._row(FOOTPRINT_ENTITY, utime, (p[0], p[1], seabed - 0.02, along, across, 0.0,
+                                            0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)), _flat_boxes)
 
-    def _on_mission_status(self, utime: int, m) -> None:
+    def _swath(self, utime: int, p: tuple, heading: float) -> None:
+        """The survey sensor's swath on the seabed while surveying: a piece of swath_width_m across
+        the track per SWATH_STEP_M of travel along the heading while a line is tracked (lanes and
+        the transits between them; not the turns on the spot or a sideways transfer), from the
+        last piece's end to here."""
+        width, seabed = self.vehicle.swath_width_m, self.vehicle.seabed_depth_m
+        if width is None or seabed is None:
+            return
+        last = self._last_swath
+        if last is None:
+            self._last_swath = (p[0], p[1])
+            return
+        dn, de = p[0] - last[0], p[1] - last[1]
+        step = math.hypot(dn, de)
+        if step < SWATH_STEP_M:
+            return
+        self._last_swath = (p[0], p[1])
+        yaw = math.atan2(de, dn)
+        if abs(math.remainder(yaw - heading, math.pi)) > SWATH_ALONG_RAD:
+            return   # moving sideways: a transfer between lanes
+        self._row(SWATH_ENTITY, utime, (last[0] + dn / 2, last[1] + de / 2, seabed - 0.01, step / 2, width / 2, 0.0,
+                                        0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)), _flat_boxes)
+
+    def _on_mission_status(self, utime: int, m, sample: bool = True) -> None:
         st = self._mission
         ids = tuple(m.poi_id)
-        if ids:
+        if ids and sample:
             self._series("/plots/mission/coverage", [f"POI {i}" for i in ids])
             self._row("/plots/mission/coverage", utime, tuple(m.poi_coverage))
         if m.phase != st.phase:
@@ -695,13 +1087,30 @@ class Recorder:
                 self._text("/mission/status", utime, f"mission failed: {m.reason}", "ERROR")
             else:
                 self._text("/mission/status", utime, f"mission done: {m.reason}")
+            if self.vehicle.hidden_targets:
+                missed = [t[0] for t in self.vehicle.hidden_targets if t[0] not in self._found_targets]
+                self._log_targets(utime, missed=True)
+                if missed:
+                    self._text("/mission/status", utime, "hidden targets not found: "
+                               + ", ".join(f"T{t}" for t in missed), "WARN")
 
     def _on_poi_detection(self, utime: int, m) -> None:
+        """A detection: a yellow point (unlabelled: the POI's rectangle carries its name), the
+        hidden target it came from (the nearest one not found yet) turned white, and a text with
+        the detection's error."""
         p = [float(c) for c in m.position_ned]
         self._detections.append((m.poi_id, p))
         self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
-        self.rec.log("/mission/detections", rr.Points3D([d[1] for d in self._detections], radii=[0.08],
-                                                        colors=[(255, 230, 0)],
-                                                        labels=[f"POI {d[0]}" for d in self._detections]))
-        self.rec.log("/mission/detections", rr.TextLog(
-            f"detected POI {m.poi_id} at N {p[0]:.2f} E {p[1]:.2f} D {p[2]:.2f}", level="INFO"))
+        self.rec.log("/mission/detections", rr.Points3D([d[1] for d in self._detections],
+                                                        radii=_ui(POINT_RADIUS_UI), colors=[COLOR_DETECTION]))
+        origin = self.vehicle.origin
+        if origin is not None:
+            self.rec.log("/geo/mission/detections", rr.GeoPoints(lat_lon=origin.lat_lon([d[1] for d in self._detections]),
+                                                                radii=_ui(POINT_RADIUS_UI), colors=[COLOR_DETECTION]))
+        text = f"detected POI {m.poi_id} at {_ned_text(p)}"
+        match = nearest_target(self.vehicle.hidden_targets, p[0], p[1], exclude=self._found_targets)
+        if match is not None:
+            self._found_targets[match[0]] = (m.poi_id, match[1])
+            text += f" (target T{match[0]}, {match[1]:.1f} m off)"
+            self._log_targets(utime)
+        self.rec.log("/mission/detections", rr.TextLog(text, level="INFO"))

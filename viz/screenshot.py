@@ -32,18 +32,20 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
+
+import numpy as np
 from pathlib import Path
 from typing import Optional, Sequence
 
 from viz import _analytics
-from viz.recording import TIMELINE, VehicleInfo
+from viz.recording import FOV_Y_RAD, TIMELINE, VIEW_3D_NAME, VehicleInfo
 
 LOOPBACK = "127.0.0.1"
 ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
-# Camera direction from the scene centre: from the south-west and above (NED: -x south, -y west, -z up),
-# and its distance in units of the scene's size (the hull, or the path so far if that is longer).
+# Camera direction from the vehicle: from the south-west and above (NED: -x south, -y west, -z up),
+# and its distance in hull lengths: the camera follows the vehicle, whatever the mission's size.
 EYE_DIRECTION = (-0.8, -0.6, -1.0)
-EYE_DISTANCE = 0.85
+EYE_DISTANCE = 3.0
 
 
 def missing_graphics() -> Optional[str]:
@@ -67,6 +69,8 @@ class Shot:
     view_pngs: dict = field(default_factory=dict)   # name or class asked for -> PNG of that view alone
     errors: list = field(default_factory=list)      # "view: summary" of every error a view reported
     time_s: float = 0.0                     # where the cursor was asked to be
+    eye: Optional[list] = None              # the 3D view's camera position and look target (NED) [m]
+    target: Optional[list] = None
     cursor_s: Optional[float] = None        # where the viewer says it was, on sim_time
 
 
@@ -106,28 +110,48 @@ def vehicle_path(rrd: Path, until_s: float) -> list[tuple[float, float, float]]:
 
 def camera(path: Sequence[tuple[float, float, float]], vehicle: VehicleInfo, distance_factor: float = EYE_DISTANCE,
            direction: Sequence[float] = EYE_DIRECTION) -> tuple[list[float], list[float]]:
-    """(eye position, look target): the box around the path so far and the hull, seen from `direction`
-    (NED, from the target towards the eye), `distance_factor` times that box's size away."""
-    pts = list(path) or [vehicle.initial_position_ned_m]
-    lo = [min(p[i] for p in pts) for i in range(3)]
-    hi = [max(p[i] for p in pts) for i in range(3)]
-    target = [(a + b) / 2 for a, b in zip(lo, hi)]
-    extent = max(vehicle.length_m, math.dist(lo, hi) + 0.5 * vehicle.length_m)
+    """(eye position, look target): the vehicle where the path so far ends (its start without a
+    path), seen from `direction` (NED, from the vehicle towards the eye), `distance_factor` hull
+    lengths away."""
+    target = list(map(float, path[-1])) if path else list(vehicle.initial_position_ned_m)
     n = math.sqrt(sum(c * c for c in direction))
-    eye = [t + distance_factor * extent * c / n for t, c in zip(target, direction)]
+    eye = [t + distance_factor * vehicle.length_m * c / n for t, c in zip(target, direction)]
     return eye, target
 
 
+def project(point: Sequence[float], eye: Sequence[float], target: Sequence[float], up: Sequence[float],
+            size: tuple[int, int], fov_y_rad: float = FOV_Y_RAD) -> Optional[tuple[float, float]]:
+    """Pixel (x right, y down, from the view's top-left corner) of a world point in a view of
+    `size` (width, height) whose perspective camera sits at `eye`, looks at `target` with `up`
+    towards the top of the view and sees fov_y_rad from its bottom to its top (the Rerun
+    viewer's 3D camera); None behind the camera."""
+    e, f = np.asarray(eye, float), np.asarray(target, float) - np.asarray(eye, float)
+    f /= np.linalg.norm(f)
+    right = np.cross(f, np.asarray(up, float))
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, f)
+    v = np.asarray(point, float) - e
+    depth = float(v @ f)
+    if depth <= 0.0:
+        return None
+    w, h = size
+    scale = 0.5 * h / math.tan(fov_y_rad / 2.0)   # pixels per unit of (offset / depth)
+    return 0.5 * w + scale * float(v @ right) / depth, 0.5 * h - scale * float(v @ true_up) / depth
+
+
 def screenshot_blueprint(bp: dict, eye: Sequence[float], target: Sequence[float],
-                         tab: Optional[str] = None) -> dict:
-    """The viewer's blueprint (ViewerClient.get_blueprint form) with the 3D camera set, the blueprint,
-    selection and top panels out of the way, the time panel collapsed to its bar, `tab` shown."""
+                         tab: Optional[str] = None, view: str = VIEW_3D_NAME) -> dict:
+    """The viewer's blueprint (ViewerClient.get_blueprint form) with the camera of the 3D view
+    named `view` set (up is the surface), the blueprint, selection and top panels out of the way,
+    the time panel collapsed to its bar, `tab` shown. Other 3D views (the top-down one) keep theirs."""
     bp = dict(bp)
-    for path, archetypes in list(bp.items()):
-        if archetypes.get("ViewBlueprint", {}).get("class_identifier") == "3D":
-            bp[f"{path}/EyeControls3D"] = {"EyeControls3D": {
-                "kind": "Orbital", "position": list(map(float, eye)), "look_target": list(map(float, target)),
-                "eye_up": [0.0, 0.0, -1.0]}}
+    views3d = [(path, a["ViewBlueprint"]) for path, a in bp.items()
+               if a.get("ViewBlueprint", {}).get("class_identifier") == "3D"]
+    named = [path for path, v in views3d if v.get("display_name") == view]
+    for path in named or [p for p, _ in views3d[:1]]:
+        bp[f"{path}/EyeControls3D"] = {"EyeControls3D": {
+            "kind": "Orbital", "position": list(map(float, eye)), "look_target": list(map(float, target)),
+            "eye_up": [0.0, 0.0, -1.0]}}
     for panel in ("blueprint_panel", "selection_panel", "top_panel"):
         bp[f"/{panel}"] = {"PanelBlueprint": {"state": "Hidden"}}
     time_panel = dict(bp.get("/time_panel", {}).get("TimePanelBlueprint", {}))
@@ -167,9 +191,11 @@ def _stop(proc: subprocess.Popen) -> None:
 def render(rrd: Path, out_png: Optional[Path] = None, *, time_s: Optional[float] = None,
            size: tuple[int, int] = (1400, 900), tab: Optional[str] = None, views: Sequence[str] = (),
            distance_factor: float = EYE_DISTANCE, eye_direction: Sequence[float] = EYE_DIRECTION,
-           settle_s: float = 10.0, timeout_s: float = 60.0, log_path: Optional[Path] = None) -> Shot:
+           settle_s: float = 10.0, timeout_s: float = 60.0, log_path: Optional[Path] = None,
+           eye_target: Optional[tuple[Sequence[float], Sequence[float]]] = None) -> Shot:
     """Renders `rrd` in a headless viewer at `time_s` (default: 40 % into the run); writes `out_png`
     if given. `views`: views to capture alone as well, each a view's name or class (e.g. "3D").
+    The 3D view's camera follows the vehicle (`camera`), or sits at `eye_target` (eye, look target).
     `settle_s`: the viewer's least age at the final screenshot, so that its start-up notices
     (software rasterizer, adapter, "headless viewer running"), shown for a few seconds, are gone.
     RuntimeError when the viewer cannot start, load or answer within `timeout_s`."""
@@ -212,8 +238,8 @@ def render(rrd: Path, out_png: Optional[Path] = None, *, time_s: Optional[float]
         start_s, end_s = (timelines[0].start or 0) / 1e9, (timelines[0].end or 0) / 1e9
         t = start_s + 0.4 * (end_s - start_s) if time_s is None else min(max(time_s, start_s), end_s)
 
-        eye, target = camera(vehicle_path(rrd, t), VehicleInfo.from_run_dir(rrd.parent), distance_factor,
-                             eye_direction)
+        eye, target = eye_target if eye_target is not None else \
+            camera(vehicle_path(rrd, t), VehicleInfo.from_run_dir(rrd.parent), distance_factor, eye_direction)
         client.set_blueprint(screenshot_blueprint(client.get_blueprint(of="recording").blueprint, eye, target, tab),
                              of="recording")
         client.set_time(TIMELINE, duration=t, play_state="paused")
@@ -223,7 +249,7 @@ def render(rrd: Path, out_png: Optional[Path] = None, *, time_s: Optional[float]
             client.take_screenshot(max_size=64)  # frames keep going while the notices time out
         png = client.take_screenshot()
         state = client.get_state()
-        shot = Shot(png=png, time_s=t, errors=[f"{v.name}: {r.summary}" for v in state.views for r in v.reports
+        shot = Shot(png=png, time_s=t, eye=list(eye), target=list(target), errors=[f"{v.name}: {r.summary}" for v in state.views for r in v.reports
                                                if r.severity == "error"])
         active = [r for r in state.recordings
                   if r.store_id == state.active_recording and r.current_timeline == TIMELINE]
@@ -263,7 +289,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--size", default="1400x900", help="viewer size in points, WxH (default %(default)s)")
     parser.add_argument("--tab", help="tab of the plot panels to show (e.g. Pose, Autopilot, Thrusters)")
     parser.add_argument("--distance", type=float, default=EYE_DISTANCE,
-                        help="camera distance, in scene sizes (default %(default)s)")
+                        help="camera distance from the vehicle, in hull lengths (default %(default)s)")
     parser.add_argument("--eye-direction", default=",".join(f"{c:g}" for c in EYE_DIRECTION),
                         help="camera direction from the scene centre, NED x,y,z (default %(default)s)")
     parser.add_argument("--timeout", type=float, default=90.0,

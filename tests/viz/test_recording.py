@@ -30,6 +30,7 @@ CONTROL_PERIOD_S = 0.01     # cs1_sway_100mm
 SEABED_DEPTH_M = 20.0       # cs1_sway_100mm environment
 HULL_LENGTH_M, HULL_DIAMETER_M = 3.5, 0.2   # vehicles/case_study.yaml
 TRAIL_STEP_M = 0.01         # Recorder default
+RECORD_PERIOD_US = 100_000  # the thinning: a row per 0.1 s (a 5 s run is far below 4000 rows a series)
 F32 = 1e-5                  # float32 storage of positions, quaternions and arrows [m or 1]
 
 
@@ -61,6 +62,19 @@ def trail_rows(points: list[tuple]) -> int:
     return n
 
 
+def thinned(msgs: list) -> list:
+    """The messages that get a row: the first, then the first one at least RECORD_PERIOD_US after
+    the last row, and the last message."""
+    out, due = [], None
+    for m in msgs:
+        if due is None or m.utime >= due:
+            out.append(m)
+            due = m.utime + RECORD_PERIOD_US
+    if msgs and out[-1] is not msgs[-1]:
+        out.append(msgs[-1])
+    return out
+
+
 def ns(utimes) -> list[int]:
     return [u * 1000 for u in utimes]
 
@@ -72,31 +86,34 @@ def test_replayed_recording_holds_the_run(run_dir, log, replayed):
     states, navs, thr, status = log["AUV_STATE"], log["AUV_NAV"], log["AUV_THRUSTER_STATE"], log["AUV_AUTOPILOT_STATUS"]
     assert len(states) == len(thr) == len(status) == len(log["AUV_THRUSTER_CMD"]) == ticks
 
-    # One row per tick, stamped with the message's utime on sim_time, for every per-tick entity.
+    # One row per 0.1 s of the 100 Hz ticks (and the last), stamped with the message's utime on
+    # sim_time, for every per-tick entity.
     per_tick = ["/auv/body", "/auv/body/thrusters", "/plots/position/north/truth", "/plots/position/east/truth",
                 "/plots/position/depth/truth", "/plots/heading/truth", "/plots/velocity/truth",
                 "/plots/thrusters/thrust", "/plots/thrusters/power", "/plots/thrusters/energy",
                 "/plots/thrusters/command/applied", "/plots/thrusters/command/sent", "/plots/autopilot/demand"]
+    rows = round(SHORT_DURATION_S * 1e6 / RECORD_PERIOD_US) + 1
     for path in per_tick:
-        assert e[path].rows == ticks, path
-    assert e["/auv/body"].times_ns == ns(s.utime for s in states)
-    assert e["/plots/thrusters/thrust"].times_ns == ns(m.utime for m in thr)
+        assert e[path].rows == rows, path
+    assert e["/auv/body"].times_ns == ns(s.utime for s in thinned(states))
+    assert e["/plots/thrusters/thrust"].times_ns == ns(m.utime for m in thinned(thr))
 
-    # Measured navigation: one row per message whose validity bit is set (the first 0.25 s are delayed away).
-    valid_pos = [n for n in navs if n.valid & 1]
-    assert 0 < len(valid_pos) < ticks
+    # Measured navigation: a row per sample whose validity bit is set (the first 0.25 s are delayed away).
+    nav_rows = thinned(navs)
+    valid_pos = [n for n in nav_rows if n.valid & 1]
+    assert 0 < len(valid_pos) < rows
     assert e["/plots/position/east/nav"].rows == len(valid_pos)
-    assert e["/plots/heading/nav"].rows == sum(1 for n in navs if n.valid & 8)
+    assert e["/plots/heading/nav"].rows == sum(1 for n in nav_rows if n.valid & 8)
     # Autopilot per DOF while enabled: only sway is in this scenario.
-    sway_on = [s for s in status if s.enabled[list(s.dof_names).index("sway")]]
-    assert 0 < len(sway_on) <= ticks
+    sway_on = [s for s in thinned(status) if s.enabled[list(s.dof_names).index("sway")]]
+    assert 0 < len(sway_on) <= rows
     for part in ("reference", "measured", "error"):
         assert e[f"/plots/autopilot/sway/{part}"].rows == len(sway_on)
     assert not any(p.startswith("/plots/autopilot/surge") for p in e)
 
-    # Paths: one segment per >= 1 cm of motion of the true CG and of the navigation estimate.
-    assert e["/auv/state/trajectory"].rows == trail_rows([tuple(s.position_ned) for s in states])
-    nav_points = [tuple(n.position_ned) for n in navs if n.valid & 1 and n.valid & 2]
+    # Paths: one segment per >= 1 cm of motion of the true CG and of the navigation estimate, sampled.
+    assert e["/auv/state/trajectory"].rows == trail_rows([tuple(s.position_ned) for s in thinned(states)])
+    nav_points = [tuple(n.position_ned) for n in nav_rows if n.valid & 1 and n.valid & 2]
     assert e["/auv/nav/trajectory"].rows == trail_rows(nav_points)
     assert e["/auv/state/trajectory"].rows > 10   # the vehicle sways about 1 m
 
@@ -189,7 +206,7 @@ def test_nav_and_thruster_state_only_log_replays(run_dir, log, tmp_path):
     result = build_recording(link_log, out)
     assert set(result.messages) == {"AUV_NAV", "AUV_THRUSTER_STATE"}
     e = read_rrd(out)
-    navs, thr = log["AUV_NAV"], log["AUV_THRUSTER_STATE"]
+    navs, thr = thinned(log["AUV_NAV"]), thinned(log["AUV_THRUSTER_STATE"])
     posed = [n for n in navs if n.valid & 1 and n.valid & 2]
     assert e["/auv/body"].rows == len(posed)
     assert e["/auv/body"].times_ns == ns(n.utime for n in posed)
