@@ -20,6 +20,11 @@ It prints, with the targets beside them and the load average at the time:
    timing.json as it ends) and of each output file (metrics.json, summary.png, recording.rrd: their
    modification times); the command's exit. The same scenario is also run through the plain
    `auvsim` command, without the hook, for its total.
+4. The wall time of the same 1 s scenario inside a warm worker, as a sweep runs it: one Python
+   process that has imported the launcher and resolved the scenario once runs it again and again
+   through `auvsim.run_scenario(resolved, recorder="none", plots=False, quiet=True)` (no plot, no
+   recording), after one run to warm up; each run timed from the call to its return, and with
+   `auvsim.run_scenario(path, ...)` (the validation of the file included) beside it.
 
 This is a script that prints figures, not a test: it asserts nothing about them.
 
@@ -42,6 +47,7 @@ REPO = Path(__file__).resolve().parents[1]
 AUVSIM = REPO / ".venv" / "bin" / "auvsim"
 STARTUP_TARGET_S = 0.25   # issue 15: each process's start-up on a quiet 2-core box
 SCENARIO_TARGET_S = 1.2   # issue 15: the wall time of a 1 s scenario on a quiet 2-core box
+WARM_TARGET_S = 0.5       # issue 16: a 1 s scenario's run inside a sweep (a warm worker), quiet 2-core box
 HEARTBEAT_TIMEOUT_S = 30.0
 RUN_TIMEOUT_S = 300.0
 STOP_GRACE_S = 5.0
@@ -182,6 +188,28 @@ def measure(spec_path: Path, runs: int) -> int:
             while lc.handle_timeout(0) > 0:  # what it sent while stopping
                 pass
     print(json.dumps(results))
+    return 0
+
+
+# ---------------------------------------------------------------------------- a warm worker
+def warm_worker(scenario: Path, runs_dir: Path, runs: int) -> int:
+    """Runs `scenario` `runs` + 1 times in this process through auvsim.run_scenario, as a sweep's
+    worker does (no plot, no recording, quiet), the first to warm up; prints JSON {"resolved":
+    [s, ...], "path": [s, ...]}: each run's wall time from the call to its return, with the
+    scenario resolved once beforehand, and with the file validated in the call."""
+    import auvsim
+    from auvsim.schema import load_scenario
+    resolved = load_scenario(str(scenario))
+    options = {"recorder": "none", "plots": False, "quiet": True}
+    auvsim.run_scenario(resolved, runs_dir / "warm-up", **options)
+    out: dict[str, list] = {"resolved": [], "path": []}
+    for i in range(runs):
+        for how, what in (("resolved", resolved), ("path", scenario)):
+            t0 = time.monotonic()
+            result = auvsim.run_scenario(what, runs_dir / f"{how}{i}", **options)
+            took = time.monotonic() - t0
+            out[how].append(took if result.status == "ok" else f"failed: {result.reason}")
+    print(json.dumps(out))
     return 0
 
 
@@ -354,6 +382,20 @@ def main(runs: int = 5) -> int:
         plain.append(time.time() - t0)
     print(f"    {'whole command, plain auvsim run':70s} median {statistics.median(plain):.3f} s  ({fmt_s(plain)})"
           f"  (target <= {SCENARIO_TARGET_S:.1f} s)")
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--warm-worker", str(scenario),
+                          str(tmp / "warm"), str(runs)], capture_output=True, text=True,
+                         timeout=(2 * runs + 1) * RUN_TIMEOUT_S)
+    if out.returncode != 0:
+        raise SystemExit(f"the warm worker failed:\n{out.stderr}")
+    warm = json.loads(out.stdout.strip().splitlines()[-1])
+    print(f"  a 1 s scenario inside a warm worker (no plot, no recording; auvsim.run_scenario, {runs} runs after one "
+          f"to warm up; {load()}):")
+    for how, what in (("resolved", "resolved once, run_scenario(resolved)"),
+                      ("path", "run_scenario(path): the file validated in each call")):
+        ok = [s for s in warm[how] if isinstance(s, float)]
+        median = f"median {statistics.median(ok):.3f} s" if ok else "no run ended ok"
+        print(f"    {what:70s} {median}  ({fmt_s(warm[how])})"
+              + (f"  (target <= {WARM_TARGET_S:.1f} s)" if how == "resolved" else ""))
     print(f"  ({load()}; run folders under {tmp})")
     return 0
 
@@ -363,6 +405,8 @@ if __name__ == "__main__":
         sys.exit(trace_cli(Path(sys.argv[2]), sys.argv[4:] if sys.argv[3:4] == ["--"] else sys.argv[3:]))
     if len(sys.argv) > 2 and sys.argv[1] == "--measure":
         sys.exit(measure(Path(sys.argv[2]), int(sys.argv[3])))
+    if len(sys.argv) > 2 and sys.argv[1] == "--warm-worker":
+        sys.exit(warm_worker(Path(sys.argv[2]), Path(sys.argv[3]), int(sys.argv[4])))
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=5, help="runs of each measurement (default: %(default)s)")
     sys.exit(main(parser.parse_args().runs))
