@@ -39,6 +39,7 @@ class Task:
     keep: str
     log_rate_hz: float
     claim_cpu: bool       # a lockstep run confined to one CPU: wait until one is free (claim_lockstep_cpu)
+    own_process: bool = False  # run it in a process of its own (main thread: the launcher's signal handlers)
 
 
 # ----------------------------------------------------------------------------- in the worker
@@ -72,9 +73,50 @@ def _wait_for_cpu(deadline: float, control: Path) -> Optional[str]:
         time.sleep(CLAIM_POLL_S)
 
 
+def _in_own_process(task: Task) -> dict:
+    """run_task in a child process of its own session (`python -m auvsim.batch.engines TASK`), whose
+    main thread runs the launcher with its signal handlers: a Ray task runs off its worker's main
+    thread, where the launcher can install none, and Ray's own end a run without its metrics. The
+    child writes its pid file, so a cancel's SIGINT reaches its launcher; it ends with its parent."""
+    import dataclasses
+    import json
+    import subprocess
+    control = Path(task.control_dir)
+    result_file = control / f"{task.index}.result.json"
+    child = subprocess.Popen([sys.executable, "-m", "auvsim.batch.engines",
+                              json.dumps(dataclasses.asdict(task) | {"own_process": False})],
+                             stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent)
+    try:
+        code = child.wait()
+    finally:
+        if child.poll() is None:  # this worker is being stopped: take the run down with it
+            child.kill()
+            child.wait()
+    try:
+        return json.loads(result_file.read_text())
+    except (OSError, ValueError):
+        return {"index": task.index, "status": "failed", "host": socket.gethostname(),
+                "reason": f"the run's process ended with status {code} and no result"}
+    finally:
+        result_file.unlink(missing_ok=True)
+
+
+def _die_with_parent() -> None:
+    """In the run's process before exec: SIGTERM when its parent ends (PR_SET_PDEATHSIG), and the
+    signals a Ray worker's threads block or ignore given back (a mask and SIG_IGN outlive exec), so
+    a cancel's SIGINT reaches the launcher and the launcher's SIGTERM its processes."""
+    import ctypes
+    ctypes.CDLL(None).prctl(1, signal.SIGTERM)
+    signal.pthread_sigmask(signal.SIG_SETMASK, [])
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
 def run_task(task: Task) -> dict:
     """Runs one variant; returns {index, status, reason, metrics, run_dir, log, host, wall_s}. Never
     raises for a run that fails: a refused or broken run is a result with its reason."""
+    if task.own_process:
+        return _in_own_process(task)
     t0 = time.monotonic()
     host = socket.gethostname()
     control = Path(task.control_dir)
@@ -246,16 +288,20 @@ class RayEngine:
 
     def __init__(self, jobs: int, address: Optional[str]) -> None:
         os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
+        if not self.address:
+            # A single-node Ray: its node address is the loopback one (ray_constants.ENABLE_RAY_CLUSTER
+            # off), which its servers bind to; read when ray is imported. ray.init's _node_ip_address
+            # turns 127.0.0.1 into the machine's reachable address.
+            os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
         import ray
         self.ray = ray
-        self.address = address or os.environ.get("RAY_ADDRESS") or None
         self.jobs = jobs
         if self.address:
             ray.init(address=self.address, log_to_driver=False, logging_level="WARNING")
             self.how = f"the Ray cluster at {self.address}"
         else:
-            ray.init(num_cpus=jobs, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
-                     logging_level="WARNING", configure_logging=True)
+            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False, logging_level="WARNING")
             self.how = f"a local Ray started for this sweep on 127.0.0.1 ({jobs} CPUs, no dashboard)"
         self.remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
         self.refs: dict = {}
@@ -266,7 +312,8 @@ class RayEngine:
         return self.how
 
     def submit_all(self, tasks: list[Task]) -> None:
-        self.refs = {self.remote.remote(t): t for t in tasks}
+        import dataclasses
+        self.refs = {self.remote.remote(dataclasses.replace(t, own_process=True)): t for t in tasks}
 
     def _get(self, ref, task: Task) -> Optional[dict]:
         try:
@@ -332,3 +379,20 @@ def default_jobs() -> int:
 
 def note(text: str) -> None:
     print(f"auvsim sweep: {text}", file=sys.stderr, flush=True)
+
+
+def _main(argv: list[str]) -> int:
+    """A run in a process of its own (_in_own_process): the task as JSON; the result to
+    <control>/<index>.result.json."""
+    import json
+    task = Task(**json.loads(argv[0]))
+    result = run_task(task)
+    path = Path(task.control_dir) / f"{task.index}.result.json"
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result))
+    tmp.replace(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))
