@@ -171,8 +171,12 @@ def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: S
     if not signals and not metrics:
         raise CompareError(f"nothing to draw: expected a signal or a metric; known signals: "
                            f"{compact_names(list(known_signals(runs[0])))}")
-    for name in signals:  # every series read before any file is written: a run without one is named
+    for name in signals:
         check_signal(runs, name)
+    for r in runs:  # the channels the signals need, one pass over each log
+        known = known_signals(r)
+        r.read_channels(known[n].channel for n in signals if n in known)
+    for name in signals:  # every series read before any file is written: a run without one is named
         for r in runs:
             sig = known_signals(r).get(name)
             if sig is None:

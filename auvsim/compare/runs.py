@@ -110,17 +110,25 @@ class Run:
         except (OSError, json.JSONDecodeError) as e:
             raise CompareError(f"{path}: not readable as JSON ({e})") from None
 
+    def read_channels(self, channels: Iterable[str]) -> None:
+        """Decode these channels of the run's bus log in one pass (auvbus.eventlog.read_log: the
+        run's own messages), unless read before."""
+        wanted = [c for c in dict.fromkeys(channels) if c not in self._channels]
+        if not wanted:
+            return
+        if not self.log_path.is_file():
+            raise CompareError(f"{self.log_path}: no such file: a signal is read from the run's bus log")
+        from auvbus.eventlog import read_log  # the lcm bindings: only when a log is read
+        try:
+            got = read_log(self.log_path, wanted, skipped=self.skipped)
+        except (OSError, ValueError) as e:
+            raise CompareError(f"{self.log_path}: not an LCM event log ({e})") from None
+        for c in wanted:
+            self._channels[c] = got.get(c, [])
+
     def messages(self, channel: str) -> list:
-        """The run's own decoded messages on one channel (auvbus.eventlog.read_log), read once."""
-        if channel not in self._channels:
-            if not self.log_path.is_file():
-                raise CompareError(f"{self.log_path}: no such file: a signal is read from the run's bus log")
-            from auvbus.eventlog import read_log  # the lcm bindings: only when a log is read
-            try:
-                got = read_log(self.log_path, [channel], skipped=self.skipped)
-            except (OSError, ValueError) as e:
-                raise CompareError(f"{self.log_path}: not an LCM event log ({e})") from None
-            self._channels[channel] = got.get(channel, [])
+        """The run's decoded messages on one channel, read once."""
+        self.read_channels([channel])
         return self._channels[channel]
 
 

@@ -257,3 +257,28 @@ def test_the_command_exits_2_naming_what_is_wrong(tmp_path, capsys):
     assert "--against kp: is not one of them" in capsys.readouterr().err
     assert auvsim_main(["compare", *folders, "--signal", "position_ned_m.east", "-o", str(tmp_path / "fig")]) == 0
     assert capsys.readouterr().out.strip() == str(tmp_path / "fig" / "position_ned_m.east.png")
+
+
+def test_a_metric_against_a_parameter_draws_the_replicates_mean_and_band(tmp_path):
+    """Three replicates per point (the same inputs, seeds 1-3); average power 1, 2, 3 W at 0 N and
+    4, 6, 8 W at 30 N: means 2 and 6 W; numpy's linear 5th/95th percentiles of (a, b, c) are
+    a + 0.1 (b - a) and b + 0.9 (c - b): 1.1 / 2.9 W and 4.2 / 7.8 W."""
+    import matplotlib.pyplot as plt
+    from auvsim.compare.figures import plot_metric
+    folders = [write_run(tmp_path / f"b{b:g}-s{seed}", resolved(buoyancy_n=b, seed=seed),
+                         metrics={"average_power_W": {"total": p}})
+               for b, powers in ((0.0, (1.0, 2.0, 3.0)), (30.0, (4.0, 6.0, 8.0))) for seed, p in zip((1, 2, 3), powers)]
+    runs = load_runs(folders)
+    fig, ax = plt.subplots()
+    try:
+        plot_metric(runs, "average_power_W.total", "net_buoyancy_n", ax)
+        mean_line = ax.lines[0]
+        assert mean_line.get_xdata().tolist() == [0.0, 30.0]
+        assert mean_line.get_ydata().tolist() == pytest.approx([2.0, 6.0])
+        (band,) = ax.collections
+        ys = band.get_paths()[0].vertices[:, 1]
+        assert min(ys) == pytest.approx(1.1) and max(ys) == pytest.approx(7.8)
+        assert {round(y, 6) for y in ys} >= {1.1, 2.9, 4.2, 7.8}
+        assert ax.get_xlabel() == "net buoyancy [N]" and ax.get_ylabel() == "average_power_W.total [W]"
+    finally:
+        plt.close(fig)
