@@ -13,7 +13,7 @@ printed, for docs/case_studies.md.
     .venv/bin/python scripts/make_case_study_figures.py cs3 cs4      # some of them
     .venv/bin/python scripts/make_case_study_figures.py --runs-dir runs/case_studies --keep
 
-The runs go to a temporary folder, removed at the end unless --keep (about 5 minutes of wall time on
+The runs go to a temporary folder, removed at the end unless --keep (4-5 minutes of wall time on
 a 2-core machine for all of them, with -j 2).
 """
 from __future__ import annotations
