@@ -14,10 +14,9 @@ from typing import Optional
 
 import numpy as np
 
+from auvbus.contract import VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, VALID_VELOCITY
 from auvsim.identify.model import DOF_NAMES, ThrusterModel, VehicleModel
 
-VALID_POSITION, VALID_DEPTH, VALID_ATTITUDE = 1, 2, 8            # nav_t's VALID_* bits
-VALID_VELOCITY, VALID_ANGULAR_VELOCITY = 16, 32
 SAVGOL_WINDOW_S = 1.5   # derivative window: spans 15 samples at 10 Hz, long enough to average the 0.1 m quantizer
 SAVGOL_ORDER = 2
 

@@ -256,7 +256,9 @@ def test_velocities_from_positions_rotated_into_the_body_frame_and_delayed():
     psi = math.radians(30.0)
     s = 0.3 * t + 0.001 * t ** 2          # along the body's y axis [m]
     north, east = -math.sin(psi) * s, math.cos(psi) * s
-    nav = _nav(t, north, east, np.full_like(t, 5.0), np.full_like(t, psi), valid=1 | 2 | 8)
+    from auvbus.contract import VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION
+    nav = _nav(t, north, east, np.full_like(t, 5.0), np.full_like(t, psi),
+               valid=VALID_POSITION | VALID_DEPTH | VALID_ATTITUDE)
     vel, source = nav_velocities(nav, NavDelays(position_s=0.25, heading_s=0.25))
     ts, v = vel["sway"]
     np.testing.assert_allclose(ts, t - 0.25)
