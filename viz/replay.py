@@ -210,18 +210,23 @@ def write_geojson(run_dir: Path, out: Optional[Path] = None, channel_prefix: str
     last_status: Optional[bytes] = None
     next_us = {"AUV_STATE": -1, "AUV_NAV": -1}
     n = len(channel_prefix)
-    for event in lcm.EventLog(str(log), "r"):
-        ch = event.channel
+    ev = lcm.EventLog(str(log), "r")
+    read = ev.c_eventlog.read_next_event   # (event number, timestamp, channel, data), as all_channels
+    while True:
+        event = read()
+        if not event:
+            break
+        ch, data = event[2], event[3]
         if n:
             if not ch.startswith(channel_prefix):
                 continue
             ch = ch[n:]
         if ch in next_us:
-            utime = utime_of(event.data)
+            utime = utime_of(data)
             if utime < next_us[ch]:
                 continue
             try:
-                m = CHANNEL_TYPES[ch].decode(event.data)
+                m = CHANNEL_TYPES[ch].decode(data)
             except Exception:  # noqa: BLE001 - a corrupt event is skipped
                 continue
             next_us[ch] = utime + period_us
@@ -231,17 +236,18 @@ def write_geojson(run_dir: Path, out: Optional[Path] = None, channel_prefix: str
                 nav.append((m.position_ned[0], m.position_ned[1], m.depth))
         elif ch == "AUV_MISSION_PLAN":
             try:
-                plan = CHANNEL_TYPES[ch].decode(event.data)
+                plan = CHANNEL_TYPES[ch].decode(data)
             except Exception:  # noqa: BLE001
                 pass
         elif ch == "AUV_POI_DETECTION":
             try:
-                d = CHANNEL_TYPES[ch].decode(event.data)
+                d = CHANNEL_TYPES[ch].decode(data)
             except Exception:  # noqa: BLE001
                 continue
             detections.append((d.poi_id, d.utime / 1e6, tuple(d.position_ned)))
         elif ch == "AUV_MISSION_STATUS":
-            last_status = event.data
+            last_status = data
+    ev.close()
     coverage = {}
     if last_status is not None:
         try:
