@@ -113,7 +113,8 @@ def _die_with_parent() -> None:
 
 
 def run_task(task: Task) -> dict:
-    """Runs one variant; returns {index, status, reason, metrics, run_dir, log, host, wall_s}. Never
+    """Runs one variant; returns {index, status, reason, metrics, run_dir, log, host, wall_s (from the
+    call, the wait for a CPU included), cpu_wait_s (that wait; lockstep runs on one CPU)}. Never
     raises for a run that fails: a refused or broken run is a result with its reason."""
     if task.own_process:
         return _in_own_process(task)
@@ -129,9 +130,9 @@ def run_task(task: Task) -> dict:
     try:
         if task.claim_cpu:
             why = _wait_for_cpu(t0 + task.wall_timeout_s, control)
+            out["cpu_wait_s"] = round(time.monotonic() - t0, 3)
             if why:
-                return out | {"reason": why, "wall_s": round(time.monotonic() - t0, 3),
-                              "cancelled": why.startswith("cancelled")}
+                return out | {"reason": why, "wall_s": out["cpu_wait_s"], "cancelled": why.startswith("cancelled")}
         import auvsim
         from auvsim.launcher import RunRefused
         from auvsim.schema import ScenarioError

@@ -14,7 +14,7 @@ import numpy as np
 from auvsim.sweep import columns, row
 
 # Columns that say which run a row is, or where and how long it ran: never summarised.
-NOT_SUMMARISED = {"variant", "point", "replicate", "seed", "wall_s", "realtime_x", "pass"}
+NOT_SUMMARISED = {"variant", "point", "replicate", "seed", "wall_s", "cpu_wait_s", "realtime_x", "pass"}
 STATS = ("mean", "std", "p5", "p50", "p95")
 
 

@@ -193,7 +193,8 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
         if result.get("cancelled"):  # never started: no row
             return
         v = by_index[result["index"]]
-        extra = {"wall_s": result.get("wall_s"), "host": result.get("host"), "run_dir": result.get("run_dir"),
+        extra = {"wall_s": result.get("wall_s"), "cpu_wait_s": result.get("cpu_wait_s"), "host": result.get("host"),
+                 "run_dir": result.get("run_dir"),
                  "log": result.get("log")}
         if result.get("metrics"):
             rows[v.index] = sweep_row(v, result["metrics"], criteria, mission, extra)

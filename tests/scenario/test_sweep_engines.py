@@ -19,7 +19,7 @@ from conftest import REPO, auvsim_command, wait_for
 BASE = REPO / "scenarios" / "cs3_buoyancy_0.yaml"  # case study 3: a depth step, lockstep at 100 Hz
 SWEEP_TIMEOUT_S = 180.0
 # Where and how fast a run went: the only columns that may differ between two engines or -j.
-HOST_COLUMNS = {"realtime_x", "wall_s", "host", "run_dir", "log"}
+HOST_COLUMNS = {"realtime_x", "wall_s", "cpu_wait_s", "host", "run_dir", "log"}
 
 
 def _sweep_file(tmp_path: Path, body: dict, name: str = "s.yaml") -> Path:
