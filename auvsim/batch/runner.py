@@ -138,14 +138,16 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
     sweep was stopped, 2 bad input (nothing started)."""
     criteria = plan.spec.criteria if criteria is None else criteria
     keep = keep or plan.spec.keep_options()
-    jobs = options.jobs or default_jobs()
-    timeout_s = options.timeout_s or plan.spec.timeout_s
+    jobs = options.jobs if options.jobs is not None else default_jobs()
+    timeout_s = options.timeout_s if options.timeout_s is not None else plan.spec.timeout_s
     name = str(plan.path)
     try:
         if options.engine not in ("pool", "ray"):
             raise ScenarioError(f"auvsim sweep: --engine {options.engine}: expected pool or ray")
         if jobs < 1:
             raise ScenarioError(f"auvsim sweep: -j {jobs}: expected at least 1")
+        if not timeout_s > 0:
+            raise ScenarioError(f"auvsim sweep: --timeout-s {timeout_s:g}: expected a wall-time limit above 0 s")
         checked = check_all(plan.variants, name, options.runs_dir, options.quiet)
         problem = size_problem(checked, options.runs_dir, options.long_run, keep, jobs, name)
         if problem:

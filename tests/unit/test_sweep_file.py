@@ -195,3 +195,24 @@ def test_the_thinned_log_keeps_each_channel_at_its_rate_and_its_last_message(tmp
     _log(src, ticks=1006, period_us=10_000)
     thin_log(src, dst, rate_hz=10.0)
     assert read_log(dst, ["AUV_NAV"])["AUV_NAV"][-1].utime == 10_050_000
+
+
+def test_auvsim_sweep_with_a_bad_file_exits_2_and_starts_nothing(tmp_path, capsys):
+    """Through the command, in-process: the unit lane's guard fails the test if anything starts a
+    process or opens a bus; no sweep folder is made."""
+    from auvsim.cli import main
+    runs = tmp_path / "runs"
+    bad = _write(tmp_path, {"grid": {"autopilot.dofs.heave.kp": [60, "sixty"]}})
+    assert main(["sweep", str(bad), "--runs-dir", str(runs)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad} (variant 1: autopilot.dofs.heave.kp=sixty) is invalid" in err, err
+    assert "nothing was started" in err and not runs.exists()
+    # a scenario given without --set is told what to do
+    assert main(["sweep", str(BASE), "--runs-dir", str(runs)]) == 2
+    assert "a scenario, not a sweep file" in capsys.readouterr().err and not runs.exists()
+    # -j 0 is refused before anything starts
+    good = _write(tmp_path, {"grid": {"duration_s": [1]}}, "good.yaml")
+    assert main(["sweep", str(good), "--runs-dir", str(runs), "-j", "0"]) == 2
+    assert "-j 0: expected at least 1" in capsys.readouterr().err and not runs.exists()
+    assert main(["sweep", str(good), "--runs-dir", str(runs), "--timeout-s", "0"]) == 2
+    assert "--timeout-s 0: expected" in capsys.readouterr().err and not runs.exists()
