@@ -22,8 +22,20 @@ A field may be empty (absent) and trailing fields may be left out; only t_s is r
 validity bit is set only when its fields are present; absent fields are 0 in nav_t. Roll and pitch
 (both or neither) need the heading: VALID_ATTITUDE vouches for the heading, and roll and pitch are
 0 unless sent (a torpedo hull is passively level; the thesis's Gavia link sent heading only).
-Position is local north/east in metres from the sender's origin: a sender with latitude/longitude
-converts them first. Numbers are decimal (Python float syntax, e.g. `12`, `-0.5`, `1e-3`).
+Position is local north/east in metres from the sender's origin. A sender with latitude/longitude
+sends them instead, tag `NAVLL`, the same fields with latitude and longitude in place of north and
+east:
+
+    NAVLL,<t_s>,<latitude_deg>,<longitude_deg>,<depth_m>,<heading_deg>,...   (fields 5-14 as NAV)
+
+| # | field | unit | nav_t field | validity bit |
+|---|---|---|---|---|
+| 2, 3 | latitude_deg, longitude_deg | deg, WGS 84, [-90, 90] and [-180, 180] | position_ned[0..1], north and east of the bridge's origin | VALID_POSITION (both or neither) |
+
+The bridge converts them about its origin (the scenario's `mission.origin`, given to the bridge)
+with pymap3d's `geodetic2ned` (the local tangent plane at the origin, on the ellipsoid: the depth
+comes from the depth field, not from the conversion); without an origin a NAVLL datagram with a
+position is invalid. Numbers are decimal (Python float syntax, e.g. `12`, `-0.5`, `1e-3`).
 
 Examples (full, and the thesis's Gavia link: depth and heading only):
 
@@ -51,17 +63,19 @@ from auvbus.contract import (VALID_ALTITUDE, VALID_ANGULAR_VELOCITY, VALID_ATTIT
                              VALID_VELOCITY)
 
 TAG = "NAV"
+TAG_LAT_LON = "NAVLL"
 MAX_DATAGRAM_BYTES = 1024
 FIELD_NAMES = ("t_s", "north_m", "east_m", "depth_m", "heading_deg", "altitude_m", "u_m_s", "v_m_s", "w_m_s",
                "roll_deg", "pitch_deg", "p_deg_s", "q_deg_s", "r_deg_s")
+FIELD_NAMES_LAT_LON = ("t_s", "latitude_deg", "longitude_deg") + FIELD_NAMES[3:]
 MAX_ABS_POSITION_M = 1.0e7
 MAX_ABS_DEPTH_M = 1.2e4
 MAX_ABS_SPEED_M_S = 100.0
 MAX_ABS_RATE_DEG_S = 3600.0
 MAX_T_S = 9.2e12  # keeps utime inside int64
 
-_GROUPS = (("north_m", "east_m"), ("u_m_s", "v_m_s", "w_m_s"), ("roll_deg", "pitch_deg"),
-           ("p_deg_s", "q_deg_s", "r_deg_s"))
+_GROUPS = (("north_m", "east_m"), ("latitude_deg", "longitude_deg"), ("u_m_s", "v_m_s", "w_m_s"),
+           ("roll_deg", "pitch_deg"), ("p_deg_s", "q_deg_s", "r_deg_s"))
 
 
 class Rejection(Enum):
@@ -93,6 +107,28 @@ class NavDatagram:
     p_deg_s: Optional[float] = None
     q_deg_s: Optional[float] = None
     r_deg_s: Optional[float] = None
+    latitude_deg: Optional[float] = None    # a NAVLL datagram's position (then north_m, east_m are None)
+    longitude_deg: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class GeoOrigin:
+    """Where the bus's NED (0, 0) is on the globe: latitude and longitude [deg], WGS 84."""
+    latitude_deg: float
+    longitude_deg: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.latitude_deg) and -90.0 <= self.latitude_deg <= 90.0):
+            raise ValueError(f"origin latitude {self.latitude_deg!r}: expected degrees in [-90, 90]")
+        if not (math.isfinite(self.longitude_deg) and -180.0 <= self.longitude_deg <= 180.0):
+            raise ValueError(f"origin longitude {self.longitude_deg!r}: expected degrees in [-180, 180]")
+
+    def north_east(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
+        """North and east [m] of a point on the ellipsoid, in the tangent plane at the origin (pymap3d)."""
+        import pymap3d
+
+        n, e, _d = pymap3d.geodetic2ned(latitude_deg, longitude_deg, 0.0, self.latitude_deg, self.longitude_deg, 0.0)
+        return float(n), float(e)
 
 
 @dataclass(frozen=True)
@@ -146,14 +182,16 @@ def parse_datagram(data: bytes | str) -> NavDatagram:
     if "\n" in text or "\r" in text:
         raise _malformed("more than one line")
     parts = text.split(",")
-    if parts[0].strip() != TAG:
-        raise _malformed(f"does not start with {TAG}")
+    tag = parts[0].strip()
+    if tag not in (TAG, TAG_LAT_LON):
+        raise _malformed(f"does not start with {TAG} or {TAG_LAT_LON}")
+    names = FIELD_NAMES if tag == TAG else FIELD_NAMES_LAT_LON
     values = parts[1:]
     if not values:
         raise _malformed("no time")
-    if len(values) > len(FIELD_NAMES):
-        raise _malformed(f"{len(values)} fields after the tag, at most {len(FIELD_NAMES)}")
-    parsed = {name: _number(text, name) for name, text in zip(FIELD_NAMES, values)}
+    if len(values) > len(names):
+        raise _malformed(f"{len(values)} fields after the tag, at most {len(names)}")
+    parsed = {name: _number(text, name) for name, text in zip(names, values)}
     if parsed["t_s"] is None:
         raise _malformed("t_s is required")
     for group in _GROUPS:
@@ -176,6 +214,7 @@ def check_ranges(d: NavDatagram) -> None:
     limits = {"t_s": (0.0, MAX_T_S), "north_m": (-MAX_ABS_POSITION_M, MAX_ABS_POSITION_M),
               "east_m": (-MAX_ABS_POSITION_M, MAX_ABS_POSITION_M), "depth_m": (-MAX_ABS_DEPTH_M, MAX_ABS_DEPTH_M),
               "heading_deg": (-1.0e6, 1.0e6), "altitude_m": (0.0, MAX_ABS_DEPTH_M),
+              "latitude_deg": (-90.0, 90.0), "longitude_deg": (-180.0, 180.0),
               "roll_deg": (-180.0, 180.0), "pitch_deg": (-90.0, 90.0)}
     for name in ("u_m_s", "v_m_s", "w_m_s"):
         limits[name] = (-MAX_ABS_SPEED_M_S, MAX_ABS_SPEED_M_S)
@@ -190,14 +229,17 @@ def check_ranges(d: NavDatagram) -> None:
 def format_datagram(d: NavDatagram) -> str:
     """NavDatagram -> its datagram text (with LF); absent fields empty, trailing ones left out.
     Floats are written with repr, so parse_datagram(format_datagram(d)) == d exactly."""
-    values = [getattr(d, name) for name in FIELD_NAMES]
+    lat_lon = d.latitude_deg is not None or d.longitude_deg is not None
+    values = [getattr(d, name) for name in (FIELD_NAMES_LAT_LON if lat_lon else FIELD_NAMES)]
     while values and values[-1] is None:
         values.pop()
-    return ",".join([TAG] + ["" if v is None else repr(float(v)) for v in values]) + "\n"
+    tag = TAG_LAT_LON if lat_lon else TAG
+    return ",".join([tag] + ["" if v is None else repr(float(v)) for v in values]) + "\n"
 
 
-def to_nav_fields(d: NavDatagram) -> NavFields:
-    """NavDatagram -> nav_t fields: SI units, radians, validity bits for the fields present."""
+def to_nav_fields(d: NavDatagram, origin: Optional[GeoOrigin] = None) -> NavFields:
+    """NavDatagram -> nav_t fields: SI units, radians, validity bits for the fields present; a
+    latitude/longitude converted about `origin` (DatagramError INVALID without one)."""
     valid = 0
     north = east = down = depth = altitude = 0.0
     rpy = (0.0, 0.0, 0.0)
@@ -206,6 +248,13 @@ def to_nav_fields(d: NavDatagram) -> NavFields:
     if d.north_m is not None and d.east_m is not None:
         valid |= VALID_POSITION
         north, east = d.north_m, d.east_m
+    elif d.latitude_deg is not None and d.longitude_deg is not None:
+        if origin is None:
+            raise _invalid("latitude/longitude, but the bridge has no origin to convert them about")
+        valid |= VALID_POSITION
+        north, east = origin.north_east(d.latitude_deg, d.longitude_deg)
+        if abs(north) > MAX_ABS_POSITION_M or abs(east) > MAX_ABS_POSITION_M:
+            raise _invalid(f"latitude/longitude {MAX_ABS_POSITION_M:g} m or more from the origin")
     if d.depth_m is not None:
         valid |= VALID_DEPTH
         depth = down = d.depth_m
@@ -239,7 +288,8 @@ class NavCounters:
 class NavBridgeCore:
     """Datagram bytes -> NavFields to publish, or None (counted); enforces increasing time."""
 
-    def __init__(self) -> None:
+    def __init__(self, origin: Optional[GeoOrigin] = None) -> None:
+        self.origin = origin   # for NAVLL datagrams
         self.counters = NavCounters()
         self.last_utime = -1
         self.last_error: Optional[DatagramError] = None
@@ -247,7 +297,7 @@ class NavBridgeCore:
     def offer(self, data: bytes) -> Optional[NavFields]:
         self.counters.received += 1
         try:
-            out = to_nav_fields(parse_datagram(data))
+            out = to_nav_fields(parse_datagram(data), self.origin)
         except DatagramError as e:
             self.last_error = e
             if e.kind is Rejection.MALFORMED:

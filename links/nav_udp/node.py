@@ -8,13 +8,14 @@ import signal
 import socket
 import sys
 import time
+from typing import Optional
 
 import lcm
 
 from auv import heartbeat_t, nav_t
 from auvbus.channels import AUV_HEARTBEAT, AUV_NAV, BusConfig
 from auvbus.participant import heartbeat_msg
-from links.nav_datagram import NavBridgeCore, NavFields
+from links.nav_datagram import GeoOrigin, NavBridgeCore, NavFields
 
 HEARTBEAT_PERIOD_S = 1.0
 MAX_WAIT_S = 0.2
@@ -36,13 +37,15 @@ def nav_msg(f: NavFields) -> nav_t:
 
 
 class NavUdpNode:
-    def __init__(self, name: str, bus: BusConfig, sock: socket.socket, listen_label: str) -> None:
+    def __init__(self, name: str, bus: BusConfig, sock: socket.socket, listen_label: str,
+                 origin: Optional[GeoOrigin] = None) -> None:
+        """`origin`: where NED (0, 0) is, for latitude/longitude (NAVLL) datagrams."""
         self.name = name
         self.bus = bus
         self.sock = sock
         self.sock.setblocking(False)
         self.listen_label = listen_label
-        self.core = NavBridgeCore()
+        self.core = NavBridgeCore(origin)
         self.lc = lcm.LCM(bus.lcm_url)
         self._stop = False
         self._last_heartbeat = -math.inf

@@ -123,3 +123,68 @@ def test_bridge_core_counts_and_orders():
     c = core.counters
     assert (c.received, c.accepted, c.malformed, c.invalid, c.out_of_order) == (6, 2, 1, 3, 2)
     assert core.last_utime == 2_000_000
+
+
+# ----------------------------------------------------------------------------- latitude/longitude (NAVLL)
+
+from links.nav_datagram import GeoOrigin  # noqa: E402
+
+ORIGIN = GeoOrigin(64.1466, -21.9426)     # the demo's mission.origin (scenarios/poi_survey.yaml)
+A_M, F = 6378137.0, 1.0 / 298.257223563  # WGS 84
+E2 = F * (2.0 - F)
+
+
+def lat_lon_of(north_m: float, east_m: float) -> tuple[float, float]:
+    """The ellipsoid's closed form for small offsets about ORIGIN: dlat = n / M, dlon = e / (N cos lat)
+    (first order; the largest term left out, n e tan(lat) / N, is 1.6 mm at 100 m x 50 m here)."""
+    phi = math.radians(ORIGIN.latitude_deg)
+    w = math.sqrt(1.0 - E2 * math.sin(phi) ** 2)
+    m, n = A_M * (1.0 - E2) / w ** 3, A_M / w
+    return (ORIGIN.latitude_deg + math.degrees(north_m / m),
+            ORIGIN.longitude_deg + math.degrees(east_m / (n * math.cos(phi))))
+
+
+def test_lat_lon_datagram_is_converted_about_the_origin():
+    """A NAVLL datagram 100 m north and 50 m east of the origin gives that north and east (to 3 mm,
+    the closed form's own error being 1.6 mm), with depth and heading as in a NAV datagram."""
+    lat, lon = lat_lon_of(100.0, 50.0)
+    d = parse_datagram(f"NAVLL,3.5,{lat!r},{lon!r},2.0,87.5\n".encode())
+    assert (d.latitude_deg, d.longitude_deg, d.north_m, d.east_m) == (lat, lon, None, None)
+    f = to_nav_fields(d, ORIGIN)
+    assert f.valid == nav_t.VALID_POSITION | nav_t.VALID_DEPTH | nav_t.VALID_ATTITUDE
+    assert f.position_ned[:2] == pytest.approx((100.0, 50.0), abs=3e-3)
+    assert f.position_ned[2] == 2.0 and f.depth == 2.0
+    assert f.rpy[2] == pytest.approx(math.radians(87.5))
+    # the origin itself is NED (0, 0)
+    o = to_nav_fields(parse_datagram(f"NAVLL,1,{ORIGIN.latitude_deg},{ORIGIN.longitude_deg}"), ORIGIN)
+    assert o.position_ned[:2] == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_lat_lon_datagram_format_round_trip_and_refusals():
+    d = NavDatagram(4.0, depth_m=1.0, latitude_deg=64.15, longitude_deg=-21.94)
+    text = format_datagram(d)
+    assert text.startswith("NAVLL,4.0,64.15,-21.94,1.0")
+    assert parse_datagram(text) == d
+    with pytest.raises(DatagramError) as e:
+        parse_datagram("NAVLL,1,91.0,0.0")
+    assert e.value.kind is Rejection.INVALID and "latitude_deg" in e.value.reason
+    with pytest.raises(DatagramError) as e:
+        parse_datagram("NAVLL,1,64.0")
+    assert e.value.kind is Rejection.MALFORMED and "latitude_deg, longitude_deg" in e.value.reason
+    with pytest.raises(DatagramError) as e:                 # no origin to convert about
+        to_nav_fields(parse_datagram("NAVLL,1,64.0,-21.9"))
+    assert e.value.kind is Rejection.INVALID and "origin" in e.value.reason
+    # without a position a NAVLL datagram needs no origin
+    assert to_nav_fields(parse_datagram("NAVLL,1,,,2.0")).valid == nav_t.VALID_DEPTH
+    with pytest.raises(ValueError, match="latitude"):
+        GeoOrigin(-95.0, 0.0)
+
+
+def test_bridge_core_counts_lat_lon_datagrams():
+    lat, lon = lat_lon_of(-20.0, 10.0)
+    with_origin, without = NavBridgeCore(ORIGIN), NavBridgeCore()
+    data = f"NAVLL,1.0,{lat!r},{lon!r},3.0".encode()
+    out = with_origin.offer(data)
+    assert out is not None and out.position_ned[:2] == pytest.approx((-20.0, 10.0), abs=3e-3)
+    assert with_origin.counters.accepted == 1
+    assert without.offer(data) is None and without.counters.invalid == 1
