@@ -78,7 +78,43 @@ class DofFit:
 def _units(dof: str) -> dict[str, str]:
     rot = dof == "yaw"
     return {"inertia": "kg m^2" if rot else "kg", "linear": "kg m^2/s" if rot else "kg/s",
-            "quadratic": "kg m^2" if rot else "kg/m", "net_buoyancy_n": "N"}
+            "quadratic": "kg m^2" if rot else "kg/m", "net_buoyancy_n": "N", LAG: "s"}
+
+
+LAG = "lag_time_constant_s"  # a first-order lag fitted with the trajectory (logs without measured thrust)
+
+
+def lag_thrusters(series: list[LogSeries], dof: str, vehicle: VehicleModel) -> list[int]:
+    """The thrusters whose lag the DOF's trajectory fit can take on: the logs have no measured thrust,
+    the thrusters drive the DOF, and they share one thruster model with a first-order lag."""
+    if any(s.thrust_measured for s in series):
+        return []
+    i = DOF_INDEX[dof]
+    idx = [k for k, t in enumerate(vehicle.thrusters) if abs(t.generalized()[i]) > 1e-9
+           and any(np.any(s.command[:, k] != 0.0) for s in series)]
+    models = {vehicle.thrusters[k].model or vehicle.thrusters[k].name for k in idx}
+    if not idx or len(models) != 1 or any(vehicle.thrusters[k].lag_type != "first_order" for k in idx):
+        return []
+    return idx
+
+
+def _with_lag(series: list[LogSeries], vehicle: VehicleModel, idx: list[int], tau_s: float):
+    """The series' thrust remade from their commands with the thrusters idx lagging tau_s, and the vehicle so."""
+    from dataclasses import replace
+
+    from auvsim.identify.series import lagged_thrust
+    v = replace(vehicle, thrusters=tuple(replace(t, time_constant_s=tau_s) if k in idx else t
+                                         for k, t in enumerate(vehicle.thrusters)))
+    gen = np.array([t.generalized() for t in v.thrusters])
+    out = []
+    for s in series:
+        c = replace(s)
+        c.thrust_n = s.thrust_n.copy()
+        for k in idx:
+            c.thrust_n[:, k] = lagged_thrust(v.thrusters[k], s.t_s, s.command[:, k])
+        c.tau = c.thrust_n @ gen
+        out.append(c)
+    return out, v
 
 
 def _param_names(dof: str) -> list[str]:
@@ -127,9 +163,13 @@ def fit_dof(series: list[LogSeries], dof: str, vehicle: VehicleModel,
     fix = dict(fix or {})
     x0_all = start_values(series, dof, rigid)
     start = dict(zip(names, x0_all))
+    lag_idx = lag_thrusters(series, dof, vehicle)
+    if lag_idx:
+        names.append(LAG)
+        start[LAG] = vehicle.thrusters[lag_idx[0]].time_constant_s
     free = [n for n in names if n not in fix]
-    lower = {"inertia": 0.5 * rigid, "linear": 0.0, "quadratic": 0.0, "net_buoyancy_n": -np.inf}
-    upper = {"inertia": 20.0 * rigid, "linear": np.inf, "quadratic": np.inf, "net_buoyancy_n": np.inf}
+    lower = {"inertia": 0.5 * rigid, "linear": 0.0, "quadratic": 0.0, "net_buoyancy_n": -np.inf, LAG: 1e-3}
+    upper = {"inertia": 20.0 * rigid, "linear": np.inf, "quadratic": np.inf, "net_buoyancy_n": np.inf, LAG: 10.0}
     v0s = [first_velocity(s, i) for s in series]
     meas = [s.nu[:, i] for s in series]
     y = np.concatenate(meas)
@@ -140,11 +180,19 @@ def fit_dof(series: list[LogSeries], dof: str, vehicle: VehicleModel,
         p.update(zip(free, x))
         return p
 
+    def inputs_of(p: dict[str, float]) -> list:
+        if LAG not in p:
+            return inputs
+        lagged, v = _with_lag(series, vehicle, lag_idx, p[LAG])
+        return [dof_input(s, dof, v) for s in lagged]
+
     def residual(x: np.ndarray) -> np.ndarray:
-        return np.concatenate(_simulate(params(x), inputs, series, v0s)) - y
+        p = params(x)
+        return np.concatenate(_simulate(p, inputs_of(p), series, v0s)) - y
 
     x0 = np.array([min(max(start[n], lower[n] + 1e-9), upper[n] - 1e-9) for n in free])
-    scale = np.array([max(abs(v), 1e-2 * rigid if n != "net_buoyancy_n" else 1.0) for n, v in zip(free, x0)])
+    floor = {"net_buoyancy_n": 1.0, LAG: 0.01}
+    scale = np.array([max(abs(v), floor.get(n, 1e-2 * rigid)) for n, v in zip(free, x0)])
     res = least_squares(residual, x0, bounds=([lower[n] for n in free], [upper[n] for n in free]),
                         x_scale=scale, method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=400)
     jac = res.jac
@@ -184,7 +232,7 @@ def fit_dof(series: list[LogSeries], dof: str, vehicle: VehicleModel,
         est[nm] = Estimate(nm, float(v), math.nan, float(start[nm]), units[nm], fixed=True,
                            note="held at the starting vehicle's value")
     est = {nm: est[nm] for nm in names}
-    pred = _simulate(params(res.x), inputs, series, v0s)
+    pred = _simulate(params(res.x), inputs_of(params(res.x)), series, v0s)
     resid = [p - m for p, m in zip(pred, meas)]
     return DofFit(dof=dof, estimates=est, correlation=corr, fitted=free, singular_values=sv, condition=cond,
                   not_separated=pairs, rms_residual=float(math.sqrt(np.mean(res.fun ** 2))), n_samples=n,
@@ -197,6 +245,8 @@ def prediction_error(series: list[LogSeries], dof: str, p: dict[str, float],
     """RMS error of the model with parameters p simulated against logs it was not fitted to."""
     i = DOF_INDEX[dof]
     v0s = [first_velocity(s, i) for s in series]
-    pred = _simulate(p, [dof_input(s, dof, vehicle) for s in series], series, v0s)
+    idx = lag_thrusters(series, dof, vehicle) if LAG in p else []
+    run, v = _with_lag(series, vehicle, idx, p[LAG]) if idx else (series, vehicle)
+    pred = _simulate(p, [dof_input(s, dof, v) for s in run], series, v0s)
     err = np.concatenate([pr - s.nu[:, i] for pr, s in zip(pred, series)])
     return float(math.sqrt(np.mean(err ** 2))), pred

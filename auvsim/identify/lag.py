@@ -47,8 +47,9 @@ def fit_lags(series: list[LogSeries], vehicle: VehicleModel) -> tuple[list[LagEs
     """Lag estimates of the thruster groups the logs use, and notes on those not fitted."""
     notes: list[str] = []
     if not all(s.thrust_measured for s in series):
-        return [], ["the thrusters' lag is not identified: a log has no measured thrust (AUV_THRUSTER_STATE); "
-                    "the vehicle file's lag is used"]
+        return [], ["a log has no measured thrust (AUV_THRUSTER_STATE): the thrust is the commands through the "
+                    "vehicle file's curves; a first-order lag the thrusters of a DOF share is fitted with its "
+                    "trajectory, any other lag is the vehicle file's"]
     out = []
     for group, idx in _groups(vehicle).items():
         used = [i for i in idx if any(np.max(np.abs(s.thrust_n[:, i])) > MIN_ACTIVE_N for s in series)]

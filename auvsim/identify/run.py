@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from auvsim.identify.fit import CORRELATION_LIMIT, DofFit, fit_dof, prediction_error
+from auvsim.identify.fit import CORRELATION_LIMIT, LAG, DofFit, fit_dof, lag_thrusters, prediction_error
 from auvsim.identify.lag import LagEstimate, fit_lags
 from auvsim.identify.logs import (IdentifyError, find_log, read_series, resolved_run, run_delays, run_vehicle,
                                   vehicle_file)
@@ -119,6 +119,7 @@ def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_a
                          f"the thrusters give it): its coefficients are left to the vehicle file")
             continue
         fits[d] = fit_dof(use, d, fit_vehicle)
+        lags += lag_from_trajectory(fits[d], use, fit_vehicle)
     notes.append("roll and pitch are not fitted: the thrusters of a torpedo hull hardly excite them, and the "
                  "restoring moment of the centre of buoyancy above the CG governs them (docs/physics.md)")
     overlay, onotes = overlay_mapping(fits, lags, vehicle, raw)
@@ -146,6 +147,19 @@ def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_a
                                                  s.t_s, s.nu[:, DOF_INDEX[d]], pred_i[0], pred_s[0]))
     result.wall_s = time.perf_counter() - t0
     return result
+
+
+def lag_from_trajectory(f: DofFit, series: list[LogSeries], vehicle: VehicleModel) -> list[LagEstimate]:
+    """A first-order lag the DOF's trajectory fit took on (logs without measured thrust) as a lag estimate."""
+    e = f.estimates.get(LAG)
+    if e is None:
+        return []
+    idx = lag_thrusters(series, f.dof, vehicle)
+    t = vehicle.thrusters[idx[0]]
+    return [LagEstimate(t.model or t.name, [vehicle.thrusters[k].name for k in idx], "first_order",
+                        {"time_constant_s": e.value}, {"time_constant_s": e.ci95},
+                        {"time_constant_s": t.time_constant_s}, math.nan,
+                        note=f"from the {f.dof} trajectory (no measured thrust)")]
 
 
 def with_lags(vehicle: VehicleModel, lags: list[LagEstimate]) -> VehicleModel:
@@ -192,9 +206,13 @@ def report_text(r: IdentifyResult) -> str:
         lines.append(f"  {'parameter':16s} {'estimate':>11s} {'+- 95 %':>9s} {'start (EOM)':>12s} {'vehicle':>11s}  "
                      f"status")
         true = v.true_parameters(d)
+        for g in r.lags:
+            if g.note == f"from the {d} trajectory (no measured thrust)":
+                true[LAG] = g.vehicle["time_constant_s"]
         for name, e in f.estimates.items():
             ci = "-" if not math.isfinite(e.ci95) else f"{e.ci95:.3g}"
-            lines.append(f"  {name:16s} {e.value:11.5g} {ci:>9s} {e.start:12.5g} {true[name]:11.5g}  {_status(e)} "
+            lines.append(f"  {name:16s} {e.value:11.5g} {ci:>9s} {e.start:12.5g} {true.get(name, math.nan):11.5g}  "
+                         f"{_status(e)} "
                          f"[{e.unit}]")
         inertia = f.estimates["inertia"]
         lines.append(f"  {'added mass':16s} {inertia.value - v.rigid_inertia(d):11.5g} {inertia.ci95:9.3g} "
@@ -207,11 +225,12 @@ def report_text(r: IdentifyResult) -> str:
                 lines.append(f"  {name}: {e.note}")
     if r.lags:
         lines.append("")
-        lines.append("thruster lag (from the measured thrust):")
+        lines.append("thruster lag:")
         for lag in r.lags:
             vals = ", ".join(f"{k} {lag.values[k]:.4g} +- {lag.ci95[k]:.2g} (vehicle {lag.vehicle[k]:.4g})"
                              for k in lag.values)
-            lines.append(f"  {lag.group} ({', '.join(lag.thrusters)}): {lag.lag_type} {vals}; RMS {lag.rms_n:.3g} N")
+            how = lag.note or f"RMS {lag.rms_n:.3g} N"
+            lines.append(f"  {lag.group} ({', '.join(lag.thrusters)}): {lag.lag_type} {vals}; {how}")
     for n in r.notes:
         lines.append(f"note: {n}")
     if r.validations:

@@ -175,3 +175,34 @@ def test_cli_writes_an_overlay_a_scenario_takes(runs, tmp_path):
     assert r.vehicle.damping.sway.linear == pytest.approx(est["linear"]["value"], rel=1e-5)
     assert r.vehicle.added_mass.table.sway == pytest.approx(est["inertia"]["value"] - 63.0, rel=1e-5)
     assert np.isfinite(report["validation"][0]["rms_identified"])
+
+
+def test_log_of_commands_alone_gives_the_coefficients_and_the_lag(runs, tmp_path):
+    """A real vehicle's log through the links: AUV_NAV and AUV_THRUSTER_CMD only, off a run folder.
+    The thrust is the commands through the vehicle file's curve (the plant's, exact), and the
+    Seabotix pair's first-order lag is fitted with the sway trajectory from a vehicle file that says
+    0.3 s: back to the plant's 0.1 s within twice its 95 % interval, which is within a fifth of it
+    (a 0.1 s lag against a 2-10 s sway time constant is seen only in each step's first tenths of a
+    second), and the sway coefficients within 5 %."""
+    import lcm
+    from auvsim.schema.yaml_files import read_yaml
+    src = runs["identify_sway_gavia"] / "bus.lcmlog"
+    log = tmp_path / "link.lcmlog"
+    inp, out = lcm.EventLog(str(src), "r"), lcm.EventLog(str(log), "w", overwrite=True)
+    for e in inp:
+        if e.channel in ("AUV_NAV", "AUV_THRUSTER_CMD"):
+            out.write_event(e.timestamp, e.channel, e.data)
+    inp.close()
+    out.close()
+    vehicle = read_yaml(REPO / "vehicles" / "gavia_tested.yaml")
+    vehicle["thruster_models"]["seabotix_btd150"]["lag"]["time_constant_s"] = 0.3
+    vfile = tmp_path / "gavia_slow_lag.yaml"
+    vfile.write_text(yaml.safe_dump(vehicle, sort_keys=False))
+    result = identify([str(log)], vehicle_path=str(vfile))
+    f = result.fits["sway"]
+    true = _true(runs["identify_sway_gavia"], "sway")
+    for name in ("inertia", "linear", "quadratic"):
+        assert f.value(name) == pytest.approx(true[name], rel=TOL), name
+    lag = f.estimates["lag_time_constant_s"]
+    assert abs(lag.value - 0.1) <= 2 * lag.ci95 and lag.ci95 <= 0.02
+    assert result.overlay["thruster_models"]["seabotix_btd150"]["lag"]["time_constant_s"] == pytest.approx(lag.value)
