@@ -123,6 +123,11 @@ def _cmd_identify(args) -> int:
     return identify_main(args)
 
 
+def _cmd_view(args) -> int:
+    from viz.view import run
+    return run(args)
+
+
 def _cmd_schema(args) -> int:
     from auvsim.schema import Vehicle
     if args.markdown:
@@ -225,13 +230,23 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("replay", help="build a Rerun recording from a run folder or any LCM event log",
                        description="Build recording.rrd (same layout as a live recording) from a run folder's "
                                    "bus.lcmlog, or from a log recorded off a real vehicle link (only the channels "
-                                   "present are drawn). Open it with .venv/bin/rerun FILE. Exit 0 written, 1 the log holds "
+                                   "present are drawn). Open it with auvsim view FILE. Exit 0 written, 1 the log holds "
                                    "none of the recorded channels (e.g. a prefixed log without --channel-prefix; "
                                    "nothing written), 2 no such file or not an LCM event log.")
     p.add_argument("source", help="run folder or event log")
     p.add_argument("--out", help="output .rrd (default: recording.rrd beside the log)")
     p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the log")
     p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser("view", help="open the Rerun viewer on a run's recording (--web: in a browser), on 127.0.0.1",
+                       description="Open a run folder's recording.rrd (built from its log if missing) in the Rerun "
+                                   "viewer, or with --web serve Rerun's web viewer and print its URL; every server on "
+                                   "127.0.0.1 only (docs/recording.md). Exit 0 ended, 1 cannot start, 2 no recording.")
+    p.add_argument("source", type=Path, help="run folder or .rrd file")
+    p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1 and print its URL")
+    p.add_argument("--port", type=int, default=9876, help="the viewer's gRPC port (default %(default)s; 0: free)")
+    p.add_argument("--web-port", type=int, default=9090, help="the web viewer's HTTP port (default %(default)s; 0: free)")
+    p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("identify", help="identify a vehicle's coefficients from bus logs into a vehicle overlay",
                        description="Fit the added mass, linear and quadratic damping, net buoyancy (heave) and the "
