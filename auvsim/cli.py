@@ -36,6 +36,14 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    early = None
+    if not args.lcm_url:  # the run's namespace agent starts while the scenario is validated
+        from auvbus.channels import DEFAULT_LCM_URL
+        from auvsim.isolation import RunNamespace
+        try:
+            early = RunNamespace(DEFAULT_LCM_URL, wait=False)
+        except OSError:
+            early = None  # the launcher starts one itself (and says why if it cannot)
     try:
         if is_vehicle_file(args.scenario):
             raise ScenarioError(f"{args.scenario}: this is a vehicle file, not a scenario: a scenario names it in "
@@ -50,10 +58,15 @@ def _cmd_run(args) -> int:
         if estimate.long:
             print(describe_run(resolved, estimate), file=sys.stderr)
     except ScenarioError as e:
+        if early is not None:
+            early.close()
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
     from auvsim.launcher import Launcher, RunOptions, RunRefused  # imports lcm bindings
+    from auvsim.launcher.run import close_spare_namespace, offer_namespace
+    if early is not None:
+        offer_namespace(early)
     options = RunOptions(runs_dir=Path(args.runs_dir), lcm_url=args.lcm_url, channel_prefix=args.channel_prefix,
                          wall_timeout_s=args.wall_timeout_s, quiet=args.quiet,
                          recorder=args.recorder or ("live" if args.spawn_viewer else "after"),
@@ -61,6 +74,7 @@ def _cmd_run(args) -> int:
     try:
         result = Launcher(resolved, options).run()  # RunRefused before it starts anything
     except RunRefused as e:
+        close_spare_namespace()
         print(f"auvsim: {e}", file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2

@@ -7,6 +7,7 @@ the rest of the start.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -93,4 +94,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # The recording is closed (flushed, its file whole) by now: end without the interpreter's
+    # tear-down, in which Rerun's exit handlers took 1.35 s on a loaded 2-core box (load 8.5).
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)

@@ -84,6 +84,17 @@ class SpareNamespace:
                 atexit.register(self.close)
                 self._atexit = True
 
+    def offer(self, ns: RunNamespace) -> None:
+        """`ns` (an agent started early by a caller that knows a run is coming: `auvsim run`
+        starts it while it validates the scenario) is the next run's."""
+        with self._lock:
+            old, self._spare = self._spare, ns
+            if not self._atexit:
+                atexit.register(self.close)
+                self._atexit = True
+        if old is not None:
+            old.close()
+
     def close(self) -> None:
         with self._lock:
             ns, self._spare = self._spare, None
@@ -92,6 +103,16 @@ class SpareNamespace:
 
 
 _SPARE = SpareNamespace()
+
+
+def offer_namespace(ns: RunNamespace) -> None:
+    """The next run of this process takes `ns`, an agent started early (SpareNamespace.offer)."""
+    _SPARE.offer(ns)
+
+
+def close_spare_namespace() -> None:
+    """Ends the agent kept for a next run, if any (a run that was refused did not take it)."""
+    _SPARE.close()
 
 
 class Launcher:

@@ -52,11 +52,19 @@ class _SkipRest(BaseException):
 # box) by the time metrics.json is written: the launcher starts them while the run's processes start
 # (Extras.warm), on the CPUs the run does not use. A child imports, then waits for one line on its
 # stdin: "go" draws, anything else (or the end of the file) ends it without drawing. SIGTERM ends it
-# through SystemExit, so a picture half drawn leaves no temporary file.
+# through SystemExit, so a picture half drawn leaves no temporary file; a child that has drawn ends
+# at once (os._exit: its file is whole by then).
 _CHILD_PRELUDE = """
-import signal, sys
+import os, signal, sys
 signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the launcher's to judge
+
+def _done():
+    # Its file is whole (written and renamed, or the recording flushed and closed): end without the
+    # interpreter's tear-down (measured on a loaded 2-core box, load 8.5: 1.35 s after a recording,
+    # 0.55 s after a plot, 0.22 s with numpy, pydantic and lcm alone).
+    sys.stderr.flush()
+    os._exit(0)
 """
 PLOT_CHILD = _CHILD_PRELUDE + """
 import matplotlib
@@ -71,6 +79,7 @@ try:
     summary_plot(Path(log), Path(out), title, prefix)
 except Exception as e:
     print(f"auvsim: summary plot failed: {e}", file=sys.stderr)
+_done()
 """
 RECORDING_CHILD = _CHILD_PRELUDE + """
 from pathlib import Path
@@ -88,6 +97,7 @@ except ReplayInputError as e:
         print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
 except Exception as e:
     print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
+_done()
 """
 EXTRA_STOP_GRACE_S = 2.0  # a stopped child's time to remove its temporary files before SIGKILL
 
