@@ -9,9 +9,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-# every channel a picture reads
-CHANNELS = ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_THRUSTER_CMD", "AUV_AUTOPILOT_STATUS",
+# every channel a picture reads; the commands only from a log without thruster telemetry (the
+# summary then plots what was commanded), in a second pass: decoding them costs the other runs
+CHANNELS = ["AUV_STATE", "AUV_NAV", "AUV_THRUSTER_STATE", "AUV_AUTOPILOT_STATUS",
             "AUV_MISSION_STATUS", "AUV_MISSION_PLAN", "AUV_POI_DETECTION", "AUV_REFERENCE"]
+COMMAND_CHANNEL = "AUV_THRUSTER_CMD"
 PLAN_VIEW_PNG = "plan_view.png"
 
 
@@ -40,6 +42,8 @@ def summary_plot(log_path: Path, out_png: Path, title: str, channel_prefix: str 
 
     out_png, run_dir = Path(out_png), Path(out_png).parent
     msgs = read_log(Path(log_path), CHANNELS, channel_prefix)
+    if not msgs.get("AUV_THRUSTER_STATE"):
+        msgs[COMMAND_CHANNEL] = read_log(Path(log_path), [COMMAND_CHANNEL], channel_prefix).get(COMMAND_CHANNEL, [])
     ok = _replace_atomically(lambda p: draw_summary(msgs, p, title, sensor_resolutions(run_dir)), out_png)
     if ok:
         plan_png = run_dir / PLAN_VIEW_PNG
