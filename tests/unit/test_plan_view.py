@@ -213,3 +213,29 @@ def test_the_entry_point_writes_a_plan_view_only_for_a_run_that_moved(tmp_path, 
     assert (tmp_path / "summary.png").stat().st_size > 10_000
     assert (tmp_path / PLAN_VIEW_PNG).exists() == plan_view  # an old one does not stay behind
     assert not list(tmp_path.glob(".*.tmp*"))  # no temporary file left
+
+
+@pytest.mark.parametrize("with_telemetry", [False, True])
+def test_the_commands_are_read_only_from_a_log_without_thruster_telemetry(tmp_path, monkeypatch, with_telemetry):
+    """A plant without AUV_THRUSTER_STATE: the summary plots what was commanded, read in a second
+    pass; with telemetry the commands are not decoded at all."""
+    import lcm
+
+    import auvsim.plots.summary as summary
+    from auvsim.plots import COMMAND_CHANNEL, summary_plot
+    log = lcm.EventLog(str(tmp_path / "bus.lcmlog"), "w", overwrite=True)
+    for k in range(5):
+        log.write_event(k, "AUV_STATE", _state(k * 50_000, 0.0, 0.0).encode())
+        c = auv.thruster_command_t()
+        c.utime, c.num_thrusters, c.names, c.command = k * 50_000, 1, ["sway_fore"], [0.5]
+        log.write_event(k, COMMAND_CHANNEL, c.encode())
+        if with_telemetry:
+            m = auv.thruster_state_t()
+            m.utime, m.num_thrusters, m.names = k * 50_000, 1, ["sway_fore"]
+            m.command_applied, m.thrust, m.shaft_speed, m.power, m.energy = [0.5], [1.0], [1.0], [1.0], [0.0]
+            log.write_event(k, "AUV_THRUSTER_STATE", m.encode())
+    log.close()
+    seen = {}
+    monkeypatch.setattr(summary, "draw_summary", lambda msgs, *a: seen.update(msgs) or False)
+    summary_plot(tmp_path / "bus.lcmlog", tmp_path / "summary.png", "t")
+    assert len(seen.get(COMMAND_CHANNEL, [])) == (0 if with_telemetry else 5)
