@@ -184,8 +184,13 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
     handles.append(Line2D([], [], marker="s", ls="", ms=8, mfc=style.END, mec="white", label="end"))
 
     _decorate(ax, fig, title, view)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0 + MARGIN_IN[2] / _ax_width_in(fig, ax), 1.0),
+    legend_x = 1.0 + MARGIN_IN[2] / _ax_width_in(fig, ax)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(legend_x, 1.0),
               fontsize=8.5, frameon=False, borderaxespad=0.0, handlelength=2.4)
+    outcome_text = mission_outcome_text(outcome)
+    if outcome_text:  # how the mission ended, under the legend
+        ax.text(legend_x, 0.0, outcome_text, transform=ax.transAxes, ha="left", va="bottom", fontsize=8.5,
+                wrap=False, color=style.VERMILLION if outcome.get("failed") else style.BLACK)
     fig.savefig(out_png, dpi=DPI)
     w_in, h_in = fig.get_size_inches()
     box = ax.get_position()
@@ -195,6 +200,17 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
                        tuple(ax.get_xlim()), tuple(ax.get_ylim()))
     plt.close(fig)
     return pixels
+
+
+def mission_outcome_text(outcome: Optional[dict], width: int = 44) -> str:
+    """How the mission ended (mission_done.json): its phase and time, then the planner's reason,
+    wrapped to the legend's column."""
+    if not outcome:
+        return ""
+    import textwrap
+    head = f"mission {outcome.get('phase', '?')} at t = {float(outcome.get('time_s', 0.0)):.0f} s"
+    reason = str(outcome.get("reason", "")).strip()
+    return head + ("\n" + textwrap.fill(reason, width) if reason else "")
 
 
 def _ax_width_in(fig, ax) -> float:

@@ -239,3 +239,12 @@ def test_the_commands_are_read_only_from_a_log_without_thruster_telemetry(tmp_pa
     monkeypatch.setattr(summary, "draw_summary", lambda msgs, *a: seen.update(msgs) or False)
     summary_plot(tmp_path / "bus.lcmlog", tmp_path / "summary.png", "t")
     assert len(seen.get(COMMAND_CHANNEL, [])) == (0 if with_telemetry else 5)
+
+
+def test_the_missions_end_is_told_under_the_legend():
+    pytest.importorskip("matplotlib")
+    from auvsim.plots.plan_view import mission_outcome_text
+    text = mission_outcome_text({"phase": "FAILED", "time_s": 412.26, "failed": True,
+                                 "reason": "dive: leg timed out after 90 s"})
+    assert text == "mission FAILED at t = 412 s\ndive: leg timed out after 90 s"
+    assert mission_outcome_text(None) == ""  # the mission did not end: nothing claimed
