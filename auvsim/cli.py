@@ -277,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--delay", action="append", metavar="SIGNAL=SECONDS",
                    help="a navigation signal's transport delay (position, depth, heading, velocity, "
                         "angular_velocity; default: the run's sensors, 0 off a run folder)")
+    p.add_argument("--differentiate", action="store_true",
+                   help="velocities from the positions and heading even where the logs hold a DVL's and a gyro's")
     p.add_argument("--channel-prefix", default="", help="prefix of the channel names in the logs")
     p.add_argument("--report", help="also write the report as JSON to this file")
     p.add_argument("--no-plots", action="store_true", help="draw no PNG")

@@ -69,6 +69,7 @@ class DofFit:
     measured: list[np.ndarray] = field(default_factory=list)
     times: list[np.ndarray] = field(default_factory=list)
     sources: list[str] = field(default_factory=list)
+    velocity_sources: list[str] = field(default_factory=list)   # per log: "measured" (DVL, gyro) or "differentiated"
     nfev: int = 0
 
     def value(self, name: str) -> float:
@@ -237,7 +238,8 @@ def fit_dof(series: list[LogSeries], dof: str, vehicle: VehicleModel,
     return DofFit(dof=dof, estimates=est, correlation=corr, fitted=free, singular_values=sv, condition=cond,
                   not_separated=pairs, rms_residual=float(math.sqrt(np.mean(res.fun ** 2))), n_samples=n,
                   residuals=resid, predicted=pred, measured=meas, times=[s.t_s for s in series],
-                  sources=[s.source for s in series], nfev=int(res.nfev))
+                  sources=[s.source for s in series], nfev=int(res.nfev),
+                  velocity_sources=[s.velocity_source.get(dof, "") for s in series])
 
 
 def prediction_error(series: list[LogSeries], dof: str, p: dict[str, float],

@@ -90,7 +90,7 @@ def run_delays(folder: Optional[Path]) -> Optional[NavDelays]:
 
 
 def read_series(log: LogFile, vehicle: VehicleModel, delays: NavDelays, channel_prefix: str = "",
-                use_measured_thrust: bool = True) -> LogSeries:
+                use_measured_thrust: bool = True, differentiate: bool = False) -> LogSeries:
     from auvbus.eventlog import read_log
     try:
         msgs = read_log(log.path, channels=CHANNELS, channel_prefix=channel_prefix)
@@ -106,6 +106,6 @@ def read_series(log: LogFile, vehicle: VehicleModel, delays: NavDelays, channel_
                             f": expected the measured navigation and the thrusters' commands or state")
     try:
         return log_series(str(log.path), nav, msgs.get("AUV_THRUSTER_STATE", []), msgs.get("AUV_THRUSTER_CMD", []),
-                          vehicle, delays, use_measured_thrust)
+                          vehicle, delays, use_measured_thrust, differentiate)
     except ValueError as e:
         raise IdentifyError(f"{log.path}: {e}") from None

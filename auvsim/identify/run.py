@@ -86,8 +86,9 @@ def _delays(run_folder, override: dict[str, float]) -> NavDelays:
 
 def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_args: tuple[str, ...] = (),
              dofs: Optional[list[str]] = None, delay_override: Optional[dict[str, float]] = None,
-             channel_prefix: str = "") -> IdentifyResult:
-    """The identification of the logs (no file written)."""
+             channel_prefix: str = "", differentiate: bool = False) -> IdentifyResult:
+    """The identification of the logs (no file written). `differentiate`: the velocities from the
+    positions and heading even where the logs hold a DVL's and a gyro's."""
     t0 = time.perf_counter()
     delay_override = delay_override or {}
     logs = [find_log(a) for a in log_args]
@@ -102,7 +103,8 @@ def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_a
     else:
         raise IdentifyError(f"{logs[0].path}: not in a run folder (no scenario.resolved.yaml beside it): give the "
                             f"vehicle the log was flown with, --vehicle FILE")
-    series = [read_series(lf, vehicle, _delays(lf.run_folder, delay_override), channel_prefix) for lf in logs]
+    series = [read_series(lf, vehicle, _delays(lf.run_folder, delay_override), channel_prefix,
+                          differentiate=differentiate) for lf in logs]
     exc = {s.source: excitation([s], vehicle) for s in series}
     wanted = list(dofs) if dofs else list(FITTED_DOFS)
     for d in wanted:
@@ -134,7 +136,8 @@ def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_a
                             overlay_text=text)
     for a in validate_args:
         lf = find_log(a)
-        s = read_series(lf, vehicle, _delays(lf.run_folder, delay_override), channel_prefix)
+        s = read_series(lf, vehicle, _delays(lf.run_folder, delay_override), channel_prefix,
+                        differentiate=differentiate)
         e = excitation([s], vehicle)
         for d, f in fits.items():
             if e[d] < EXCITATION_MIN:
@@ -200,7 +203,8 @@ def report_text(r: IdentifyResult) -> str:
         lines.append(f"  {src}: excitation " + ", ".join(f"{d} {exc[d]:.2f}" for d in FITTED_DOFS))
     for d, f in r.fits.items():
         lines.append("")
-        lines.append(f"{d}: {len(f.sources)} log(s), {f.n_samples} samples, RMS residual {f.rms_residual:.4g} "
+        lines.append(f"{d}: {len(f.sources)} log(s) (velocity {', '.join(sorted(set(f.velocity_sources)))}), "
+                     f"{f.n_samples} samples, RMS residual {f.rms_residual:.4g} "
                      f"{'rad/s' if d == 'yaw' else 'm/s'}; condition of the scaled Jacobian {f.condition:.3g}, "
                      f"singular values {', '.join(f'{x:.3g}' for x in f.singular_values)}")
         lines.append(f"  {'parameter':16s} {'estimate':>11s} {'+- 95 %':>9s} {'start (EOM)':>12s} {'vehicle':>11s}  "
@@ -268,7 +272,8 @@ def main(args) -> int:
     try:
         delays = parse_delays(args.delay or [])
         dofs = [d.strip() for d in args.dofs.split(",")] if args.dofs else None
-        result = identify(args.logs, args.vehicle, tuple(args.validate or ()), dofs, delays, args.channel_prefix)
+        result = identify(args.logs, args.vehicle, tuple(args.validate or ()), dofs, delays, args.channel_prefix,
+                          args.differentiate)
     except IdentifyError as e:
         import sys
         print(f"auvsim identify: {e}", file=sys.stderr)

@@ -19,6 +19,7 @@ from auvsim.identify.model import DOF_NAMES, ThrusterModel, VehicleModel
 
 SAVGOL_WINDOW_S = 1.5   # derivative window: spans 15 samples at 10 Hz, long enough to average the 0.1 m quantizer
 SAVGOL_ORDER = 2
+VALID_SHARE = 0.9       # a signal is used when at least this share of the AUV_NAV messages hold it
 
 
 @dataclass(frozen=True)
@@ -62,8 +63,10 @@ def _derivative(t_s: np.ndarray, x: np.ndarray) -> np.ndarray:
     return savgol_filter(x, window, SAVGOL_ORDER, deriv=1, delta=dt)
 
 
-def nav_velocities(nav: list, delays: NavDelays) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, str]]:
-    """Per DOF (u, v, w, p, q, r), (time on the truth's clock [s], body velocity) from AUV_NAV messages."""
+def nav_velocities(nav: list, delays: NavDelays, differentiate: bool = False
+                   ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, str]]:
+    """Per DOF (u, v, w, p, q, r), (time on the truth's clock [s], body velocity) from AUV_NAV messages.
+    `differentiate`: from the positions and the heading even where a DVL and a gyro are valid."""
     if len(nav) < 5:
         raise ValueError(f"the log has {len(nav)} AUV_NAV messages: at least 5 are needed")
     t = np.array([m.utime for m in nav], dtype=float) * 1e-6
@@ -74,36 +77,41 @@ def nav_velocities(nav: list, delays: NavDelays) -> tuple[dict[str, tuple[np.nda
     ang = np.array([m.angular_velocity_body for m in nav], dtype=float)
     pos = np.array([m.position_ned for m in nav], dtype=float)
     rpy = np.array([m.rpy for m in nav], dtype=float)
-    has_vel = bool(np.all(valid & VALID_VELOCITY))
-    has_ang = bool(np.all(valid & VALID_ANGULAR_VELOCITY))
-    has_pos = bool(np.all(valid & VALID_POSITION))
-    has_depth = bool(np.all(valid & VALID_DEPTH))
-    has_att = bool(np.all(valid & VALID_ATTITUDE))
-    if has_vel:
+
+    def rows(bit: int) -> np.ndarray | None:
+        """The messages with the bit set, if most have it (a sensor's first readings wait for its delay)."""
+        mask = (valid & bit) != 0
+        return mask if mask.sum() >= max(5, int(VALID_SHARE * len(nav))) else None
+    vel_rows = None if differentiate else rows(VALID_VELOCITY)
+    ang_rows = None if differentiate else rows(VALID_ANGULAR_VELOCITY)
+    pos_rows, depth_rows, att_rows = rows(VALID_POSITION), rows(VALID_DEPTH), rows(VALID_ATTITUDE)
+    if vel_rows is not None:
         for i, d in enumerate(("surge", "sway", "heave")):
-            out[d] = (t - delays.velocity_s, vel[:, i])
+            out[d] = (t[vel_rows] - delays.velocity_s, vel[vel_rows, i])
             source[d] = "measured"
     else:
-        if has_pos and has_att:
-            th = t - delays.position_s
-            heading = np.interp(th, t - delays.heading_s, _unwrap(rpy[:, 2]))
-            vn, ve = _derivative(th, pos[:, 0]), _derivative(th, pos[:, 1])
+        if pos_rows is not None and att_rows is not None:
+            th = t[pos_rows] - delays.position_s
+            heading = np.interp(th, t[att_rows] - delays.heading_s, _unwrap(rpy[att_rows, 2]))
+            vn, ve = _derivative(th, pos[pos_rows, 0]), _derivative(th, pos[pos_rows, 1])
             c, s = np.cos(heading), np.sin(heading)
             out["surge"] = (th, c * vn + s * ve)
             out["sway"] = (th, -s * vn + c * ve)
             source["surge"] = source["sway"] = "differentiated"
-        if has_depth:
-            td = t - delays.depth_s
-            out["heave"] = (td, _derivative(td, pos[:, 2]))
+        if depth_rows is not None:
+            td = t[depth_rows] - delays.depth_s
+            out["heave"] = (td, _derivative(td, pos[depth_rows, 2]))
             source["heave"] = "differentiated"
-    if has_ang:
+    if ang_rows is not None:
         for i, d in enumerate(("roll", "pitch", "yaw")):
-            out[d] = (t - delays.angular_velocity_s, ang[:, i])
+            out[d] = (t[ang_rows] - delays.angular_velocity_s, ang[ang_rows, i])
             source[d] = "measured"
-    elif has_att:
-        th = t - delays.heading_s
-        out["yaw"] = (th, _derivative(th, _unwrap(rpy[:, 2])))
+    elif att_rows is not None:
+        th = t[att_rows] - delays.heading_s
+        out["yaw"] = (th, _derivative(th, _unwrap(rpy[att_rows, 2])))
         source["yaw"] = "differentiated"
+    if not out:
+        raise ValueError("AUV_NAV's valid bits leave no velocity, position, depth or heading to identify from")
     return out, source
 
 
@@ -144,10 +152,10 @@ def lagged_thrust(thruster: ThrusterModel, t_s: np.ndarray, command: np.ndarray)
 
 
 def log_series(source: str, nav: list, thruster_states: list, thruster_commands: list, vehicle: VehicleModel,
-               delays: NavDelays, use_measured_thrust: bool = True) -> LogSeries:
+               delays: NavDelays, use_measured_thrust: bool = True, differentiate: bool = False) -> LogSeries:
     """One log's decoded messages -> its series on the thrust's time base (AUV_THRUSTER_STATE's, or
     AUV_THRUSTER_CMD's when the log has no thruster state)."""
-    velocities, vsource = nav_velocities(nav, delays)
+    velocities, vsource = nav_velocities(nav, delays, differentiate)
     names = tuple(t.name for t in vehicle.thrusters)
     if thruster_states:
         t_thr = np.array([m.utime for m in thruster_states], dtype=float) * 1e-6

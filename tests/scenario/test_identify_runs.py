@@ -206,3 +206,16 @@ def test_log_of_commands_alone_gives_the_coefficients_and_the_lag(runs, tmp_path
     lag = f.estimates["lag_time_constant_s"]
     assert abs(lag.value - 0.1) <= 2 * lag.ci95 and lag.ci95 <= 0.02
     assert result.overlay["thruster_models"]["seabotix_btd150"]["lag"]["time_constant_s"] == pytest.approx(lag.value)
+
+
+def test_position_only_navigation_within_5_percent(runs):
+    """Without the DVL (--differentiate): the velocity is the filtered derivative of table 6.3's
+    position (0.1 m quantizer, 0.25 s delay, which the run's sensors give): the sway coefficients
+    within 5 % still (the quantizer's error over a 1.5 s window is about 0.01 m/s, as the DVL's)."""
+    run = runs["identify_sway_gavia"]
+    result = identify([str(run)], differentiate=True)
+    f = result.fits["sway"]
+    true = _true(run, "sway")
+    assert f.velocity_sources == ["differentiated"]
+    for name in ("inertia", "linear", "quadratic"):
+        assert f.value(name) == pytest.approx(true[name], rel=TOL), name
