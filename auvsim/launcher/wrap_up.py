@@ -116,6 +116,11 @@ class _Extra:
                                       preexec_fn=before_exec)
 
     def tell(self, go: bool) -> None:
+        if go:  # the run is over: every CPU this process may use (it was kept off the run's while it ran)
+            try:
+                os.sched_setaffinity(self.popen.pid, os.sched_getaffinity(0))
+            except OSError:
+                pass  # it has ended
         try:
             self.popen.stdin.write(b"go\n" if go else b"no\n")
             self.popen.stdin.close()
