@@ -91,6 +91,9 @@ def _legend_above(ax, extra: list | None = None) -> None:
 def _limit(ax, curves, floor: float, unit: str) -> None:
     """A panel that moves by less than `floor` gets the fixed range, and says so."""
     ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    if not any(np.isfinite(np.asarray(c, dtype=float)).any() for c in curves):
+        ax.text(0.5, 0.5, "not in the log", transform=ax.transAxes, ha="center", va="center", color=style.GREY)
+        return
     lim = honest_limits(curves, floor)
     if lim is not None:
         ax.set_ylim(*lim)
@@ -201,7 +204,11 @@ def summary_figure(msgs: dict, title: str, resolutions: dict[str, float]):
         values = np.array([[dict(zip(m.names, m.command)).get(name, np.nan) for name in names] for m in commands])
         _thrusters(axes[3, 0], tc, names, values, floors["command"], "")
         axes[3, 0].set_ylabel("Command [-1, 1]")
-        axes[3, 1].set_title("no AUV_THRUSTER_STATE in the log", fontsize=9)
+        axes[3, 1].text(0.5, 0.5, "no AUV_THRUSTER_STATE in the log", transform=axes[3, 1].transAxes, ha="center",
+                        va="center", color=style.GREY)
+    elif not thr:
+        for ax in axes[3]:
+            ax.text(0.5, 0.5, "not in the log", transform=ax.transAxes, ha="center", va="center", color=style.GREY)
     bands = []
     if mission:
         runs = phase_runs(np.array([m.utime for m in mission]) * 1e-6, np.array([m.phase for m in mission]))
