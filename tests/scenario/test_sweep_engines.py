@@ -89,6 +89,11 @@ def test_a_run_past_its_wall_time_limit_is_a_row_with_its_reason_and_the_others_
     short, long = _rows(tmp_path / "runs")
     assert short["status"] == "ok" and Path(short["log"]).name == "bus.thin.lcmlog"
     assert not Path(short["run_dir"], "bus.lcmlog").exists()
+    # the thinned log: AUV_STATE every 0.1 s of simulated time (10 Hz, the default rate, from the
+    # 100 Hz ticks), the run's own (read_log keeps only the run id's messages), drawable as any log
+    from auvbus.eventlog import read_log
+    t_us = [m.utime for m in read_log(Path(short["log"]), ["AUV_STATE"])["AUV_STATE"]]
+    assert len(t_us) >= 10 and t_us[0] == 0 and all(b - a == 100_000 for a, b in zip(t_us[:-2], t_us[1:-1]))
     assert long["status"] == "failed" and "wall-time limit" in long["reason"], long
 
 
