@@ -265,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("identify", help="identify a vehicle's coefficients from bus logs into a vehicle overlay",
                        description="Fit the added mass, linear and quadratic damping, net buoyancy (heave) and the "
                                    "thrusters' lag of each DOF the LOGs excite (surge, sway, heave, yaw); write them "
-                                   "as a vehicle overlay for vehicle.overrides, print each with its 95 %% interval "
+                                   "as a vehicle overlay for vehicle.overrides, print each with its 95 % interval "
                                    "and what the logs cannot tell apart, and draw measured against predicted per DOF "
                                    "(OUTPUT's stem + _DOF.png). Exit 0 written, 2 bad input (docs/identify.md).")
     p.add_argument("logs", nargs="+", metavar="LOG", help="bus log or run folder (repeatable)")
