@@ -138,7 +138,8 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
         _poi(ax, poi)
     if view.pois:
         if any(p.grid is not None for p in view.pois):
-            handles.append(Patch(fc=style.SEEN_CELL, ec=style.BLACK, lw=0.6, label="POI rectangle: cells the camera saw"))
+            handles.append(Patch(fc=style.SEEN_CELL, ec=style.BLACK, lw=0.6,
+                                 label="POI rectangle: cells the camera saw"))
             handles.append(Patch(fc=style.UNSEEN_CELL, ec=style.BLACK, lw=0.6, label="cells it did not see"))
         else:
             handles.append(Patch(fc="none", ec=style.BLACK, label="POI rectangle"))
@@ -149,7 +150,8 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
         ax.plot(*_en(view.planned_ne_m), ":", color=style.PLANNED, lw=1.0, zorder=2)
         handles.append(Line2D([], [], color=style.PLANNED, ls=":", lw=1.0, label="planned path (final plan)"))
     if view.reference_ne_m is not None:
-        ax.plot(*_en(view.reference_ne_m), style.REFERENCE_STYLE, color=style.REFERENCE, lw=1.0, zorder=6)  # over the track
+        ax.plot(*_en(view.reference_ne_m), style.REFERENCE_STYLE, color=style.REFERENCE, lw=1.0,
+                zorder=6)  # over the track
         handles.append(Line2D([], [], color=style.REFERENCE, ls=style.REFERENCE_STYLE,
                               label="autopilot reference (smoothed)"))
     for line in view.reference_lines:
@@ -170,8 +172,8 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
                 ax.plot(*_en(piece), "-", color=style.phase_colour(phase), lw=TRACK_LW, zorder=5,
                         solid_capstyle="round")
             for phase in phases_on_map(view):
-                handles.append(Line2D([], [], color=style.phase_colour(phase), lw=TRACK_LW,
-                                      label=f"true track: {style.phase_name(phase) if phase >= 0 else 'before the mission'}"))
+                name = style.phase_name(phase) if phase >= 0 else "before the mission"
+                handles.append(Line2D([], [], color=style.phase_colour(phase), lw=TRACK_LW, label=f"true track: {name}"))
         else:
             ax.plot(*_en(view.truth_ne_m), "-", color=style.TRUTH, lw=TRACK_LW, zorder=5)
             handles.append(Line2D([], [], color=style.TRUTH, lw=TRACK_LW, label="true track (AUV_STATE)"))
@@ -315,7 +317,8 @@ def _decorate(ax, fig, title: str, view: PlanView) -> None:
     e0, e1 = ax.get_xlim()
     bar = scale_bar_m(e1 - e0)
     ax.add_artist(AnchoredSizeBar(ax.transData, bar, f"{bar:g} m", loc="lower right", pad=0.4, sep=4,
-                                  borderpad=0.6, frameon=True, size_vertical=(ax.get_ylim()[1] - ax.get_ylim()[0]) * 0.004,
+                                  borderpad=0.6, frameon=True,
+                                  size_vertical=(ax.get_ylim()[1] - ax.get_ylim()[0]) * 0.004,
                                   fontproperties={"size": 9}))
     ax.annotate("N", xy=(0.04, 0.985), xytext=(0.04, 0.90), xycoords="axes fraction", ha="center", va="center",
                 fontsize=11, fontweight="bold", arrowprops=dict(arrowstyle="-|>", color=style.BLACK, lw=1.5),

@@ -25,7 +25,8 @@ def _short_mission() -> dict:
     """The demo shrunk to one survey lane (a 10 x 8 m area, swath 8 m) and one 4 x 2 m rectangle."""
     spec = shipped("poi_survey")
     spec["name"] = "plan_view_short"
-    spec["description"] = "the demo shrunk: one survey lane, 2 hidden targets (one out of the swath), one 4 x 2 m rectangle"
+    spec["description"] = ("the demo shrunk: one survey lane, 2 hidden targets (one out of the swath), "
+                           "one 4 x 2 m rectangle")
     spec["duration_s"] = 600.0
     spec["mission"]["survey"]["area"] = {"center_ne_m": [8.0, 0.0], "length_m": 10.0, "width_m": 8.0,
                                          "heading_deg": 0.0}
@@ -34,7 +35,8 @@ def _short_mission() -> dict:
     spec["mission"]["rectangle"] = {"length_m": 4.0, "width_m": 2.0, "heading_deg": 0.0}
     # start at the transit depth and map there (seabed 2.5 m below it, the camera's altitude): no dives
     spec["initial_state"]["position_ned_m"] = [0.0, 0.0, spec["mission"]["transit"]["depth_m"]]
-    spec["environment"]["seabed_depth_m"] = spec["mission"]["transit"]["depth_m"] + spec["mission"]["camera"]["altitude_m"]
+    mission = spec["mission"]
+    spec["environment"]["seabed_depth_m"] = mission["transit"]["depth_m"] + mission["camera"]["altitude_m"]
     spec.pop("success", None)
     return spec
 
