@@ -10,7 +10,6 @@ the vehicle's static curve and lag.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
