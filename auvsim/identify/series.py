@@ -238,15 +238,6 @@ def excitation(series: list[LogSeries], vehicle: VehicleModel) -> dict[str, floa
     return out
 
 
-def slice_series(s: LogSeries, mask: np.ndarray) -> LogSeries:
-    """The samples of a series where mask holds (contiguous: a window of it)."""
-    out = LogSeries(source=s.source, t_s=s.t_s[mask], nu=s.nu[mask], velocity_source=s.velocity_source,
-                    thrust_n=s.thrust_n[mask], command=s.command[mask], thruster_names=s.thruster_names,
-                    thrust_measured=s.thrust_measured)
-    out.tau, out.coupling = s.tau[mask], s.coupling[mask]
-    return out
-
-
 def dof_acceleration(s: LogSeries, dof_index: int) -> np.ndarray:
     """The DOF's acceleration, the Savitzky-Golay derivative of its velocity series."""
     return _derivative(s.t_s, s.nu[:, dof_index])
