@@ -94,7 +94,7 @@ COLOR_TARGET_MISSED = (230, 30, 30)
 COLOR_HULL = (230, 200, 40)
 COLOR_THRUST = (230, 60, 60)
 COLOR_SWATH = (0, 190, 200, 35)
-COLOR_FOOTPRINT = (80, 220, 120, 60)
+COLOR_FOOTPRINT = (80, 220, 120, 45)
 
 # Widths and sizes in ui points (pixels at 100 % UI scale, whatever the zoom): a mission of 50 m
 # and a hull of 3.5 m stay readable in the same view. The hull itself is to scale.
@@ -394,13 +394,13 @@ class _Trail:
 def top_down_eye(vehicle: Optional[VehicleInfo]) -> tuple[list[float], list[float]]:
     """(eye, look target) of the top-down view: straight above the mission's extent (the survey
     area, the targets and the start), high enough that the viewer's 55 deg field of view holds it
-    with a margin; without a mission, 20 m above the start."""
+    with a margin; without a mission, above the start, 20 m or 6 hull lengths up."""
     v = vehicle or VehicleInfo()
     seabed = v.seabed_depth_m if v.seabed_depth_m is not None else 0.0
     extent = v.mission_extent_ne()
     if extent is None:
-        n, e = v.initial_position_ned_m[:2]
-        return [n, e, seabed - 20.0], [n, e, seabed]
+        n, e, d = v.initial_position_ned_m
+        return [n, e, d - max(20.0, 6.0 * v.length_m)], [n, e, d]
     n0, e0, n1, e1 = extent
     span = max(n1 - n0, e1 - e0, v.length_m) + 10.0          # 5 m of margin on each side
     height = span / (2.0 * math.tan(FOV_Y_RAD / 2.0))

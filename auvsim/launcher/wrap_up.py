@@ -83,7 +83,7 @@ _done()
 """
 RECORDING_CHILD = _CHILD_PRELUDE + """
 from pathlib import Path
-from viz.replay import ReplayInputError, build_recording
+from viz.replay import ReplayInputError, build_recording, write_geojson
 if sys.stdin.readline().strip() != "go":
     sys.exit(0)
 run_dir, out, prefix = sys.argv[1:4]
@@ -97,6 +97,10 @@ except ReplayInputError as e:
         print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
 except Exception as e:
     print(f"auvsim: building the recording from the log failed: {e}", file=sys.stderr)
+try:  # track.geojson beside it, when the scenario sets mission.origin (docs/recording.md)
+    write_geojson(Path(run_dir), channel_prefix=prefix)
+except Exception as e:
+    print(f"auvsim: writing track.geojson failed: {e}", file=sys.stderr)
 _done()
 """
 EXTRA_STOP_GRACE_S = 2.0  # a stopped child's time to remove its temporary files before SIGKILL

@@ -390,3 +390,10 @@ def test_top_down_camera_holds_the_mission():
     assert eye[:2] == pytest.approx(target[:2])
     height = target[2] - eye[2]
     assert 2 * height * math.tan(math.radians(55.0) / 2) == pytest.approx(45.0 + 10.0)
+
+
+def test_top_down_camera_without_a_mission():
+    """Above the start, 6 hull lengths (here more than 20 m) up, looking straight down at it."""
+    v = VehicleInfo(length_m=4.0, seabed_depth_m=20.0, initial_position_ned_m=(1.0, 2.0, 3.0), known=True)
+    eye, target = top_down_eye(v)
+    assert target == [1.0, 2.0, 3.0] and eye == [1.0, 2.0, 3.0 - 24.0]
