@@ -82,9 +82,13 @@ def _in_own_process(task: Task) -> dict:
     import json
     import subprocess
     control = Path(task.control_dir)
+    if not control.is_dir():  # a cluster node without the sweep's folder: a control folder of its own
+        import tempfile
+        control = Path(tempfile.mkdtemp(prefix="auvsim-sweep-task-"))
     result_file = control / f"{task.index}.result.json"
     child = subprocess.Popen([sys.executable, "-m", "auvsim.batch.engines",
-                              json.dumps(dataclasses.asdict(task) | {"own_process": False})],
+                              json.dumps(dataclasses.asdict(task) | {"own_process": False,
+                                                                      "control_dir": str(control)})],
                              stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent)
     try:
         code = child.wait()
@@ -126,7 +130,10 @@ def run_task(task: Task) -> dict:
     if (control / CANCEL_FILE).exists():  # the pool had queued it before the sweep was cancelled
         return out | {"reason": "cancelled before it started", "cancelled": True}
     pid_file = control / f"{task.index}.pid"
-    pid_file.write_text(f"{os.getpid()} {host}\n")
+    try:
+        pid_file.write_text(f"{os.getpid()} {host}\n")  # how a cancel finds this run's worker
+    except OSError:  # no control folder here (a cluster node without the sweep's folder): no signal, ray.cancel
+        pass
     try:
         if task.claim_cpu:
             why = _wait_for_cpu(t0 + task.wall_timeout_s, control)

@@ -120,6 +120,13 @@ def _descendants(root: int) -> dict[int, tuple[str, int, str]]:
     return out
 
 
+def _cmdline(pid: int) -> list[str]:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
+    except OSError:
+        return []
+
+
 def _now_ticks() -> int:
     """The time since boot in the unit of /proc/<pid>/stat's start time (clock ticks)."""
     return int(float(Path("/proc/uptime").read_text().split()[0]) * os.sysconf("SC_CLK_TCK"))
@@ -191,9 +198,25 @@ def test_ctrl_c_cancels_the_sweep_leaves_no_process_and_keeps_the_table(tmp_path
 def test_ray_local_mode_gives_the_process_pools_table(small_sweeps, tmp_path):
     path, pool_runs, (_, pool) = small_sweeps
     env_free = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    ray = subprocess.run([*auvsim_command(), "sweep", str(path), "--runs-dir", str(tmp_path / "ray"), "-j", "2",
-                          "--engine", "ray"], capture_output=True, text=True, timeout=300,
-                         stdin=subprocess.DEVNULL, env=env_free | {"RAY_USAGE_STATS_ENABLED": "0"})
+    proc = subprocess.Popen([*auvsim_command(), "sweep", str(path), "--runs-dir", str(tmp_path / "ray"), "-j", "2",
+                             "--engine", "ray"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            stdin=subprocess.DEVNULL, env=env_free | {"RAY_USAGE_STATS_ENABLED": "0"})
+    try:
+        out, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    ray = subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
     assert pool.returncode == ray.returncode == 1, ray.stderr
     assert "a local Ray started for this sweep on 127.0.0.1" in ray.stderr, ray.stderr
     assert _without_host(_rows(tmp_path / "ray")) == _without_host(_rows(pool_runs / "j2"))
+    # the local Ray ended with the sweep: no process of its session (named for the driver's pid) is left
+    session = f"_{proc.pid}"
+    deadline = time.monotonic() + 10.0
+    while True:
+        left = [a for a in _alive() if any(session in part and "session_" in part for part in _cmdline(a[0]))]
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    assert not left, f"processes of the sweep's Ray left: {left}"
