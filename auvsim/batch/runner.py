@@ -165,10 +165,15 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out_dir = _unique_dir(options.runs_dir, f"{stem}-sweep-{stamp}")
+    out_dir = _unique_dir(options.runs_dir, f"{stem}-sweep-{stamp}").resolve()  # a worker's folder may differ
     control = out_dir / ".control"
     control.mkdir()
-    if plan.path.is_file():
+    set_form = bool(plan.variants) and plan.variants[0].set_form
+    if set_form:  # the sweep file the --set values make, to run it again
+        (out_dir / "sweep.yaml").write_text(yaml.safe_dump(
+            {"base": str(plan.base_path.resolve()), "grid": {k: list(v) for k, v in plan.spec.grid.items()}},
+            sort_keys=False))
+    else:
         shutil.copyfile(plan.path, out_dir / "sweep.yaml")
     mission = any(r.scenario.processes.references == "mission_planner" for _, r in checked)
     tasks, by_index = [], {}
@@ -182,7 +187,7 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
                           claim_cpu=s.clock.mode == "lockstep" and s.clock.lockstep_cpus == "one"))
         by_index[v.index] = v
     (out_dir / "sweep_info.json").write_text(json.dumps({
-        "sweep_file": str(plan.path), "base": str(plan.base_path), "description": plan.spec.description,
+        "sweep_file": None if set_form else str(plan.path), "base": str(plan.base_path), "description": plan.spec.description,
         "parameters": plan.parameters, "replicates": plan.spec.replicates.model_dump() if plan.spec.replicates else None,
         "keep": keep.model_dump(), "criteria": [c.model_dump() for c in criteria], "runs": len(tasks),
         "jobs": jobs, "engine": options.engine, "timeout_s": timeout_s,
@@ -211,7 +216,7 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
     engine = None
     try:
         engine = make_engine(options.engine, jobs, options.ray_address)
-        if not options.quiet:
+        if not options.quiet or any(estimate_run(r).long for _, r in checked):  # a long one is always said
             note(f"{describe(checked, jobs, engine.describe())}; {out_dir}")
         engine.submit_all(tasks)
         for result in engine.results(control, GUARD_S):
