@@ -220,3 +220,34 @@ def test_ray_local_mode_gives_the_process_pools_table(small_sweeps, tmp_path):
             break
         time.sleep(0.2)
     assert not left, f"processes of the sweep's Ray left: {left}"
+
+
+def test_a_lockstep_run_waits_for_a_free_cpu_rather_than_share_one(tmp_path):
+    """With every CPU's claim held (here by the test, as by other runs), a run confined to one CPU
+    (clock.lockstep_cpus: one) waits in its worker, and starts when a claim is let go."""
+    from auvsim.launcher import claim_lockstep_cpu
+    path = _sweep_file(tmp_path, {"grid": {"duration_s": [1]}})
+    runs = tmp_path / "runs"
+    claims = []
+    try:
+        while True:
+            _, claim = claim_lockstep_cpu("one")
+            if claim is None:
+                break
+            claims.append(claim)
+        if len(claims) < len(os.sched_getaffinity(0)):
+            pytest.skip("another run holds a CPU claim: the wait would end when it lets go, not when we do")
+        proc = subprocess.Popen([*auvsim_command(), "sweep", str(path), "--runs-dir", str(runs), "-j", "1"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        wait_for(lambda: list(runs.glob("*/.control/0.pid")), 60.0, "the worker's pid file", proc)
+        held_s = 1.0
+        time.sleep(held_s)
+        assert not [d for d in runs.glob("*/*") if d.is_dir() and not d.name.startswith(".")], \
+            "the run started while every CPU was claimed"
+    finally:
+        for claim in claims:
+            claim.close()
+    out, err = proc.communicate(timeout=SWEEP_TIMEOUT_S)
+    assert proc.returncode == 0, err
+    (row,) = _rows(runs)
+    assert row["status"] == "ok" and row["cpu_wait_s"] >= held_s, row
