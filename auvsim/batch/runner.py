@@ -228,13 +228,14 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
         if engine is not None:
             note(f"interrupted: cancelling the runs not finished (up to {CANCEL_GRACE_S:.0f} s for the running ones "
                  f"to stop and write their metrics)")
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the cancel itself is not cut short
             try:
                 for result in engine.cancel(control, CANCEL_GRACE_S):
                     if result["index"] not in rows:
                         add(result)
-            finally:
-                signal.signal(signal.SIGINT, signal.default_int_handler)
+            except KeyboardInterrupt:  # a second Ctrl-C: no more waiting
+                progress.end()
+                note("interrupted again: killing the runs still going (no metrics for them)")
+                engine.close(kill=True)
     finally:
         signal.signal(signal.SIGTERM, old_term)
         progress.end()
