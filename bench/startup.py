@@ -14,12 +14,13 @@ It prints, with the targets beside them and the load average at the time:
    largest import subtrees beneath it by cumulative time, none inside another, and the module's
    total (with its packages); the same for `auvsim.cli` and `auvsim.launcher`, the command's own.
 3. The wall time of a 1 s scenario through `auvsim run`, phase by phase, from outside: the exec
-   of the command; the call of `auvsim.cli.main`; the start of the isolation agent, of the bus
-   logger, of the first participant (once the logger records) and of the plant (once every
-   participant's heartbeat is heard) (the audit hook's times); the end of the run (the plant writes
-   timing.json as it ends) and of each output file (metrics.json, summary.png, recording.rrd: their
-   modification times); the command's exit. The same scenario is also run through the plain
-   `auvsim` command, without the hook, for its total.
+   of the command; the call of `auvsim.cli.main`; the start of the bus logger (the isolation agent
+   is started first and makes the namespace while the scenario is validated), of the first
+   participant (once the logger records) and of the plant (once every participant's heartbeat is
+   heard) (the audit hook's times); the end of the run (the plant writes timing.json as it ends),
+   of metrics.json and of the last of the files the plot and the recording write side by side
+   (summary.png, plan_view.png, recording.rrd: their modification times); the command's exit. The
+   same scenario is also run through the plain `auvsim` command, without the hook, for its total.
 4. The wall time of the same 1 s scenario inside a warm worker, as a sweep runs it: one Python
    process that has imported the launcher and resolved the scenario once runs it again and again
    through `auvsim.run_scenario(resolved, recorder="none", plots=False, quiet=True)` (no plot, no
@@ -134,10 +135,16 @@ def one_second(tmp: Path, name: str, more: str = "") -> Path:
     return path
 
 
+WRAP_UP_CHILD = "python -c (wrap-up)"  # the launcher's plot and recording children: no bus, no heartbeat
+
+
 def process_name(argv: list[str]) -> str:
-    """`python -m MODULE ...` -> MODULE; a program -> its file name."""
+    """`python -m MODULE ...` -> MODULE; `python -c ...` (the launcher's wrap-up children) ->
+    WRAP_UP_CHILD; a program -> its file name."""
     if "-m" in argv[1:3]:
         return argv[argv.index("-m") + 1]
+    if "-c" in argv[1:3]:
+        return WRAP_UP_CHILD
     return Path(argv[0]).name
 
 
@@ -289,21 +296,22 @@ def phases(trace: dict, run_dir: Path, t_exec: float, t_exit: float) -> list[tup
 
     names = [process_name(p["argv"]) for p in trace["popens"]]
     first_participant = next(p["t"] for p, n in zip(trace["popens"], names)  # started once the logger records
-                             if n not in ("auvsim.isolation", "bus_logger", "plant_mujoco"))
+                             if n not in ("auvsim.isolation", "bus_logger", "plant_mujoco", WRAP_UP_CHILD))
 
     def mtime(f: str) -> float | None:
         p = run_dir / f
         return p.stat().st_mtime if p.exists() else None
 
+    drawn = [m for m in (mtime("summary.png"), mtime("plan_view.png"), mtime("recording.rrd")) if m is not None]
     marks = [("CLI start (interpreter, imports of auvsim.cli)", trace["t_main"]),
-             ("validation (scenario and vehicle, run checks, launcher import)", popen_t("auvsim.isolation")),
-             ("isolation agent and run folder (inputs written)", popen_t("bus_logger")),
+             # the isolation agent starts first and makes the namespace while the scenario is validated
+             ("validation, launcher import, isolation agent (alongside), run folder", popen_t("bus_logger")),
              ("bus logger start-up (until it records)", first_participant),
              ("participants' start-up and handshake (until all heartbeats are heard)", popen_t("plant_mujoco")),
              ("the run (plant exec to its timing.json at the end)", mtime("timing.json")),
              ("wind-down and metrics (participants and logger stop; metrics.json)", mtime("metrics.json")),
-             ("plot (summary.png)", mtime("summary.png")),
-             ("recording from the log (recording.rrd)", mtime("recording.rrd")),
+             ("plot and recording, side by side (the last of summary.png, plan_view.png, recording.rrd)",
+              max(drawn) if drawn else None),
              ("exit", t_exit)]
     out, last = [], t_exec
     for what, t in marks:
@@ -334,7 +342,7 @@ def main(runs: int = 5) -> int:
                                            "--quiet", failed_ok=True)
         for p in trace["popens"]:
             pname = process_name(p["argv"])
-            if pname != "auvsim.isolation":
+            if pname not in ("auvsim.isolation", WRAP_UP_CHILD):
                 spec.setdefault(pname, {"argv": p["argv"], "env": p["env"]})
     spec_path = tmp / "processes.json"
     spec_path.write_text(json.dumps(spec))
