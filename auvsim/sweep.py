@@ -23,7 +23,7 @@ from typing import Callable, Optional
 
 import yaml
 
-from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, free_bytes_at,
+from auvsim.schema import (ResolvedScenario, ScenarioError, _size, estimate_run, free_bytes_at,
                            load_scenario, run_size_problem, standalone_mapping, yaml_value)
 
 
@@ -88,18 +88,16 @@ def _write(variant: dict, out_dir: Path) -> Path:
     return path
 
 
-def check_variants(scenario: Path, sets: list[tuple[str, list]],
-                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None
-                   ) -> list[tuple[dict, dict, ResolvedScenario]]:
-    """Every variant, validated before anything starts, and passed to `check` (what the launcher
-    would refuse: auvsim.launcher.check_run); ValueError (a --set the scenario cannot take) or
-    ScenarioError naming the source scenario and the --set values of the bad variant. Each comes
-    with its resolved scenario (its path a temporary file's: `run_sweep` writes it where it runs)."""
+def check_mappings(items: list[tuple[str, dict]],
+                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None) -> list[ResolvedScenario]:
+    """Each (how errors name it, scenario mapping) validated as a scenario, before anything starts,
+    and passed to `check` (what the launcher would refuse: auvsim.launcher.check_run); ScenarioError
+    naming the first bad one. Their resolved scenarios' paths are temporary files' (a sweep writes
+    each variant where it runs)."""
     out = []
     with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
-        for combo, data in variants(scenario, sets):
+        for named, data in items:
             path = _write(data, Path(tmp))
-            named = f"{scenario} (with {_sets_text(combo)})"
             try:
                 resolved = load_scenario(path)
             except ScenarioError as e:
@@ -108,40 +106,49 @@ def check_variants(scenario: Path, sets: list[tuple[str, list]],
             problem = check(resolved) if check is not None else None
             if problem:
                 raise ScenarioError(f"auvsim sweep: {problem.replace(str(path), named)}")
-            out.append((combo, data, resolved))
+            out.append(resolved)
     return out
 
 
-def sweep_size_problem(checked: list[tuple[dict, dict, ResolvedScenario]], runs_dir: Path,
-                       long_run: bool) -> Optional[str]:
+def set_name(scenario: Path, combo: dict) -> str:
+    """How an error names a --set variant: the scenario and its --set values."""
+    return f"{scenario} (with {_sets_text(combo)})"
+
+
+def check_variants(scenario: Path, sets: list[tuple[str, list]],
+                   check: Optional[Callable[[ResolvedScenario], Optional[str]]] = None
+                   ) -> list[tuple[dict, dict, ResolvedScenario]]:
+    """Every --set variant (combo, mapping, resolved scenario), checked by check_mappings;
+    ValueError for a --set the scenario cannot take."""
+    found = variants(scenario, sets)
+    resolved = check_mappings([(set_name(scenario, combo), data) for combo, data in found], check)
+    return [(combo, data, r) for (combo, data), r in zip(found, resolved)]
+
+
+def sweep_size_problem(checked: list[tuple[dict, dict, ResolvedScenario]], runs_dir: Path, long_run: bool,
+                       named: Optional[Callable[[int], str]] = None,
+                       kept: Optional[Callable[[ResolvedScenario], float]] = None, at_once: int = 0) -> Optional[str]:
     """Why the sweep is refused before its first run, or None: a variant `auvsim run` would refuse
     for its size (auvsim.schema.run_size_problem: beyond the cap without --long-run, or a log larger
-    than the free space), or all the variants' logs together larger than the free space where the
-    sweep's folder goes (a sweep keeps every run's log)."""
+    than the free space), or what the runs keep together larger than the free space where the
+    sweep's folder goes: the fraction `kept` of each run's log (all of it by default), and the
+    whole logs of the `at_once` largest runs going at the same time. `named(i)` names variant i in
+    a message (default: by its --set values)."""
     free, where = free_bytes_at(runs_dir)
-    total = 0.0
-    for combo, _data, resolved in checked:
+    total = largest = 0.0
+    for i, (combo, _data, resolved) in enumerate(checked):
         estimate = estimate_run(resolved)
         problem = run_size_problem(resolved, estimate, free, where, long_run)
         if problem:
-            return problem.replace(str(resolved.path), f"the variant with {_sets_text(combo)}")
-        total += estimate.log_bytes
+            return problem.replace(str(resolved.path), named(i) if named else f"the variant with {_sets_text(combo)}")
+        total += estimate.log_bytes * (kept(resolved) if kept else 1.0)
+        largest = max(largest, estimate.log_bytes)
+    total += largest * at_once
     if free is not None and total > free:
-        return (f"the {len(checked)} runs make bus logs of about {_size(total)} together, more than the "
+        return (f"the {len(checked)} runs keep bus logs of about {_size(total)} together, more than the "
                 f"{_size(free)} free where the sweep's folder would be ({where}); expected fewer or shorter "
-                f"variants, or --runs-dir on a file system with room for them")
+                f"variants, keep: metrics (a sweep file), or --runs-dir on a file system with room for them")
     return None
-
-
-def describe_sweep(checked: list[tuple[dict, dict, ResolvedScenario]]) -> str:
-    """One line on what the whole sweep will take: runs, simulated time, bus logs, wall time."""
-    estimates = [estimate_run(r) for _, _, r in checked]
-    lo, hi = (sum(e.wall_s[i] for e in estimates) for i in (0, 1))
-    simulated = sum(e.duration_s for e in estimates)
-    logs = sum(e.log_bytes for e in estimates)
-    wall = _duration(lo) if lo == hi else f"{_duration(lo)} to {_duration(hi)}"
-    return (f"auvsim sweep: {len(checked)} runs, {_duration(simulated)} simulated, about {_size(logs)} of bus "
-            f"logs, {wall} of wall time (one run at a time, wrap-up not included)")
 
 
 def _unique_dir(parent: Path, name: str) -> Path:

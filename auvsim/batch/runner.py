@@ -7,7 +7,6 @@ import json
 import shutil
 import signal
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -19,9 +18,8 @@ import yaml
 from auvsim.batch.engines import Task, default_jobs, make_engine, note
 from auvsim.batch.results import failed_row, summary, sweep_row, write_rows
 from auvsim.batch.spec import Criterion, Keep, SweepPlan, Variant
-from auvsim.schema import (ResolvedScenario, ScenarioError, _duration, _size, estimate_run, free_bytes_at,
-                           load_scenario, run_size_problem)
-from auvsim.sweep import _unique_dir, table
+from auvsim.schema import ResolvedScenario, ScenarioError, _duration, _size, estimate_run
+from auvsim.sweep import _unique_dir, check_mappings, set_name, sweep_size_problem, table
 
 GUARD_S = 60.0        # a run's worker may outlive its wall-time limit by this before it is killed
 CANCEL_GRACE_S = 30.0  # after Ctrl-C, how long the running runs get to stop and write their metrics
@@ -44,7 +42,7 @@ def _named(plan_name: str, v: Variant) -> str:
     """How an error names a variant: the sweep file, the variant's number and values; for the --set
     form the scenario and its --set values, as the command line gave them."""
     if v.set_form:
-        return f"{plan_name} (with {' '.join(f'--set {k}={val}' for k, val in v.values.items())})"
+        return set_name(Path(plan_name), v.values)
     what = " ".join(f"{k}={val}" for k, val in v.sets.items())
     return f"{plan_name} (variant {v.index}: {what})" if what else f"{plan_name} (variant {v.index})"
 
@@ -54,46 +52,23 @@ def check_all(variants: list[Variant], plan_name: str, runs_dir: Path, quiet: bo
     """Every variant loaded as a scenario and checked as the launcher checks a run (check_run);
     ScenarioError naming the sweep and the variant's values at the first bad one."""
     from auvsim.launcher import RunOptions, check_run
-    out = []
-    with tempfile.TemporaryDirectory(prefix="auvsim-sweep-") as tmp:
-        for v in variants:
-            path = Path(tmp) / f"{v.data['name']}.yaml"
-            path.write_text(yaml.safe_dump(v.data, sort_keys=False))
-            named = _named(plan_name, v)
-            try:
-                resolved = load_scenario(path)
-            except ScenarioError as e:
-                raise ScenarioError(f"auvsim sweep: {named} is invalid:\n" + str(e).replace(str(path), named)) \
-                    from None
-            problem = check_run(resolved, RunOptions(runs_dir=runs_dir, quiet=quiet))
-            if problem:
-                raise ScenarioError(f"auvsim sweep: {problem.replace(str(path), named)}")
-            out.append((v, resolved))
-    return out
+    options = RunOptions(runs_dir=runs_dir, quiet=quiet)
+    resolved = check_mappings([(_named(plan_name, v), v.data) for v in variants], lambda r: check_run(r, options))
+    return list(zip(variants, resolved))
 
 
 def size_problem(checked: list[tuple[Variant, ResolvedScenario]], runs_dir: Path, long_run: bool, keep: Keep,
                  jobs: int, plan_name: str) -> Optional[str]:
-    """Why the sweep is refused for its size, or None: a variant auvsim run would refuse, or what the
-    runs keep together (whole logs; with keep: metrics the thinned logs, and the whole logs of the
-    runs going at once) beyond the free space where the sweep's folder goes."""
-    free, where = free_bytes_at(runs_dir)
-    kept = 0.0
-    largest = 0.0
-    for v, resolved in checked:
-        estimate = estimate_run(resolved)
-        problem = run_size_problem(resolved, estimate, free, where, long_run)
-        if problem:
-            return problem.replace(str(resolved.path), _named(plan_name, v))
-        share = 1.0 if keep.what == "all" else min(1.0, keep.log_rate_hz * resolved.scenario.clock.control_period_s)
-        kept += estimate.log_bytes * share
-        largest = max(largest, estimate.log_bytes)
-    total = kept + (0.0 if keep.what == "all" else largest * jobs)
-    if free is not None and total > free:
-        return (f"the {len(checked)} runs keep bus logs of about {_size(total)} together, more than the "
-                f"{_size(free)} free where the sweep's folder would be ({where}); expected fewer or shorter "
-                f"variants, keep: metrics, or --runs-dir on a file system with room for them")
-    return None
+    """auvsim.sweep.sweep_size_problem for what the runs keep: whole logs, or with keep: metrics the
+    thinned logs (log_rate_hz of the control rate) and the whole logs of the runs going at once."""
+    if keep.what == "all":
+        kept, at_once = None, 0
+    else:
+        def kept(r: ResolvedScenario) -> float:
+            return min(1.0, keep.log_rate_hz * r.scenario.clock.control_period_s)
+        at_once = min(jobs, len(checked))
+    return sweep_size_problem([(v.values, v.data, r) for v, r in checked], runs_dir, long_run,
+                              named=lambda i: _named(plan_name, checked[i][0]), kept=kept, at_once=at_once)
 
 
 def describe(checked: list[tuple[Variant, ResolvedScenario]], jobs: int, engine: str) -> str:

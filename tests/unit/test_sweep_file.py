@@ -216,3 +216,22 @@ def test_auvsim_sweep_with_a_bad_file_exits_2_and_starts_nothing(tmp_path, capsy
     assert "-j 0: expected at least 1" in capsys.readouterr().err and not runs.exists()
     assert main(["sweep", str(good), "--runs-dir", str(runs), "--timeout-s", "0"]) == 2
     assert "--timeout-s 0: expected" in capsys.readouterr().err and not runs.exists()
+
+
+def test_keep_metrics_counts_the_thinned_logs_and_the_whole_logs_of_the_runs_going_at_once(tmp_path, monkeypatch):
+    from auvsim import sweep
+    from auvsim.batch.runner import check_all, size_problem
+    from auvsim.schema import estimate_run
+    plan = read_sweep(_write(tmp_path, {"grid": {"duration_s": [2]}, "replicates": {"count": 10, "seed": 1}}))
+    checked = check_all(plan.variants, str(plan.path), tmp_path / "runs", quiet=True)
+    one = estimate_run(checked[0][1]).log_bytes
+    # room for 4 whole logs: 10 runs keeping all do not fit; keeping a 10 Hz log of a 100 Hz run
+    # (a tenth) they keep 10 x 0.1 = 1 log, plus 2 whole logs while 2 run at once: 3 logs fit
+    monkeypatch.setattr(sweep, "free_bytes_at", lambda folder: (int(one * 4), Path(folder)))
+    problem = size_problem(checked, tmp_path / "runs", False, plan.spec.keep_options(), 2, str(plan.path))
+    assert problem is not None and "10 runs keep bus logs" in problem, problem
+    from auvsim.batch.spec import Keep
+    assert checked[0][1].scenario.clock.control_period_s == 0.01
+    assert size_problem(checked, tmp_path / "runs", False, Keep(what="metrics"), 2, str(plan.path)) is None
+    # 4 at once: 1 + 4 whole logs do not fit in 4
+    assert size_problem(checked, tmp_path / "runs", False, Keep(what="metrics"), 4, str(plan.path)) is not None
