@@ -1,49 +1,53 @@
 #!/usr/bin/env bash
-# Regenerates docs/recording.png: a run's Rerun recording in the real Rerun viewer (rerun-sdk's own
-# binary), rendered headless, 1400x900: the 3D view (hull, path so far, thrust arrows) beside the
-# Pose plots, time cursor at TIME_S, paused.
+# Makes the pictures of docs/ from shipped scenarios' runs: each run's Rerun recording in the real
+# Rerun viewer (rerun-sdk's own binary), rendered headless, the time cursor at a chosen time, paused:
+# the 3D view (camera following the vehicle) and the top-down view beside the Pose plots.
+#
+#   docs/recording.png       scenarios/poi_survey.yaml (the demo) at 450 s: mapping POI 1, the survey
+#                            and POI 0 behind it (the README's picture)
+#   docs/recording_cs1.png   scenarios/cs1_sway_100mm.yaml at 3 s: the sway pair pushing, the step begun
 #
 # Needs, besides `make setup` (the simulator and .venv):
 #   Debian 12:  apt-get install -y mesa-vulkan-drivers
 #   (Mesa's lavapipe, a software Vulkan driver; it pulls in libvulkan1). No GPU, X server or Xvfb:
 #   the viewer runs `--headless`, offscreen. This script installs nothing itself.
 #
-# Usage (from anywhere):
-#   docs/make_screenshot.sh              # runs $SCENARIO into a temporary folder, renders it
-#   (paths given relative are relative to where you call it)
-#   docs/make_screenshot.sh RUN_DIR      # renders RUN_DIR/recording.rrd of an existing run
-# Environment: SCENARIO (default scenarios/cs1_sway_100mm.yaml), TIME_S (default 3: the sway pair
-# still pushes hard and the path has begun), OUT (default docs/recording.png).
+# Usage (from anywhere; paths given relative are relative to where you call it):
+#   docs/make_screenshot.sh              # runs both scenarios into a temporary folder, renders both pictures
+#   docs/make_screenshot.sh RUN_DIR      # renders RUN_DIR/recording.rrd of an existing run into $OUT
+# Environment for the RUN_DIR form: TIME_S (default 450), OUT (default view.png), TAB (default Pose).
 # The viewer listens on 127.0.0.1 only (a free port) and is ended when the picture is taken;
 # Rerun's analytics stay off (the viz package runs `rerun analytics disable` if they are on).
 set -euo pipefail
-# RUN_DIR, OUT and SCENARIO given relative are taken from where the script is called.
 abspath() { case "$1" in /*) printf '%s' "$1" ;; *) printf '%s/%s' "$PWD" "$1" ;; esac; }
 [ $# -ge 1 ] && set -- "$(abspath "$1")"
 [ -n "${OUT:-}" ] && OUT=$(abspath "$OUT")
-[ -n "${SCENARIO:-}" ] && SCENARIO=$(abspath "$SCENARIO")
 cd "$(dirname "$0")/.."
-
-SCENARIO=${SCENARIO:-scenarios/cs1_sway_100mm.yaml}
-TIME_S=${TIME_S:-3}
-OUT=${OUT:-docs/recording.png}
 PY=.venv/bin/python
+SIZE=1600x900
 
 if [ ! -x "$PY" ] || [ ! -x .venv/bin/auvsim ]; then
   echo "make_screenshot: no .venv with auvsim: run 'make setup' first" >&2
   exit 1
 fi
 
+render() {  # render RUN_DIR TIME_S OUT TAB
+  if [ ! -f "$1/recording.rrd" ]; then
+    echo "make_screenshot: $1/recording.rrd: no recording" >&2
+    exit 1
+  fi
+  timeout 240 "$PY" -m viz.screenshot "$1" --out "$3" --time "$2" --size "$SIZE" --tab "$4"
+}
+
 if [ $# -ge 1 ]; then
-  run_dir=$1
-else
-  tmp=$(mktemp -d)
-  trap 'rm -rf "$tmp"' EXIT
-  run_dir=$(timeout 300 .venv/bin/auvsim run "$SCENARIO" --runs-dir "$tmp" --print-run-dir --quiet | tail -n 1)
-fi
-if [ ! -f "$run_dir/recording.rrd" ]; then
-  echo "make_screenshot: $run_dir/recording.rrd: no recording" >&2
-  exit 1
+  render "$1" "${TIME_S:-450}" "${OUT:-view.png}" "${TAB:-Pose}"
+  exit 0
 fi
 
-timeout 180 "$PY" -m viz.screenshot "$run_dir" --out "$OUT" --time "$TIME_S" --size 1400x900 --tab Pose
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+run() {  # run SCENARIO -> prints its run folder
+  timeout 600 .venv/bin/auvsim run "$1" --runs-dir "$tmp" --print-run-dir --quiet --no-plot | tail -n 1
+}
+render "$(run scenarios/poi_survey.yaml)" 450 docs/recording.png Pose
+render "$(run scenarios/cs1_sway_100mm.yaml)" 3 docs/recording_cs1.png Pose

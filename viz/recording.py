@@ -582,11 +582,14 @@ class Recorder:
         self.messages[channel] = self.messages.get(channel, 0) + 1
         events = self._event_bytes.get(channel) if channel in EVENT_FIELDS else None
         if self.record_period_us and (channel in ROWS_ONLY_CHANNELS or events is not None):
-            utime = utime_of(data)
-            if not self._due(channel, utime, peek=True) and (events is None or events.same(data)):
-                self._before(utime)
+            utime = _UTIME.unpack_from(data, 8)[0]   # utime_of, inline: this runs for most messages
+            due = self._next_due.get(channel)
+            if due is not None and utime < due and (events is None or events.same(data)):
+                # a row of this channel came before, so the first message's work is done
+                if self.flush_period_us is not None or self._seabed_pending is not None:
+                    self._before(utime)
+                    self._after(utime)
                 self._held[channel] = (utime, data, decode)
-                self._after(utime)
                 return
         msg = self._decode(channel, data, decode)
         if msg is None:
