@@ -144,9 +144,12 @@ def run_task(task: Task) -> dict:
         from auvsim.launcher import RunRefused
         from auvsim.schema import ScenarioError
         try:
+            (control / f"{task.index}.run").touch()  # the run starts: the sweep's guard counts from here
+        except OSError:
+            pass
+        try:  # the run's own limit, the wait for a CPU not counted
             result = auvsim.run_scenario(task.scenario_file, runs_dir=task.runs_dir, quiet=True,
-                                         recorder=task.recorder, plots=task.plots,
-                                         wall_timeout_s=max(task.wall_timeout_s - (time.monotonic() - t0), 1.0))
+                                         recorder=task.recorder, plots=task.plots, wall_timeout_s=task.wall_timeout_s)
         except (RunRefused, ScenarioError) as e:
             return out | {"reason": f"refused: {e}", "wall_s": round(time.monotonic() - t0, 3)}
         log = Path(result.run_dir) / "bus.lcmlog"
@@ -162,6 +165,7 @@ def run_task(task: Task) -> dict:
         return out | {"reason": f"{type(e).__name__}: {e}", "wall_s": round(time.monotonic() - t0, 3)}
     finally:
         pid_file.unlink(missing_ok=True)
+        (control / f"{task.index}.run").unlink(missing_ok=True)
 
 
 # ----------------------------------------------------------------------------- in the sweep
@@ -178,6 +182,14 @@ def running_pids(control: Path) -> dict[int, int]:
         except (OSError, ValueError):
             continue
     return out
+
+
+def run_started(control: Path, index: int) -> Optional[float]:
+    """When run `index` started after its wait for a CPU [time.time() s], or None if it has not."""
+    try:
+        return (control / f"{index}.run").stat().st_mtime
+    except OSError:
+        return None
 
 
 def _signal(pid: int, sig: int) -> None:
@@ -197,7 +209,6 @@ class PoolEngine:
         self.pool: Optional[ProcessPoolExecutor] = None
         self.futures: dict[Future, Task] = {}
         self.killed: dict[int, str] = {}   # task index: why its worker was killed
-        self.started: dict[int, float] = {}  # task index: when its pid file was first seen [monotonic s]
 
     def _new_pool(self) -> ProcessPoolExecutor:
         import multiprocessing
@@ -243,17 +254,17 @@ class PoolEngine:
                 yield {"index": t.index, "status": "failed", "reason": self.killed[t.index]}
             else:
                 again.append(t)
-        self.started.clear()
         if again:
             self.pool = self._new_pool()
             self.futures = {self.pool.submit(run_task, t): t for t in again}
 
     def _guard(self, control: Path, guard_s: float) -> None:
-        now = time.monotonic()
+        now = time.time()
         for index, pid in running_pids(control).items():
-            started = self.started.setdefault(index, now)
+            started = run_started(control, index)
             task = next((t for t in self.futures.values() if t.index == index), None)
-            if task is not None and index not in self.killed and now - started > task.wall_timeout_s + guard_s:
+            if started is not None and task is not None and index not in self.killed and \
+                    now - started > task.wall_timeout_s + guard_s:
                 self.killed[index] = (f"timed out: its worker was still running {now - started:.0f} s after it "
                                       f"started (limit {task.wall_timeout_s:g} s + {guard_s:g} s), and was killed")
                 _signal(pid, signal.SIGKILL)
@@ -314,7 +325,6 @@ class RayEngine:
         self.remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
         self.refs: dict = {}
         self.killed: dict[int, str] = {}
-        self.started: dict[int, float] = {}
 
     def describe(self) -> str:
         return self.how
@@ -336,12 +346,13 @@ class RayEngine:
             done, _ = self.ray.wait(list(self.refs), num_returns=1, timeout=0.25)
             for ref in done:
                 yield self._get(ref, self.refs.pop(ref))
-            now = time.monotonic()
+            now = time.time()
             running = running_pids(control)
             for ref, task in self.refs.items():
                 if task.index in running:
-                    started = self.started.setdefault(task.index, now)
-                    if task.index not in self.killed and now - started > task.wall_timeout_s + guard_s:
+                    started = run_started(control, task.index)
+                    if started is not None and task.index not in self.killed and \
+                            now - started > task.wall_timeout_s + guard_s:
                         self.killed[task.index] = (f"timed out: its Ray task was still running {now - started:.0f} s "
                                                    f"after it started (limit {task.wall_timeout_s:g} s + "
                                                    f"{guard_s:g} s), and was cancelled")
