@@ -11,6 +11,10 @@ A handler that knows it has nothing to publish until a later tick says so (`answ
 ack carries that tick as next_seq, and neither the plant waits for it nor does it ack in
 between. A handler can also end the run (`end_run`): the plant makes the next tick the final one.
 
+The process is woken only for what it reads: a kernel filter on its LCM socket
+(auvbus.socket_filter) passes the channels it subscribed to and, while its last ack skips ticks,
+only the SIM_CLOCKs it answers.
+
 Without a simulation clock (a real vehicle, or a plant of your own that publishes only AUV_NAV,
 in real time) a participant started with `--tick-on nav` takes every AUV_NAV newer than the last
 as a tick: a real-time clock stamped with the navigation's utime, handled after the process's
@@ -38,6 +42,7 @@ from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t
 
 from .channels import AUV_HEARTBEAT, AUV_NAV, AUVSIM_RUN, SIM_ACK, SIM_CLOCK, BusConfig
 from .runid import RUN_ID_MAX, run_id_accepted
+from .socket_filter import ClockGate, ReceiveFilter
 
 STARTING_REPLY_MIN_S = 0.1     # answers to a STARTING plant heartbeat: at most one per this wall time
 # Real time: the plant sends one tick per control period of wall time (divided by the factor) and
@@ -137,6 +142,10 @@ class LockstepParticipant:
                  plant_silence_timeout_s: float = 30.0) -> None:
         self.name = name
         self.bus = bus
+        self._filter = ReceiveFilter(bus.lcm_url)  # before the instance: its socket is the new one
+        self._channels: set[str] = set()  # what it reads: all its socket passes (socket_filter)
+        self._running = False
+        self._gated = False  # SIM_CLOCKs it does not answer are filtered out (a plant heartbeat says it is alive)
         self.lc = lcm.LCM(bus.lcm_url)
         self.on_tick = on_tick
         self.plant_silence_timeout_s = plant_silence_timeout_s
@@ -163,6 +172,8 @@ class LockstepParticipant:
             self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw).set_queue_capacity(QUEUE_CAPACITY)
         else:
             self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw).set_queue_capacity(QUEUE_CAPACITY)
+        self._channels.add(bus.channel(AUV_NAV if bus.tick_on == "nav" else SIM_CLOCK))
+        self._filter.locate()  # LCM opened its receive socket on that first subscription
         self.subscribe(AUV_HEARTBEAT, heartbeat_t, self._on_heartbeat)
         if not self.run_id:
             self.subscribe(AUVSIM_RUN, run_info_t, self._on_run_info)
@@ -178,6 +189,18 @@ class LockstepParticipant:
             if msg is not None:
                 handler(msg)
         self.lc.subscribe(self.bus.channel(channel), raw).set_queue_capacity(QUEUE_CAPACITY)
+        self._channels.add(self.bus.channel(channel))
+        if self._running:
+            self._update_filter()
+
+    def _update_filter(self) -> None:
+        """The socket passes what this process reads: its channels, and of SIM_CLOCK, while the plant
+        honours next_seq and the last ack skips ticks, only the ticks it answers (ClockGate)."""
+        gate = None
+        ack = self._last_ack
+        if self._skipping and ack is not None and ack.next_seq > ack.seq + 1 and self.bus.tick_on != "nav":
+            gate = ClockGate(self.bus.channel(SIM_CLOCK), self.run_id, ack.seq, ack.next_seq)
+        self._gated = self._filter.update(self._channels, gate) and gate is not None
 
     def _decode(self, msg_type, data: bytes):
         """The decoded message, counted as received; None (counted as dropped) if it does not decode."""
@@ -209,6 +232,8 @@ class LockstepParticipant:
     def _on_heartbeat(self, hb: heartbeat_t) -> None:
         """A plant waiting for its participants' heartbeats before tick 0 (state STARTING): answer at once,
         at most once per STARTING_REPLY_MIN_S."""
+        if hb.name == "plant" and self._gated:
+            self._last_clock_wall = time.monotonic()  # the plant goes on; its clocks are filtered out
         if hb.name != "plant" or hb.state != heartbeat_t.STATE_STARTING or self.finished:
             return
         now = time.monotonic()
@@ -217,8 +242,9 @@ class LockstepParticipant:
             self.heartbeat(heartbeat_t.STATE_STARTING if self.last_seq < 0 else heartbeat_t.STATE_RUNNING)
 
     def answer_next(self, seq: int) -> None:
-        """From the tick handler: the next tick this participant has something to do in (it
-        still sees every tick; the plant waits for it only from `seq` on, and on the final tick)."""
+        """From the tick handler: the next tick this participant has something to do in (the plant
+        waits for it only from `seq` on, and on the final tick). On a udpm bus the ticks in between
+        do not reach it (its socket filter drops them); on another (memq) it sees them unawaited."""
         self._answer_next = seq
 
     def awaited(self, seq: int) -> bool:
@@ -323,7 +349,11 @@ class LockstepParticipant:
         if clock.final_tick:
             self.finished = True
         if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
+            previous = self._last_ack
             self._last_ack = self._ack(clock, max(self._answer_next or 0, clock.seq + 1))
+            if self._running and (self._last_ack.next_seq > clock.seq + 1 or (
+                    previous is not None and previous.next_seq > previous.seq + 1)):
+                self._update_filter()  # the ticks it skips from now on, or no longer
 
     def _ack(self, clock: sim_clock_t, next_seq: int) -> sim_ack_t:
         ack = sim_ack_t()
@@ -349,6 +379,8 @@ class LockstepParticipant:
         signal.signal(signal.SIGTERM, stop)
         signal.signal(signal.SIGINT, stop)
         self._last_clock_wall = time.monotonic()
+        self._running = True
+        self._update_filter()
         self.heartbeat(heartbeat_t.STATE_STARTING)
         wait = InterruptedWait(self.lc)
         while not self.finished and not self._stop:
