@@ -93,7 +93,7 @@ COLOR_TARGET = (235, 235, 235)
 COLOR_TARGET_MISSED = (230, 30, 30)
 COLOR_HULL = (230, 200, 40)
 COLOR_THRUST = (230, 60, 60)
-COLOR_SWATH = (0, 190, 200, 35)
+COLOR_SWATH = (0, 190, 200, 25)
 COLOR_FOOTPRINT = (80, 220, 120, 45)
 
 # Widths and sizes in ui points (pixels at 100 % UI scale, whatever the zoom): a mission of 50 m
@@ -992,7 +992,8 @@ class Recorder:
             quats = [rr.Quaternion(xyzw=[0.0, 0.0, math.sin(h / 2), math.cos(h / 2)]) for h in m.poi_heading]
             halves = [[l / 2, w / 2, 0.02] for l, w in zip(m.poi_length, m.poi_width)]
             pois = rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[COLOR_POI],
-                              radii=_ui(TRACK_WIDTH_UI), labels=[f"POI {i}" for i in m.poi_id])
+                              radii=_ui(TRACK_WIDTH_UI), labels=[f"POI {i}" for i in m.poi_id],
+                              fill_mode=rr.components.FillMode.MajorWireframe)
         self._plan_entity("/mission/plan/pois", pois)
         if origin is not None:
             from viz.geo import rectangle_ne

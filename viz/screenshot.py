@@ -4,13 +4,13 @@
 X server: an offscreen egui harness; wgpu still needs a Vulkan adapter, e.g. Mesa's lavapipe
 software rasterizer from Debian's mesa-vulkan-drivers), listening on 127.0.0.1 only, on a free
 port, with the .rrd on its command line. It then drives it through `rerun.experimental.ViewerClient`:
-waits until the file is loaded, edits the recording's blueprint for the picture (a camera on the
-vehicle and its path so far, blueprint, selection and top panels hidden, time panel collapsed to
+waits until the file is loaded, edits the recording's blueprint for the picture (the 3D view's camera
+following the vehicle, blueprint, selection and top panels hidden, time panel collapsed to
 its bar), moves the time cursor to `time_s` and pauses, takes the screenshot, and ends the viewer
 (its own process group, by pid). The waits for the viewer to listen and to load are bounded by
 `timeout_s`; each ViewerClient call after that by 15 s (its own bound).
 
-    python -m viz.screenshot RUN_DIR_OR_RRD --out docs/recording.png --time 3 --size 1400x900
+    python -m viz.screenshot RUN_DIR_OR_RRD --out docs/recording.png --time 450 --size 1600x900
 
 docs/make_screenshot.sh makes the README's picture with it; tests/viz/test_render.py checks with it
 that the viewer draws a recording.

@@ -18,6 +18,8 @@ from viz_fixtures import read_rrd
 
 from auv import autopilot_reference_t, mission_plan_t, mission_status_t, poi_detection_t, vehicle_state_t
 from auvbus.contract import Mode, Phase
+import rerun as rr
+
 from viz import recording as R
 from viz.geo import GeoOrigin, MissionGeometry, mission_geojson, rectangle_ne
 from viz.recording import Recorder, VehicleInfo, make_blueprint, open_stream, top_down_eye, utime_of
@@ -171,6 +173,8 @@ def test_widths_and_markers_in_ui_points_hull_to_scale(mission_rrd):
     assert np.allclose(e["/auv/body/hull"].static["Ellipsoids3D:half_sizes"][0], [1.75, 0.1, 0.1])
     assert e["/mission/plan/legs"].columns["LineStrips3D:radii"][0] == [-R.TRACK_WIDTH_UI]
     assert e["/mission/plan/pois"].columns["Boxes3D:radii"][0] == [-R.TRACK_WIDTH_UI]
+    # the rectangles are outlines (the viewer filled them otherwise, hiding the lanes and footprints)
+    assert e["/mission/plan/pois"].columns["Boxes3D:fill_mode"][0] == [rr.components.FillMode.MajorWireframe.value]
     for entity in ("/mission/detections", "/mission/targets", "/auv/reference/pose"):
         radii = [r for r in e[entity].columns["Points3D:radii"] if r]
         assert radii and all(x < 0 for r in radii for x in r), entity
