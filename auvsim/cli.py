@@ -36,14 +36,6 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    early = None
-    if not args.lcm_url:  # the run's namespace agent starts while the scenario is validated
-        from auvbus.channels import DEFAULT_LCM_URL
-        from auvsim.isolation import RunNamespace
-        try:
-            early = RunNamespace(DEFAULT_LCM_URL, wait=False)
-        except OSError:
-            early = None  # the launcher starts one itself (and says why if it cannot)
     try:
         if is_vehicle_file(args.scenario):
             raise ScenarioError(f"{args.scenario}: this is a vehicle file, not a scenario: a scenario names it in "
@@ -58,11 +50,17 @@ def _cmd_run(args) -> int:
         if estimate.long:
             print(describe_run(resolved, estimate), file=sys.stderr)
     except ScenarioError as e:
-        if early is not None:
-            early.close()
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)
         return 2
+    early = None
+    if not args.lcm_url:  # a valid scenario: the run's namespace agent starts while the launcher is imported
+        from auvbus.channels import DEFAULT_LCM_URL
+        from auvsim.isolation import RunNamespace
+        try:
+            early = RunNamespace(DEFAULT_LCM_URL, wait=False)
+        except OSError:
+            early = None  # the launcher starts one itself (and says why if it cannot)
     from auvsim.launcher import Launcher, RunOptions, RunRefused  # imports lcm bindings
     from auvsim.launcher.run import close_spare_namespace, offer_namespace
     if early is not None:

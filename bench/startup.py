@@ -14,13 +14,14 @@ It prints, with the targets beside them and the load average at the time:
    largest import subtrees beneath it by cumulative time, none inside another, and the module's
    total (with its packages); the same for `auvsim.cli` and `auvsim.launcher`, the command's own.
 3. The wall time of a 1 s scenario through `auvsim run`, phase by phase, from outside: the exec
-   of the command; the call of `auvsim.cli.main`; the start of the bus logger (the isolation agent
-   is started first and makes the namespace while the scenario is validated), of the first
-   participant (once the logger records) and of the plant (once every participant's heartbeat is
-   heard) (the audit hook's times); the end of the run (the plant writes timing.json as it ends),
-   of metrics.json and of the last of the files the plot and the recording write side by side
-   (summary.png, plan_view.png, recording.rrd: their modification times); the command's exit. The
-   same scenario is also run through the plain `auvsim` command, without the hook, for its total.
+   of the command; the call of `auvsim.cli.main`; the start of the isolation agent (once the
+   scenario is valid; it makes the namespace while the launcher is imported), of the bus logger,
+   of the first participant (once the logger records) and of the plant (once every participant's
+   heartbeat is heard) (the audit hook's times); the end of the run (the plant writes timing.json
+   as it ends), of metrics.json and of the last of the files the plot and the recording write
+   side by side (summary.png, plan_view.png, recording.rrd: their modification times); the
+   command's exit. The same scenario is also run through the plain `auvsim` command, without the
+   hook, for its total.
 4. The wall time of the same 1 s scenario inside a warm worker, as a sweep runs it: one Python
    process that has imported the launcher and resolved the scenario once runs it again and again
    through `auvsim.run_scenario(resolved, recorder="none", plots=False, quiet=True)` (no plot, no
@@ -304,8 +305,9 @@ def phases(trace: dict, run_dir: Path, t_exec: float, t_exit: float) -> list[tup
 
     drawn = [m for m in (mtime("summary.png"), mtime("plan_view.png"), mtime("recording.rrd")) if m is not None]
     marks = [("CLI start (interpreter, imports of auvsim.cli)", trace["t_main"]),
-             # the isolation agent starts first and makes the namespace while the scenario is validated
-             ("validation, launcher import, isolation agent (alongside), run folder", popen_t("bus_logger")),
+             ("validation (scenario and vehicle, run size)", popen_t("auvsim.isolation")),
+             # the isolation agent makes the namespace while the launcher is imported and the run checked
+             ("launcher import and run checks, isolation agent (alongside), run folder", popen_t("bus_logger")),
              ("bus logger start-up (until it records)", first_participant),
              ("participants' start-up and handshake (until all heartbeats are heard)", popen_t("plant_mujoco")),
              ("the run (plant exec to its timing.json at the end)", mtime("timing.json")),
