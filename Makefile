@@ -1,7 +1,7 @@
 # auvsim: `make demo` sets everything up and runs the default scenario; `make test` sets up and
 # runs every test; `make test-unit` only the unit lane (no process, no bus: tests/conftest.py);
 # `make bench` prints the performance figures (`make bench-startup` only the start-up and fixed
-# costs). A second call rebuilds nothing.
+# costs; `make bench-sweep` a sweep's throughput). A second call rebuilds nothing.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -9,7 +9,8 @@ BUILD := build
 VPY := $(VENV)/bin/python
 DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
-.PHONY: setup demo test test-unit test-integration bench bench-startup bench-realtime clean
+.PHONY: setup demo test test-unit test-integration bench bench-startup bench-realtime bench-sweep bench-recording \
+        bench-identify case-study-figures clean
 
 setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@if [ ! -f $(BUILD)/build.ninja ]; then \
@@ -45,6 +46,20 @@ test-integration: setup
 
 bench: setup
 	$(VPY) bench/bench.py
+	$(VPY) bench/recording.py
+	$(VPY) bench/identify.py
+
+bench-sweep: setup
+	$(VPY) bench/sweep.py
+
+bench-recording: setup
+	$(VPY) bench/recording.py
+
+bench-identify: setup
+	$(VPY) bench/identify.py
+
+case-study-figures: setup  # runs the shipped chapter-6 sweeps (about 4.5 min) and rewrites docs/case_studies/*.png
+	$(VPY) scripts/make_case_study_figures.py
 
 bench-startup: setup
 	$(VPY) bench/startup.py
