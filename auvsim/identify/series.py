@@ -18,7 +18,7 @@ from auvsim.identify.model import DOF_NAMES, ThrusterModel, VehicleModel
 
 SAVGOL_WINDOW_S = 1.5   # derivative window: spans 15 samples at 10 Hz, long enough to average the 0.1 m quantizer
 SAVGOL_ORDER = 2
-VALID_SHARE = 0.9       # a signal is used when at least this share of the AUV_NAV messages hold it
+MIN_VALID_SHARE = 0.9       # a signal is used when at least this share of the AUV_NAV messages hold it
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ def nav_velocities(nav: list, delays: NavDelays, differentiate: bool = False
     def rows(bit: int) -> np.ndarray | None:
         """The messages with the bit set, if most have it (a sensor's first readings wait for its delay)."""
         mask = (valid & bit) != 0
-        return mask if mask.sum() >= max(5, int(VALID_SHARE * len(nav))) else None
+        return mask if mask.sum() >= max(5, int(MIN_VALID_SHARE * len(nav))) else None
     vel_rows = None if differentiate else rows(VALID_VELOCITY)
     ang_rows = None if differentiate else rows(VALID_ANGULAR_VELOCITY)
     pos_rows, depth_rows, att_rows = rows(VALID_POSITION), rows(VALID_DEPTH), rows(VALID_ATTITUDE)
