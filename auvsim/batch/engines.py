@@ -40,6 +40,8 @@ class Task:
     log_rate_hz: float
     claim_cpu: bool       # a lockstep run confined to one CPU: wait until one is free (claim_lockstep_cpu)
     own_process: bool = False  # run it in a process of its own (main thread: the launcher's signal handlers)
+    resolved: Optional[object] = None  # the variant already validated (auvsim.schema.ResolvedScenario), its
+    #                                    path scenario_file's: the worker runs it without reading the file again
 
 
 # ----------------------------------------------------------------------------- in the worker
@@ -87,8 +89,8 @@ def _in_own_process(task: Task) -> dict:
         control = Path(tempfile.mkdtemp(prefix="auvsim-sweep-task-"))
     result_file = control / f"{task.index}.result.json"
     child = subprocess.Popen([sys.executable, "-m", "auvsim.batch.engines",
-                              json.dumps(dataclasses.asdict(task) | {"own_process": False,
-                                                                      "control_dir": str(control)})],
+                              json.dumps(dataclasses.asdict(dataclasses.replace(task, resolved=None))
+                                         | {"own_process": False, "control_dir": str(control)})],
                              stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent)
     try:
         code = child.wait()
@@ -148,7 +150,7 @@ def run_task(task: Task) -> dict:
         except OSError:
             pass
         try:  # the run's own limit, the wait for a CPU not counted
-            result = auvsim.run_scenario(task.scenario_file, runs_dir=task.runs_dir, quiet=True,
+            result = auvsim.run_scenario(task.resolved or task.scenario_file, runs_dir=task.runs_dir, quiet=True,
                                          recorder=task.recorder, plots=task.plots, wall_timeout_s=task.wall_timeout_s)
         except (RunRefused, ScenarioError) as e:
             return out | {"reason": f"refused: {e}", "wall_s": round(time.monotonic() - t0, 3)}

@@ -159,7 +159,8 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
         tasks.append(Task(index=v.index, scenario_file=str(path), runs_dir=str(out_dir), control_dir=str(control),
                           recorder=options.recorder, plots=options.plots, wall_timeout_s=timeout_s, keep=keep.what,
                           log_rate_hz=keep.log_rate_hz,
-                          claim_cpu=s.clock.mode == "lockstep" and s.clock.lockstep_cpus == "one"))
+                          claim_cpu=s.clock.mode == "lockstep" and s.clock.lockstep_cpus == "one",
+                          resolved=r.model_copy(update={"path": path})))
         by_index[v.index] = v
     (out_dir / "sweep_info.json").write_text(json.dumps({
         "sweep_file": None if set_form else str(plan.path), "base": str(plan.base_path), "description": plan.spec.description,
