@@ -122,7 +122,7 @@ def test_an_external_plant_that_ticks_on_past_the_mission_end_ignored_end_run(tm
 def _vehicle_from_resolved(r) -> dict:
     """What the recorder drew with before it had a config of its own: VehicleInfo.from_resolved of
     scenario.resolved.yaml (viz/recording.py), here as plain fields (no Rerun import)."""
-    d = yaml.safe_load(resolved_yaml(r))
+    d = yaml.load(resolved_yaml(r), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))  # as safe_load, faster
     hull, env, init = d["vehicle"]["hull"], d["scenario"]["environment"], d["scenario"]["initial_state"]
     camera = (d["scenario"].get("mission") or {}).get("camera")
     if camera is None:
