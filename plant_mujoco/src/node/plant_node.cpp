@@ -1,17 +1,11 @@
 // PlantNode: LCM wiring and the clock around HullSim, CommandGate and TickPacer.
 #include "node/plant_node.hpp"
 
-#include <dirent.h>
-#include <linux/filter.h>
-#include <netinet/in.h>
 #include <sched.h>
 #include <sys/mman.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -24,6 +18,7 @@
 #include "auv/thruster_state_t.hpp"
 #include "auv/vehicle_state_t.hpp"
 #include "node/run_id.hpp"
+#include "node/socket_filter.hpp"
 
 namespace auvsim {
 
@@ -42,96 +37,15 @@ std::vector<std::string> thrusterNames(const PlantConfig& cfg) {
 }
 
 // The kernel drops, at the plant's LCM receive socket, every datagram of a channel it does not
-// read (as auvbus/socket_filter.py does for the Python processes): on a multicast bus every
-// process receives every message, and LCM would otherwise wake its receive thread for each one
-// of every tick (its own included) only to discard it. A classic BPF program over the LCM
-// datagram: a short message ("LC02", sequence number, channel, NUL, data) passes when its channel
-// is one of `channels`; anything else (a fragment "LC03", not LCM) passes for LCM to judge.
-std::vector<sock_filter> channelFilter(const std::vector<std::string>& channels) {
-  constexpr uint32_t kUdpHeader = 8, kLcmHeader = 8, kShortMagic = 0x4C433032;
-  std::vector<sock_filter> code;
-  auto op = [&code](uint16_t opcode, uint32_t k, uint8_t jt = 0, uint8_t jf = 0) {
-    code.push_back(sock_filter{opcode, jt, jf, k});
-  };
-  op(BPF_LD | BPF_W | BPF_ABS, kUdpHeader);
-  op(BPF_JMP | BPF_JEQ | BPF_K, kShortMagic, 1, 0);
-  op(BPF_RET | BPF_K, 0xFFFFFFFFu);
-  for (const std::string& channel : channels) {
-    const std::string field = channel + std::string(1, '\0');
-    // (offset, opcode, value): 4-byte words, then 2 and 1 bytes, reading nothing past the NUL.
-    struct Load { uint32_t off; uint16_t opcode; uint32_t value; };
-    std::vector<Load> loads;
-    std::size_t off = 0;
-    for (auto [size, opcode] : {std::pair<std::size_t, uint16_t>{4, BPF_W}, {2, BPF_H}, {1, BPF_B}}) {
-      while (field.size() - off >= size) {
-        uint32_t value = 0;
-        for (std::size_t i = 0; i < size; ++i) value = (value << 8) | static_cast<unsigned char>(field[off + i]);
-        loads.push_back({static_cast<uint32_t>(off), static_cast<uint16_t>(BPF_LD | opcode | BPF_ABS), value});
-        off += size;
-      }
-    }
-    // Per channel: length check (2), a load and a compare per load, accept (1); a mismatch jumps
-    // to the next channel's first instruction.
-    const std::size_t block = 2 + 2 * loads.size() + 1;
-    op(BPF_LD | BPF_W | BPF_LEN, 0);
-    op(BPF_JMP | BPF_JGE | BPF_K, static_cast<uint32_t>(kUdpHeader + kLcmHeader + field.size()), 0,
-       static_cast<uint8_t>(block - 2));
-    for (std::size_t i = 0; i < loads.size(); ++i) {
-      op(loads[i].opcode, kUdpHeader + kLcmHeader + loads[i].off);
-      op(BPF_JMP | BPF_JEQ | BPF_K, loads[i].value, 0, static_cast<uint8_t>(block - 4 - 2 * i));
-    }
-    op(BPF_RET | BPF_K, 0xFFFFFFFFu);
-  }
-  op(BPF_RET | BPF_K, 0);
-  return code;
-}
-
-// The UDP port of a udpm:// URL (LCM's default 7667); -1 for another provider.
-int udpmPort(const std::string& url) {
-  const std::string scheme = "udpm://";
-  if (url.rfind(scheme, 0) != 0) return -1;
-  const std::string rest = url.substr(scheme.size(), url.find('?') == std::string::npos
-                                                         ? std::string::npos : url.find('?') - scheme.size());
-  const std::size_t colon = rest.find(':');
-  if (colon == std::string::npos) return 7667;
-  try {
-    return std::stoi(rest.substr(colon + 1));
-  } catch (const std::exception&) {
-    return -1;
-  }
-}
-
-// Attaches channelFilter(channels) to this process's UDP socket bound to `port`: LCM's receive
-// socket (the plant has one LCM instance). False when there is not exactly one such socket, or a
-// channel has a character LCM would read as a pattern: nothing is filtered then.
-bool filterReceiveSocket(int port, const std::vector<std::string>& channels) {
-  if (port < 0) return false;
-  for (const std::string& c : channels) {
-    for (char ch : c) {
-      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '/')) return false;
-    }
-  }
-  std::vector<int> found;
-  if (DIR* dir = opendir("/proc/self/fd")) {
-    while (dirent* e = readdir(dir)) {
-      const int fd = std::atoi(e->d_name);
-      if (e->d_name[0] == '.' || fd == dirfd(dir)) continue;
-      int type = 0;
-      socklen_t len = sizeof(type);
-      sockaddr_in addr{};
-      socklen_t addr_len = sizeof(addr);
-      if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &len) == 0 && type == SOCK_DGRAM &&
-          getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &addr_len) == 0 && addr.sin_family == AF_INET &&
-          ntohs(addr.sin_port) == port) {
-        found.push_back(fd);
-      }
-    }
-    closedir(dir);
-  }
-  if (found.size() != 1) return false;
-  std::vector<sock_filter> code = channelFilter(channels);
-  sock_fprog prog{static_cast<unsigned short>(code.size()), code.data()};
-  return setsockopt(found[0], SOL_SOCKET, SO_ATTACH_FILTER, &prog, sizeof(prog)) == 0;
+// read (node/socket_filter.hpp): on a multicast bus every process receives every message, and
+// LCM would otherwise wake its receive thread for each one of every tick (its own included) only
+// to discard it. False when there is not exactly one UDP socket on the bus's port (the plant has
+// one LCM instance) or a channel LCM would read as a pattern: nothing is filtered then.
+bool filterReceiveSocket(const std::string& url, const std::vector<std::string>& channels) {
+  const int port = udpmPort(url);
+  if (port < 0 || !std::all_of(channels.begin(), channels.end(), plainChannel)) return false;
+  const std::vector<int> fds = socketsOnPort(port);
+  return fds.size() == 1 && attachFilter(fds[0], lcmChannelFilter(channels));
 }
 }  // namespace
 
@@ -153,8 +67,7 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   heartbeat_sub_ = lcm_.subscribe(ch("AUV_HEARTBEAT"), &PlantNode::onHeartbeatRaw, this);
   heartbeat_sub_->setQueueCapacity(kQueueCapacity);
   run_info_sub_ = lcm_.subscribe(ch("AUVSIM_RUN"), &PlantNode::onRunInfoRaw, this);
-  filterReceiveSocket(udpmPort(options_.lcm_url),
-                      {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK"), ch("AUV_HEARTBEAT"), ch("AUVSIM_RUN")});
+  filterReceiveSocket(options_.lcm_url, {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK"), ch("AUV_HEARTBEAT"), ch("AUVSIM_RUN")});
 }
 
 void PlantNode::setParticipants(const std::vector<std::string>& names) {
@@ -532,7 +445,7 @@ int PlantNode::run() {
   }
   lcm_.unsubscribe(heartbeat_sub_);
   lcm_.unsubscribe(run_info_sub_);
-  filterReceiveSocket(udpmPort(options_.lcm_url), {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK")});  // what it reads now
+  filterReceiveSocket(options_.lcm_url, {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK")});  // what it reads now
   if (!cfg_.clock.lockstep) {
     // No allocation in the tick loop: the pacer's statistics are fixed histograms and its
     // missed-tick details reserved up front.
