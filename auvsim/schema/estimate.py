@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 # the encoded message), measured on shipped runs of today's message types (lcmtypes/): the event
 # sizes per channel in bus.lcmlog of open_loop_sway (3601 ticks), cs1_sway_100mm (6001) and
 # poi_survey (21794 ticks), divided by the ticks. Every tick the plant publishes SIM_CLOCK (88 B),
-# AUV_STATE (261 B), AUV_NAV (167 B) and AUV_THRUSTER_STATE; the commander AUV_THRUSTER_CMD; each
+# AUV_STATE (285 B: 261 B before it carried the current, 3 doubles), AUV_NAV (167 B) and AUV_THRUSTER_STATE; the commander AUV_THRUSTER_CMD; each
 # lockstep participant one SIM_ACK (90 B, 1.05 a tick with the extra acks of the start and the end);
 # the autopilot AUV_AUTOPILOT_STATUS (279 B on average, its fault text varies); the planner
 # AUV_MISSION_STATUS (135 B) and an AUV_REFERENCE every 20 ticks or so (8 B a tick); scripted
@@ -23,9 +23,10 @@ if TYPE_CHECKING:
 # The thruster messages grow with the thrusters and their names, so they are computed from the
 # encoding: a string is a 4-byte length, the text and a NUL, a double 8 bytes. With these the
 # estimate is within 0.4 % of the three logs (1178.0, 1464.0 and 1694.0 bytes a tick estimated
-# against 1177.7, 1459.7 and 1688.0 in the logs). A mission that ends early (end_run) logs less.
+# against 1177.7, 1459.7 and 1688.0 in the logs, measured before AUV_STATE carried the current, which adds
+# 24 B a tick to both sides; the test in tests/scenario/test_bad_input_cli.py checks a run of today). A mission that ends early (end_run) logs less.
 _LOG_EVENT_HEADER_B = 28
-_PLANT_TICK_B = 88 + 261 + 167       # SIM_CLOCK, AUV_STATE, AUV_NAV
+_PLANT_TICK_B = 88 + 285 + 167       # SIM_CLOCK, AUV_STATE, AUV_NAV
 _ACK_TICK_B = 94                     # a lockstep participant's SIM_ACK (90 B x 1.05)
 _AUTOPILOT_STATUS_TICK_B = 279
 _PLANNER_TICK_B = 135 + 8            # AUV_MISSION_STATUS, AUV_REFERENCE

@@ -62,7 +62,7 @@ def test_the_cap_and_the_free_space(tmp_path):
     e = estimate_run(r)
     assert run_size_problem(r, e, 10**12, tmp_path, long_run=False) is None
     assert run_size_problem(r, e, int(e.log_bytes) - 1, tmp_path, long_run=True).startswith(
-        f"{r.path}: field 'duration_s': 360 s makes a bus log of about 4.2 MB, more than the")
+        f"{r.path}: field 'duration_s': 360 s makes a bus log of about 4.3 MB, more than the")
     long = e.model_copy(update={"duration_s": CAP_SIMULATED_S + 1.0})
     r_long = r.model_copy(update={"scenario": r.scenario.model_copy(update={"duration_s": CAP_SIMULATED_S + 1})})
     assert "without --long-run" in run_size_problem(r_long, long, 10**15, tmp_path, long_run=False)
