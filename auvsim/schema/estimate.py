@@ -23,8 +23,9 @@ if TYPE_CHECKING:
 # The thruster messages grow with the thrusters and their names, so they are computed from the
 # encoding: a string is a 4-byte length, the text and a NUL, a double 8 bytes. With these the
 # estimate is within 0.4 % of the three logs (1178.0, 1464.0 and 1694.0 bytes a tick estimated
-# against 1177.7, 1459.7 and 1688.0 in the logs, measured before AUV_STATE carried the current, which adds
-# 24 B a tick to both sides; the test in tests/scenario/test_bad_input_cli.py checks a run of today). A mission that ends early (end_run) logs less.
+# against 1177.7, 1459.7 and 1688.0 in the logs, measured before AUV_STATE carried the current,
+# which adds 24 B a tick to both; tests/scenario/test_bad_input_cli.py checks a run of today).
+# A mission that ends early (end_run) logs less.
 _LOG_EVENT_HEADER_B = 28
 _PLANT_TICK_B = 88 + 285 + 167       # SIM_CLOCK, AUV_STATE, AUV_NAV
 _ACK_TICK_B = 94                     # a lockstep participant's SIM_ACK (90 B x 1.05)
