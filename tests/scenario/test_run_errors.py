@@ -365,7 +365,8 @@ def test_ctrl_c_in_a_sweep_stops_the_sweep_and_keeps_the_table_of_what_ran(runne
     sweep.csv holds the one row; exit 1."""
     spec = scenario("sweep_ctrl_c", 1800.0, commands=SWAY_PAIR, control_period_s=0.01)
     runs = tmp_path / "sweep_runs"
-    argv = [*auvsim_command(), "sweep", str(runner.write(spec)), "--set", "seed=1,2,3", "--runs-dir", str(runs)]
+    argv = [*auvsim_command(), "sweep", str(runner.write(spec)), "--set", "seed=1,2,3", "--runs-dir", str(runs),
+            "-j", "1"]  # one run at a time: the first is the only one going when SIGINT comes
     run = Launched(argv)
     try:
         wait_for(lambda: any("plant: progress t = " in p.read_text(errors="replace")
