@@ -237,7 +237,8 @@ class Launcher:
             # The viewer would die at once: warn, and record to the file only.
             print(f"auvsim: warning: --spawn-viewer, but neither DISPLAY nor WAYLAND_DISPLAY is set, so no viewer "
                   f"can open here; the run goes on with the live recorder, which writes "
-                  f"{run_dir / 'recording.rrd'} (open it where there is a display: rerun FILE)", file=sys.stderr)
+                  f"{run_dir / 'recording.rrd'} (watch it afterwards: .venv/bin/auvsim view {run_dir} --web)",
+                  file=sys.stderr)
             self.spawn_viewer = False
         self.ns = ns
         self.state.bus_info = {"url": url, "isolation": how}

@@ -72,6 +72,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot
 from pathlib import Path
 from auvsim.plots import summary_plot
+import auvsim.plots.summary, auvsim.plots.plan_view  # what summary_plot draws with, imported while it waits
 if sys.stdin.readline().strip() != "go":
     sys.exit(0)
 log, out, title, prefix = sys.argv[1:5]
@@ -200,6 +201,21 @@ class Extras:
         """Ends every child that still runs (a skipped wrap-up, a launcher on its way out)."""
         for child in self.children.values():
             child.stop()
+
+
+def closing_lines(run_dir: Path) -> list[str]:
+    """The closing lines that name what the wrap-up left in `run_dir`, each file only when it is
+    there: metrics, the pictures, the GeoJSON, the recording with how to watch it (`auvsim view`,
+    whose viewers bind 127.0.0.1; `--web` serves the web viewer where there is no display)."""
+    lines = [f"metrics: {run_dir / 'metrics.json'}"]
+    for label, name in (("plot", "summary.png"), ("plan view", "plan_view.png"), ("track", "track.geojson")):
+        if (run_dir / name).exists():
+            lines.append(f"{label}: {run_dir / name}")
+    rrd = run_dir / "recording.rrd"
+    if rrd.exists():
+        lines.append(f"recording: {rrd} (watch it: .venv/bin/auvsim view {run_dir}; on a machine without a display: "
+                     f".venv/bin/auvsim view {run_dir} --web)")
+    return lines
 
 
 class WrapUp:
@@ -448,7 +464,8 @@ class WrapUp:
             self.phase = "done"  # no further signal interrupts the clean-up below
             self.skip_signal = self.skip_signal or str(e)
             self.stop_extras()  # before their files are removed: a child still drawing is ended first
-            for part, path in (("summary plot", run_dir / "summary.png"), ("recording", rrd)):
+            for part, path in (("summary plot", run_dir / "summary.png"), ("summary plot", run_dir / "plan_view.png"),
+                               ("recording", rrd)):
                 if part in pending:
                     path.unlink(missing_ok=True)  # a partial file is no file
             if pending:
@@ -470,8 +487,5 @@ class WrapUp:
                   f"  simulated {sim_time:.1f} s in {wall_time:.1f} s wall ({metrics['realtime_factor']:.0f}x real time), "
                   f"thruster energy {e:.1f} J\n"
                   f"  run folder: {run_dir}" + (f"\n  log: {log}" if log.exists() else "")
-                  + f"\n  metrics: {run_dir / 'metrics.json'}"
-                  + (f"\n  plot: {run_dir / 'summary.png'}" if (run_dir / "summary.png").exists() else "")
-                  + (f"\n  recording: {rrd} (open with: .venv/bin/rerun {rrd})" if rrd.exists() else ""),
-                  file=sys.stderr)
+                  + "".join(f"\n  {line}" for line in closing_lines(run_dir)), file=sys.stderr)
         return metrics
