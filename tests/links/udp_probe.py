@@ -2,7 +2,7 @@
 
 Run as `python udp_probe.py OUT_JSON` (root, or with user namespaces). It isolates itself
 (auvsim.isolation: the bus stays on loopback), starts the bridge with its default --listen
-(127.0.0.1:9870), sends the datagrams in DATAGRAMS from 127.0.0.1, collects AUV_NAV and
+(127.0.0.1:9870) and --origin ORIGIN, sends the datagrams in DATAGRAMS from 127.0.0.1, collects AUV_NAV and
 AUV_HEARTBEAT, stops the bridge with SIGTERM and writes what it saw as JSON for
 test_links_nav_udp.py to check. Every wait is bounded.
 """
@@ -39,9 +39,12 @@ DATAGRAMS: list[tuple[bytes, bool]] = [
     (b"NAV,3.0,nan,1,1,1", False),                  # invalid: NaN
     (b"NAV,1.0,5,5", False),                        # invalid: older than the last accepted
     (b"NAV,4.0,7.5,-1.25\r\n", True),               # position only
+    (b"NAVLL,4.5,95.0,-21.9426,1.0", False),        # invalid: latitude beyond the pole
+    (f"NAVLL,5.0,{64.1466 + 1e-4!r},{-21.9426 + 1e-4!r},2.0,90".encode(), True),  # 1e-4 deg north-east of ORIGIN
 ]
 EXPECTED_MALFORMED = 4
-EXPECTED_INVALID = 2
+EXPECTED_INVALID = 3
+ORIGIN = "64.1466,-21.9426"   # latitude, longitude [deg]: the demo's mission.origin (scenarios/poi_survey.yaml)
 
 
 def main() -> int:
@@ -69,7 +72,7 @@ def main() -> int:
     lc.subscribe("AUV_NAV", on_nav)
     lc.subscribe("AUV_HEARTBEAT", on_heartbeat)
     stderr = tempfile.TemporaryFile(mode="w+")
-    bridge = subprocess.Popen([sys.executable, "-m", "links.nav_udp", "--lcm-url", url], cwd=REPO,
+    bridge = subprocess.Popen([sys.executable, "-m", "links.nav_udp", "--lcm-url", url, "--origin", ORIGIN], cwd=REPO,
                               stderr=stderr, stdout=subprocess.DEVNULL)
 
     def spin_until(cond, timeout_s: float) -> bool:

@@ -37,6 +37,23 @@ def test_a_bad_nav_link_file_is_refused_by_file_and_key(tmp_path):
         nav_udp_config(_file(tmp_path, {"port": 9870}))
 
 
+def test_the_nav_link_takes_its_origin_from_the_file_or_the_option(tmp_path):
+    assert nav_udp_config(None).origin is None   # no origin: NAVLL positions are refused
+    c = nav_udp_config(_file(tmp_path, {"origin": "64.1466,-21.9426"}))
+    assert (c.origin.latitude_deg, c.origin.longitude_deg) == (64.1466, -21.9426)
+    c = nav_udp_config(_file(tmp_path, {"origin": "64.1466,-21.9426"}), origin="-33.9,18.4")  # the option wins
+    assert (c.origin.latitude_deg, c.origin.longitude_deg) == (-33.9, 18.4)
+
+
+def test_a_bad_nav_link_origin_is_refused_naming_the_file_key_or_option(tmp_path):
+    with pytest.raises(ConfigError, match=r"link.json: origin: expected LAT,LON in degrees .*got '64.1,-200'"):
+        nav_udp_config(_file(tmp_path, {"origin": "64.1,-200"}))
+    with pytest.raises(ConfigError, match=r"link.json: origin: expected a string \"LAT,LON\" in degrees, got a list"):
+        nav_udp_config(_file(tmp_path, {"origin": [64.1, -21.9]}))
+    with pytest.raises(ValueError, match=r"argument --origin: expected LAT,LON in degrees .*got '91,0'"):
+        nav_udp_config(None, origin="91,0")
+
+
 def test_the_thruster_link_takes_its_file_and_the_options_given(tmp_path):
     f = _file(tmp_path, {"port": "loop://", "map": {"sway_fore": 1, "sway_aft": 2}, "ignore": ["stern"],
                          "rate_hz": 50})
