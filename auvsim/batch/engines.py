@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Iterator, Optional
 
 CANCEL_FILE = "CANCEL"
-CLAIM_POLL_S = 0.05
 
 
 @dataclass
@@ -55,24 +54,6 @@ def _warm() -> None:
     import auvsim.launcher  # noqa: F401
     import auvsim.metrics  # noqa: F401
     import auvsim.schema  # noqa: F401
-
-
-def _wait_for_cpu(deadline: float, control: Path) -> Optional[str]:
-    """Until some CPU is free of claims (another run's lockstep processes, ours or another sweep's):
-    a run waits for one rather than running unconfined beside another. None when one is free (the
-    launcher claims it a moment later: if another run takes it first, the launcher takes the next
-    free one, or runs unconfined), else why the wait ended."""
-    from auvsim.launcher import claim_lockstep_cpu
-    while True:
-        cpus, claim = claim_lockstep_cpu("one")
-        if claim is not None:
-            claim.close()
-            return None
-        if (control / CANCEL_FILE).exists():
-            return "cancelled before it started"
-        if time.monotonic() > deadline:
-            return "timed out waiting for a free CPU (every CPU claimed by other lockstep runs)"
-        time.sleep(CLAIM_POLL_S)
 
 
 def _in_own_process(task: Task) -> dict:
@@ -137,23 +118,22 @@ def run_task(task: Task) -> dict:
     except OSError:  # no control folder here (a cluster node without the sweep's folder): no signal, ray.cancel
         pass
     try:
-        if task.claim_cpu:
-            why = _wait_for_cpu(t0 + task.wall_timeout_s, control)
-            out["cpu_wait_s"] = round(time.monotonic() - t0, 3)
-            if why:
-                return out | {"reason": why, "wall_s": out["cpu_wait_s"], "cancelled": why.startswith("cancelled")}
         import auvsim
-        from auvsim.launcher import RunRefused
+        from auvsim.launcher import RunCancelled, RunRefused
         from auvsim.schema import ScenarioError
-        try:
-            (control / f"{task.index}.run").touch()  # the run starts: the sweep's guard counts from here
-        except OSError:
-            pass
-        try:  # the run's own limit, the wait for a CPU not counted
+        try:  # the run's own limit, and the sweep's guard (the .run file), count from its claim of a CPU,
+            #    which it waits for up to that limit
             result = auvsim.run_scenario(task.resolved or task.scenario_file, runs_dir=task.runs_dir, quiet=True,
-                                         recorder=task.recorder, plots=task.plots, wall_timeout_s=task.wall_timeout_s)
+                                         recorder=task.recorder, plots=task.plots, wall_timeout_s=task.wall_timeout_s,
+                                         claim_wait_s=task.wall_timeout_s if task.claim_cpu else None,
+                                         stop_file=control / CANCEL_FILE, started_file=control / f"{task.index}.run")
+        except RunCancelled:  # a cancel while it waited for a CPU: it never started
+            return out | {"reason": "cancelled before it started", "cancelled": True,
+                          "wall_s": round(time.monotonic() - t0, 3)}
         except (RunRefused, ScenarioError) as e:
             return out | {"reason": f"refused: {e}", "wall_s": round(time.monotonic() - t0, 3)}
+        if "cpu_wait_s" in result.metrics:
+            out["cpu_wait_s"] = result.metrics["cpu_wait_s"]
         log = Path(result.run_dir) / "bus.lcmlog"
         if task.keep == "metrics" and log.exists():
             from auvsim.batch.thin import THIN_LOG, thin_log

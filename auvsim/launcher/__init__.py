@@ -34,15 +34,15 @@ from auvsim.launcher.procs import REPO, Proc, bus_logger_binary, plant_binary
 from auvsim.launcher.run import Launcher
 from auvsim.launcher.run_folder import RunOptions, RunResult
 from auvsim.launcher.state import RunState
-from auvsim.launcher.startup import (ClaimError, DirectBus, RunRefused, check_run, claim_lockstep_cpu, cpu_claim_dir,
-                                     cpu_claim_path, new_run_id, open_cpu_claim)
+from auvsim.launcher.startup import (ClaimError, DirectBus, RunCancelled, RunRefused, check_run, claim_lockstep_cpu,
+                                     cpu_claim_dir, cpu_claim_path, new_run_id, open_cpu_claim, wait_for_cpu_claim)
 from auvsim.launcher.supervision import (MISSION_END_GRACE_S, PARTICIPANT_PLANT_SILENCE_S, PLANT_ACK_TIMEOUT_STATUS,
                                          PLANT_DIVERGED_STATUS, PLANT_STALL_S, PlantWatch, plant_exit_reason)
 from auvsim.launcher.wrap_up import success_criteria
 
-__all__ = ["Launcher", "RunOptions", "RunResult", "RunRefused", "RunState", "check_run", "Proc", "PROCESSES", "ProcessEntry",
+__all__ = ["Launcher", "RunOptions", "RunResult", "RunRefused", "RunCancelled", "RunState", "check_run", "Proc", "PROCESSES", "ProcessEntry",
            "RunContext", "run_processes", "REPO", "plant_binary", "bus_logger_binary", "ClaimError", "DirectBus",
-           "claim_lockstep_cpu", "cpu_claim_dir", "cpu_claim_path", "new_run_id", "open_cpu_claim",
+           "claim_lockstep_cpu", "cpu_claim_dir", "cpu_claim_path", "new_run_id", "open_cpu_claim", "wait_for_cpu_claim",
            "MISSION_END_GRACE_S", "PARTICIPANT_PLANT_SILENCE_S", "PLANT_ACK_TIMEOUT_STATUS", "PLANT_DIVERGED_STATUS",
            "PLANT_STALL_S", "PlantWatch", "plant_exit_reason", "success_criteria", "ended_text", "failure_report",
            "interrupted_text", "signal_name"]

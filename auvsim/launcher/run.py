@@ -23,7 +23,8 @@ from auvsim.launcher.console import ended_text, failure_report, signal_name
 from auvsim.launcher.processes import DONE_FILE, RunContext, run_processes
 from auvsim.launcher.procs import _Abort
 from auvsim.launcher.run_folder import RunOptions, RunResult, input_files, make_run_dir, write_inputs, write_run_json
-from auvsim.launcher.startup import ClaimError, DirectBus, Handshakes, RunRefused, check_run, claim_lockstep_cpu
+from auvsim.launcher.startup import (ClaimError, DirectBus, Handshakes, RunRefused, check_run, claim_lockstep_cpu,
+                                     wait_for_cpu_claim)
 from auvsim.launcher.state import RunState
 from auvsim.launcher.supervision import MissionEnd, Supervision
 from auvsim.launcher.wrap_up import WrapUp
@@ -171,19 +172,24 @@ class Launcher:
     def run(self) -> RunResult:
         """Runs the scenario; RunRefused (nothing started) when check_run finds a problem."""
         st = self.state
-        st.deadline = time.monotonic() + self.o.wall_timeout_s  # the whole command, wrap-up included
         problem = check_run(self.r, self.o)
         if problem:
             raise RunRefused(problem)
         batch = self.s.clock.mode == "lockstep"  # a lockstep run is a batch computation (see Proc.start)
         try:
-            cpus, cpu_claim = claim_lockstep_cpu(self.s.clock.lockstep_cpus) if batch else (None, None)
+            cpus, cpu_claim = self._claim_cpu() if batch else (None, None)
             loop_cpus: Optional[set[int]] = None
             if self.s.processes.plant == "internal" and not batch and self.s.clock.keep_cpu_awake:
                 loop_cpus, cpu_claim = claim_lockstep_cpu("one")
         except ClaimError as e:
             raise RunRefused(str(e)) from None
         st.cpus = cpus
+        st.deadline = time.monotonic() + self.o.wall_timeout_s  # the whole command from here, wrap-up included
+        if self.o.started_file is not None:
+            try:
+                self.o.started_file.touch()
+            except OSError:
+                pass
         # The bus: a private namespace made for the run's children (never this process: the
         # caller stays where it is), or the network the user asked to join. Before the run folder,
         # so a refusal leaves nothing behind.
@@ -226,6 +232,30 @@ class Launcher:
             bus.close()
             if ns is not None:
                 _SPARE.ran()
+
+    def _claim_cpu(self) -> tuple[Optional[set[int]], Optional[IO]]:
+        """A lockstep run's CPU claim (claim_lockstep_cpu); with RunOptions.claim_wait_s, the wait for
+        a free CPU (a signal or the stop file cancels it: RunCancelled), its length in cpu_wait_s."""
+        setting = self.s.clock.lockstep_cpus
+        if self.o.claim_wait_s is None:
+            return claim_lockstep_cpu(setting)
+        st, stop_file = self.state, self.o.stop_file
+
+        def stop() -> Optional[str]:
+            if st.interrupted:
+                return f"interrupted ({st.interrupted})"
+            return "cancelled" if stop_file is not None and stop_file.exists() else None
+
+        handlers = threading.current_thread() is threading.main_thread()
+        if handlers:
+            old = {sig: signal.signal(sig, self._on_signal) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+        try:
+            cpus, claim, st.cpu_wait_s = wait_for_cpu_claim(setting, self.o.claim_wait_s, stop)
+        finally:
+            if handlers:
+                for sig, handler in old.items():
+                    signal.signal(sig, handler)
+        return cpus, claim
 
     def _run(self, run_dir: Path, files: dict[str, str], lc, ns: Optional[RunNamespace], url: str, how: str,
              cpus: Optional[set[int]], cpu_claim: Optional[IO], loop_cpus: Optional[set[int]]) -> RunResult:

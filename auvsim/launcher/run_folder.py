@@ -25,6 +25,12 @@ class RunOptions:
     recorder: str = "after"    # after: recording built from the log; live: recorder is a lockstep participant; none
     spawn_viewer: bool = False  # live recorder also streams to a Rerun viewer it spawns (127.0.0.1)
     plots: bool = True         # draw the summary plot after the run (a sweep turns it off unless asked)
+    # clock.lockstep_cpus: one with every CPU claimed by other runs: None runs at once on any CPU
+    # (said on the console); a number waits up to that long for a free CPU [s] (a sweep's runs), and
+    # refuses the run when none comes. The wait is metrics.json's cpu_wait_s.
+    claim_wait_s: Optional[float] = None
+    stop_file: Optional[Path] = None  # while waiting for a CPU: the run is cancelled once this file exists
+    started_file: Optional[Path] = None  # touched when the run starts, its CPU claimed (a sweep's guard counts from it)
 
 @dataclass
 class RunResult:

@@ -105,6 +105,33 @@ def claim_lockstep_cpu(setting: str) -> tuple[Optional[set[int]], Optional[IO]]:
         return {cpu}, claim
     return None, None
 
+CLAIM_POLL_S = 0.05  # how often a run waiting for a free CPU tries the claims again [s]
+
+
+def cpu_claim_applies(setting: str) -> bool:
+    """Whether claim_lockstep_cpu(setting) takes a claim at all ('one', on more than one CPU)."""
+    return setting == "one" and len(os.sched_getaffinity(0)) >= 2
+
+
+def wait_for_cpu_claim(setting: str, wait_s: float, stop=lambda: None
+                       ) -> tuple[Optional[set[int]], Optional[IO], float]:
+    """claim_lockstep_cpu, waiting up to `wait_s` for a CPU when every one is claimed (a sweep's
+    run waits rather than run unconfined beside another): (cpus, claim, seconds waited). The claim
+    is taken as the wait ends, so no other run can take the CPU between. RunRefused when the wait
+    runs out; RunCancelled when `stop()` gives a reason (a signal, a cancelled sweep) first."""
+    t0 = time.monotonic()
+    while True:
+        cpus, claim = claim_lockstep_cpu(setting)
+        if claim is not None or not cpu_claim_applies(setting):
+            return cpus, claim, time.monotonic() - t0
+        why = stop()
+        if why:
+            raise RunCancelled(f"{why} while waiting for a free CPU (clock.lockstep_cpus: one)")
+        if time.monotonic() - t0 > wait_s:
+            raise RunRefused(f"timed out after {wait_s:g} s waiting for a free CPU (every CPU is claimed by "
+                             f"other lockstep runs; clock.lockstep_cpus: one)")
+        time.sleep(CLAIM_POLL_S)
+
 def new_run_id() -> int:
     """A random nonzero 63-bit run id (a positive int64), from the operating system's generator."""
     while True:
@@ -114,6 +141,9 @@ def new_run_id() -> int:
 
 class RunRefused(ValueError):
     """A run that must not start (bad options for this scenario); nothing was started."""
+
+class RunCancelled(RunRefused):
+    """A run stopped before it started (a signal or a cancelled sweep while it waited for a CPU)."""
 
 def check_run(resolved: ResolvedScenario, options: "RunOptions") -> Optional[str]:
     """Why this run cannot work with these options, before anything starts; None if it can."""

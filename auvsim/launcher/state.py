@@ -34,6 +34,7 @@ class RunState:
     lockstep_participants: list[str] = field(default_factory=list)  # whom the plant waits for (SIM_ACK names)
     bus_info: dict = field(default_factory=dict)  # the run's bus URL and how it was isolated
     done_file: Optional[Path] = None         # the planner writes it when the mission has ended
+    cpu_wait_s: Optional[float] = None       # the wait for a free CPU (RunOptions.claim_wait_s) [s]
 
     @property
     def scenario(self) -> Scenario:

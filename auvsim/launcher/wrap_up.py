@@ -424,6 +424,7 @@ class WrapUp:
             "lockstep_participants": self.run.lockstep_participants,  # the SIM_ACK names the plant waited for
             "bus": self.run.bus_info,  # the URL and how the run's bus was isolated
             "run_id": self.run.run_id,  # the nonce every message of the run carries (run.json has it too)
+            **({"cpu_wait_s": round(self.run.cpu_wait_s, 3)} if self.run.cpu_wait_s is not None else {}),
             **{k: v for k, v in m.items() if k != "sim_time_s"},
         }
         if self.finishing:

@@ -136,3 +136,96 @@ def test_auvsim_run_refuses_a_planted_claim_and_starts_nothing(tmp_path):
     assert p.returncode == 2, p.stderr
     assert str(link) in p.stderr and "nothing was started" in p.stderr
     assert not (tmp_path / "runs").exists() and not (tmp_path / "victim").exists()
+
+
+def _hold_all_claims() -> list:
+    """Every CPU's claim, held by this test as other runs would hold them."""
+    held = []
+    while True:
+        _, claim = launcher.claim_lockstep_cpu("one")
+        if claim is None:
+            return held
+        held.append(claim)
+
+
+def test_a_waiting_run_takes_the_cpu_let_go_as_it_stops_waiting(claims_tmp):
+    """wait_for_cpu_claim holds the claim when it returns: no gap between finding a free CPU and
+    claiming it, in which another run could take it (and this one would run unconfined)."""
+    import threading
+    import time
+    held = _hold_all_claims()
+    freed = held.pop()  # the last claim taken, the lowest-numbered CPU's: let go after 0.3 s
+    freed_cpu = min(os.sched_getaffinity(0))
+    timer = threading.Timer(0.3, freed.close)
+    timer.start()
+    try:
+        cpus, claim, waited_s = launcher.wait_for_cpu_claim("one", 10.0)
+        try:
+            assert claim is not None and len(cpus) == 1
+            assert cpus == {freed_cpu}
+            assert waited_s >= 0.3  # the timer's delay: it could not claim before
+            with launcher.open_cpu_claim(min(cpus)) as other:  # another run's view: taken
+                with pytest.raises(OSError):
+                    fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            claim.close()
+    finally:
+        timer.cancel()
+        for c in held:
+            c.close()
+
+
+def test_a_wait_for_a_cpu_ends_refused_or_cancelled_never_unconfined(claims_tmp, tmp_path):
+    held = _hold_all_claims()
+    try:
+        with pytest.raises(launcher.RunRefused, match="timed out after 0.2 s waiting for a free CPU"):
+            launcher.wait_for_cpu_claim("one", 0.2)
+        with pytest.raises(launcher.RunCancelled, match="cancelled while waiting for a free CPU"):
+            launcher.wait_for_cpu_claim("one", 10.0, stop=lambda: "cancelled")
+        assert launcher.wait_for_cpu_claim("any", 10.0)[:2] == (None, None)  # no claim asked: no wait
+    finally:
+        for c in held:
+            c.close()
+
+
+def test_two_lockstep_runs_of_a_sweep_with_one_cpu_free_take_turns_on_it(tmp_path, monkeypatch):
+    """End to end (`auvsim sweep -j 2`, two 1 s lockstep runs), every CPU but one claimed: both
+    runs go on that CPU, one after the other; neither runs unconfined, neither is refused; the one
+    that waited says so in metrics.json's cpu_wait_s (and the sweep table's)."""
+    import json
+    import subprocess
+
+    import yaml
+
+    from conftest import REPO, auvsim_command
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU only: no claim is taken")
+    xdg = tmp_path / "xdg"
+    xdg.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(xdg))  # claims of this test's own: no other run shares them
+    held = _hold_all_claims()
+    held.pop().close()  # one CPU free: the lowest-numbered one, which the claims go to last
+    free = {min(os.sched_getaffinity(0))}
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(yaml.safe_dump({"base": str(REPO / "scenarios" / "cs3_buoyancy_0.yaml"),
+                                     "grid": {"duration_s": [1], "seed": [1, 2]}}, sort_keys=False))
+    runs = tmp_path / "runs"
+    try:
+        p = subprocess.run([*auvsim_command(), "sweep", str(sweep), "--runs-dir", str(runs), "-j", "2"],
+                           capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
+    finally:
+        for c in held:
+            c.close()
+    assert p.returncode == 0, p.stderr
+    (table,) = runs.glob("*/sweep.json")
+    rows = json.loads(table.read_text())
+    assert len(rows) == 2 and all(r["status"] == "ok" for r in rows), rows
+    metrics = [json.loads(Path(r["run_dir"], "metrics.json").read_text()) for r in rows]
+    cpus = [m["cpus"] for m in metrics]
+    assert all(c != "any" and len(c) == 1 for c in cpus), cpus  # neither unconfined
+    assert cpus[0] == cpus[1] and set(cpus[0]) == free, cpus
+    waits = sorted(m["cpu_wait_s"] for m in metrics)
+    assert waits == sorted(r["cpu_wait_s"] for r in rows)
+    # the second waited while the first ran (its 1 s of simulated time at least some wall time)
+    first_wall_s = min(m["wall_time_s"] for m in metrics)
+    assert waits[1] >= first_wall_s > 0, (waits, first_wall_s)
