@@ -19,13 +19,18 @@ from viz.node import LOOPBACK, RecorderNode, RecorderStart
 
 
 def vehicle_info(cfg: recorder_config.RecorderConfig):
-    """The recorder's config -> the VehicleInfo the Recorder draws with (imports Rerun)."""
+    """The recorder's config -> the VehicleInfo the Recorder draws with (imports Rerun): what the
+    replay takes from the run folder's scenario.resolved.yaml (VehicleInfo.from_resolved), so the
+    live recording draws what the replay draws."""
+    from viz.geo import GeoOrigin
     from viz.recording import Thruster, VehicleInfo
     return VehicleInfo(name=cfg.vehicle_name, length_m=cfg.hull_length_m, diameter_m=cfg.hull_diameter_m,
                        thrusters=tuple(Thruster(t.name, t.position_body_m, t.direction_body, t.max_thrust_n)
                                        for t in cfg.thrusters),
                        seabed_depth_m=cfg.seabed_depth_m, initial_position_ned_m=cfg.initial_position_ned_m,
-                       known=True, camera_fov_deg=cfg.camera_fov_deg, camera_max_altitude_m=cfg.camera_max_altitude_m)
+                       known=True, camera_fov_deg=cfg.camera_fov_deg, camera_max_altitude_m=cfg.camera_max_altitude_m,
+                       hidden_targets=cfg.hidden_targets, survey_area=cfg.survey_area, swath_width_m=cfg.swath_width_m,
+                       origin=GeoOrigin(*cfg.origin) if cfg.origin is not None else None)
 
 
 def open_recorder(args, cfg: recorder_config.RecorderConfig, out: Path):
@@ -47,8 +52,9 @@ def open_recorder(args, cfg: recorder_config.RecorderConfig, out: Path):
         server = rr.GrpcServerSink(bind_ip=LOOPBACK, port=args.serve)
         print(f"recorder: serving the recording at {server.uri}", file=sys.stderr)
         sinks.append(server)
-    rec = open_stream(out, sinks=sinks, blueprint=make_blueprint())
-    return Recorder(rec, vehicle_info(cfg), flush_period_s=None)
+    vehicle = vehicle_info(cfg)
+    rec = open_stream(out, sinks=sinks, blueprint=make_blueprint(vehicle=vehicle))  # the top-down view, the Map tab
+    return Recorder(rec, vehicle, flush_period_s=None)
 
 
 def main(argv: list[str] | None = None) -> int:

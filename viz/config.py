@@ -14,6 +14,13 @@ y starboard, z down; NED for positions):
     initial_position_ned_m  where the vehicle starts [m, 3]
     camera_fov_deg          null, or [along track, across track] of the mission camera [deg]
     camera_max_altitude_m   null (no limit), or the altitude above which images do not count [m]
+    hidden_targets          [{id, position_ne_m [m, 2]}]: the survey's targets (drawn grey, white once
+                            found, red when missed); absent: none
+    survey_area             null, or {center_ne_m [m, 2], length_m [m], width_m [m], heading_rad [rad,
+                            of the length side from north clockwise]}
+    swath_width_m           null, or the survey sensor's full swath [m] (the swath drawn while surveying)
+    origin                  null, or {latitude_deg, longitude_deg} [deg, WGS 84] of NED (0, 0): the
+                            scenario's mission.origin (the /geo entities and the Map tab)
 
 Reads nothing but this file: no scenario schema, no launcher, no Rerun (the recorder imports
 Rerun itself, in parallel with its start on the bus).
@@ -52,6 +59,11 @@ class RecorderConfig:
     initial_position_ned_m: tuple[float, float, float]
     camera_fov_deg: Optional[tuple[float, float]]
     camera_max_altitude_m: float  # math.inf: no limit
+    hidden_targets: tuple[tuple[int, float, float], ...] = ()   # (id, north [m], east [m])
+    survey_area: Optional[tuple[tuple[float, float], float, float, float]] = None  # ((n, e) [m], length [m],
+    #                                                               width [m], heading [rad])
+    swath_width_m: Optional[float] = None
+    origin: Optional[tuple[float, float]] = None   # (latitude, longitude) [deg]
 
 
 def recorder_config(c: ConfigFile) -> RecorderConfig:
@@ -63,13 +75,39 @@ def recorder_config(c: ConfigFile) -> RecorderConfig:
         t.done()
     fov = c.raw("camera_fov_deg", None)
     max_altitude = c.optional_float("camera_max_altitude_m")
+    targets = []
+    for t in c.sections("hidden_targets") if c.raw("hidden_targets", None) is not None else []:
+        ne = t.floats("position_ne_m", 2)
+        targets.append((t.int("id"), ne[0], ne[1]))
+        t.done()
+    area = None
+    a = c.optional_section("survey_area")
+    if a is not None:
+        area = (a.floats("center_ne_m", 2), a.float("length_m"), a.float("width_m"), a.float("heading_rad"))
+        for key, value in (("length_m", area[1]), ("width_m", area[2])):
+            if value <= 0.0:
+                raise a.error(key, "a length > 0 m", value)
+        a.done()
+    swath = c.optional_float("swath_width_m")
+    if swath is not None and swath <= 0.0:
+        raise c.error("swath_width_m", "null or a width > 0 m", swath)
+    origin = None
+    o = c.optional_section("origin")
+    if o is not None:
+        origin = (o.float("latitude_deg"), o.float("longitude_deg"))
+        if not -90.0 <= origin[0] <= 90.0:
+            raise o.error("latitude_deg", "degrees in [-90, 90]", origin[0])
+        if not -180.0 <= origin[1] <= 180.0:
+            raise o.error("longitude_deg", "degrees in [-180, 180]", origin[1])
+        o.done()
     config = RecorderConfig(
         vehicle_name=c.str("vehicle_name"), hull_length_m=c.float("hull_length_m"),
         hull_diameter_m=c.float("hull_diameter_m"), thrusters=tuple(thrusters),
         seabed_depth_m=c.optional_float("seabed_depth_m"),
         initial_position_ned_m=c.floats("initial_position_ned_m", 3),
         camera_fov_deg=None if fov is None else c.floats("camera_fov_deg", 2),
-        camera_max_altitude_m=math.inf if max_altitude is None else max_altitude)
+        camera_max_altitude_m=math.inf if max_altitude is None else max_altitude,
+        hidden_targets=tuple(targets), survey_area=area, swath_width_m=swath, origin=origin)
     c.done()
     return config
 

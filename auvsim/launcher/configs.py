@@ -123,8 +123,11 @@ def recorder_json(r: ResolvedScenario) -> dict:
     """recorder.json of a run (the live recorder, viz/config.py): what it draws besides the
     messages. Each thruster's arrow scale is the larger of its forward and backward limits; the
     camera's altitude limit follows the schema's rule (max_altitude_m, else 1.25 times the mapping
-    altitude, from altitude_m or from the seabed and depth_m; null: none)."""
+    altitude, from altitude_m or from the seabed and depth_m; null: none); the mission's hidden
+    targets, survey area (heading in radians), survey swath (the detection's, else the survey's)
+    and origin on the globe, as the replay reads them from scenario.resolved.yaml."""
     s = r.scenario
+    m = s.mission
     seabed = s.environment.seabed_depth_m
     fov, max_altitude = None, None
     camera = s.mission.camera if s.mission is not None else None
@@ -142,4 +145,13 @@ def recorder_json(r: ResolvedScenario) -> dict:
                            "direction_body": list(t.direction_body),
                            "max_thrust_n": max(t.forward_max_n or 0.0, t.backward_max_n or 0.0)} for t in r.thrusters],
             "seabed_depth_m": seabed, "initial_position_ned_m": list(s.initial_state.position_ned_m),
-            "camera_fov_deg": fov, "camera_max_altitude_m": max_altitude}
+            "camera_fov_deg": fov, "camera_max_altitude_m": max_altitude,
+            "hidden_targets": [{"id": t.id, "position_ne_m": list(t.position_ne_m)} for t in m.hidden_targets]
+            if m is not None else [],
+            "survey_area": {"center_ne_m": list(m.survey.area.center_ne_m), "length_m": m.survey.area.length_m,
+                            "width_m": m.survey.area.width_m, "heading_rad": math.radians(m.survey.area.heading_deg)}
+            if m is not None and m.survey is not None else None,
+            "swath_width_m": (m.detection.swath_width_m if m.detection.swath_width_m is not None else
+                              m.survey.swath_width_m if m.survey is not None else None) if m is not None else None,
+            "origin": {"latitude_deg": m.origin.latitude_deg, "longitude_deg": m.origin.longitude_deg}
+            if m is not None and m.origin.latitude_deg is not None else None}

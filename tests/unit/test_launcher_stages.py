@@ -140,7 +140,25 @@ def _vehicle_from_resolved(r) -> dict:
                                for t in d["thrusters_resolved"]),
             "seabed_depth_m": float(env["seabed_depth_m"]),
             "initial_position_ned_m": tuple(map(float, init["position_ned_m"])),
-            "camera_fov_deg": fov, "camera_max_altitude_m": top}
+            "camera_fov_deg": fov, "camera_max_altitude_m": top, **_mission_from_resolved(d["scenario"])}
+
+
+def _mission_from_resolved(scenario: dict) -> dict:
+    """The mission's part of what the replay draws with (VehicleInfo.from_resolved): hidden targets,
+    survey area (heading in radians), swath (the detection's, else the survey's), origin."""
+    mission = scenario.get("mission") or {}
+    survey = mission.get("survey") or {}
+    area = survey.get("area")
+    swath = (mission.get("detection") or {}).get("swath_width_m") or survey.get("swath_width_m")
+    origin = mission.get("origin") or {}
+    return {"hidden_targets": tuple((int(t["id"]), float(t["position_ne_m"][0]), float(t["position_ne_m"][1]))
+                                    for t in mission.get("hidden_targets") or []),
+            "survey_area": ((float(area["center_ne_m"][0]), float(area["center_ne_m"][1])), float(area["length_m"]),
+                            float(area["width_m"]), math.radians(float(area.get("heading_deg", 0.0))))
+            if area else None,
+            "swath_width_m": float(swath) if swath else None,
+            "origin": (float(origin["latitude_deg"]), float(origin["longitude_deg"]))
+            if origin.get("latitude_deg") is not None else None}
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
@@ -160,7 +178,9 @@ def test_the_run_folder_inputs_and_the_recorder_config_of_every_shipped_scenario
            "hull_diameter_m": cfg.hull_diameter_m,
            "thrusters": tuple((t.name, t.position_body_m, t.direction_body, t.max_thrust_n) for t in cfg.thrusters),
            "seabed_depth_m": cfg.seabed_depth_m, "initial_position_ned_m": cfg.initial_position_ned_m,
-           "camera_fov_deg": cfg.camera_fov_deg, "camera_max_altitude_m": cfg.camera_max_altitude_m}
+           "camera_fov_deg": cfg.camera_fov_deg, "camera_max_altitude_m": cfg.camera_max_altitude_m,
+           "hidden_targets": cfg.hidden_targets, "survey_area": cfg.survey_area, "swath_width_m": cfg.swath_width_m,
+           "origin": cfg.origin}
     assert got == _vehicle_from_resolved(r)
 
 
@@ -172,6 +192,17 @@ def test_a_bad_recorder_config_is_refused_by_file_and_key(tmp_path):
     with pytest.raises(ConfigError, match=r"recorder.json: thrusters\[0\].max_thrust_n: expected a finite number"):
         recorder_config.read(str(path))
     data["thrusters"][0]["max_thrust_n"] = 56.0
+    for key, value, message in (
+            ("origin", {"latitude_deg": 95.0, "longitude_deg": 0.0},
+             r"recorder.json: origin.latitude_deg: expected degrees in \[-90, 90\], got a number 95.0"),
+            ("survey_area", {"center_ne_m": [1.0], "length_m": 1.0, "width_m": 1.0, "heading_rad": 0.0},
+             r"recorder.json: survey_area.center_ne_m: expected a list of 2 finite numbers"),
+            ("hidden_targets", [{"id": "T1", "position_ne_m": [1.0, 2.0]}],
+             r"recorder.json: hidden_targets\[0\].id: expected an integer"),
+            ("swath_width_m", -8.0, r"recorder.json: swath_width_m: expected null or a width > 0 m")):
+        path.write_text(json.dumps(dict(data, **{key: value})))
+        with pytest.raises(ConfigError, match=message):
+            recorder_config.read(str(path))
     data["colour"] = "red"
     path.write_text(json.dumps(data))
     with pytest.raises(ConfigError, match="unknown key.*colour"):
