@@ -1,7 +1,7 @@
 """Batch runs: sweep files, their variants, the engines that run them, their tables (docs/sweeps.md).
 
-    spec.py     the sweep file's schema (grid, samples, replicates, keep, criteria) and its
-                expansion into variants; replicate seeds
+    spec.py     the sweep file's schema (cases, grid, samples, replicates, keep, criteria) and
+                its expansion into variants; replicate seeds
     runner.py   a sweep from validation to tables: every variant checked before anything starts,
                 the runs through an engine with a progress line, Ctrl-C, the tables
     engines.py  the process pool (concurrent.futures) and Ray; run_task, one run in a worker

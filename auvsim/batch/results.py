@@ -48,15 +48,19 @@ def judge(metrics: dict, criteria: list) -> tuple[Optional[bool], str]:
     return not unmet, "; ".join(unmet)
 
 
-def sweep_row(variant, metrics: dict, criteria: list, mission: bool, extra: dict) -> dict:
-    """One run's row: the values it set (as `auvsim sweep --set` rows begin), its variant, point,
+def sweep_row(variant, metrics: dict, criteria: list, mission: bool, extra: dict,
+              parameters: Optional[list[str]] = None) -> dict:
+    """One run's row: its `case` and the values it set, one column per parameter of the sweep (as
+    `auvsim sweep --set` rows begin; null where this variant sets none), its variant, point,
     replicate and seed, then auvsim.sweep.row's status and metrics with `pass` after the status;
-    `extra` (wall_s, host, unmet, run_dir, log) at the end."""
-    base = row(variant.values, metrics, mission)
+    `extra` (wall_s, host, unmet, run_dir, log) at the end. `parameters`: the sweep's
+    (SweepPlan.parameters); default the values this variant sets."""
+    head = variant.columns(parameters) if parameters is not None else dict(variant.values)
+    base = row(head, metrics, mission)
     passed, unmet = judge(metrics, criteria)
     ids = {"variant": variant.index, "point": variant.point, "replicate": variant.replicate,
            "seed": metrics.get("seed", variant.seed)}
-    out = {k: base[k] for k in variant.values} | ids
+    out = {k: base[k] for k in head} | ids
     for k, v in base.items():
         if k not in out:
             out[k] = v
@@ -67,9 +71,11 @@ def sweep_row(variant, metrics: dict, criteria: list, mission: bool, extra: dict
     return out | extra
 
 
-def failed_row(variant, reason: str, criteria: list, mission: bool, extra: dict) -> dict:
+def failed_row(variant, reason: str, criteria: list, mission: bool, extra: dict,
+               parameters: Optional[list[str]] = None) -> dict:
     """The row of a run that gave no metrics.json (refused, killed, timed out outside its launcher)."""
-    return sweep_row(variant, {"status": "failed", "reason": reason, "seed": variant.seed}, criteria, mission, extra)
+    return sweep_row(variant, {"status": "failed", "reason": reason, "seed": variant.seed}, criteria, mission, extra,
+                     parameters)
 
 
 def _numeric(v) -> bool:

@@ -43,7 +43,7 @@ def _named(plan_name: str, v: Variant) -> str:
     form the scenario and its --set values, as the command line gave them."""
     if v.set_form:
         return set_name(Path(plan_name), v.values)
-    what = " ".join(f"{k}={val}" for k, val in v.sets.items())
+    what = v.what()
     return f"{plan_name} (variant {v.index}: {what})" if what else f"{plan_name} (variant {v.index})"
 
 
@@ -164,7 +164,9 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
         by_index[v.index] = v
     (out_dir / "sweep_info.json").write_text(json.dumps({
         "sweep_file": None if set_form else str(plan.path), "base": str(plan.base_path), "description": plan.spec.description,
-        "parameters": plan.parameters, "replicates": plan.spec.replicates.model_dump() if plan.spec.replicates else None,
+        "parameters": plan.parameters,
+        "cases": [{"name": c.name, "values": c.values} for c in plan.spec.cases] if plan.spec.cases else None,
+        "replicates": plan.spec.replicates.model_dump() if plan.spec.replicates else None,
         "keep": keep.model_dump(), "criteria": [c.model_dump() for c in criteria], "runs": len(tasks),
         "jobs": jobs, "engine": options.engine, "timeout_s": timeout_s,
         "started": datetime.now().isoformat(timespec="seconds")}, indent=2))
@@ -180,9 +182,10 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
                  "run_dir": result.get("run_dir"),
                  "log": result.get("log")}
         if result.get("metrics"):
-            rows[v.index] = sweep_row(v, result["metrics"], criteria, mission, extra)
+            rows[v.index] = sweep_row(v, result["metrics"], criteria, mission, extra, plan.parameters)
         else:
-            rows[v.index] = failed_row(v, result.get("reason") or "no result", criteria, mission, extra)
+            rows[v.index] = failed_row(v, result.get("reason") or "no result", criteria, mission, extra,
+                                       plan.parameters)
         progress.update(rows[v.index]["status"] == "ok")
 
     def on_term(_sig, _frm):

@@ -1,17 +1,18 @@
 """The sweep file (docs/sweeps.md): its schema, and its expansion into variants.
 
-A sweep file names a base scenario and what varies: `grid` axes (every combination), `samples`
-(random or Latin-hypercube points in ranges, scipy.stats.qmc), `replicates` (the same point again
-with its own scenario seed). `load_sweep` reads it within the scenario files' limits
-(auvsim.schema.read_yaml), validates it strictly, expands it and validates every variant as a
-scenario, raising ScenarioError naming the file, the field path and what was expected before
-anything starts.
+A sweep file names a base scenario and what varies: `cases` (named points, each a set of values
+that go together), `grid` axes (every combination), `samples` (random or Latin-hypercube points in
+ranges, scipy.stats.qmc), `replicates` (the same point again with its own scenario seed).
+`read_sweep` reads it within the scenario files' limits (auvsim.schema.read_yaml), validates it
+strictly and expands it, raising ScenarioError naming the file, the field path and what was
+expected before anything starts; auvsim.batch.runner validates every variant as a scenario.
 """
 from __future__ import annotations
 
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
@@ -22,9 +23,82 @@ from pydantic import Field, PositiveInt, ValidationError, field_validator, model
 from auvsim.schema import INT64_MAX, FieldError, ScenarioError, Strict, read_yaml, standalone_mapping
 from auvsim.schema.messages import _format
 
-DottedPath = Annotated[str, Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]
+DOTTED_PATTERN = r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$"  # a scenario field by its dotted path, list entries by index
+DottedPath = Annotated[str, Field(pattern=DOTTED_PATTERN)]
 Scalar = Union[bool, int, float, str]
 MAX_VARIANTS = 100_000  # a sweep file of more runs than this is a typing error (1000 runs of 60 s take ~15 min)
+CASE_NAME_MAX = 80  # a case's name is a label (the table, the figures' legends), not a paragraph
+
+
+def _case_value_problem(value) -> Optional[str]:
+    """What is wrong with a case's value, or None: a number, text or boolean, or a list of them."""
+    if isinstance(value, (bool, int, float, str)):
+        return None
+    if isinstance(value, list) and value and all(isinstance(v, (bool, int, float, str)) for v in value):
+        return None
+    return f"expected a number, text, boolean or a list of them, not {value!r}"
+
+
+def _overlap(a: str, b: str) -> bool:
+    """Two dotted paths that set the same field, or one a field inside the other."""
+    return a == b or a.startswith(b + ".") or b.startswith(a + ".")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One of a sweep file's `cases`: values that go together (a thruster size and the gain that
+    suits it), set in one variant; `name` labels it (the table's case column, the figures)."""
+    index: int
+    name: Optional[str]
+    values: dict
+
+    @staticmethod
+    def parse(cases) -> list["Case"]:
+        """The `cases` list as Cases; FieldError naming the entry and its key (cases.1.name) with what
+        was expected: a mapping of dotted paths to values with an optional name, no two with the same
+        name or the same values, no path given twice or inside another."""
+        if not isinstance(cases, list):
+            raise FieldError("", f"expected a list of cases, each a mapping of dotted paths to values, not {cases!r}")
+        if not cases:
+            raise FieldError("", "expected at least one case (or no cases: key)")
+        out: list[Case] = []
+        for i, entry in enumerate(cases):
+            if not isinstance(entry, dict):
+                raise FieldError(str(i), f"expected a mapping of dotted scenario paths to values, with an optional "
+                                         f"name:, not {entry!r}")
+            name = entry.get("name")
+            if "name" in entry:
+                if not isinstance(name, str) or not name.strip() or "\n" in name or len(name) > CASE_NAME_MAX:
+                    raise FieldError(f"{i}.name", f"expected a label of one line, 1 to {CASE_NAME_MAX} "
+                                                  f"characters, not {name!r}")
+                name = name.strip()
+            values = {}
+            for path, value in entry.items():
+                if path == "name":
+                    continue
+                if not isinstance(path, str) or not re.match(DOTTED_PATTERN, path):
+                    raise FieldError(f"{i}.{path}", "expected a dotted scenario path (keys of letters, digits and "
+                                                    "_, list entries by index), e.g. autopilot.dofs.sway.kp")
+                problem = _case_value_problem(value)
+                if problem:
+                    raise FieldError(f"{i}.{path}", problem)
+                inside = next((p for p in values if _overlap(p, path)), None)
+                if inside is not None:
+                    raise FieldError(f"{i}.{path}", f"overlaps {inside} of the same case; expected each field "
+                                                    f"set once")
+                values[path] = value
+            if not values and name is None:
+                raise FieldError(str(i), "expected a name or at least one dotted path: value")
+            for earlier in out:
+                if name is not None and earlier.name == name:
+                    raise FieldError(f"{i}.name", f"'{name}' is also the name of case {earlier.index}; expected "
+                                                  f"a name of its own")
+                if earlier.values == values:
+                    raise FieldError(str(i), f"sets the same values as case {earlier.index}"
+                                             f"{f' ({earlier.name})' if earlier.name else ''}; expected cases "
+                                             f"that differ")
+            out.append(Case(i, name, values))
+        return out
 
 
 class LinearRange(Strict):
@@ -162,6 +236,15 @@ class SweepFile(Strict):
                 raise FieldError(".".join(p for p in (str(path), where) if p), message) from None
         return out
 
+    cases: list[Case] = Field(
+        [], description="named points, each {name: label (optional), dotted scenario path: value, ...}: values that "
+                        "go together, set in one variant; crossed with the grid, the samples and the replicates")
+
+    @field_validator("cases", mode="before")
+    @classmethod
+    def _cases(cls, cases):
+        return Case.parse(cases)
+
     samples: Optional[Samples] = Field(None, description="random or Latin-hypercube points (crossed with the grid)")
     replicates: Optional[Replicates] = Field(None, description="each point this many times, each its own seed")
     keep: Union[Literal["all", "metrics"], Keep] = Field("all", description="what each run keeps: all, metrics, "
@@ -179,11 +262,19 @@ class SweepFile(Strict):
         both = sorted(set(self.grid) & sampled)
         if both:
             raise ValueError(f"samples.ranges.{both[0]}: also a grid axis; a path is either swept or sampled")
-        if self.replicates and "seed" in set(self.grid) | sampled:
-            raise ValueError("replicates: the grid or the samples set `seed`, which replicates give each run; "
-                             "expected one or the other")
-        if not self.grid and not self.samples and not self.replicates:
-            raise ValueError("grid: expected grid, samples or replicates (a sweep of one run is `auvsim run`)")
+        for case in self.cases:
+            for path in case.values:
+                for section, paths in (("grid", self.grid), ("samples.ranges", sampled)):
+                    other = next((p for p in paths if _overlap(p, path)), None)
+                    if other is not None:
+                        raise ValueError(f"cases.{case.index}.{path}: {'also' if other == path else 'overlaps'} "
+                                         f"{section}.{other}; expected a path either in the cases or in {section}")
+        cased = {p for c in self.cases for p in c.values}
+        if self.replicates and "seed" in set(self.grid) | sampled | cased:
+            raise ValueError("replicates: the grid, the samples or the cases set `seed`, which replicates give each "
+                             "run; expected one or the other")
+        if not self.grid and not self.samples and not self.replicates and not self.cases:
+            raise ValueError("grid: expected cases, grid, samples or replicates (a sweep of one run is `auvsim run`)")
         return self
 
     def keep_options(self) -> Keep:
@@ -201,7 +292,7 @@ def replicate_seed(sweep_seed: int, index: int) -> int:
 @dataclass
 class Variant:
     """One run of a sweep: its number, its point (replicates of one point share it), the values it
-    sets (swept and sampled), its replicate and seed, and its scenario mapping."""
+    sets (its case's, swept and sampled), its replicate and seed, its scenario mapping, and its case."""
     index: int
     point: int
     values: dict
@@ -209,11 +300,33 @@ class Variant:
     seed: Optional[int]
     data: dict = field(repr=False)
     set_form: bool = False  # made by `auvsim sweep SCENARIO --set ...` (errors name its --set values)
+    case: Optional[Case] = None
 
     @property
     def sets(self) -> dict:
         """Every dotted path this variant sets, the seed of a replicate too."""
         return self.values | ({"seed": self.seed} if self.replicate is not None else {})
+
+    def what(self, full: bool = True) -> str:
+        """The variant's values as an error names them, `case 1 (50 mm): k=v ... k=v replicate=0
+        seed=...`; not `full` (its scenario's description), a named case's values are its name."""
+        short = not full and self.case is not None and self.case.name is not None
+        parts = [f"{k}={v}" for k, v in self.values.items() if not (short and k in self.case.values)]
+        if self.case is not None:
+            parts.insert(0, f"case {self.case.index}{f' ({self.case.name})' if self.case.name else ''}"
+                            f"{':' if parts else ''}")
+        if self.replicate is not None:
+            parts.append(f"replicate={self.replicate} seed={self.seed}")
+        return " ".join(parts)
+
+    def columns(self, parameters: list[str]) -> dict:
+        """The table's first columns: `case` (its name; null for an unnamed case) when the sweep has
+        cases, then the value of every parameter (null where this variant sets none)."""
+        return {p: (self.case.name if self.case else None) if p == CASE_COLUMN else self.values.get(p)
+                for p in parameters}
+
+
+CASE_COLUMN = "case"  # the table's column that names a variant's case
 
 
 def set_path(data: dict, dotted: str, value) -> None:
@@ -224,12 +337,14 @@ def set_path(data: dict, dotted: str, value) -> None:
 
 
 def expand(base: dict, spec: SweepFile) -> list[Variant]:
-    """The variants of `spec` over the scenario mapping `base`, grid outermost, then samples, then
-    replicates; each named <base name>-<index> and described by its values."""
+    """The variants of `spec` over the scenario mapping `base`, cases outermost, then the grid (its
+    first axis outermost), then samples, then replicates; each named <base name>-<index> and
+    described by its values."""
     axes = [(p, v if isinstance(v, list) else v.values()) for p, v in spec.grid.items()]
     grid_points = [dict(zip([p for p, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
     samples = spec.samples.points() if spec.samples else [{}]
-    points = [g | s for g in grid_points for s in samples]
+    cases: list[Optional[Case]] = list(spec.cases) or [None]
+    points = [(c, (c.values if c else {}) | g | s) for c in cases for g in grid_points for s in samples]
     reps = list(range(spec.replicates.count)) if spec.replicates else [None]
     total = len(points) * len(reps)
     if total > MAX_VARIANTS:
@@ -237,7 +352,7 @@ def expand(base: dict, spec: SweepFile) -> list[Variant]:
     width = max(2, len(str(total - 1)))
     name = base.get("name", "sweep")
     out = []
-    for p, values in enumerate(points):
+    for p, (case, values) in enumerate(points):
         for r in reps:
             i = len(out)
             seed = replicate_seed(spec.replicates.seed, r) if r is not None else None
@@ -246,16 +361,15 @@ def expand(base: dict, spec: SweepFile) -> list[Variant]:
                 try:
                     set_path(data, path, value)
                 except ValueError as e:
-                    section = "grid" if path in spec.grid else "samples.ranges"
+                    section = (f"cases.{case.index}" if case is not None and path in case.values
+                               else "grid" if path in spec.grid else "samples.ranges")
                     raise ValueError(f"field '{section}.{path}': {str(e).split(': ', 1)[-1]}") from None
             if seed is not None:
                 data["seed"] = seed
-            what = " ".join(f"{k}={v}" for k, v in values.items())
-            if r is not None:
-                what = f"{what} replicate={r} seed={seed}".strip()
+            variant = Variant(i, p, values, r, seed, data, case=case)
             data["name"] = f"{name}-{i:0{width}d}"
-            data["description"] = f"{base.get('description') or ''} [sweep: {what}]".strip()
-            out.append(Variant(i, p, values, r, seed, data))
+            data["description"] = f"{base.get('description') or ''} [sweep: {variant.what(full=False)}]".strip()
+            out.append(variant)
     return out
 
 
@@ -269,8 +383,11 @@ class SweepPlan:
 
     @property
     def parameters(self) -> list[str]:
-        """The table's swept columns: the grid's paths, then the sampled ones."""
-        return list(self.spec.grid) + (list(self.spec.samples.ranges) if self.spec.samples else [])
+        """The table's first columns: with cases `case` and every path a case sets (in the order the
+        cases give them), then the grid's paths, then the sampled ones."""
+        cases = getattr(self.spec, "cases", None) or []
+        cased = [CASE_COLUMN] + list(dict.fromkeys(p for c in cases for p in c.values)) if cases else []
+        return cased + list(self.spec.grid) + (list(self.spec.samples.ranges) if self.spec.samples else [])
 
 
 def read_sweep(path: Union[str, Path]) -> SweepPlan:

@@ -43,7 +43,7 @@ def _default_out(folders: list[Path]) -> Path:
 def run(args: argparse.Namespace) -> int:
     from auvsim.compare.figures import make_figures
     from auvsim.compare.metrics import BOOKKEEPING, known_metrics
-    from auvsim.compare.runs import CompareError, label, load_runs, varying
+    from auvsim.compare.runs import CompareError, case_labels, label, load_runs, varying
     from auvsim.compare.signals import compact_names, known_signals
     folders = [Path(f) for f in args.folders]
     try:
@@ -51,8 +51,9 @@ def run(args: argparse.Namespace) -> int:
             runs = load_runs(folders)
             params = varying(runs)
             print(f"{len(runs)} runs; what differs: {', '.join(params) or 'nothing but the seed'}")
+            named = case_labels(runs, params)
             for r in runs:
-                print(f"  {r.path}: {label(r, params)} (seed {r.seed})")
+                print(f"  {r.path}: {named.get(str(r.path)) or label(r, params)} (seed {r.seed})")
             print(f"signals: {compact_names(list(known_signals(runs[0])))}")
             try:
                 names = [m for m in known_metrics(runs) if m.split('.')[0] not in BOOKKEEPING]

@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from auvsim.compare.metrics import check_metric, display_unit, metric_value  # noqa: E402
-from auvsim.compare.runs import (CompareError, Run, format_value, label, load_runs, param_title,  # noqa: E402
-                                 resolve_param, value, variants, varying)
+from auvsim.compare.runs import (CompareError, Run, case_labels, format_value, label, load_runs,  # noqa: E402
+                                 param_title, resolve_param, value, variants, varying)
 from auvsim.compare.signals import compact_names, known_signals, read_signal  # noqa: E402
 from auvsim.plots import style  # noqa: E402
 
@@ -79,6 +79,8 @@ def plot_signal(runs: list[Run], name: str, ax, label_by: Optional[Sequence[str]
     colour), labelled by what differs between the variants."""
     check_signal(runs, name)
     params = _params(runs, label_by)
+    if not label_by:  # a sweep's named cases are labelled by their names (labels given win)
+        labels = case_labels(runs, params) | (labels or {})
     groups = _ordered(runs, params)
     for (_, members), colour, text in zip(groups, _colours(len(groups)), _labels(groups, params, labels)):
         for i, r in enumerate(members):

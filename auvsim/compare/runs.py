@@ -89,6 +89,7 @@ class Run:
     inputs: dict[str, Any]
     thrusters: list[dict]
     sweep: Optional[Path] = None  # the sweep folder it came from
+    case: Optional[str] = None    # the name of its sweep case (sweep.json's case column), if it had one
     _channels: dict[str, list] = field(default_factory=dict, repr=False)
     skipped: dict[str, dict] = field(default_factory=dict, repr=False)  # read_log's skips, per channel and reason
 
@@ -132,7 +133,7 @@ class Run:
         return self._channels[channel]
 
 
-def read_run(path: Path, sweep: Optional[Path] = None) -> Run:
+def read_run(path: Path, sweep: Optional[Path] = None, case: Optional[str] = None) -> Run:
     resolved_path = path / RESOLVED_FILE
     try:
         resolved = yaml.safe_load(resolved_path.read_text())
@@ -144,7 +145,8 @@ def read_run(path: Path, sweep: Optional[Path] = None) -> Run:
     scenario = resolved["scenario"]
     seed = scenario.get("seed")
     return Run(path=path, name=str(scenario.get("name", path.name)), seed=seed if isinstance(seed, int) else None,
-               inputs=run_inputs(resolved), thrusters=list(resolved.get("thrusters_resolved") or []), sweep=sweep)
+               inputs=run_inputs(resolved), thrusters=list(resolved.get("thrusters_resolved") or []), sweep=sweep,
+               case=case if isinstance(case, str) and case else None)
 
 
 def _sweep_rows(sweep_json: Path) -> list[dict]:
@@ -169,17 +171,23 @@ def _row_dir(sweep: Path, value: str) -> Path:
     return path
 
 
-def sweep_run_dirs(sweep: Path) -> list[Path]:
-    """The run folders of a sweep folder, in its table's order."""
+def sweep_runs(sweep: Path) -> list[tuple[Path, Optional[str]]]:
+    """(run folder, the name of its case or None) of every run of a sweep folder, in its table's order."""
     sweep_json = sweep / "sweep.json"
     if sweep_json.is_file():
-        dirs = [_row_dir(sweep, str(r["run_dir"])) for r in _sweep_rows(sweep_json) if r.get("run_dir")]
-        missing = [d for d in dirs if not (d / RESOLVED_FILE).is_file()]
+        found = [(_row_dir(sweep, str(r["run_dir"])), r.get("case")) for r in _sweep_rows(sweep_json)
+                 if r.get("run_dir")]
+        missing = [d for d, _ in found if not (d / RESOLVED_FILE).is_file()]
         if missing:
             raise CompareError(f"{sweep_json}: the run folder {missing[0]} of one of its rows has no {RESOLVED_FILE} "
                                f"(expected the folders the sweep wrote, beside sweep.json)")
-        return dirs
-    return sorted(p for p in sweep.iterdir() if (p / RESOLVED_FILE).is_file())
+        return found
+    return [(p, None) for p in sorted(p for p in sweep.iterdir() if (p / RESOLVED_FILE).is_file())]
+
+
+def sweep_run_dirs(sweep: Path) -> list[Path]:
+    """The run folders of a sweep folder, in its table's order."""
+    return [d for d, _ in sweep_runs(sweep)]
 
 
 def load_runs(paths: Iterable[Path | str]) -> list[Run]:
@@ -190,10 +198,10 @@ def load_runs(paths: Iterable[Path | str]) -> list[Run]:
         if (p / RESOLVED_FILE).is_file():
             runs.append(read_run(p))
         elif p.is_dir() and ((p / "sweep.json").is_file() or any((c / RESOLVED_FILE).is_file() for c in p.iterdir())):
-            dirs = sweep_run_dirs(p)
-            if not dirs:
+            found = sweep_runs(p)
+            if not found:
                 raise CompareError(f"{p}: a sweep folder without runs (its sweep.json lists no run folder)")
-            runs.extend(read_run(d, sweep=p) for d in dirs)
+            runs.extend(read_run(d, sweep=p, case=case) for d, case in found)
         elif not p.exists():
             raise CompareError(f"{p}: no such folder; expected a run folder or a sweep folder")
         else:
@@ -305,6 +313,22 @@ def label(run: Run, params: list[str]) -> str:
         title, unit = param_title(p)
         out.append(f"{title} {format_value(value(run, p), unit)}")
     return ", ".join(out)
+
+
+def case_labels(runs: list[Run], params: list[str]) -> dict[str, str]:
+    """{run folder: label} for the runs of a sweep's named cases: the case's name, then the
+    parameters that do not go along with the case (a grid crossed with the cases:
+    `50 mm pair, P = 70, duration 10 s`). A parameter goes along with the cases when every case's
+    runs share one value of it (case study 1's thruster model and gain). Runs without a case are
+    left out (label() names them by their parameters)."""
+    by_case: dict[str, list[Run]] = {}
+    for r in runs:
+        if r.case is not None:
+            by_case.setdefault(r.case, []).append(r)
+    rest = [p for p in params
+            if any(len({json.dumps(value(r, p), default=str) for r in group}) > 1 for group in by_case.values())]
+    return {str(r.path): ", ".join([name] + ([label(r, rest)] if rest else []))
+            for name, group in by_case.items() for r in group}
 
 
 def resolve_param(runs: list[Run], text: str) -> str:

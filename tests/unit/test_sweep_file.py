@@ -4,6 +4,7 @@ replicate seeds are fixed by (sweep seed, replicate index); criteria and the per
 the thinned log keeps what the figures read."""
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -49,7 +50,7 @@ def _error(path: Path) -> str:
     ({"grid": {"seed": [1]}, "criteria": [{"metric": "energy_J.total"}]}, "criteria.0", "min, max or both"),
     ({"grid": {"seed": [1]}, "keep": "everything"}, "keep", "all"),
     ({"grid": {"seed": [1]}, "timeout_s": "10"}, "timeout_s", "remove the quotes"),
-    ({"description": "nothing varies"}, "grid", "expected grid, samples or replicates"),
+    ({"description": "nothing varies"}, "grid", "expected cases, grid, samples or replicates"),
     ({"grid": {"duration_s.x": [1]}}, "grid.duration_s.x", "'duration_s' is not a section"),
 ])
 def test_a_bad_sweep_file_is_refused_naming_the_file_and_the_field(tmp_path, body, field, expected):
@@ -235,3 +236,161 @@ def test_keep_metrics_counts_the_thinned_logs_and_the_whole_logs_of_the_runs_goi
     assert size_problem(checked, tmp_path / "runs", False, Keep(what="metrics"), 2, str(plan.path)) is None
     # 4 at once: 1 + 4 whole logs do not fit in 4
     assert size_problem(checked, tmp_path / "runs", False, Keep(what="metrics"), 4, str(plan.path)) is not None
+
+
+# ----------------------------------------------------------------------------- cases
+
+@pytest.mark.parametrize("body, field, expected", [
+    ({"cases": {"light": {"duration_s": 1}}}, "cases'", "expected a list of cases"),
+    ({"cases": []}, "cases'", "at least one case"),
+    ({"cases": [{}]}, "cases.0'", "expected a name or at least one dotted path"),
+    ({"cases": ["duration_s=1"]}, "cases.0'", "expected a mapping of dotted scenario paths"),
+    ({"cases": [{"name": "", "duration_s": 1}]}, "cases.0.name'", "a label of one line"),
+    ({"cases": [{"name": 3, "duration_s": 1}]}, "cases.0.name'", "a label of one line"),
+    ({"cases": [{"name": "a", "duration_s": 1}, {"name": "a", "duration_s": 2}]},
+     "cases.1.name'", "'a' is also the name of case 0"),
+    # 1 and 1.0 are the same duration: the same run twice
+    ({"cases": [{"name": "a", "duration_s": 1}, {"name": "b", "duration_s": 1.0}]},
+     "cases.1'", "sets the same values as case 0 (a)"),
+    ({"cases": [{"duration s": 1}]}, "cases.0.duration s'", "expected a dotted scenario path"),
+    ({"cases": [{"duration_s": None}]}, "cases.0.duration_s'", "expected a number, text, boolean or a list"),
+    ({"cases": [{"autopilot": {"dofs": {}}}]}, "cases.0.autopilot'", "expected a number, text, boolean or a list"),
+    ({"cases": [{"initial_state.position_ned_m": [0, 0, 1], "initial_state.position_ned_m.2": 2}]},
+     "cases.0.initial_state.position_ned_m.2'", "overlaps initial_state.position_ned_m of the same case"),
+    ({"cases": [{"duration_s": 1}], "grid": {"duration_s": [2]}}, "cases.0.duration_s'", "also grid.duration_s"),
+    ({"cases": [{"initial_state.position_ned_m.2": 1.0}], "grid": {"initial_state.position_ned_m": [[0, 0, 2]]}},
+     "grid.initial_state.position_ned_m.0'", "expected a number, text or boolean"),
+    ({"cases": [{"initial_state.position_ned_m.2": 1.0}], "grid": {"initial_state": ["x"]}},
+     "cases.0.initial_state.position_ned_m.2'", "overlaps grid.initial_state"),
+    ({"cases": [{"duration_s": 1}], "samples": {"method": "random", "count": 2, "ranges": {"duration_s": [1, 2]}}},
+     "cases.0.duration_s'", "also samples.ranges.duration_s"),
+    ({"cases": [{"seed": 3}], "replicates": {"count": 2}}, "replicates", "one or the other"),
+    ({"cases": [{"duration_s.x": 1}]}, "cases.0.duration_s.x", "'duration_s' is not a section"),
+])
+def test_a_bad_case_is_refused_naming_the_file_the_case_and_its_field(tmp_path, body, field, expected):
+    path = _write(tmp_path, body)
+    message = _error(path)
+    assert message.startswith(f"{path}: ") and f"'{field}" in message and expected in message, message
+
+
+CASES = [{"name": "neutral", "vehicle.overrides.net_buoyancy_n": 0.0},
+         {"name": "buoyant, stiffer", "vehicle.overrides.net_buoyancy_n": 30.0, "autopilot.dofs.heave.kp": 40.0},
+         {"vehicle.overrides.net_buoyancy_n": 10.0}]
+
+
+def test_cases_are_crossed_with_the_grid_and_the_replicates_cases_outermost(tmp_path):
+    plan = read_sweep(_write(tmp_path, {"cases": CASES, "grid": {"duration_s": [1, 2]},
+                                        "replicates": {"count": 2, "seed": 4}}))
+    assert len(plan.variants) == 3 * 2 * 2
+    assert plan.parameters == ["case", "vehicle.overrides.net_buoyancy_n", "autopilot.dofs.heave.kp", "duration_s"]
+    assert [v.case.index for v in plan.variants] == [0] * 4 + [1] * 4 + [2] * 4
+    assert [v.values["duration_s"] for v in plan.variants[:4]] == [1, 1, 2, 2]
+    assert [v.point for v in plan.variants] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+    for v in plan.variants:
+        case = CASES[v.case.index]
+        assert v.data["vehicle"]["overrides"]["net_buoyancy_n"] == case["vehicle.overrides.net_buoyancy_n"]
+        # the base's heave gain unless the case sets its own
+        assert v.data["autopilot"]["dofs"]["heave"]["kp"] == case.get("autopilot.dofs.heave.kp", 37.33)
+        assert v.data["duration_s"] == v.values["duration_s"] and v.data["seed"] == replicate_seed(4, v.replicate)
+    # the table's first columns: the case's name (null unnamed) and every parameter (null where not set)
+    first, unnamed = plan.variants[0], plan.variants[-1]
+    assert first.columns(plan.parameters) == {"case": "neutral", "vehicle.overrides.net_buoyancy_n": 0.0,
+                                              "autopilot.dofs.heave.kp": None, "duration_s": 1}
+    assert unnamed.columns(plan.parameters)["case"] is None
+    # a named case is described by its name; an error names its values too
+    assert first.data["description"].endswith("[sweep: case 0 (neutral): duration_s=1 replicate=0 seed="
+                                              f"{replicate_seed(4, 0)}]"), first.data["description"]
+    assert unnamed.what().startswith("case 2: vehicle.overrides.net_buoyancy_n=10.0 duration_s=2")
+
+
+def test_cases_alone_make_a_sweep_and_a_case_may_be_the_base_as_it_is(tmp_path):
+    plan = read_sweep(_write(tmp_path, {"cases": [{"name": "as it is"},
+                                                  {"name": "buoyant", "vehicle.overrides.net_buoyancy_n": 30.0}]}))
+    from auvsim.schema import standalone_mapping
+    assert [v.case.name for v in plan.variants] == ["as it is", "buoyant"]
+    base = standalone_mapping(BASE)
+    def inputs(data: dict) -> dict:
+        return {k: v for k, v in data.items() if k not in ("name", "description")}
+    assert plan.variants[0].values == {} and inputs(plan.variants[0].data) == inputs(base)
+    assert plan.variants[1].data["vehicle"]["overrides"]["net_buoyancy_n"] == 30.0
+
+
+def test_a_case_the_scenario_schema_refuses_is_named_by_its_number_name_and_values(tmp_path):
+    from auvsim.batch.runner import check_all
+    plan = read_sweep(_write(tmp_path, {"cases": [{"name": "fine", "autopilot.dofs.heave.kp": 30.0},
+                                                  {"name": "typo", "autopilot.dofs.heave.kq": 30.0}]}))
+    with pytest.raises(ScenarioError) as e:
+        check_all(plan.variants, str(plan.path), tmp_path / "runs", quiet=True)
+    message = str(e.value)
+    assert f"{plan.path} (variant 1: case 1 (typo): autopilot.dofs.heave.kq=30.0) is invalid" in message, message
+    assert "'autopilot.dofs.heave.kq'" in message and "unknown key" in message, message
+
+
+def test_a_row_has_the_case_and_its_values_in_the_sweeps_columns():
+    from auvsim.batch.results import sweep_row, summary
+    plan_parameters = ["case", "a.x_m", "b.y_s"]
+    from auvsim.batch.spec import Case, Variant
+    one = Variant(0, 0, {"a.x_m": 1.0}, None, None, {}, case=Case(0, "first", {"a.x_m": 1.0}))
+    two = Variant(1, 1, {"a.x_m": 2.0, "b.y_s": 3.0}, None, None, {}, case=Case(1, None, {"a.x_m": 2.0, "b.y_s": 3.0}))
+    metrics = {"status": "ok", "energy_J": {"total": 5.0}, "reason": "completed"}
+    rows = [sweep_row(v, metrics, [], False, {}, plan_parameters) for v in (one, two)]
+    assert list(rows[0])[:6] == ["case", "a.x_m", "b.y_s", "variant", "point", "replicate"]
+    assert (rows[0]["case"], rows[0]["b.y_s"], rows[1]["case"], rows[1]["b.y_s"]) == ("first", None, None, 3.0)
+    assert [s["case"] for s in summary(rows, plan_parameters)] == ["first", None]
+
+
+# The shipped case study 1 sweeps stand for the scenario files scenarios/cs1_*.yaml: the case with
+# the name given runs the scenario file given (the same inputs; lockstep makes the same run of them).
+CS1 = {"cs1_sway": {"50 mm pair, P = 70": "cs1_sway_50mm", "100 mm pair, P = 30": "cs1_sway_100mm"},
+       "cs1_yaw": {"pair 0.5 m from the CG": "cs1_yaw_0p5m", "pair 1.0 m from the CG": "cs1_yaw_1p0m"}}
+
+
+@pytest.mark.parametrize("sweep", sorted(CS1))
+def test_case_study_1s_sweeps_give_the_inputs_of_its_scenario_files(tmp_path, sweep):
+    from auvsim.schema import load_scenario
+    plan = read_sweep(REPO / "sweeps" / f"{sweep}.yaml")
+    assert [v.case.name for v in plan.variants] == list(CS1[sweep])
+
+    def inputs(r) -> dict:
+        scenario = r.scenario.model_dump(exclude={"name", "description", "vehicle"})
+        return {"scenario": scenario, "vehicle": r.vehicle.model_dump(),
+                "thrusters": [t.model_dump() for t in r.thrusters], "plant": r.plant_config()}
+
+    for v in plan.variants:
+        path = tmp_path / f"{v.data['name']}.yaml"
+        path.write_text(yaml.safe_dump(v.data, sort_keys=False))
+        scenario_file = REPO / "scenarios" / f"{CS1[sweep][v.case.name]}.yaml"
+        assert inputs(load_scenario(path)) == inputs(load_scenario(scenario_file)), (v.case.name, scenario_file)
+    # and the cases differ from each other (the comparison is not of one run with itself)
+    a, b = (tmp_path / f"{v.data['name']}.yaml" for v in plan.variants)
+    assert inputs(load_scenario(a)) != inputs(load_scenario(b))
+
+
+def _fake_run(folder: Path, kp: float, duration_s: float) -> None:
+    folder.mkdir(parents=True)
+    (folder / "scenario.resolved.yaml").write_text(yaml.safe_dump(
+        {"scenario": {"name": folder.name, "duration_s": duration_s, "autopilot": {"dofs": {"sway": {"kp": kp}}}},
+         "vehicle": {"thrusters": {"sway_fore": {"model": "tsl_50mm" if kp > 0.5 else "tsl_100mm"}}}}))
+
+
+def test_compare_labels_a_sweeps_cases_by_their_names_and_what_does_not_go_with_them(tmp_path):
+    from auvsim.compare.runs import case_labels, label, load_runs, varying
+    sweep = tmp_path / "sweep"
+    rows = []
+    for i, (case, kp, duration) in enumerate([("50 mm", 0.78, 10.0), ("50 mm", 0.78, 20.0),
+                                              ("100 mm", 0.33, 10.0), ("100 mm", 0.33, 20.0)]):
+        _fake_run(sweep / f"run-{i}", kp, duration)
+        rows.append({"case": case, "variant": i, "run_dir": str(sweep / f"run-{i}")})
+    (sweep / "sweep.json").write_text(json.dumps(rows))
+    runs = load_runs([sweep])
+    assert [r.case for r in runs] == ["50 mm", "50 mm", "100 mm", "100 mm"]
+    params = varying(runs)
+    # the gain and the model go with the case; the duration, a grid crossed with it, does not
+    assert case_labels(runs, params) == {str(r.path): f"{r.case}, {label(r, ['duration_s'])}" for r in runs}
+    assert case_labels(runs, params)[str(runs[1].path)] == "50 mm, duration 20 s"
+    # the cases alone: their names
+    alone = [r for r in runs if r.inputs["duration_s"] == 10.0]
+    assert case_labels(alone, varying(alone)) == {str(alone[0].path): "50 mm", str(alone[1].path): "100 mm"}
+    # a run folder given alone has no case
+    (single,) = load_runs([sweep / "run-0"])
+    assert single.case is None and case_labels([single], []) == {}
