@@ -1,13 +1,12 @@
 #!/usr/bin/env python3
 """Run the chapter-6 case studies of Helgason (2012) and draw their figures into docs/case_studies/.
 
-Case studies 2-4 are the shipped sweep files (sweeps/cs2_delay.yaml, cs3_buoyancy.yaml,
-cs4_reference.yaml), run with `auvsim sweep FILE`. Case study 1 compares variants that differ in
-several values at once (the thruster size and the gain that goes with it; the two thrusters'
-lever and the gain), which a sweep's grid, whose axes combine freely, cannot pair: it runs its
-four scenario files (scenarios/cs1_*.yaml) with `auvsim run`. Each case study's picture is drawn
-by auvsim.compare.make_figures from those run folders, and the figures each variant gives are
-printed, for docs/case_studies.md.
+Every case study is a shipped sweep file run with `auvsim sweep FILE`: case study 1's two
+(sweeps/cs1_sway.yaml, cs1_yaw.yaml: cases, each a thruster size or a lever with the gain that goes
+with it, the runs of scenarios/cs1_*.yaml), and sweeps/cs2_delay.yaml, cs3_buoyancy.yaml,
+cs4_reference.yaml (a grid axis each). Each case study's picture is drawn by
+auvsim.compare.make_figures from the sweep's folder (a case labelled by its name), and the figures
+each variant gives are printed, for docs/case_studies.md.
 
     .venv/bin/python scripts/make_case_study_figures.py              # all five pictures
     .venv/bin/python scripts/make_case_study_figures.py cs3 cs4      # some of them
@@ -23,8 +22,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -39,9 +37,8 @@ class CaseStudy:
     title: str
     signals: tuple[str, ...]
     metrics: tuple[str, ...]
+    sweep: str                                           # the shipped sweep file
     against: Optional[str] = None
-    sweep: Optional[str] = None                           # a shipped sweep file, or
-    scenarios: dict[str, str] = field(default_factory=dict)  # scenario file -> the variant's label
     label_by: tuple[str, ...] = ()
     printed: tuple[str, ...] = ()                        # metrics printed per variant
 
@@ -49,18 +46,14 @@ class CaseStudy:
 CASE_STUDIES = (
     CaseStudy("cs1_sway", "Case study 1: 1 m sway with the 50 mm and the 100 mm TSL pair (Helgason 2012, fig. 6.2)",
               signals=("position_ned_m.east", "thrust_n.sway_fore", "autopilot.error_m.sway", "power_w.sway_fore"),
-              metrics=("average_power_W.total", "energy_J.total"), against="model",
-              scenarios={"scenarios/cs1_sway_50mm.yaml": "50 mm pair, P = 70",
-                         "scenarios/cs1_sway_100mm.yaml": "100 mm pair, P = 30"},
+              metrics=("average_power_W.total", "energy_J.total"), against="model", sweep="sweeps/cs1_sway.yaml",
               printed=("average_power_W.total", "energy_J.total", "peak_thrust_N.sway_fore",
                        "step_response.sway.overshoot", "step_response.sway.rise_time_s")),
     CaseStudy("cs1_yaw", "Case study 1: 90 deg on the spot, the 100 mm pair 0.5 m and 1.0 m from the CG, "
                          "same P (Helgason 2012, fig. 6.3)",
               signals=("attitude_ned_deg.yaw", "moment_body_n_m.yaw", "autopilot.demand_n_m.yaw", "power_w.total"),
               metrics=("energy_J.total", "average_power_W.total"),
-              against="vehicle.thrusters.sway_fore.position_body_m.0",
-              scenarios={"scenarios/cs1_yaw_0p5m.yaml": "pair 0.5 m from the CG",
-                         "scenarios/cs1_yaw_1p0m.yaml": "pair 1.0 m from the CG"},
+              against="vehicle.thrusters.sway_fore.position_body_m.0", sweep="sweeps/cs1_yaw.yaml",
               printed=("average_power_W.total", "energy_J.total", "step_response.yaw.overshoot",
                        "step_response.yaw.rise_time_s", "step_response.yaw.settling_time_s")),
     CaseStudy("cs2_delay", "Case study 2: 1 m sway, feedback delay 0.25 ... 1.0 s (Helgason 2012, fig. 6.4)",
@@ -103,17 +96,12 @@ def run_sweep(sweep: str, runs_dir: Path, jobs: int) -> Path:
     return folders[0]
 
 
-def run_scenario(scenario: str, runs_dir: Path) -> Path:
-    out = subprocess.run([*auvsim(), "run", str(REPO / scenario), "--runs-dir", str(runs_dir), "--recorder", "none",
-                          "--quiet", "--print-run-dir"], check=True, cwd=REPO, stdout=subprocess.PIPE, text=True)
-    return Path(out.stdout.strip().splitlines()[-1])
-
-
-def print_figures(study: CaseStudy, folders: list[Path], labels: dict) -> None:
+def print_figures(study: CaseStudy, folders: list[Path]) -> None:
     from auvsim.compare.metrics import display_unit, metric_value
-    from auvsim.compare.runs import label, load_runs, varying
+    from auvsim.compare.runs import case_labels, label, load_runs, varying
     runs = load_runs(folders)
     params = varying(runs)
+    labels = case_labels(runs, params)
     print(f"\n{study.key}: {study.title}")
     for r in runs:
         name = labels.get(str(r.path)) or label(r, params)
@@ -143,19 +131,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     runs_dir = args.runs_dir or Path(tempfile.mkdtemp(prefix="auvsim-case-studies-"))
     try:
         for study in studies:
-            labels: dict[str, str] = {}
-            if study.sweep:
-                folders = [run_sweep(study.sweep, runs_dir, args.jobs)]
-            else:
-                where = runs_dir / study.key
-                where.mkdir(parents=True, exist_ok=True)
-                with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-                    folders = list(pool.map(lambda s: run_scenario(s, where), study.scenarios))
-                labels = {str(f): text for f, text in zip(folders, study.scenarios.values())}
+            folders = [run_sweep(study.sweep, runs_dir, args.jobs)]
             written = make_figures(folders, args.out_dir, signals=study.signals, metrics=study.metrics,
-                                   against=study.against, label_by=study.label_by or None, labels=labels or None,
+                                   against=study.against, label_by=study.label_by or None,
                                    title=study.title, panels=study.key, dpi=80)
-            print_figures(study, folders, labels)
+            print_figures(study, folders)
             for path in written:
                 print(f"  {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")
     finally:

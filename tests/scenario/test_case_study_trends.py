@@ -1,21 +1,26 @@
 """The trends of the thesis's chapter 6 (Helgason 2012, secs. 6.1-6.4, figs. 6.2-6.6), asserted
-on runs of the shipped case-study sweeps (sweeps/cs2_delay.yaml, cs3_buoyancy.yaml,
-cs4_reference.yaml) and scenarios (case study 1: scenarios/cs1_*.yaml, whose variants change
-several values together, which a sweep grid cannot pair), run through `auvsim sweep FILE` and
-read back with auvsim.compare, as docs/case_studies.md draws them.
+on runs of the shipped case-study sweeps (case study 1: sweeps/cs1_sway.yaml, cs1_yaw.yaml, whose
+cases pair a thruster size or a lever with its gain; sweeps/cs2_delay.yaml, cs3_buoyancy.yaml,
+cs4_reference.yaml), run through `auvsim sweep FILE` and read back with auvsim.compare, as
+docs/case_studies.md draws them.
 
-To stay fast each test sweep is the shipped one with the fewest variants that show the trend (the
-first and last value of its axis), a coarser control period (0.05 s; 0.02 s for the yaw turn,
-whose P-only loop at 1.0 m has little phase margin; tests/scenario/test_closed_loop.py explains
-why the trends survive it) and a shorter run; the sensors keep the thesis's 0.01 s samples, 0.25 s
-delay and 0.1 m / 0.6 deg resolution. All sweeps start together and share the machine's CPUs
-(each run waits for a CPU no other run has claimed). The figures quoted come from these runs.
+To stay fast each test sweep is the shipped one with the fewest variants that show the trend (both
+cases of case study 1; the first and last value of the others' axis), a coarser control period
+(0.05 s; 0.02 s for the yaw turn, whose P-only loop at 1.0 m has little phase margin;
+tests/scenario/test_closed_loop.py explains why the trends survive it) and a shorter run, both
+set by a grid crossed with the cases or the axis; the sensors keep the thesis's 0.01 s samples,
+0.25 s delay and 0.1 m / 0.6 deg resolution. Case study 1's cases are also checked against the
+scenario files they stand for (scenarios/cs1_sway_50mm.yaml, cs1_yaw_1p0m.yaml, shortened alike):
+the same metrics, lockstep runs being deterministic. All sweeps start together and share the
+machine's CPUs (each run waits for a CPU no other run has claimed). The figures quoted come from
+these runs.
 """
 from __future__ import annotations
 
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import pytest
@@ -35,14 +40,18 @@ CS3_KP_N_M = 37.33                          # scenarios/cs3_buoyancy_0.yaml
 DEPTH_RESOLUTION_M = 0.1                    # table 6.3
 
 
-def shipped_subset(tmp: Path, name: str, keep: list, duration_s: float, control_period_s: float) -> Path:
-    """The shipped sweep sweeps/<name>.yaml with its axis cut to `keep` (values it has), the run
-    shortened and the control period coarsened, written to tmp."""
+def shipped_subset(tmp: Path, name: str, keep: Optional[list], duration_s: float, control_period_s: float) -> Path:
+    """The shipped sweep sweeps/<name>.yaml with its grid axis cut to `keep` (values it has; None
+    for a sweep of cases, all of which run), the run shortened and the control period coarsened by
+    a grid crossed with it, written to tmp."""
     spec = yaml.safe_load((REPO / "sweeps" / f"{name}.yaml").read_text())
-    (axis, values), = spec["grid"].items()
-    assert all(v in values for v in keep), f"{keep} are not all values of {name}'s axis {axis}: {values}"
+    grid = {}
+    if keep is not None:
+        (axis, values), = spec["grid"].items()
+        assert all(v in values for v in keep), f"{keep} are not all values of {name}'s axis {axis}: {values}"
+        grid[axis] = keep
     spec["base"] = str((REPO / "sweeps" / spec["base"]).resolve())
-    spec["grid"] = {axis: keep, "duration_s": [duration_s], "clock.control_period_s": [control_period_s]}
+    spec["grid"] = grid | {"duration_s": [duration_s], "clock.control_period_s": [control_period_s]}
     path = tmp / f"{name}.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     return path
@@ -69,9 +78,9 @@ def run_sweep(sweep_file: Path) -> list[Run]:
 def runs(tmp_path_factory) -> dict[str, list[Run]]:
     tmp = tmp_path_factory.mktemp("case_studies")
     files = {
+        "cs1_sway": shipped_subset(tmp, "cs1_sway", None, 40.0, 0.05),
+        "cs1_yaw": shipped_subset(tmp, "cs1_yaw", None, 15.0, 0.02),
         "cs1_sway_50mm": scenario_sweep(tmp, "cs1_sway_50mm", 40.0, 0.05),
-        "cs1_sway_100mm": scenario_sweep(tmp, "cs1_sway_100mm", 40.0, 0.05),
-        "cs1_yaw_0p5m": scenario_sweep(tmp, "cs1_yaw_0p5m", 15.0, 0.02),
         "cs1_yaw_1p0m": scenario_sweep(tmp, "cs1_yaw_1p0m", 15.0, 0.02),
         "cs2": shipped_subset(tmp, "cs2_delay", [0.25, 1.0], 20.0, 0.05),
         "cs3": shipped_subset(tmp, "cs3_buoyancy", [0.0, 30.0], 40.0, 0.05),
@@ -87,6 +96,32 @@ def by(runs: list[Run], path: str) -> dict:
     return {value(r, path): r for r in runs}
 
 
+def by_case(runs: list[Run]) -> dict[str, Run]:
+    """The runs of a sweep of cases by the case's name (sweep.json's case column)."""
+    named = {r.case: r for r in runs}
+    assert None not in named and len(named) == len(runs), [r.case for r in runs]
+    return named
+
+
+# metrics.json's keys that say how and where a run went, not what it did (docs/metrics.md)
+BOOKKEEPING = ("scenario", "scenario_file", "wall_time_s", "realtime_factor", "cpu_wait_s", "processes", "cpus",
+               "run_id")
+
+
+def test_case_study_1_cases_run_as_the_scenario_files_they_stand_for(runs):
+    """sweeps/cs1_sway.yaml's 50 mm case is scenarios/cs1_sway_50mm.yaml and cs1_yaw.yaml's 1.0 m
+    case is cs1_yaw_1p0m.yaml (each over its sweep's base, the 100 mm and the 0.5 m scenario):
+    lockstep runs of the same inputs are bit-identical, so every number of metrics.json but the
+    bookkeeping is equal, not close."""
+    pairs = ((by_case(runs["cs1_sway"])["50 mm pair, P = 70"], runs["cs1_sway_50mm"][0]),
+             (by_case(runs["cs1_yaw"])["pair 1.0 m from the CG"], runs["cs1_yaw_1p0m"][0]))
+    for case, scenario in pairs:
+        got = {k: v for k, v in case.metrics.items() if k not in BOOKKEEPING}
+        want = {k: v for k, v in scenario.metrics.items() if k not in BOOKKEEPING}
+        assert got == want, (case.path, scenario.path)
+        assert case.inputs == scenario.inputs, (case.path, scenario.path)
+
+
 def peak(run: Run, name: str) -> float:
     return float(np.nanmax(signal(run, name)[1]))
 
@@ -98,7 +133,8 @@ def test_case_study_1_the_100mm_pair_moves_alike_on_much_less_power(runs):
     Peak thrust at the initial 1 m error, from the propeller law T = T_max (kp e)^2: 12 N (0.778)^2
     = 7.26 N and 56 N (0.333)^2 = 6.22 N. This run (40 s): peaks 7.26 and 6.22 N; average power
     7.93 and 2.02 W (ratio 3.9); 10-90 % rise time 6.26 and 6.85 s."""
-    small, large = runs["cs1_sway_50mm"][0], runs["cs1_sway_100mm"][0]
+    cs1 = by_case(runs["cs1_sway"])
+    small, large = cs1["50 mm pair, P = 70"], cs1["100 mm pair, P = 30"]
     assert peak(small, "thrust_n.sway_fore") == pytest.approx(TSL_50MM_N * CS1_KP["50mm"] ** 2, rel=0.02)
     assert peak(large, "thrust_n.sway_fore") == pytest.approx(TSL_100MM_N * CS1_KP["100mm"] ** 2, rel=0.02)
     power = {k: metric_value(r, "average_power_W.total") for k, r in (("50mm", small), ("100mm", large))}
@@ -113,7 +149,8 @@ def test_case_study_1_the_longer_lever_turns_sooner_overshoots_more_and_doubles_
     thruster's rated 56 N times the lever, both pushing, 2 x 56 N x 0.5 m), and it takes less
     energy (fig. 6.3d). This run (15 s): rise time 3.63 and 2.39 s; overshoot 0.196 and 0.255;
     peak moment 55.2 and 109.7 N m; energy 1794 and 1450 J."""
-    short, long_ = runs["cs1_yaw_0p5m"][0], runs["cs1_yaw_1p0m"][0]
+    cs1 = by_case(runs["cs1_yaw"])
+    short, long_ = cs1["pair 0.5 m from the CG"], cs1["pair 1.0 m from the CG"]
     rise = [metric_value(r, "step_response.yaw.rise_time_s") for r in (short, long_)]
     over = [metric_value(r, "step_response.yaw.overshoot") for r in (short, long_)]
     assert rise[1] < rise[0], rise
