@@ -30,7 +30,7 @@ def vehicle_info(cfg: recorder_config.RecorderConfig):
                        seabed_depth_m=cfg.seabed_depth_m, initial_position_ned_m=cfg.initial_position_ned_m,
                        known=True, camera_fov_deg=cfg.camera_fov_deg, camera_max_altitude_m=cfg.camera_max_altitude_m,
                        hidden_targets=cfg.hidden_targets, survey_area=cfg.survey_area, swath_width_m=cfg.swath_width_m,
-                       origin=GeoOrigin(*cfg.origin) if cfg.origin is not None else None)
+                       origin=GeoOrigin(*cfg.origin) if cfg.origin is not None else None, current=cfg.current)
 
 
 def open_recorder(args, cfg: recorder_config.RecorderConfig, out: Path):

@@ -21,6 +21,8 @@ y starboard, z down; NED for positions):
     swath_width_m           null, or the survey sensor's full swath [m] (the swath drawn while surveying)
     origin                  null, or {latitude_deg, longitude_deg} [deg, WGS 84] of NED (0, 0): the
                             scenario's mission.origin (the /geo entities and the Map tab)
+    current                 true when the scenario sets a water current that may not be zero (the
+                            Current tab); absent: false
 
 Reads nothing but this file: no scenario schema, no launcher, no Rerun (the recorder imports
 Rerun itself, in parallel with its start on the bus).
@@ -64,6 +66,7 @@ class RecorderConfig:
     #                                                               width [m], heading [rad])
     swath_width_m: Optional[float] = None
     origin: Optional[tuple[float, float]] = None   # (latitude, longitude) [deg]
+    current: bool = False
 
 
 def recorder_config(c: ConfigFile) -> RecorderConfig:
@@ -107,7 +110,8 @@ def recorder_config(c: ConfigFile) -> RecorderConfig:
         initial_position_ned_m=c.floats("initial_position_ned_m", 3),
         camera_fov_deg=None if fov is None else c.floats("camera_fov_deg", 2),
         camera_max_altitude_m=math.inf if max_altitude is None else max_altitude,
-        hidden_targets=tuple(targets), survey_area=area, swath_width_m=swath, origin=origin)
+        hidden_targets=tuple(targets), survey_area=area, swath_width_m=swath, origin=origin,
+        current=c.bool("current", default=False))
     c.done()
     return config
 

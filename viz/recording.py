@@ -18,6 +18,8 @@ channels:
     /auv/nav/trajectory                 navigation estimate (AUV_NAV), likewise
     /auv/reference, .../pose, .../line  what the autopilot is told (AUV_REFERENCE), on change
     /auv/autopilot                      text: autopilot faults (AUV_AUTOPILOT_STATUS)
+    /auv/current                        the horizontal water current at the CG (AUV_STATE.current_ned):
+                                        an arrow from the CG, one hull length per CURRENT_REFERENCE_M_S
     /mission/plan, .../legs, .../waypoints, .../pois   plan (AUV_MISSION_PLAN) at its utime: geometry
                                         (what a new plan lacks is cleared), text
     /mission/status                     text: phase, POI, coverage steps, done / failed (AUV_MISSION_STATUS)
@@ -29,6 +31,9 @@ channels:
     /plots/autopilot/demand             per DOF [N, N m]
     /plots/thrusters/command/{sent,applied}, /plots/thrusters/{thrust,power,energy}
     /plots/mission/coverage             per POI [0..1]
+    /plots/current/{speed,direction}    the current at the CG: hypot(N, E) [m/s], atan2(E, N) [deg] (the
+                                        way it flows, from north clockwise, unwrapped); the current's
+                                        entities only once the log's current is not zero
 
 Cost per message is a few list appends: time series, poses, arrows and trail segments are
 buffered and sent as columns (`send_columns`) once per `flush_period_s` of simulation time and
@@ -95,6 +100,7 @@ COLOR_HULL = (230, 200, 40)
 COLOR_THRUST = (230, 60, 60)
 COLOR_SWATH = (0, 190, 200, 25)
 COLOR_FOOTPRINT = (80, 220, 120, 45)
+COLOR_CURRENT = (0, 200, 255)     # the water current's arrow and its series: sky blue
 
 # Widths and sizes in ui points (pixels at 100 % UI scale, whatever the zoom): a mission of 50 m
 # and a hull of 3.5 m stay readable in the same view. The hull itself is to scale.
@@ -135,6 +141,14 @@ GEO_TRACK_ENTITIES = ("/geo/track/truth", "/geo/track/nav")
 GEO_TRAIL_STEP_M = 0.5            # the map's tracks: a vertex per this much travel
 GEO_PERIOD_S = 1.0                # the map's vehicle point: one row per this much time
 VIEW_3D_NAME = "3D (NED: x north, y east, z down)"
+# The water current (AUV_STATE.current_ned): an arrow at the CG in the horizontal plane, scaled to
+# the hull as the thrust arrows are (a thruster at full thrust draws a quarter hull length): a
+# current of CURRENT_REFERENCE_M_S draws one hull length (the demo's hull, 3.5 m long, in a
+# 0.1 m/s current: 1.75 m); a time series of its speed and its direction.
+CURRENT_ENTITY = "/auv/current"
+CURRENT_REFERENCE_M_S = 0.2
+CURRENT_SPEED_ENTITY = "/plots/current/speed"
+CURRENT_DIRECTION_ENTITY = "/plots/current/direction"
 VIEW_TOP_NAME = "Top-down (north up)"
 FOV_Y_RAD = math.radians(55.0)    # the Rerun viewer's vertical field of view of a 3D view
 
@@ -171,6 +185,7 @@ class VehicleInfo:
     survey_area: Optional[tuple] = None   # ((north, east) centre [m], length [m], width [m], heading [rad])
     swath_width_m: Optional[float] = None  # the survey sensor's full swath [m]
     origin: Optional[GeoOrigin] = None     # where NED (0, 0) is on the globe (mission.origin)
+    current: bool = False   # the water current may not be zero (the blueprint's Current tab)
 
     def mission_extent_ne(self) -> Optional[tuple[float, float, float, float]]:
         """(north min, east min, north max, east max) [m] of the survey area, the targets and the
@@ -219,7 +234,8 @@ class VehicleInfo:
                          float(area["width_m"]), math.radians(float(area.get("heading_deg", 0.0))))
             if area else None,
             swath_width_m=float(swath) if swath else None,
-            origin=GeoOrigin.from_mission(mission))
+            origin=GeoOrigin.from_mission(mission),
+            current=_has_current(env))
 
     @staticmethod
     def from_run_dir(run_dir: Path) -> "VehicleInfo":
@@ -232,6 +248,10 @@ class VehicleInfo:
                 if isinstance(data, dict):
                     return VehicleInfo.from_resolved(data)
         return VehicleInfo()
+
+    def current_arrow_scale_s(self) -> float:
+        """Arrow length per m/s of current [m / (m/s) = s]: CURRENT_REFERENCE_M_S draws one hull length."""
+        return self.length_m / CURRENT_REFERENCE_M_S
 
     def arrow_scale_m_per_n(self) -> float:
         """Arrow length per newton: the strongest thruster at full thrust draws a quarter hull length."""
@@ -301,6 +321,11 @@ def _segments(values: np.ndarray):
 def _arrows(values: np.ndarray):
     n, w = values.shape
     return rr.Arrows3D.columns(vectors=values.reshape(n * (w // 3), 3).astype(np.float32)).partition([w // 3] * n)
+
+
+def _world_arrows(values: np.ndarray):
+    """Rows of (origin, vector) -> one Arrows3D a row (colour and label static)."""
+    return rr.Arrows3D.columns(origins=values[:, 0:3].astype(np.float32), vectors=values[:, 3:6].astype(np.float32))
 
 
 def _flat_boxes(values: np.ndarray):
@@ -449,6 +474,10 @@ def make_blueprint(channels: Optional[Iterable[str]] = None, vehicle: Optional[V
         tabs.append(rrb.Grid(*panels, grid_columns=2, name="Thrusters"))
     if "AUV_MISSION_STATUS" in have:
         tabs.append(rrb.Grid(ts("/plots/mission/coverage", "POI coverage [0..1]"), name="Mission"))
+    if vehicle is not None and vehicle.current and "AUV_STATE" in have:
+        tabs.append(rrb.Grid(ts(CURRENT_SPEED_ENTITY, "Current at the CG: speed hypot(N, E) [m/s]"),
+                             ts(CURRENT_DIRECTION_ENTITY, "Current at the CG: flows towards atan2(E, N) [deg from north]"),
+                             grid_columns=1, name="Current"))
     if vehicle is not None and vehicle.origin is not None:
         # OpenStreetMap tiles: the viewer fetches them when this tab is shown, nothing else does
         tabs.append(rrb.MapView(origin="/geo", name="Map", zoom=19.0, background=rrb.MapProvider.OpenStreetMap,
@@ -472,6 +501,15 @@ def open_stream(out_rrd: Optional[Path] = None, *, sinks: Sequence[object] = (),
 
 
 # ----------------------------------------------------------------------------- recorder
+
+def _has_current(env: dict) -> bool:
+    """Whether a scenario's (resolved) environment sets a water current that may not be zero: a
+    horizontal constant part, a current against depth with a speed, or a Gauss-Markov current."""
+    constant = env.get("current_ned_m_s") or (0.0, 0.0, 0.0)
+    profile = env.get("current_profile") or []
+    return bool(constant[0] or constant[1] or any(r.get("speed_m_s") for r in profile if isinstance(r, dict))
+                or env.get("current_gauss_markov"))
+
 
 def _camera_fov(camera: Optional[dict]) -> Optional[tuple[float, float]]:
     if not isinstance(camera, dict) or "fov_along_deg" not in camera or "fov_across_deg" not in camera:
@@ -548,6 +586,9 @@ class Recorder:
         self._last_footprint: Optional[tuple[float, float, float]] = None
         self._last_swath: Optional[tuple[float, float]] = None
         self._first_utime: Optional[int] = None
+        self._current_on = False                      # a current not zero has been recorded
+        self._current_zero: Optional[tuple[int, int]] = None   # (first, last) utime of zero current before it
+        self._current_direction: Optional[float] = None        # the last direction drawn [deg], unwrapped
         self._found_targets: dict[int, tuple[int, float]] = {}   # target id -> (POI id, error [m])
         self._targets_missed_logged = False
         origin = self.vehicle.origin
@@ -825,6 +866,9 @@ class Recorder:
         self._trails["/auv/state/trajectory"].add(utime, p)
         if self.vehicle.origin is not None:
             self._geo_trails["/geo/track/truth"].add(utime, p)
+        current = getattr(m, "current_ned", None)   # a message of a type without it: no current drawn
+        if current is not None:
+            self._current(utime, p, current)
         if self._mission.phase == Phase.MAPPING:
             self._footprint(utime, p, m.rpy[2])
         elif self._mission.phase == Phase.SURVEY and self._reference_key is not None and \
@@ -840,6 +884,40 @@ class Recorder:
         u, v, w = m.velocity_body
         self._series("/plots/velocity/truth", ("u truth", "v truth", "w truth", "|V| truth"))
         row("/plots/velocity/truth", utime, (u, v, w, math.sqrt(u * u + v * v + w * w)))
+
+    def _current(self, utime: int, p: tuple, current: Sequence[float]) -> None:
+        """The horizontal current at the CG: its speed and direction, an arrow from the CG. Nothing
+        while it has been zero from the start (a run without a current draws none of it); at the
+        first current that is not zero, its speed's zero from the start until then."""
+        n, e = float(current[0]), float(current[1])
+        if not (math.isfinite(n) and math.isfinite(e)):
+            return
+        speed = math.hypot(n, e)
+        if not self._current_on:
+            if speed == 0.0:
+                zero = self._current_zero
+                self._current_zero = (utime, utime) if zero is None else (zero[0], utime)
+                return
+            self._current_on = True
+            self.rec.log(CURRENT_SPEED_ENTITY, rr.SeriesLines(names=["speed"], colors=[COLOR_CURRENT]), static=True)
+            self.rec.log(CURRENT_DIRECTION_ENTITY, rr.SeriesLines(names=["towards"], colors=[COLOR_CURRENT]),
+                         static=True)
+            self.rec.log(CURRENT_ENTITY, rr.Arrows3D.from_fields(
+                colors=[COLOR_CURRENT], radii=_ui(TRACK_WIDTH_UI), show_labels=False,
+                labels=[f"current (1 hull length = {CURRENT_REFERENCE_M_S:g} m/s)"]), static=True)
+            if self._current_zero is not None:
+                for t in sorted(set(self._current_zero)):
+                    self._row(CURRENT_SPEED_ENTITY, t, (0.0,))
+        self._row(CURRENT_SPEED_ENTITY, utime, (speed,))
+        if speed > 0.0:   # at rest the current has no direction
+            towards = math.degrees(math.atan2(e, n))
+            last = self._current_direction
+            if last is not None:   # unwrapped: no jump of 360 deg where it turns through south
+                towards = last + math.remainder(towards - last, 360.0)
+            self._current_direction = towards
+            self._row(CURRENT_DIRECTION_ENTITY, utime, (towards,))
+        k = self.vehicle.current_arrow_scale_s()
+        self._row(CURRENT_ENTITY, utime, (p[0], p[1], p[2], n * k, e * k, 0.0), _world_arrows)
 
     def _on_nav(self, utime: int, m) -> None:
         valid, row, pose = m.valid, self._row, self._nav_pose

@@ -8,8 +8,10 @@ has only AUV_NAV and AUV_THRUSTER_STATE: without AUV_STATE the pose comes from A
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
+import struct
 import sys
 from collections import Counter
 from dataclasses import dataclass
@@ -144,6 +146,24 @@ def _span_s(events: list[tuple[str, bytes]]) -> float:
     return (max(times) - min(times)) / 1e6 if len(times) >= 2 else 0.0
 
 
+_CURRENT_NE = struct.Struct(">2d")
+
+
+def log_has_current(events: list[tuple[str, bytes]]) -> bool:
+    """Whether any AUV_STATE of the log carries a horizontal current that is not zero: its
+    current_ned, the type's last field, read from the message's last 24 bytes (a message of
+    another type version, whose fingerprint differs, has none)."""
+    from auv import vehicle_state_t
+    fingerprint = vehicle_state_t._get_packed_fingerprint()
+    unpack = _CURRENT_NE.unpack_from
+    for ch, data in events:
+        if ch == "AUV_STATE" and data[:8] == fingerprint and len(data) >= 32:
+            n, e = unpack(data, len(data) - 24)
+            if n or e:
+                return True
+    return False
+
+
 def build_recording(run_dir_or_log: Path, out_rrd: Optional[Path] = None, vehicle: Optional[VehicleInfo] = None, *,
                     channel_prefix: str = "", recording_id: Optional[str] = None,
                     flush_period_s: Optional[float] = None, record_period_s: Optional[float] = None) -> ReplayResult:
@@ -159,6 +179,8 @@ def build_recording(run_dir_or_log: Path, out_rrd: Optional[Path] = None, vehicl
     present = check_log(log, channel_prefix, events)  # before any output is opened: no empty recording
     if vehicle is None:
         vehicle = VehicleInfo.from_run_dir(run_dir) if run_dir is not None else VehicleInfo()
+    # the Current tab when the log's current is not zero somewhere (whatever the scenario said)
+    vehicle = dataclasses.replace(vehicle, current="AUV_STATE" in present and log_has_current(events))
     out = Path(out_rrd) if out_rrd is not None else log.parent / RRD_NAME
     rec = open_stream(out, recording_id=recording_id, blueprint=make_blueprint(present, vehicle))
     if record_period_s is None:

@@ -125,9 +125,12 @@ def recorder_json(r: ResolvedScenario) -> dict:
     camera's altitude limit follows the schema's rule (max_altitude_m, else 1.25 times the mapping
     altitude, from altitude_m or from the seabed and depth_m; null: none); the mission's hidden
     targets, survey area (heading in radians), survey swath (the detection's, else the survey's)
-    and origin on the globe, as the replay reads them from scenario.resolved.yaml."""
+    and origin on the globe, as the replay reads them from scenario.resolved.yaml; whether the
+    environment sets a water current that may not be zero (horizontal constant part, a current
+    against depth with a speed, a Gauss-Markov current)."""
     s = r.scenario
     m = s.mission
+    env = s.environment
     seabed = s.environment.seabed_depth_m
     fov, max_altitude = None, None
     camera = s.mission.camera if s.mission is not None else None
@@ -154,4 +157,7 @@ def recorder_json(r: ResolvedScenario) -> dict:
             "swath_width_m": (m.detection.swath_width_m if m.detection.swath_width_m is not None else
                               m.survey.swath_width_m if m.survey is not None else None) if m is not None else None,
             "origin": {"latitude_deg": m.origin.latitude_deg, "longitude_deg": m.origin.longitude_deg}
-            if m is not None and m.origin.latitude_deg is not None else None}
+            if m is not None and m.origin.latitude_deg is not None else None,
+            "current": bool(env.current_ned_m_s[0] or env.current_ned_m_s[1]
+                            or any(row.speed_m_s for row in env.current_profile or [])
+                            or env.current_gauss_markov is not None)}

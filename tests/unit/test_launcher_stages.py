@@ -140,7 +140,10 @@ def _vehicle_from_resolved(r) -> dict:
                                for t in d["thrusters_resolved"]),
             "seabed_depth_m": float(env["seabed_depth_m"]),
             "initial_position_ned_m": tuple(map(float, init["position_ned_m"])),
-            "camera_fov_deg": fov, "camera_max_altitude_m": top, **_mission_from_resolved(d["scenario"])}
+            "camera_fov_deg": fov, "camera_max_altitude_m": top, **_mission_from_resolved(d["scenario"]),
+            "current": bool(env["current_ned_m_s"][0] or env["current_ned_m_s"][1]
+                            or any(row["speed_m_s"] for row in env.get("current_profile") or [])
+                            or env.get("current_gauss_markov"))}
 
 
 def _mission_from_resolved(scenario: dict) -> dict:
@@ -180,7 +183,7 @@ def test_the_run_folder_inputs_and_the_recorder_config_of_every_shipped_scenario
            "seabed_depth_m": cfg.seabed_depth_m, "initial_position_ned_m": cfg.initial_position_ned_m,
            "camera_fov_deg": cfg.camera_fov_deg, "camera_max_altitude_m": cfg.camera_max_altitude_m,
            "hidden_targets": cfg.hidden_targets, "survey_area": cfg.survey_area, "swath_width_m": cfg.swath_width_m,
-           "origin": cfg.origin}
+           "origin": cfg.origin, "current": cfg.current}
     assert got == _vehicle_from_resolved(r)
 
 
