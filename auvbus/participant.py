@@ -11,9 +11,10 @@ A handler that knows it has nothing to publish until a later tick says so (`answ
 ack carries that tick as next_seq, and neither the plant waits for it nor does it ack in
 between. A handler can also end the run (`end_run`): the plant makes the next tick the final one.
 
-The process is woken only for what it reads: a kernel filter on its LCM socket
-(auvbus.socket_filter) passes the channels it subscribed to and, while its last ack skips ticks,
-only the SIM_CLOCKs it answers.
+On a udpm:// bus the process reads its socket in its own thread (auvbus.udpm.GroupBus, as
+`self.lc`), and is woken only for what it reads: a kernel filter on it (auvbus.socket_filter)
+passes the channels it subscribed to and, while its last ack skips ticks, only the SIM_CLOCKs it
+answers.
 
 Without a simulation clock (a real vehicle, or a plant of your own that publishes only AUV_NAV,
 in real time) a participant started with `--tick-on nav` takes every AUV_NAV newer than the last
@@ -42,7 +43,8 @@ from auv import heartbeat_t, nav_t, run_info_t, sim_ack_t, sim_clock_t
 
 from .channels import AUV_HEARTBEAT, AUV_NAV, AUVSIM_RUN, SIM_ACK, SIM_CLOCK, BusConfig
 from .runid import RUN_ID_MAX, run_id_accepted
-from .socket_filter import ClockGate, ReceiveFilter
+from .socket_filter import ClockGate
+from .udpm import GroupBus, parse_udpm
 
 STARTING_REPLY_MIN_S = 0.1     # answers to a STARTING plant heartbeat: at most one per this wall time
 # Real time: the plant sends one tick per control period of wall time (divided by the factor) and
@@ -142,11 +144,10 @@ class LockstepParticipant:
                  plant_silence_timeout_s: float = 30.0) -> None:
         self.name = name
         self.bus = bus
-        self._filter = ReceiveFilter(bus.lcm_url)  # before the instance: its socket is the new one
-        self._channels: set[str] = set()  # what it reads: all its socket passes (socket_filter)
-        self._running = False
         self._gated = False  # SIM_CLOCKs it does not answer are filtered out (a plant heartbeat says it is alive)
-        self.lc = lcm.LCM(bus.lcm_url)
+        url = bus.lcm_url or os.environ.get("LCM_DEFAULT_URL", "")
+        # udpm: read in this thread, filtered to what it reads (auvbus.udpm); another provider: LCM.
+        self.lc = GroupBus(url) if parse_udpm(url) else lcm.LCM(bus.lcm_url)
         self.on_tick = on_tick
         self.plant_silence_timeout_s = plant_silence_timeout_s
         self.counters = Counters()
@@ -172,8 +173,6 @@ class LockstepParticipant:
             self.lc.subscribe(bus.channel(AUV_NAV), self._on_nav_tick_raw).set_queue_capacity(QUEUE_CAPACITY)
         else:
             self.lc.subscribe(bus.channel(SIM_CLOCK), self._on_clock_raw).set_queue_capacity(QUEUE_CAPACITY)
-        self._channels.add(bus.channel(AUV_NAV if bus.tick_on == "nav" else SIM_CLOCK))
-        self._filter.locate()  # LCM opened its receive socket on that first subscription
         self.subscribe(AUV_HEARTBEAT, heartbeat_t, self._on_heartbeat)
         if not self.run_id:
             self.subscribe(AUVSIM_RUN, run_info_t, self._on_run_info)
@@ -189,18 +188,17 @@ class LockstepParticipant:
             if msg is not None:
                 handler(msg)
         self.lc.subscribe(self.bus.channel(channel), raw).set_queue_capacity(QUEUE_CAPACITY)
-        self._channels.add(self.bus.channel(channel))
-        if self._running:
-            self._update_filter()
 
     def _update_filter(self) -> None:
-        """The socket passes what this process reads: its channels, and of SIM_CLOCK, while the plant
-        honours next_seq and the last ack skips ticks, only the ticks it answers (ClockGate)."""
+        """Of SIM_CLOCK the socket passes, while the plant honours next_seq and the last ack skips
+        ticks, only the ticks it answers (ClockGate); its other channels pass as subscribed."""
+        if not isinstance(self.lc, GroupBus):
+            return
         gate = None
         ack = self._last_ack
         if self._skipping and ack is not None and ack.next_seq > ack.seq + 1 and self.bus.tick_on != "nav":
             gate = ClockGate(self.bus.channel(SIM_CLOCK), self.run_id, ack.seq, ack.next_seq)
-        self._gated = self._filter.update(self._channels, gate) and gate is not None
+        self._gated = self.lc.set_clock_gate(gate) and gate is not None
 
     def _decode(self, msg_type, data: bytes):
         """The decoded message, counted as received; None (counted as dropped) if it does not decode."""
@@ -351,8 +349,8 @@ class LockstepParticipant:
         if lockstep and (self.awaited(clock.seq) or clock.final_tick):  # the plant waits for us
             previous = self._last_ack
             self._last_ack = self._ack(clock, max(self._answer_next or 0, clock.seq + 1))
-            if self._running and (self._last_ack.next_seq > clock.seq + 1 or (
-                    previous is not None and previous.next_seq > previous.seq + 1)):
+            if self._last_ack.next_seq > clock.seq + 1 or (
+                    previous is not None and previous.next_seq > previous.seq + 1):
                 self._update_filter()  # the ticks it skips from now on, or no longer
 
     def _ack(self, clock: sim_clock_t, next_seq: int) -> sim_ack_t:
@@ -379,8 +377,6 @@ class LockstepParticipant:
         signal.signal(signal.SIGTERM, stop)
         signal.signal(signal.SIGINT, stop)
         self._last_clock_wall = time.monotonic()
-        self._running = True
-        self._update_filter()
         self.heartbeat(heartbeat_t.STATE_STARTING)
         wait = InterruptedWait(self.lc)
         while not self.finished and not self._stop:

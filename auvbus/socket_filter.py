@@ -15,9 +15,7 @@ fragment of a large message, "LC03", or anything else: LCM itself deals with tho
 its seq is the last ack's, or at or past next_seq, or it is the final tick, or the plant does not
 honour next_seq); a clock of another run id always passes, so the participant still counts it.
 
-`attach(lc, ...)` finds the LCM instance's receive socket (the UDP socket bound to the URL's
-port that the instance opened: `receive_socket_fds` before and after creating it) and attaches
-the program; memq:// and other providers have no socket and are left as they are.
+auvbus.udpm.GroupBus keeps the filter of its socket to its subscriptions and a clock gate.
 """
 from __future__ import annotations
 
@@ -169,33 +167,7 @@ def plain(channel: str) -> bool:
     return bool(_PLAIN.fullmatch(channel))
 
 
-def udpm_port(url: str) -> Optional[int]:
-    """The UDP port of an LCM udpm:// URL (LCM's default 7667), None for other providers."""
-    m = re.fullmatch(r"udpm://([^:?]*)(?::(\d+))?(\?.*)?", url)
-    if not m:
-        return None
-    return int(m.group(2)) if m.group(2) else 7667
-
-
-def receive_socket_fds(port: int) -> set[int]:
-    """This process's UDP sockets bound to `port` (LCM's receive sockets on that bus)."""
-    out = set()
-    for name in os.listdir("/proc/self/fd"):
-        fd = int(name)
-        try:
-            if not os.readlink(f"/proc/self/fd/{name}").startswith("socket:"):
-                continue
-            s = socket.socket(fileno=os.dup(fd))
-        except OSError:
-            continue
-        try:
-            if s.type == socket.SOCK_DGRAM and s.family == socket.AF_INET and s.getsockname()[1] == port:
-                out.add(fd)
-        except OSError:
-            pass
-        finally:
-            s.close()
-    return out
+PASS_ALL = struct.pack("=HBBI", RET_K, 0, 0, ACCEPT)  # a program that passes every datagram
 
 
 def set_filter(fd: int, code: bytes) -> None:
@@ -207,38 +179,3 @@ def set_filter(fd: int, code: bytes) -> None:
         s.setsockopt(socket.SOL_SOCKET, SO_ATTACH_FILTER, prog)
     finally:
         s.close()
-
-
-class ReceiveFilter:
-    """The filter of one LCM instance's receive socket, kept to its subscriptions.
-
-    Made before the instance (`ReceiveFilter(url)` notes the sockets already open on the URL's
-    port); `locate()`, called right after the instance's first subscription (when LCM opens its
-    socket), takes the one new socket as the instance's. With none or several new ones (another
-    provider than udpm, another instance made meanwhile), nothing is filtered: the process then
-    reads everything, as without a filter. `update` calls the kernel only when the program changes."""
-
-    def __init__(self, url: str) -> None:
-        self.port = udpm_port(url or os.environ.get("LCM_DEFAULT_URL", "") or "udpm://")
-        self._before = receive_socket_fds(self.port) if self.port is not None else set()
-        self.fd: Optional[int] = None
-        self._code: Optional[bytes] = None
-
-    def locate(self) -> Optional[int]:
-        """The instance's receive socket (call once, after its first subscription)."""
-        if self.port is not None:
-            new = receive_socket_fds(self.port) - self._before
-            self.fd = next(iter(new)) if len(new) == 1 else None
-        return self.fd
-
-    def update(self, channels: Iterable[str], clock: Optional[ClockGate] = None) -> bool:
-        """Passes only `channels` (and SIM_CLOCK per `clock`) from now on; False when nothing is
-        filtered (no socket of ours found, or a channel LCM would read as a pattern)."""
-        channels = set(channels)
-        if self.fd is None or not all(plain(c) for c in channels | ({clock.channel} if clock else set())):
-            return False
-        code = program(channels, clock)
-        if code != self._code:
-            set_filter(self.fd, code)
-            self._code = code
-        return True

@@ -114,14 +114,12 @@ def participant_mode() -> dict:
         handled["ticks"].append(c.seq)
         if c.seq == 0:
             p.answer_next(20)
-    p = LockstepParticipant("probe", BusConfig(URL, run_id=77), on_tick)
-    p.subscribe("AUV_NAV", nav_t, lambda _m: handled.__setitem__("nav", handled["nav"] + 1))
     acks = []
     tx = lcm.LCM(URL)
-    listener = lcm.LCM(URL)
+    listener = lcm.LCM(URL)  # before the participant: its LCM self-test is not the participant's to drop
     listener.subscribe("SIM_ACK", lambda _c, d: acks.append(sim_ack_t.decode(d).seq))
-    p._running = True  # as run() does, without its loop
-    p._update_filter()
+    p = LockstepParticipant("probe", BusConfig(URL, run_id=77), on_tick)
+    p.subscribe("AUV_NAV", nav_t, lambda _m: handled.__setitem__("nav", handled["nav"] + 1))
     nav = nav_t()
     nav.utime = 1
     for _ in range(NOISE):
@@ -140,7 +138,7 @@ def participant_mode() -> dict:
     while time.monotonic() < deadline:
         p.lc.handle_timeout(20)
         listener.handle_timeout(0)
-    return {"handled": handled, "acks": acks, "drops": socket_drops(os.getpid(), [p._filter.fd])}
+    return {"handled": handled, "acks": acks, "drops": socket_drops(os.getpid(), [p.lc.fileno()])}
 
 
 def plant_mode(config: str) -> dict:
