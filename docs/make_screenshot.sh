@@ -6,6 +6,8 @@
 #   docs/recording.png       scenarios/poi_survey.yaml (the demo) at 450 s: mapping POI 1, the survey
 #                            and POI 0 behind it (the README's picture)
 #   docs/recording_cs1.png   scenarios/cs1_sway_100mm.yaml at 3 s: the sway pair pushing, the step begun
+#   docs/plan_view.png       the demo's plan_view.png (auvsim.plots.plan_view), of the same run as
+#                            docs/recording.png: the whole mission from above
 #
 # Needs, besides `make setup` (the simulator and .venv):
 #   Debian 12:  apt-get install -y mesa-vulkan-drivers
@@ -46,8 +48,14 @@ fi
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-run() {  # run SCENARIO -> prints its run folder
-  timeout 600 .venv/bin/auvsim run "$1" --runs-dir "$tmp" --print-run-dir --quiet --no-plot | tail -n 1
+run() {  # run SCENARIO [OPTION...] -> prints its run folder
+  timeout 600 .venv/bin/auvsim run "$@" --runs-dir "$tmp" --print-run-dir --quiet | tail -n 1
 }
-render "$(run scenarios/poi_survey.yaml)" 450 docs/recording.png Pose
-render "$(run scenarios/cs1_sway_100mm.yaml)" 3 docs/recording_cs1.png Pose
+demo=$(run scenarios/poi_survey.yaml)
+render "$demo" 450 docs/recording.png Pose
+if [ ! -f "$demo/plan_view.png" ]; then
+  echo "make_screenshot: $demo/plan_view.png: the demo's run drew no plan view" >&2
+  exit 1
+fi
+cp "$demo/plan_view.png" docs/plan_view.png
+render "$(run scenarios/cs1_sway_100mm.yaml --no-plot)" 3 docs/recording_cs1.png Pose

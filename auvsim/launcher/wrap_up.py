@@ -89,7 +89,8 @@ if sys.stdin.readline().strip() != "go":
     sys.exit(0)
 run_dir, out, prefix = sys.argv[1:4]
 try:
-    build_recording(Path(run_dir), Path(out), channel_prefix=prefix)
+    if sys.argv[4:] != ["track"]:  # "track": the live recorder wrote the recording, the GeoJSON is left
+        build_recording(Path(run_dir), Path(out), channel_prefix=prefix)
 except ReplayInputError as e:
     if e.exit_code == 1:  # the run ended before the plant published anything
         print("auvsim: no recording: the log holds none of the recorded channels (the run ended before the "
@@ -160,13 +161,15 @@ class Extras:
         self.children: dict[str, _Extra] = {}
 
     def start(self, part: str, cpus: Optional[set[int]] = None) -> None:
-        """Starts the child of `part` ("summary plot", "recording") unless it runs already."""
+        """Starts the child of `part` ("summary plot", "recording", "track": track.geojson alone)
+        unless it runs already."""
         if part in self.children:
             return
         d = self.run_dir
         argv = ([sys.executable, "-c", PLOT_CHILD, str(d / "bus.lcmlog"), str(d / "summary.png"), self.title,
                  self.prefix] if part == "summary plot" else
-                [sys.executable, "-c", RECORDING_CHILD, str(d), str(d / "recording.rrd"), self.prefix])
+                [sys.executable, "-c", RECORDING_CHILD, str(d), str(d / "recording.rrd"), self.prefix]
+                + (["track"] if part == "track" else []))
         self.children[part] = _Extra(part, argv, cpus)
 
     def warm(self, parts: list[str], run_cpus: Optional[set[int]]) -> None:
@@ -244,6 +247,9 @@ class WrapUp:
         own recording, and a wrap-up that finds it missing starts the child then)."""
         o = self.run.options
         parts = (["summary plot"] if o.plots else []) + (["recording"] if o.recorder == "after" else [])
+        mission = self.run.scenario.mission
+        if o.recorder == "live" and mission is not None and mission.origin.latitude_deg is not None:
+            parts.append("track")   # track.geojson from the log, beside the live recorder's recording
         if parts:
             self.extras = Extras(run_dir, self.title(), o.channel_prefix)
             self.extras.warm(parts, self.run.cpus)
@@ -376,9 +382,13 @@ class WrapUp:
         log = run_dir / "bus.lcmlog"
         rrd = run_dir / "recording.rrd"
         build_rrd = log.exists() and self.run.options.recorder != "none" and not rrd.exists()
+        mission = self.run.scenario.mission
+        # the live recorder's recording: track.geojson from the log still (the recording child writes it)
+        track = (log.exists() and self.run.options.recorder != "none" and not build_rrd and mission is not None
+                 and mission.origin.latitude_deg is not None and not (run_dir / "track.geojson").exists())
         plot = plot and log.exists()
         if not self.run.options.quiet:
-            extras = (["plot"] if plot else []) + (["recording"] if build_rrd else [])
+            extras = (["plot"] if plot else []) + (["recording"] if build_rrd else []) + (["track"] if track else [])
             print(f"auvsim: {'finishing the run folder' if self.finishing else 'the run has ended'}; writing metrics"
                   + (f", {' and '.join(extras)} (Ctrl-C skips the {' and '.join(extras)})" if extras else ""),
                   file=sys.stderr, flush=True)
@@ -449,7 +459,7 @@ class WrapUp:
         tmp = run_dir / "metrics.json.tmp"
         tmp.write_text(json.dumps(metrics, indent=2))
         tmp.replace(run_dir / "metrics.json")  # whole or not at all
-        pending = (["summary plot"] if plot else []) + (["recording"] if build_rrd else [])
+        pending = (["summary plot"] if plot else []) + (["recording"] if build_rrd else []) + (["track"] if track else [])
         try:
             self.phase = "extras"
             if self.skip_signal is not None or timed_out:
@@ -466,7 +476,7 @@ class WrapUp:
             self.skip_signal = self.skip_signal or str(e)
             self.stop_extras()  # before their files are removed: a child still drawing is ended first
             for part, path in (("summary plot", run_dir / "summary.png"), ("summary plot", run_dir / "plan_view.png"),
-                               ("recording", rrd)):
+                               ("recording", rrd), ("track", run_dir / "track.geojson")):
                 if part in pending:
                     path.unlink(missing_ok=True)  # a partial file is no file
             if pending:

@@ -3,7 +3,7 @@ run's log draws: the demo mission cut to 40 s recorded live, then its bus.lcmlog
 second file; both have the same entities with the same components (hidden targets, the survey area
 and swath, the /geo entities of mission.origin), and the same blueprint: the top-down camera over
 the mission and the Map tab. The live recorder's vehicle comes from recorder.json, the replay's
-from scenario.resolved.yaml."""
+from scenario.resolved.yaml. The run leaves track.geojson all the same."""
 from __future__ import annotations
 
 import json
@@ -58,6 +58,18 @@ def recordings(tmp_path_factory):
                        text=True, timeout=RUN_TIMEOUT_S, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stderr
     return spec, run_dir / "recording.rrd", replay
+
+
+def test_a_live_recorded_run_with_an_origin_leaves_track_geojson(recordings):
+    """The live recorder writes the recording; the wrap-up's recording child still writes
+    track.geojson from the log: the true track starts at the origin (the vehicle starts at NED
+    (0, 0)), to 1e-8 deg (about a millimetre)."""
+    spec, live_rrd, _replay = recordings
+    doc = json.loads((live_rrd.parent / "track.geojson").read_text())
+    truth = next(f for f in doc["features"] if f["properties"].get("source") == "truth")
+    lon, lat = truth["geometry"]["coordinates"][0]
+    origin = spec["mission"]["origin"]
+    assert (lat, lon) == pytest.approx((origin["latitude_deg"], origin["longitude_deg"]), abs=1e-8)
 
 
 def test_the_live_recording_has_the_replays_entities_and_components(recordings):
