@@ -222,18 +222,27 @@ class PoolEngine:
                 except Exception as e:  # noqa: BLE001
                     yield {"index": task.index, "status": "failed", "reason": f"{type(e).__name__}: {e}"}
             if broken:
-                yield from self._after_break(broken)
+                yield from self._after_break(broken, control)
             self._guard(control, guard_s)
 
-    def _after_break(self, broken: list[Task]) -> Iterator[dict]:
-        """A killed worker breaks the whole pool: the killed run is a row, the others run again."""
+    def _after_break(self, broken: list[Task], control: Path) -> Iterator[dict]:
+        """A killed worker breaks the whole pool: the killed run is a row, the others run again. A
+        run whose worker died while it ran (its pid file is left: the guard's kill, or a kill -9 or
+        the OOM killer from outside) is a failed row too, never run again."""
         pending = broken + list(self.futures.values())
         self.futures.clear()
         self.pool.shutdown(wait=True, cancel_futures=True)
+        died = running_pids(control)
         again = []
         for t in pending:
             if t.index in self.killed:
                 yield {"index": t.index, "status": "failed", "reason": self.killed[t.index]}
+            elif t.index in died:
+                (control / f"{t.index}.pid").unlink(missing_ok=True)
+                (control / f"{t.index}.run").unlink(missing_ok=True)
+                yield {"index": t.index, "status": "failed", "host": socket.gethostname(),
+                       "reason": f"its worker (pid {died[t.index]}) died while the run went (killed from outside?); "
+                                 f"the run's processes ended with it"}
             else:
                 again.append(t)
         if again:
