@@ -305,9 +305,11 @@ def test_cases_are_crossed_with_the_grid_and_the_replicates_cases_outermost(tmp_
 
 def test_cases_alone_make_a_sweep_and_a_case_may_be_the_base_as_it_is(tmp_path):
     plan = read_sweep(_write(tmp_path, {"cases": [{"name": "as it is"},
-                                                  {"name": "buoyant", "vehicle.overrides.net_buoyancy_n": 30.0}]}))
+                                                  {"name": "buoyant", "vehicle.overrides.net_buoyancy_n": 30.0},
+                                                  {"name": "deeper", "initial_state.position_ned_m": [0.0, 0.0, 3.0]}]}))
     from auvsim.schema import standalone_mapping
-    assert [v.case.name for v in plan.variants] == ["as it is", "buoyant"]
+    assert [v.case.name for v in plan.variants] == ["as it is", "buoyant", "deeper"]
+    assert plan.variants[2].data["initial_state"]["position_ned_m"] == [0.0, 0.0, 3.0]  # a vector as a whole
     base = standalone_mapping(BASE)
     def inputs(data: dict) -> dict:
         return {k: v for k, v in data.items() if k not in ("name", "description")}
