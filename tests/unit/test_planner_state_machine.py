@@ -65,9 +65,11 @@ def line_course(ref) -> float:
 def run(planner, vehicle, limit_s=20000.0, on_output=None):
     outputs, t, worst = [], 0.0, 0.0
     while t < limit_s:
-        t0 = time.perf_counter()
+        # The step's CPU time, not its wall time: on a loaded machine the wall time also counts
+        # the time this thread waited for a CPU, which says nothing about the planner's work.
+        t0 = time.thread_time()
         out = planner.step(t, vehicle.nav(), vehicle.energy_j)
-        worst = max(worst, time.perf_counter() - t0)
+        worst = max(worst, time.thread_time() - t0)
         outputs.append(out)
         if out.done:
             break
@@ -269,9 +271,9 @@ def test_planning_is_fast_with_many_pois():
     for n in (8, 25):
         pois = tuple(Poi(i, (10.0 * (i % 5), 12.0 * (i // 5), SEABED_M)) for i in range(n))
         config = MissionConfig(mapping=mapping(LanePolicy.SWAY_BETWEEN_LANES), known_pois=pois)
-        t0 = time.perf_counter()
+        t0 = time.thread_time()  # CPU time: see run()
         out = MissionPlanner(config).step(0.0, Nav(0.0))
-        assert time.perf_counter() - t0 < 0.5
+        assert time.thread_time() - t0 < 0.5
         assert len(out.plan.visit_order) == n and out.plan_changed
 
 
