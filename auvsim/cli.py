@@ -205,8 +205,8 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("sweep", help="run a sweep file, or a scenario over a grid of --set values",
                        description="Run a sweep file (docs/sweeps.md: a base scenario, cases (values that go "
-                                   "together), grid axes, samples, replicates, what each run keeps, pass/fail criteria), or SCENARIO once per "
-                                   "combination of the --set values; runs go side by side (-j) on this machine or "
+                                   "together), grid axes, samples, replicates, what each run keeps, pass/fail "
+                                   "criteria), or SCENARIO once per combination of the --set values; runs go side by side (-j) on this machine or "
                                    "on Ray; print a table and write sweep.csv / sweep.json (and summary.csv over "
                                    "replicates) next to the run folders. Exit 0 every run ok (and passed), 1 some "
                                    "did not or the sweep was interrupted, 2 bad input (nothing started). Example: "
