@@ -36,7 +36,7 @@
 #include "auv/run_info_t.hpp"
 #include "auv/sim_ack_t.hpp"
 #include "auv/sim_clock_t.hpp"
-#include "group_receiver.hpp"
+#include "node/group_receiver.hpp"
 #include "node/run_id.hpp"
 
 namespace {

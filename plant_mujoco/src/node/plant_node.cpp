@@ -1,6 +1,7 @@
 // PlantNode: LCM wiring and the clock around HullSim, CommandGate and TickPacer.
 #include "node/plant_node.hpp"
 
+#include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -62,12 +63,36 @@ PlantNode::PlantNode(const PlantConfig& cfg, NodeOptions options)
   run_id_ = options_.run_id;
   // Commands and acks are handled every tick; the capacity (LCM's default is 30 unhandled
   // messages per subscription) only matters if the plant itself is held up.
+  const std::vector<std::string> reads = {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK"), ch("AUV_HEARTBEAT"), ch("AUVSIM_RUN")};
+  std::string why;
+  if (std::all_of(reads.begin(), reads.end(), plainChannel) && group_.open(options_.lcm_url, &why, false) &&
+      group_.setFilter(reads)) {
+    via_lcm_ = false;
+    sink_ = [this](const std::string& channel, const uint8_t* data, int size, int64_t recv_utime) {
+      lcm::ReceiveBuffer rbuf{const_cast<uint8_t*>(data), static_cast<uint32_t>(size), recv_utime};
+      if (channel == reads_[0]) onCommandRaw(&rbuf, channel);
+      else if (channel == reads_[1]) onAckRaw(&rbuf, channel);
+      else if (handshake_ && channel == reads_[2]) onHeartbeatRaw(&rbuf, channel);
+      else if (handshake_ && channel == reads_[3]) onRunInfoRaw(&rbuf, channel);
+    };
+    reads_ = reads;
+    return;
+  }
+  if (udpmPort(options_.lcm_url) >= 0) std::cerr << "plant: receiving through LCM (" << why << ")\n";
   lcm_.subscribe(ch("AUV_THRUSTER_CMD"), &PlantNode::onCommandRaw, this)->setQueueCapacity(kQueueCapacity);
   lcm_.subscribe(ch("SIM_ACK"), &PlantNode::onAckRaw, this)->setQueueCapacity(kQueueCapacity);
   heartbeat_sub_ = lcm_.subscribe(ch("AUV_HEARTBEAT"), &PlantNode::onHeartbeatRaw, this);
   heartbeat_sub_->setQueueCapacity(kQueueCapacity);
   run_info_sub_ = lcm_.subscribe(ch("AUVSIM_RUN"), &PlantNode::onRunInfoRaw, this);
-  filterReceiveSocket(options_.lcm_url, {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK"), ch("AUV_HEARTBEAT"), ch("AUVSIM_RUN")});
+  filterReceiveSocket(options_.lcm_url, reads);
+}
+
+int PlantNode::serve(int timeout_ms) {
+  if (via_lcm_) return lcm_.handleTimeout(timeout_ms);
+  pollfd pfd{group_.dataFd(), POLLIN, 0};
+  const int ready = poll(&pfd, 1, timeout_ms);
+  if (ready <= 0) return ready;
+  return group_.drain(sink_);
 }
 
 void PlantNode::setParticipants(const std::vector<std::string>& names) {
@@ -100,7 +125,7 @@ bool PlantNode::establishRunId() {
       publishHeartbeat(auv::heartbeat_t::STATE_STARTING, "waiting for AUVSIM_RUN (the run id)");
       last_beat = wallSeconds();
     }
-    if (lcm_.handleTimeout(200) < 0 && !stop_requested_) throw std::runtime_error("LCM receive failed");
+    if (serve(200) < 0 && !stop_requested_) throw std::runtime_error("LCM receive failed");
   }
   run_id_ = run_info_.run_id;
   std::string text = "plant: run id " + std::to_string(run_id_) + " from AUVSIM_RUN (" + run_info_.scenario + ")";
@@ -135,7 +160,7 @@ bool PlantNode::awaitParticipantHeartbeats() {
       last_beat = now;
     }
     const double wait_s = std::min(deadline, last_beat + 0.2) - now;
-    if (lcm_.handleTimeout(std::max(1, static_cast<int>(wait_s * 1000.0) + 1)) < 0 && !stop_requested_) {
+    if (serve(std::max(1, static_cast<int>(wait_s * 1000.0) + 1)) < 0 && !stop_requested_) {
       throw std::runtime_error("LCM receive failed");
     }
   }
@@ -333,7 +358,7 @@ bool PlantNode::waitForAcks() {
       last_clock = now;
     }
     const int wait_ms = static_cast<int>(std::min(deadline - now, 0.5) * 1000.0) + 1;
-    if (lcm_.handleTimeout(wait_ms) < 0) {
+    if (serve(wait_ms) < 0) {
       if (stop_requested_) return true;  // the signal interrupted the wait: stop normally
       return false;
     }
@@ -345,7 +370,7 @@ bool PlantNode::waitForAcks() {
 double PlantNode::Host::wallNowS() { return wallSeconds(); }
 
 void PlantNode::Host::serveBus(int timeout_ms) {
-  node_.lcm_.handleTimeout(timeout_ms);
+  node_.serve(timeout_ms);
   node_.maybeHeartbeat();
 }
 
@@ -443,9 +468,14 @@ int PlantNode::run() {
     publishHeartbeat(auv::heartbeat_t::STATE_FAULT, text);
     return kExitParticipantTimeout;
   }
-  lcm_.unsubscribe(heartbeat_sub_);
-  lcm_.unsubscribe(run_info_sub_);
-  filterReceiveSocket(options_.lcm_url, {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK")});  // what it reads now
+  handshake_ = false;
+  if (via_lcm_) {
+    lcm_.unsubscribe(heartbeat_sub_);
+    lcm_.unsubscribe(run_info_sub_);
+    filterReceiveSocket(options_.lcm_url, {ch("AUV_THRUSTER_CMD"), ch("SIM_ACK")});  // what it reads now
+  } else {
+    group_.setFilter({ch("AUV_THRUSTER_CMD"), ch("SIM_ACK")});
+  }
   if (!cfg_.clock.lockstep) {
     // No allocation in the tick loop: the pacer's statistics are fixed histograms and its
     // missed-tick details reserved up front.
@@ -484,7 +514,7 @@ int PlantNode::run() {
       }
     } else {
       // Real time: take whatever has arrived, without waiting.
-      while (lcm_.handleTimeout(0) > 0) {
+      while (serve(0) > 0) {
       }
     }
     if (final_tick) break;

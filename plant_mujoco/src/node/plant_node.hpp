@@ -21,6 +21,7 @@
 #include "auv/thruster_command_t.hpp"
 #include "hull/hull_sim.hpp"
 #include "node/command_gate.hpp"
+#include "node/group_receiver.hpp"
 #include "node/keep_awake.hpp"
 #include "node/side_thread.hpp"
 #include "node/tick_pacer.hpp"
@@ -107,6 +108,14 @@ class PlantNode {
   auv::run_info_t run_info_{};              // the first AUVSIM_RUN with a nonzero run id
   lcm::Subscription* heartbeat_sub_ = nullptr;  // both only until tick 0
   lcm::Subscription* run_info_sub_ = nullptr;
+  // On a udpm bus the plant reads its own socket (node/group_receiver.hpp), filtered to what it
+  // reads, and LCM only publishes; on another provider LCM receives (via_lcm_).
+  GroupReceiver group_;
+  bool via_lcm_ = true;
+  bool handshake_ = true;  // heartbeats and AUVSIM_RUN are read until tick 0
+  GroupReceiver::Sink sink_;
+  std::vector<std::string> reads_;  // the channels it reads: commands, acks, heartbeats, AUVSIM_RUN
+  int serve(int timeout_ms);  // as lcm_.handleTimeout: > 0 handled, 0 timeout, < 0 error or signal
   int64_t messages_received_ = 0;
   int64_t messages_dropped_ = 0;
   std::set<std::string> participant_set_;

@@ -1,5 +1,35 @@
-// GroupReceiver: see group_receiver.hpp.
-#include "group_receiver.hpp"
+// GroupReceiver: a process's own receive side on an LCM udpm:// bus, in its own thread (header-only:
+// the bus logger and the plant use it).
+//
+// LCM's own receive thread wakes for every datagram and hands each one to the main thread
+// through a pipe: for a logger, which reads everything, that was two wake-ups per burst of
+// messages, several bursts per tick. Here the datagrams queue in a socket of their own (`data`,
+// joined to the group as LCM joins it: bound to the group's address and port, SO_REUSEADDR,
+// the URL's recv_buf_size, kernel receive timestamps), which nobody waits on; a second socket
+// (`bell`) on the same group carries a kernel filter (node/socket_filter.hpp) that passes only
+// what the logger must answer (the SIM_CLOCKs it acks, heartbeats, AUVSIM_RUN). The logger
+// sleeps on the bell (or its 100 ms timer) and then takes everything queued on `data`, in the
+// order it arrived, with recvmmsg. The plant, which reads only commands and acks, has no bell: it
+// filters the data socket itself (setFilter) and waits on it (dataFd), instead of LCM's receive
+// thread handing each burst over through a pipe and a lock.
+//
+// A datagram is an LCM message per LCM's UDP multicast protocol: a short message ("LC02",
+// sequence number, channel, NUL, data), or a fragment of a large one ("LC03", sequence number,
+// message size, fragment offset, fragment number, fragment count; the first fragment carries the
+// channel), reassembled per sender and sequence number as LCM does. The kernel's count of
+// datagrams it could not queue (SO_MEMINFO's drops) is reported, so a log that misses a message
+// says so.
+#pragma once
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -11,10 +41,57 @@
 #include <cstring>
 #include <ctime>
 
+#include "node/socket_filter.hpp"
+
 namespace auvsim {
 
-namespace {
-constexpr int kBatch = 32;                 // datagrams per recvmmsg
+class GroupReceiver {
+ public:
+  // channel, data, size, receive time [us since the epoch]
+  using Sink = std::function<void(const std::string&, const uint8_t*, int, int64_t)>;
+
+  // Joins the group of the udpm:// URL (with a bell socket when `bell`); false (with `error` set)
+  // when the URL is not udpm or a socket cannot be set up.
+  bool open(const std::string& url, std::string* error, bool bell = true);
+  ~GroupReceiver();
+
+  int bellFd() const { return bell_fd_; }
+  int dataFd() const { return data_fd_; }
+  // The data socket passes only `channels` (no bell: the process waits on the data socket).
+  bool setFilter(const std::vector<std::string>& channels) { return attachFilter(data_fd_, lcmChannelFilter(channels)); }
+  // The bell passes `channels` and the clocks `gate` lets through (node/socket_filter.hpp).
+  bool setBell(const std::vector<std::string>& channels, const ClockGate& gate);
+  // Empties the bell (its datagrams only ring it).
+  void silenceBell();
+  // Hands every complete message queued on the data socket to `sink`, in arrival order; returns
+  // how many datagrams it read, -1 on a receive error.
+  int drain(const Sink& sink);
+  // Datagrams the kernel dropped on the data socket since it was opened (its buffer was full).
+  uint32_t overflows() const;
+
+ private:
+  struct Partial {
+    std::string channel;
+    std::vector<uint8_t> data;
+    uint32_t remaining = 0;
+    int64_t recv_utime = 0;
+  };
+  using Key = std::tuple<uint32_t, uint16_t, uint32_t>;  // sender address, port, message sequence number
+
+  int joinGroup(const in_addr& group, uint16_t port_be, int recv_buf_size, bool timestamps, std::string* error);
+  void datagram(const sockaddr_in& from, const uint8_t* buf, int size, int64_t recv_utime, const Sink& sink);
+
+  int data_fd_ = -1;
+  int bell_fd_ = -1;
+  std::map<Key, Partial> partials_;  // large messages being reassembled
+  std::vector<uint8_t> buffers_;     // kBatch datagrams of up to 64 KiB each
+};
+
+// ---------------------------------------------------------------------------------- definitions
+
+
+namespace group_receiver_detail {
+constexpr int kBatch = 16;                 // datagrams per recvmmsg (1 MiB of buffers)
 constexpr int kMaxDatagram = 65536;
 constexpr uint32_t kShortMagic = 0x4C433032;  // "LC02"
 constexpr uint32_t kLongMagic = 0x4C433033;   // "LC03"
@@ -24,17 +101,17 @@ constexpr uint32_t kMaxMessage = 1u << 28;  // LCM's largest message
 constexpr std::size_t kMaxChannel = 63;     // LCM's longest channel name
 constexpr std::size_t kMaxPartials = 64;    // large messages reassembled at once
 
-uint32_t be32(const uint8_t* p) { return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | p[3]; }
-uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1]); }
+inline uint32_t be32(const uint8_t* p) { return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | p[3]; }
+inline uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1]); }
 
-int64_t nowUs() {
+inline int64_t nowUs() {
   timeval tv{};
   gettimeofday(&tv, nullptr);
   return int64_t{tv.tv_sec} * 1000000 + tv.tv_usec;
 }
 
 // "udpm://ADDR:PORT?key=value&..." -> address, port, recv_buf_size (0: the kernel's default).
-bool parseUdpm(const std::string& url, in_addr* group, uint16_t* port_be, int* recv_buf_size) {
+inline bool parseUdpm(const std::string& url, in_addr* group, uint16_t* port_be, int* recv_buf_size) {
   const std::string scheme = "udpm://";
   if (url.rfind(scheme, 0) != 0) return false;
   std::string rest = url.substr(scheme.size());
@@ -61,14 +138,15 @@ bool parseUdpm(const std::string& url, in_addr* group, uint16_t* port_be, int* r
   }
   return true;
 }
-}  // namespace
+}  // namespace group_receiver_detail
+using namespace group_receiver_detail;
 
-GroupReceiver::~GroupReceiver() {
+inline GroupReceiver::~GroupReceiver() {
   if (data_fd_ >= 0) close(data_fd_);
   if (bell_fd_ >= 0) close(bell_fd_);
 }
 
-int GroupReceiver::joinGroup(const in_addr& group, uint16_t port_be, int recv_buf_size, bool timestamps,
+inline int GroupReceiver::joinGroup(const in_addr& group, uint16_t port_be, int recv_buf_size, bool timestamps,
                              std::string* error) {
   const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) {
@@ -98,7 +176,7 @@ int GroupReceiver::joinGroup(const in_addr& group, uint16_t port_be, int recv_bu
   return fd;
 }
 
-bool GroupReceiver::open(const std::string& url, std::string* error) {
+inline bool GroupReceiver::open(const std::string& url, std::string* error, bool bell) {
   in_addr group{};
   uint16_t port_be = 0;
   int recv_buf_size = 0;
@@ -107,10 +185,12 @@ bool GroupReceiver::open(const std::string& url, std::string* error) {
     return false;
   }
   // The bell first, passing nothing until setBell: no datagram can ring it before it is set.
-  bell_fd_ = joinGroup(group, port_be, 0, false, error);
-  if (bell_fd_ < 0 || !attachFilter(bell_fd_, {sock_filter{BPF_RET | BPF_K, 0, 0, 0}})) {
-    if (error->empty()) *error = std::string("SO_ATTACH_FILTER: ") + std::strerror(errno);
-    return false;
+  if (bell) {
+    bell_fd_ = joinGroup(group, port_be, 0, false, error);
+    if (bell_fd_ < 0 || !attachFilter(bell_fd_, {sock_filter{BPF_RET | BPF_K, 0, 0, 0}})) {
+      if (error->empty()) *error = std::string("SO_ATTACH_FILTER: ") + std::strerror(errno);
+      return false;
+    }
   }
   data_fd_ = joinGroup(group, port_be, recv_buf_size, true, error);
   if (data_fd_ < 0) return false;
@@ -118,17 +198,17 @@ bool GroupReceiver::open(const std::string& url, std::string* error) {
   return true;
 }
 
-bool GroupReceiver::setBell(const std::vector<std::string>& channels, const ClockGate& gate) {
+inline bool GroupReceiver::setBell(const std::vector<std::string>& channels, const ClockGate& gate) {
   return attachFilter(bell_fd_, lcmChannelFilter(channels, &gate));
 }
 
-void GroupReceiver::silenceBell() {
+inline void GroupReceiver::silenceBell() {
   char buf[64];
   while (recv(bell_fd_, buf, sizeof(buf), MSG_DONTWAIT) >= 0) {
   }
 }
 
-int GroupReceiver::drain(const Sink& sink) {
+inline int GroupReceiver::drain(const Sink& sink) {
   mmsghdr msgs[kBatch];
   iovec iov[kBatch];
   sockaddr_in from[kBatch];
@@ -163,7 +243,7 @@ int GroupReceiver::drain(const Sink& sink) {
   }
 }
 
-uint32_t GroupReceiver::overflows() const {
+inline uint32_t GroupReceiver::overflows() const {
   uint32_t info[SK_MEMINFO_VARS] = {};
   socklen_t len = sizeof(info);
   if (getsockopt(data_fd_, SOL_SOCKET, SO_MEMINFO, info, &len) < 0 || len <= SK_MEMINFO_DROPS * sizeof(uint32_t)) {
@@ -172,7 +252,7 @@ uint32_t GroupReceiver::overflows() const {
   return info[SK_MEMINFO_DROPS];
 }
 
-void GroupReceiver::datagram(const sockaddr_in& from, const uint8_t* buf, int size, int64_t recv_utime,
+inline void GroupReceiver::datagram(const sockaddr_in& from, const uint8_t* buf, int size, int64_t recv_utime,
                              const Sink& sink) {
   if (size < kShortHeader) return;
   const uint32_t magic = be32(buf);
