@@ -16,6 +16,13 @@ REPO = Path(__file__).resolve().parents[2]
 
 PR_SET_PDEATHSIG = 1
 
+# Every run process is single-threaded by design (a lockstep run's share one CPU), but numpy's
+# OpenBLAS starts a thread per CPU when it is imported, for matrix sizes no process of ours has (the
+# allocation's are 6 x N): one thread saves 15-55 ms of CPU per process that imports numpy at its
+# start (autopilot, mission planner, recorder; medians of 12 imports, 2-core box at load 7-8). A
+# value the user's environment sets wins.
+SINGLE_THREADED_ENV = {"OPENBLAS_NUM_THREADS": "1"}
+
 def plant_binary() -> Path:
     return Path(os.environ.get("AUVSIM_PLANT", REPO / "build" / "plant_mujoco" / "plant_mujoco"))
 
@@ -51,7 +58,8 @@ class Proc:
         with open(self.log_path, "wb") as log:
             try:
                 self.popen = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT,
-                                              stdin=subprocess.DEVNULL, env=env, start_new_session=True,
+                                              stdin=subprocess.DEVNULL, env=SINGLE_THREADED_ENV | env,
+                                              start_new_session=True,
                                               preexec_fn=before_exec)
             except OSError as e:
                 raise _Abort(f"cannot start {self.name} ({self.argv[0]}): {e.strerror}; run `make setup` first")
