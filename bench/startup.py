@@ -333,9 +333,21 @@ def load() -> str:
     return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} CPUs"
 
 
+def bytecode_note() -> str:
+    """What the environment does to Python's bytecode cache, which every figure below depends on:
+    with PYTHONDONTWRITEBYTECODE set and no cache written before, each process compiles its modules
+    from source at every start (20-65 ms of CPU a process, measured on a 2-core box at load 6-7)."""
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        return ("  note: PYTHONDONTWRITEBYTECODE is set, so no bytecode cache is written: each Python process "
+                "below compiles the modules it imports at every start")
+    return ""
+
+
 def main(runs: int = 5) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="auvsim-startup-"))
     print(f"== 5. start-up and fixed costs ({load()}; targets for a quiet 2-core box) ==")
+    if bytecode_note():
+        print(bytecode_note())
 
     # The processes as the launcher starts them (argv, environment, config files in the run folder).
     spec: dict[str, dict] = {}
