@@ -28,7 +28,9 @@ def run_scenario(path_or_resolved: Union[str, Path, "ResolvedScenario"], runs_di
     one), or a scenario already resolved (auvsim.schema.ResolvedScenario: a sweep's variant, say),
     run as it is. `options` are auvsim.launcher.RunOptions fields: lcm_url, channel_prefix,
     wall_timeout_s, quiet, recorder ('after', 'live', 'none'), spawn_viewer, plots (False: no
-    summary plot). Raises auvsim.launcher.RunRefused for a run that cannot start. Nothing was
+    summary plot), claim_wait_s (a lockstep run on one CPU waits up to this long for a free one;
+    auvsim.launcher.RunCancelled when stop_file appears or a signal comes first), stop_file,
+    started_file (touched once the run holds its CPU and starts). Raises auvsim.launcher.RunRefused for a run that cannot start. Nothing was
     started when either is raised."""
     from auvsim.launcher import Launcher, RunOptions
     from auvsim.schema import ResolvedScenario, load_scenario
