@@ -9,7 +9,7 @@ BUILD := build
 VPY := $(VENV)/bin/python
 DEMO_SCENARIO ?= scenarios/poi_survey.yaml
 
-.PHONY: setup demo test test-unit test-integration bench bench-startup bench-realtime bench-sweep bench-recording \
+.PHONY: setup demo test test-unit test-integration bench bench-startup bench-realtime bench-sweep bench-tick bench-recording \
         bench-identify case-study-figures clean
 
 setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
@@ -46,11 +46,15 @@ test-integration: setup
 
 bench: setup
 	$(VPY) bench/bench.py
+	$(VPY) bench/tick.py
 	$(VPY) bench/recording.py
 	$(VPY) bench/identify.py
 
 bench-sweep: setup
 	$(VPY) bench/sweep.py
+
+bench-tick: setup
+	$(VPY) bench/tick.py
 
 bench-recording: setup
 	$(VPY) bench/recording.py
