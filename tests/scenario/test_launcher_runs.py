@@ -159,7 +159,7 @@ def test_no_plot_leaves_the_summary_plot_out_and_the_rest_in(runner):
 HOST_KEYS = ("wall_time_s", "realtime_factor", "processes", "run_id", "bus", "cpus", "clock_timing")
 
 
-def test_a_resolved_scenario_runs_as_its_file_does_and_later_runs_find_their_bus_ready(tmp_path):
+def test_a_resolved_scenario_runs_as_its_file_does_and_later_runs_find_their_bus_ready(tmp_path, monkeypatch):
     """auvsim.run_scenario with the scenario resolved beforehand (as a sweep's worker does) gives
     the metrics the file gives (lockstep is deterministic; what measures the host aside). From a
     process's second run on, the next run's namespace agent is started while a run goes: it is
@@ -172,6 +172,9 @@ def test_a_resolved_scenario_runs_as_its_file_does_and_later_runs_find_their_bus
     path = tmp_path / "resolved.yaml"
     path.write_text(yaml.safe_dump(scenario("resolved", 1.0, commands={"stern": 0.2}), sort_keys=False))
     options = {"recorder": "none", "plots": False, "quiet": True}
+    # This process's runs so far (other tests' in-process runs) are not this test's: it counts
+    # from a process's first run, so it starts from a spare keeper that has seen none.
+    monkeypatch.setattr(launcher_run, "_SPARE", launcher_run.SpareNamespace())
     first = auvsim.run_scenario(path, tmp_path / "runs", **options)
     assert launcher_run._SPARE._spare is None  # one run: no spare
     second = auvsim.run_scenario(load_scenario(path), tmp_path / "runs", **options)
