@@ -35,7 +35,7 @@ demo: setup
 
 test: setup
 	ctest --test-dir $(BUILD) --output-on-failure
-	$(VENV)/bin/pytest -q tests
+	$(VENV)/bin/pytest -q --durations=15 tests
 
 test-unit: setup
 	$(VENV)/bin/pytest -q -m unit tests
