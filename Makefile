@@ -19,6 +19,9 @@ setup: $(BUILD)/.stamp-sysdeps $(VENV)/.stamp-installed
 	@cmake --build $(BUILD)
 	@$(VPY) -c 'import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()["purelib"], "auvsim_lcmtypes.pth").write_text(str(pathlib.Path("$(BUILD)/lcmtypes").resolve()) + "\n")'
 	@$(VPY) scripts/compile_autopilot_core.py  # the autopilot core with mypyc; nothing to do while it is current
+	@# Bytecode for every process's modules, so that a process does not compile them at each start
+	@# where PYTHONDONTWRITEBYTECODE is set (20-65 ms of CPU each); only changed files are compiled again.
+	@$(VPY) -m compileall -q -j 0 auvsim auvbus autopilot mission_planner scripted_references open_loop links viz $(BUILD)/lcmtypes
 
 $(BUILD)/.stamp-sysdeps: scripts/install_system_packages.sh
 	@bash scripts/install_system_packages.sh
