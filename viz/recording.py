@@ -26,7 +26,7 @@ channels:
     /mission/camera/footprint           camera footprints on the seabed while mapping (true pose)
     /mission/detections                 detected POIs so far + text (AUV_POI_DETECTION)
     /plots/position/{north,east,depth}/{truth,nav}, /plots/heading/{truth,nav}, /plots/altitude/nav
-    /plots/velocity/{truth,nav}         u, v, w, |V|
+    /plots/velocity/{u,v,w,speed}/{truth,nav}   body velocity components and |V| [m/s], a panel each
     /plots/autopilot/<dof>/{reference,measured,error}   while the DOF is enabled; yaw in degrees
     /plots/autopilot/demand             per DOF [N, N m]
     /plots/thrusters/command/{sent,applied}, /plots/thrusters/{thrust,power,energy}
@@ -102,6 +102,37 @@ COLOR_SWATH = (0, 190, 200, 25)
 COLOR_FOOTPRINT = (80, 220, 120, 45)
 COLOR_CURRENT = (0, 200, 255)     # the water current's arrow and its series: sky blue
 
+# Time series: one colour per quantity in every panel, the rule of the run's PNGs (summary.png,
+# auvsim/plots/style.py, which viz does not import; tests/viz/test_views_data.py checks that the
+# two agree). A signal's source: the truth blue (COLOR_TRUTH), the navigation orange (COLOR_NAV),
+# the reference green (COLOR_REFERENCE, as in the 3D view: the PNGs' black would not show on the
+# viewer's dark background), the autopilot's error light grey. A degree of freedom (the autopilot's
+# demand, the thrusters serving it) in Okabe and Ito's colours, as the PNGs: surge green, sway
+# reddish purple, heave sky blue, yaw vermillion.
+DOF_COLORS = {"surge": (0x00, 0x9E, 0x73), "sway": (0xCC, 0x79, 0xA7), "heave": (0x56, 0xB4, 0xE9),
+              "yaw": (0xD5, 0x5E, 0x00)}
+COLOR_ERROR = (200, 200, 200)
+COLOR_TOTAL = (235, 235, 235)     # a sum over thrusters (the energy's total)
+# Two thrusters serving the same DOF (fore and aft) share its colour: the first (the fore one) is a
+# wide line, the next ones narrow and lighter, drawn over it, so that curves that coincide (a pair
+# holding depth together) stay both visible.
+THRUSTER_WIDTH_FIRST_UI = 3.0
+THRUSTER_WIDTH_OTHER_UI = 1.25
+THRUSTER_TINT = 0.55              # the share of white mixed into the DOF's colour for the next ones
+# Legends: Rerun 0.41 draws a plot's legend inside the plot, over the data, in a corner. So the
+# panels whose lines are the sources above (Pose, Velocity, Autopilot) have none: their colours
+# are the same in every panel and a key beside them (KEY_ENTITY, a text panel in each tab's free
+# cell, key_text) says which is which, the vehicle's thrusters by name; hovering a line shows its
+# name. A legend in the top-left corner: the POIs' in the coverage panel, the thrusters' in the
+# Thrusters tab's first panel when the vehicle is not known (a log alone: Rerun's own colours).
+LEGEND_CORNER = rrb.Corner2D.LeftTop
+KEY_ENTITY = "/plots/key"
+KEY_VIEW_NAME = "Colours"
+
+# Body velocity: one panel per component, each with its truth and navigation.
+VELOCITY_COMPONENTS = (("u", "Surge u [m/s]"), ("v", "Sway v [m/s]"), ("w", "Heave w [m/s]"),
+                       ("speed", "Speed |V| [m/s]"))
+
 # Widths and sizes in ui points (pixels at 100 % UI scale, whatever the zoom): a mission of 50 m
 # and a hull of 3.5 m stay readable in the same view. The hull itself is to scale.
 TRACK_WIDTH_UI = 1.5          # true and navigation tracks, plan legs [ui points, radius]
@@ -150,6 +181,10 @@ CURRENT_REFERENCE_M_S = 0.2
 CURRENT_SPEED_ENTITY = "/plots/current/speed"
 CURRENT_DIRECTION_ENTITY = "/plots/current/direction"
 VIEW_TOP_NAME = "Top-down (north up)"
+REFERENCE_ENTITIES = ("/auv/reference/pose", "/auv/reference/line")
+# The top-down view's overrides that keep labels off (the reference is labelled in the 3D view)
+TOP_DOWN_UNLABELLED = {"/auv/reference/pose": [rr.Points3D.from_fields(show_labels=False)],
+                       "/auv/reference/line": [rr.LineStrips3D.from_fields(show_labels=False)]}
 FOV_Y_RAD = math.radians(55.0)    # the Rerun viewer's vertical field of view of a 3D view
 
 
@@ -257,6 +292,61 @@ class VehicleInfo:
         """Arrow length per newton: the strongest thruster at full thrust draws a quarter hull length."""
         top = max((t.max_thrust_n for t in self.thrusters), default=0.0)
         return 0.25 * self.length_m / top if top > 0 else 0.02
+
+
+def thruster_dof(t: Thruster) -> Optional[str]:
+    """The DOF a thruster serves, read from its direction in the body: along x surge, along y
+    sway, along z heave (its largest component); None for a thruster without a direction."""
+    d = [abs(c) for c in t.direction_body]
+    if not any(d):
+        return None
+    return ("surge", "sway", "heave")[d.index(max(d))]
+
+
+def _tint(c: Sequence[int], white: float) -> tuple[int, int, int]:
+    return tuple(int(round(x + (255 - x) * white)) for x in c[:3])
+
+
+def thruster_series_style(vehicle: VehicleInfo, names: Sequence[str]) -> Optional[tuple[list, list]]:
+    """(colours, widths) of a per-thruster series with these names, in their order: each thruster
+    in the colour of the DOF it serves (DOF_COLORS), the first of a DOF (the foremost) wide, the
+    next ones narrow and lighter; None when the vehicle does not know every name (a log without
+    its scenario: Rerun's own colours)."""
+    known = {t.name: t for t in vehicle.thrusters}
+    if not names or any(n not in known for n in names):
+        return None
+    rank: dict[str, int] = {}
+    by_dof: dict[Optional[str], list[Thruster]] = {}
+    for t in vehicle.thrusters:
+        by_dof.setdefault(thruster_dof(t), []).append(t)
+    for group in by_dof.values():
+        for k, t in enumerate(sorted(group, key=lambda t: -t.position_body_m[0])):   # fore first
+            rank[t.name] = k
+    colors, widths = [], []
+    for n in names:
+        dof = thruster_dof(known[n])
+        base = DOF_COLORS[dof] if dof is not None else COLOR_ERROR
+        colors.append(base if rank[n] == 0 else _tint(base, THRUSTER_TINT))
+        widths.append(THRUSTER_WIDTH_FIRST_UI if rank[n] == 0 else THRUSTER_WIDTH_OTHER_UI)
+    return colors, widths
+
+
+def key_text(vehicle: Optional[VehicleInfo] = None) -> str:
+    """The plots' colour key (markdown): the sources, the DOFs, the vehicle's thrusters by name
+    (those without a vehicle that knows them are in Rerun's own colours, in a legend), the time axis."""
+    lines = ["**One colour per quantity, in every panel**", "",
+             "- **blue** truth (AUV_STATE), **orange** navigation (AUV_NAV; the autopilot's measured value)",
+             "- **green** reference, **grey** the autopilot's error",
+             "- demand, by DOF: **bluish green** surge, **reddish purple** sway, **sky blue** heave, **vermillion** yaw"]
+    v = vehicle or VehicleInfo()
+    if v.thrusters:
+        by_dof: dict[str, list[str]] = {}
+        for t in sorted(v.thrusters, key=lambda t: -t.position_body_m[0]):
+            by_dof.setdefault(thruster_dof(t) or "other", []).append(t.name)
+        parts = [f"{', '.join(by_dof[dof])} {dof}" for dof in (*DOF_COLORS, "other") if dof in by_dof]
+        lines.append("- thrusters, their DOF's colour: " + "; ".join(parts) + " (the first wide, the next narrow and lighter)")
+    lines += ["", "The time axis is Rerun's: +7m 30s is 450 s. The time panel and a hovered line read seconds."]
+    return "\n".join(lines) + "\n"
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -446,34 +536,46 @@ def make_blueprint(channels: Optional[Iterable[str]] = None, vehicle: Optional[V
                  FOOTPRINT_ENTITY: [trail_range], SWATH_ENTITY: [trail_range]}
     view3d = rrb.Spatial3DView(name=VIEW_3D_NAME, origin="/", contents=contents, overrides=overrides)
     eye, target = top_down_eye(vehicle)
-    top = rrb.Spatial3DView(name=VIEW_TOP_NAME, origin="/", contents=contents, overrides=overrides,
+    # From above, the reference's label sits on the POI's and the vehicle's: it is labelled in the 3D view only
+    top_overrides = {**overrides, **TOP_DOWN_UNLABELLED}
+    top = rrb.Spatial3DView(name=VIEW_TOP_NAME, origin="/", contents=contents, overrides=top_overrides,
                             eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=eye,
                                                            look_target=target, eye_up=[1.0, 0.0, 0.0]))
     events = rrb.TextLogView(name="Events", origin="/", contents=["+ /auv/**", "+ /mission/**"])
 
-    def ts(origin: str, name: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(origin=origin, name=name)
+    def ts(origin: str, name: str, legend: bool = False) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(origin=origin, name=name,
+                                  plot_legend=rrb.PlotLegend(corner=LEGEND_CORNER, visible=legend))
+
+    def key() -> rrb.TextDocumentView:
+        return rrb.TextDocumentView(origin=KEY_ENTITY, name=KEY_VIEW_NAME)
 
     tabs = []
     if have & {"AUV_STATE", "AUV_NAV"}:
         panels = [ts("/plots/position/north", "North [m]"), ts("/plots/position/east", "East [m]"),
-                  ts("/plots/position/depth", "Depth [m]"), ts("/plots/heading", "Heading [deg]"),
-                  ts("/plots/velocity", "Body velocity [m/s]")]
+                  ts("/plots/position/depth", "Depth [m]"), ts("/plots/heading", "Heading [deg]")]
         if "AUV_NAV" in have:
             panels.append(ts("/plots/altitude", "Altitude [m]"))
-        tabs.append(rrb.Grid(*panels, grid_columns=2, name="Pose"))
+        tabs.append(rrb.Grid(*panels, key(), grid_columns=2, name="Pose"))
+        tabs.append(rrb.Grid(*(ts(f"/plots/velocity/{c}", name) for c, name in VELOCITY_COMPONENTS), key(),
+                             grid_columns=2, name="Velocity"))
     if "AUV_AUTOPILOT_STATUS" in have:
         tabs.append(rrb.Grid(ts("/plots/autopilot/surge", "Surge [m]"), ts("/plots/autopilot/sway", "Sway [m]"),
                              ts("/plots/autopilot/heave", "Heave [m]"), ts("/plots/autopilot/yaw", "Yaw [deg]"),
-                             ts("/plots/autopilot/demand", "Demand [N, N m]"), grid_columns=2, name="Autopilot"))
+                             ts("/plots/autopilot/demand", "Demand [N, N m]"), key(), grid_columns=2,
+                             name="Autopilot"))
     if have & {"AUV_THRUSTER_STATE", "AUV_THRUSTER_CMD"}:
-        panels = [ts("/plots/thrusters/command", "Command [-1, 1]")]
+        panels = [("/plots/thrusters/command/sent", "Command sent [-1, 1]")] if "AUV_THRUSTER_CMD" in have else []
         if "AUV_THRUSTER_STATE" in have:
-            panels += [ts("/plots/thrusters/thrust", "Thrust [N]"), ts("/plots/thrusters/power", "Power [W]"),
-                       ts("/plots/thrusters/energy", "Energy [J]")]
-        tabs.append(rrb.Grid(*panels, grid_columns=2, name="Thrusters"))
+            panels += [("/plots/thrusters/command/applied", "Command applied [-1, 1]"),
+                       ("/plots/thrusters/thrust", "Thrust [N]"), ("/plots/thrusters/power", "Power [W]"),
+                       ("/plots/thrusters/energy", "Energy [J]")]
+        # the key names the vehicle's thrusters; without them (a log alone) a legend does, in the first panel
+        legend = vehicle is None or not vehicle.thrusters
+        tabs.append(rrb.Grid(*(ts(o, n, legend=legend and i == 0) for i, (o, n) in enumerate(panels)), key(),
+                             grid_columns=2, name="Thrusters"))
     if "AUV_MISSION_STATUS" in have:
-        tabs.append(rrb.Grid(ts("/plots/mission/coverage", "POI coverage [0..1]"), name="Mission"))
+        tabs.append(rrb.Grid(ts("/plots/mission/coverage", "POI coverage [0..1]", legend=True), name="Mission"))
     if vehicle is not None and vehicle.current and "AUV_STATE" in have:
         tabs.append(rrb.Grid(ts(CURRENT_SPEED_ENTITY, "Current at the CG: speed hypot(N, E) [m/s]"),
                              ts(CURRENT_DIRECTION_ENTITY, "Current at the CG: flows towards atan2(E, N) [deg from north]"),
@@ -574,6 +676,7 @@ class Recorder:
         self._trails = {e: _Trail(self._buffer(e, _segments, 6), trail_step_m) for e in TRAJECTORY_ENTITIES}
         self._thruster_index: dict[tuple, tuple] = {}  # names -> (indices into the message, unit directions)
         self._series_names: dict[str, tuple] = {}
+        self._autopilot_dofs: set[str] = set()
         self._nav_pose = [None, None, None, 0.0, 0.0, 0.0]  # last valid n, e, d, roll, pitch, yaw
         self._reference_key: Optional[tuple] = None
         self._watchdog: Optional[bool] = None
@@ -750,12 +853,28 @@ class Recorder:
         if len(b.rows) >= self.max_rows:
             b.send(self.rec)
 
-    def _series(self, entity: str, names: Sequence[str], colors: Optional[Sequence] = None) -> None:
-        """Static legend of a multi-series entity, logged when the names change."""
+    def _series(self, entity: str, names: Sequence[str], colors: Optional[Sequence] = None,
+                widths: Optional[Sequence[float]] = None) -> None:
+        """Static legend of a multi-series entity (names, colours, widths), logged when the names change."""
         key = tuple(names)
         if self._series_names.get(entity) != key:
             self._series_names[entity] = key
-            self.rec.log(entity, rr.SeriesLines(names=list(key), colors=colors), static=True)
+            self.rec.log(entity, rr.SeriesLines(names=list(key), colors=colors, widths=widths), static=True)
+
+    def _thruster_series(self, entity: str, names: Sequence[str], labels: Optional[Sequence[str]] = None,
+                         extra: Sequence[tuple[str, tuple]] = ()) -> None:
+        """Static legend of a per-thruster entity: each thruster in its DOF's colour
+        (thruster_series_style), then `extra` (name, colour) entries such as the total."""
+        key = (*(labels or names), *(n for n, _c in extra))
+        if self._series_names.get(entity) == key:
+            return
+        style = thruster_series_style(self.vehicle, names)
+        if style is None:
+            self._series(entity, key)
+            return
+        colors, widths = style
+        self._series(entity, key, [*colors, *(c for _n, c in extra)],
+                     [*widths, *(THRUSTER_WIDTH_OTHER_UI for _e in extra)])
 
     def _text(self, entity: str, utime: int, text: str, level: str = "INFO") -> None:
         self.rec.set_time(TIMELINE, duration=np.timedelta64(utime, "us"))
@@ -787,11 +906,14 @@ class Recorder:
             rec.log("/auv/body/thrusters", rr.Arrows3D.from_fields(
                 origins=[t.position_body_m for t in v.thrusters], labels=[t.name for t in v.thrusters],
                 colors=[COLOR_THRUST], show_labels=False), static=True)
-        for entity, color in (("/plots/position/north/truth", COLOR_TRUTH), ("/plots/position/east/truth", COLOR_TRUTH),
-                              ("/plots/position/depth/truth", COLOR_TRUTH), ("/plots/heading/truth", COLOR_TRUTH),
-                              ("/plots/position/north/nav", COLOR_NAV), ("/plots/position/east/nav", COLOR_NAV),
-                              ("/plots/position/depth/nav", COLOR_NAV), ("/plots/heading/nav", COLOR_NAV)):
-            rec.log(entity, rr.SeriesLines(names=[entity.rsplit("/", 1)[1]], colors=[color]), static=True)
+        # one colour per source in every panel: truth blue, navigation orange
+        quantities = ("/plots/position/north", "/plots/position/east", "/plots/position/depth", "/plots/heading",
+                      *(f"/plots/velocity/{c}" for c, _name in VELOCITY_COMPONENTS))
+        for base in quantities:
+            rec.log(base + "/truth", rr.SeriesLines(names=["truth"], colors=[COLOR_TRUTH]), static=True)
+            rec.log(base + "/nav", rr.SeriesLines(names=["nav"], colors=[COLOR_NAV]), static=True)
+        rec.log("/plots/altitude/nav", rr.SeriesLines(names=["nav"], colors=[COLOR_NAV]), static=True)
+        rec.log(KEY_ENTITY, rr.TextDocument(key_text(v), media_type=rr.MediaType.MARKDOWN), static=True)
         if v.seabed_depth_m is not None:  # on the timeline (each plan re-lays it): at the first message
             self._seabed_logged = True
             self._seabed_pending = (v.seabed_depth_m, v.initial_position_ned_m[:2], 25.0)
@@ -881,9 +1003,16 @@ class Recorder:
         row("/plots/position/east/truth", utime, (p[1],))
         row("/plots/position/depth/truth", utime, (p[2],))
         row("/plots/heading/truth", utime, (m.rpy[2] * DEG,))
-        u, v, w = m.velocity_body
-        self._series("/plots/velocity/truth", ("u truth", "v truth", "w truth", "|V| truth"))
-        row("/plots/velocity/truth", utime, (u, v, w, math.sqrt(u * u + v * v + w * w)))
+        self._velocity_rows(utime, m.velocity_body, "truth")
+
+    def _velocity_rows(self, utime: int, velocity_body: Sequence[float], source: str) -> None:
+        """u, v, w and |V| of the body velocity [m/s], one entity each (its panel), of `source`."""
+        u, v, w = velocity_body
+        row = self._row
+        row("/plots/velocity/u/" + source, utime, (u,))
+        row("/plots/velocity/v/" + source, utime, (v,))
+        row("/plots/velocity/w/" + source, utime, (w,))
+        row("/plots/velocity/speed/" + source, utime, (math.sqrt(u * u + v * v + w * w),))
 
     def _current(self, utime: int, p: tuple, current: Sequence[float]) -> None:
         """The horizontal current at the CG: its speed and direction, an arrow from the CG. Nothing
@@ -937,9 +1066,7 @@ class Recorder:
             if not self._seabed_logged and valid & VALID_DEPTH and math.isfinite(m.depth):
                 self._log_seabed(utime, m.depth + m.altitude, (pose[0] or 0.0, pose[1] or 0.0), 25.0)
         if valid & VALID_VELOCITY and _finite(m.velocity_body):
-            u, v, w = m.velocity_body
-            self._series("/plots/velocity/nav", ("u nav", "v nav", "w nav", "|V| nav"))
-            row("/plots/velocity/nav", utime, (u, v, w, math.sqrt(u * u + v * v + w * w)))
+            self._velocity_rows(utime, m.velocity_body, "nav")
         if pose[0] is not None and pose[2] is not None:
             position = (pose[0], pose[1], pose[2])
             self._trails["/auv/nav/trajectory"].add(utime, position)
@@ -959,10 +1086,11 @@ class Recorder:
             return
         names = tuple(m.names)
         row = self._row
-        self._series("/plots/thrusters/command/applied", [f"{n} applied" for n in names])
-        self._series("/plots/thrusters/thrust", names)
-        self._series("/plots/thrusters/power", names)
-        self._series("/plots/thrusters/energy", (*names, "total"))
+        thrusters = self._thruster_series
+        thrusters("/plots/thrusters/command/applied", names)
+        thrusters("/plots/thrusters/thrust", names)
+        thrusters("/plots/thrusters/power", names)
+        thrusters("/plots/thrusters/energy", names, extra=(("total", COLOR_TOTAL),))
         row("/plots/thrusters/command/applied", utime, tuple(m.command_applied))
         row("/plots/thrusters/thrust", utime, tuple(m.thrust))
         row("/plots/thrusters/power", utime, tuple(m.power))
@@ -991,7 +1119,7 @@ class Recorder:
         return cached
 
     def _on_thruster_cmd(self, utime: int, m) -> None:
-        self._series("/plots/thrusters/command/sent", [f"{n} sent" for n in m.names])
+        self._thruster_series("/plots/thrusters/command/sent", tuple(m.names))
         self._row("/plots/thrusters/command/sent", utime, tuple(m.command))
 
     def _on_reference(self, utime: int, m) -> None:
@@ -1042,10 +1170,15 @@ class Recorder:
                 continue
             k = DEG if dof == "yaw" else 1.0
             base = "/plots/autopilot/" + dof
+            if dof not in self._autopilot_dofs:   # its legend: reference green, measured orange, error grey
+                self._autopilot_dofs.add(dof)
+                for part, color in (("reference", COLOR_REFERENCE), ("measured", COLOR_NAV), ("error", COLOR_ERROR)):
+                    self.rec.log(f"{base}/{part}", rr.SeriesLines(names=[part], colors=[color]), static=True)
             row(base + "/reference", utime, (m.reference[i] * k,))
             row(base + "/measured", utime, (m.measured[i] * k,))
             row(base + "/error", utime, (m.error[i] * k,))
-        self._series("/plots/autopilot/demand", names)
+        self._series("/plots/autopilot/demand", names,
+                     [DOF_COLORS[n] for n in names] if all(n in DOF_COLORS for n in names) else None)
         row("/plots/autopilot/demand", utime, tuple(m.demand))
 
     def _on_mission_plan(self, utime: int, m) -> None:

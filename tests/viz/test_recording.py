@@ -89,7 +89,8 @@ def test_replayed_recording_holds_the_run(run_dir, log, replayed):
     # One row per 0.1 s of the 100 Hz ticks (and the last), stamped with the message's utime on
     # sim_time, for every per-tick entity.
     per_tick = ["/auv/body", "/auv/body/thrusters", "/plots/position/north/truth", "/plots/position/east/truth",
-                "/plots/position/depth/truth", "/plots/heading/truth", "/plots/velocity/truth",
+                "/plots/position/depth/truth", "/plots/heading/truth", "/plots/velocity/u/truth",
+                "/plots/velocity/v/truth", "/plots/velocity/w/truth", "/plots/velocity/speed/truth",
                 "/plots/thrusters/thrust", "/plots/thrusters/power", "/plots/thrusters/energy",
                 "/plots/thrusters/command/applied", "/plots/thrusters/command/sent", "/plots/autopilot/demand"]
     rows = round(SHORT_DURATION_S * 1e6 / RECORD_PERIOD_US) + 1
@@ -110,6 +111,11 @@ def test_replayed_recording_holds_the_run(run_dir, log, replayed):
     for part in ("reference", "measured", "error"):
         assert e[f"/plots/autopilot/sway/{part}"].rows == len(sway_on)
     assert not any(p.startswith("/plots/autopilot/surge") for p in e)
+    # |V| is the norm of the body velocity's components, row by row
+    uvw = np.array([[e[f"/plots/velocity/{c}/truth"].columns["Scalars:scalars"][i][0] for c in "uvw"]
+                    for i in range(rows)])
+    speed = np.array([r[0] for r in e["/plots/velocity/speed/truth"].columns["Scalars:scalars"]])
+    assert np.allclose(np.linalg.norm(uvw, axis=1), speed, rtol=1e-12, atol=0.0)
 
     # Paths: one segment per >= 1 cm of motion of the true CG and of the navigation estimate, sampled.
     assert e["/auv/state/trajectory"].rows == trail_rows([tuple(s.position_ned) for s in thinned(states)])
@@ -450,3 +456,44 @@ def test_plan_changes_are_on_the_timeline(tmp_path):
     check_plan_timeline(live)
     for path in ("/mission/plan/legs", "/mission/plan/waypoints", "/mission/plan/pois", "/world/seabed"):
         assert live[path].times_ns == rep[path].times_ns and live[path].columns == rep[path].columns, path
+
+
+def _packed(c) -> int:
+    """The packed 0xRRGGBBAA Rerun stores an opaque colour as."""
+    return (c[0] << 24) | (c[1] << 16) | (c[2] << 8) | 255
+
+
+def test_plot_series_have_one_colour_per_quantity(run_dir, replayed):
+    """The case study's recording: every pose and velocity panel's truth blue and navigation
+    orange; the autopilot's sway reference green, measured orange, error grey; the demand in the
+    DOFs' colours by name; each thruster in the colour of the axis it pushes along (x surge, y
+    sway, z heave), the foremost of a pair wide, the aft one narrow and lighter, in every thruster panel."""
+    from viz import recording as R
+    e = read_rrd(replayed)
+    for base in ("/plots/position/north", "/plots/position/east", "/plots/position/depth", "/plots/heading",
+                 "/plots/velocity/u", "/plots/velocity/v", "/plots/velocity/w", "/plots/velocity/speed"):
+        assert e[base + "/truth"].static["SeriesLines:colors"] == [_packed(R.COLOR_TRUTH)], base
+        assert e[base + "/nav"].static["SeriesLines:colors"] == [_packed(R.COLOR_NAV)], base
+    for part, colour in (("reference", R.COLOR_REFERENCE), ("measured", R.COLOR_NAV), ("error", R.COLOR_ERROR)):
+        assert e[f"/plots/autopilot/sway/{part}"].static["SeriesLines:colors"] == [_packed(colour)], part
+    demand = e["/plots/autopilot/demand"].static
+    assert demand["SeriesLines:colors"] == [_packed(R.DOF_COLORS[n]) for n in demand["SeriesLines:names"]]
+    thrusters = VehicleInfo.from_run_dir(run_dir).thrusters
+    assert {t.name for t in thrusters} == {"stern", "sway_fore", "sway_aft", "heave_fore", "heave_aft"}
+    axis_dof = {0: "surge", 1: "sway", 2: "heave"}
+    for entity in ("/plots/thrusters/thrust", "/plots/thrusters/power", "/plots/thrusters/command/sent",
+                   "/plots/thrusters/command/applied"):
+        st = e[entity].static
+        for name, colour, width in zip(st["SeriesLines:names"], st["SeriesLines:colors"], st["SeriesLines:widths"]):
+            t = next(t for t in thrusters if t.name == name)
+            dof = axis_dof[max(range(3), key=lambda i: abs(t.direction_body[i]))]
+            aft = any(o.name != name and axis_dof[max(range(3), key=lambda i: abs(o.direction_body[i]))] == dof
+                      and o.position_body_m[0] > t.position_body_m[0] for o in thrusters)
+            base = R.DOF_COLORS[dof]
+            want = tuple(round(c + (255 - c) * R.THRUSTER_TINT) for c in base) if aft else base
+            assert colour == _packed(want), (entity, name)
+            assert width == (R.THRUSTER_WIDTH_OTHER_UI if aft else R.THRUSTER_WIDTH_FIRST_UI), (entity, name)
+        assert [n.endswith("aft") for n in st["SeriesLines:names"]] == \
+            [w == R.THRUSTER_WIDTH_OTHER_UI for w in st["SeriesLines:widths"]], entity
+    energy = e["/plots/thrusters/energy"].static
+    assert energy["SeriesLines:names"][-1] == "total" and energy["SeriesLines:colors"][-1] == _packed(R.COLOR_TOTAL)

@@ -401,3 +401,146 @@ def test_top_down_camera_without_a_mission():
     v = VehicleInfo(length_m=4.0, seabed_depth_m=20.0, initial_position_ned_m=(1.0, 2.0, 3.0), known=True)
     eye, target = top_down_eye(v)
     assert target == [1.0, 2.0, 3.0] and eye == [1.0, 2.0, 3.0 - 24.0]
+
+
+def blueprint_view_list(bp, tmp: Path) -> list[dict]:
+    """The views of a blueprint as the viewer gets it (saved, read back with Rerun's reader), each
+    {"name": display name, "class": view class, "origin": its origin, "props": {property:
+    {component: value}}, "overrides": {entity: {component: value}}}."""
+    path = tmp / "blueprint.rbl"
+    bp.save(R.APPLICATION_ID, str(path))
+    from rerun.chunk import RrdReader
+    reader = RrdReader(path)
+    by_id: dict = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        parts = chunk.entity_path.strip("/").split("/")
+        if parts[0] != "view" or len(parts) < 2:
+            continue
+        rb = chunk.to_record_batch()
+        comps = {n: rb.column(n).to_pylist()[-1] for n in rb.schema.names if ":" in n}
+        view = by_id.setdefault(parts[1], {"props": {}, "overrides": {}})
+        rest = parts[2:]
+        if not rest:
+            view["class"] = comps.get("ViewBlueprint:class_identifier", [view.get("class")])[0]
+            view["name"] = comps.get("ViewBlueprint:display_name", [view.get("name")])[0]
+            view["origin"] = comps.get("ViewBlueprint:space_origin", [view.get("origin")])[0]
+        elif rest[:2] == ["ViewContents", "overrides"] and "visualizers" in rest:
+            entity = "/" + "/".join(rest[2:rest.index("visualizers")])
+            view["overrides"].setdefault(entity, {}).update(comps)
+        else:
+            view["props"].setdefault(rest[0], {}).update(comps)
+    return list(by_id.values())
+
+
+def blueprint_views(bp, tmp: Path) -> dict:
+    """blueprint_view_list by display name (the last of views of the same name)."""
+    return {v["name"]: v for v in blueprint_view_list(bp, tmp)}
+
+
+def test_legends_and_the_colour_key(tmp_path):
+    """Rerun draws a plot's legend inside the plot, over its data: the panels whose lines are the
+    sources (Pose, Velocity, Autopilot, Thrusters with a known vehicle) show none, a colour key sits
+    in each of those tabs instead; the POI coverage keeps its legend, top-left; without a vehicle the
+    thrusters' first panel names them in a legend. Body velocity is a panel per component, each with
+    two lines (truth, nav): no panel of eight."""
+    v = VehicleInfo(name="case_study", length_m=3.5, known=True, seabed_depth_m=SEABED_M, thrusters=(
+        R.Thruster("stern", (-1.75, 0.0, 0.0), (1.0, 0.0, 0.0), 60.0),
+        R.Thruster("sway_fore", (0.5, 0.0, 0.0), (0.0, 1.0, 0.0), 56.0),
+        R.Thruster("sway_aft", (-0.5, 0.0, 0.0), (0.0, 1.0, 0.0), 56.0)))
+    views = blueprint_views(make_blueprint(None, v), tmp_path)
+    series = {n: w for n, w in views.items() if w["class"] == "TimeSeries"}
+    assert {"Surge u [m/s]", "Sway v [m/s]", "Heave w [m/s]", "Speed |V| [m/s]"} <= set(series)
+    assert "Body velocity [m/s]" not in series
+    assert series["Surge u [m/s]"]["origin"] == "/plots/velocity/u"
+    for name, w in series.items():
+        legend = w["props"]["PlotLegend"]
+        assert legend["PlotLegend:corner"] == [rrb_corner("LeftTop")], name
+        assert legend["PlotLegend:visible"] == [name == "POI coverage [0..1]"], name
+    keys = [w for w in blueprint_view_list(make_blueprint(None, v), tmp_path) if w["class"] == "TextDocument"]
+    assert len(keys) == 4 and all(w["origin"] == R.KEY_ENTITY for w in keys)   # Pose, Velocity, Autopilot, Thrusters
+    # a log alone (no vehicle): the thrusters' colours are Rerun's, so their first panel has a legend
+    bare = blueprint_views(make_blueprint(None, None), tmp_path)
+    assert bare["Command sent [-1, 1]"]["props"]["PlotLegend"]["PlotLegend:visible"] == [True]
+    assert bare["Thrust [N]"]["props"]["PlotLegend"]["PlotLegend:visible"] == [False]
+
+
+def rrb_corner(name: str) -> int:
+    import rerun.blueprint as rrb
+    return getattr(rrb.Corner2D, name).value
+
+
+def test_the_key_names_the_colours_and_the_time_axis():
+    """The key says every source's colour and, for a vehicle, each thruster's DOF (read from the
+    axis it pushes along), and how Rerun writes a time on the plots' axis: 7 min 30 s is 450 s."""
+    v = VehicleInfo(thrusters=(R.Thruster("stern", (-1.75, 0, 0), (1, 0, 0)), R.Thruster("aft_lift", (-1, 0, 0), (0, 0, -1)),
+                               R.Thruster("bow_lift", (1, 0, 0), (0, 0, 1))))
+    text = R.key_text(v)
+    for words in ("**blue** truth", "**orange** navigation", "**green** reference", "**grey** the autopilot's error",
+                  "stern surge", "bow_lift, aft_lift heave"):
+        assert words in text, words
+    assert f"+7m 30s is {7 * 60 + 30} s" in text
+    assert "thrusters" not in R.key_text(VehicleInfo())
+
+
+def test_time_is_a_duration_timeline_in_seconds(mission_rrd, tmp_path):
+    """Every temporal row is on one timeline, sim_time, a duration (the viewer's time panel and
+    its hover read seconds, +450.0s; its plot axis writes whole minutes +7m): no second timeline
+    and no wall-clock log_time. A row's sim_time is its message's utime."""
+    from rerun.chunk import RrdReader
+    out = tmp_path / "t.rrd"
+    v = vehicle()
+    r = Recorder(open_stream(out, blueprint=make_blueprint(None, v)), v, flush_period_s=None)
+    for ch, m in mission_messages():
+        r.on_message(ch, m)
+    r.close()
+    timelines = set()
+    for chunk in RrdReader(out).stream():
+        if chunk.is_static:
+            continue
+        rb = chunk.to_record_batch()
+        for f in rb.schema:
+            if ":" not in f.name and not f.name.startswith("rerun.") and f.name != "row_id":
+                timelines.add((f.name, str(f.type)))
+    assert {n for n, _t in timelines} == {R.TIMELINE}, timelines
+    assert {t for _n, t in timelines} == {"duration[ns]"}, timelines
+    assert mission_rrd["/plots/position/north/truth"].times_ns[-1] == 40_000_000 * 1000   # the last tick, 40 s
+
+
+def test_the_reference_is_labelled_in_the_3d_view_only(tmp_path):
+    """From above, the reference's 'ref' sat on the POI's label and the vehicle: the top-down
+    view's overrides turn the labels of the reference's point and line off; the 3D view keeps them."""
+    views = blueprint_views(make_blueprint(None, vehicle()), tmp_path)
+    top, view3d = views[R.VIEW_TOP_NAME], views[R.VIEW_3D_NAME]
+    assert top["overrides"]["/auv/reference/pose"]["Points3D:show_labels"] == [False]
+    assert top["overrides"]["/auv/reference/line"]["LineStrips3D:show_labels"] == [False]
+    for entity in R.REFERENCE_ENTITIES:
+        assert entity not in view3d["overrides"], entity
+    # the trails keep their time range in both views
+    for entity in R.TRAJECTORY_ENTITIES:
+        assert entity in top["overrides"] and entity in view3d["overrides"], entity
+
+
+def test_plot_colours_agree_with_the_pngs():
+    """The recording's plots follow the PNGs' rule (auvsim/plots/style.py, which viz does not
+    import): the DOFs' colours are the same Okabe-Ito ones; the truth and the navigation are,
+    of the PNGs' palette, nearest to its truth blue and measured orange (CIE76), brighter for the
+    viewer's dark background; each shipped vehicle's thrusters serve the same DOF read from their
+    axis as from their names."""
+    from auvsim.plots import style
+
+    def rgb(h: str) -> tuple[int, int, int]:
+        return int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)
+    assert {d: R.DOF_COLORS[d] for d in R.DOF_COLORS} == {d: rgb(h) for d, h in style.DOF_COLOURS.items()}
+    palette = {n: rgb(getattr(style, n)) for n in ("BLACK", "ORANGE", "SKY_BLUE", "GREEN", "YELLOW", "BLUE",
+                                                   "VERMILLION", "PURPLE", "GREY")}
+    nearest = {ours: min(palette, key=lambda n: math.dist(lab(palette[n]), lab(ours)))
+               for ours in (R.COLOR_TRUTH, R.COLOR_NAV)}
+    assert palette[nearest[R.COLOR_TRUTH]] == rgb(style.TRUTH)
+    assert palette[nearest[R.COLOR_NAV]] == rgb(style.MEASURED)
+    checked = 0
+    for path in sorted((Path(__file__).resolve().parents[2] / "vehicles").glob("*.yaml")):
+        for name, t in ((yaml.safe_load(path.read_text()) or {}).get("thrusters") or {}).items():
+            ours = R.thruster_dof(R.Thruster(name, tuple(t["position_body_m"]), tuple(t["direction_body"])))
+            assert ours == style.thruster_dof(name), (path.name, name)
+            checked += 1
+    assert checked >= 5
