@@ -351,6 +351,15 @@ def key_text(vehicle: Optional[VehicleInfo] = None) -> str:
 
 # ----------------------------------------------------------------------------- helpers
 
+def _unwrapped_deg(angle_deg: float, near_deg: Optional[float]) -> float:
+    """angle_deg moved by whole turns to within 180 deg of near_deg (None: as it is), so that an
+    angle's curve does not jump 360 deg where it passes +-180 and two curves of one angle that
+    agree are drawn over each other."""
+    if near_deg is None or not (math.isfinite(near_deg) and math.isfinite(angle_deg)):
+        return angle_deg
+    return near_deg + math.remainder(angle_deg - near_deg, 360.0)
+
+
 def quat_xyzw_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     """ZYX Euler angles (body relative to NED) -> quaternion (x, y, z, w) rotating body vectors into NED."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
@@ -692,6 +701,9 @@ class Recorder:
         self._current_on = False                      # a current not zero has been recorded
         self._current_zero: Optional[tuple[int, int]] = None   # (first, last) utime of zero current before it
         self._current_direction: Optional[float] = None        # the last direction drawn [deg], unwrapped
+        self._heading_deg: Optional[float] = None   # the last true heading drawn [deg], unwrapped
+        self._nav_heading_deg: Optional[float] = None  # the last navigation heading drawn [deg], unwrapped
+        self._yaw_measured_deg: Optional[float] = None  # the autopilot's last measured yaw drawn [deg]
         self._found_targets: dict[int, tuple[int, float]] = {}   # target id -> (POI id, error [m])
         self._targets_missed_logged = False
         origin = self.vehicle.origin
@@ -1002,7 +1014,8 @@ class Recorder:
         row("/plots/position/north/truth", utime, (p[0],))
         row("/plots/position/east/truth", utime, (p[1],))
         row("/plots/position/depth/truth", utime, (p[2],))
-        row("/plots/heading/truth", utime, (m.rpy[2] * DEG,))
+        self._heading_deg = _unwrapped_deg(m.rpy[2] * DEG, self._heading_deg)
+        row("/plots/heading/truth", utime, (self._heading_deg,))
         self._velocity_rows(utime, m.velocity_body, "truth")
 
     def _velocity_rows(self, utime: int, velocity_body: Sequence[float], source: str) -> None:
@@ -1060,7 +1073,9 @@ class Recorder:
             row("/plots/position/depth/nav", utime, (m.depth,))
         if valid & VALID_ATTITUDE and _finite(m.rpy):
             pose[3], pose[4], pose[5] = m.rpy
-            row("/plots/heading/nav", utime, (m.rpy[2] * DEG,))
+            near = self._heading_deg if self._heading_deg is not None else self._nav_heading_deg
+            self._nav_heading_deg = _unwrapped_deg(m.rpy[2] * DEG, near)
+            row("/plots/heading/nav", utime, (self._nav_heading_deg,))
         if valid & VALID_ALTITUDE and math.isfinite(m.altitude):
             row("/plots/altitude/nav", utime, (m.altitude,))
             if not self._seabed_logged and valid & VALID_DEPTH and math.isfinite(m.depth):
@@ -1174,9 +1189,14 @@ class Recorder:
                 self._autopilot_dofs.add(dof)
                 for part, color in (("reference", COLOR_REFERENCE), ("measured", COLOR_NAV), ("error", COLOR_ERROR)):
                     self.rec.log(f"{base}/{part}", rr.SeriesLines(names=[part], colors=[color]), static=True)
-            row(base + "/reference", utime, (m.reference[i] * k,))
-            row(base + "/measured", utime, (m.measured[i] * k,))
-            row(base + "/error", utime, (m.error[i] * k,))
+            reference, measured = m.reference[i] * k, m.measured[i] * k
+            if dof == "yaw":   # on the true heading's branch, the reference on the measured value's
+                near = self._heading_deg if self._heading_deg is not None else self._yaw_measured_deg
+                measured = self._yaw_measured_deg = _unwrapped_deg(measured, near)
+                reference = _unwrapped_deg(reference, measured)
+            row(base + "/reference", utime, (reference,))
+            row(base + "/measured", utime, (measured,))
+            row(base + "/error", utime, (m.error[i] * k,))   # the autopilot's error: already the wrapped difference
         self._series("/plots/autopilot/demand", names,
                      [DOF_COLORS[n] for n in names] if all(n in DOF_COLORS for n in names) else None)
         row("/plots/autopilot/demand", utime, tuple(m.demand))
