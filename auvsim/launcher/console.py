@@ -2,8 +2,11 @@
 logs' last lines, the progress line."""
 from __future__ import annotations
 
+import os
+import shutil
 import signal
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -52,3 +55,17 @@ def print_progress(t_sim: float, wall: float, duration_s: float, final: bool = F
     line = f"  t = {t_sim:8.1f} / {d:.0f} s sim  ({100 * t_sim / d:5.1f} %)  {wall:6.1f} s wall  {rtf:7.1f}x real time"
     end = "\n" if final or not sys.stderr.isatty() else "\r"
     print(line, end=end, file=sys.stderr, flush=True)
+
+
+def auvsim_command() -> str:
+    """How to call this `auvsim` from the current folder, for the hints the launcher prints:
+    `auvsim` when that is the one on PATH, else its path relative to here when it lies below
+    (`.venv/bin/auvsim` in the repository), else its absolute path (a run started elsewhere)."""
+    script = Path(sys.executable).parent / "auvsim"
+    if not script.exists():
+        return "auvsim"
+    found = shutil.which("auvsim")
+    if found and Path(found).resolve() == script.resolve():
+        return "auvsim"
+    relative = os.path.relpath(script)
+    return str(script) if relative.startswith("..") else relative

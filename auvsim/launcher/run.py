@@ -19,7 +19,7 @@ import yaml
 from auvbus.channels import AUV_HEARTBEAT, AUV_NAV, DEFAULT_LCM_URL, SIM_CLOCK
 from auvbus.runid import RUN_ID_ENV
 from auvsim.isolation import IsolationUnavailable, RunNamespace
-from auvsim.launcher.console import ended_text, failure_report, signal_name
+from auvsim.launcher.console import auvsim_command, ended_text, failure_report, signal_name
 from auvsim.launcher.processes import DONE_FILE, RunContext, run_processes
 from auvsim.launcher.procs import _Abort
 from auvsim.launcher.run_folder import RunOptions, RunResult, input_files, make_run_dir, write_inputs, write_run_json
@@ -267,7 +267,7 @@ class Launcher:
             # The viewer would die at once: warn, and record to the file only.
             print(f"auvsim: warning: --spawn-viewer, but neither DISPLAY nor WAYLAND_DISPLAY is set, so no viewer "
                   f"can open here; the run goes on with the live recorder, which writes "
-                  f"{run_dir / 'recording.rrd'} (watch it afterwards: .venv/bin/auvsim view {run_dir} --web)",
+                  f"{run_dir / 'recording.rrd'} (watch it afterwards: {auvsim_command()} view {run_dir} --web)",
                   file=sys.stderr)
             self.spawn_viewer = False
         self.ns = ns

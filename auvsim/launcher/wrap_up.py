@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
 from auvsim.launcher.configs import mission_json
-from auvsim.launcher.console import print_progress
+from auvsim.launcher.console import auvsim_command, print_progress
 from auvsim.launcher.procs import _die_with_parent
 from auvsim.launcher.run_folder import RunResult
 from auvsim.launcher.startup import RunRefused
@@ -216,8 +216,9 @@ def closing_lines(run_dir: Path) -> list[str]:
             lines.append(f"{label}: {run_dir / name}")
     rrd = run_dir / "recording.rrd"
     if rrd.exists():
-        lines.append(f"recording: {rrd} (watch it: .venv/bin/auvsim view {run_dir}; on a machine without a display: "
-                     f".venv/bin/auvsim view {run_dir} --web)")
+        auvsim = auvsim_command()
+        lines.append(f"recording: {rrd} (watch it: {auvsim} view {run_dir}; on a machine without a display: "
+                     f"{auvsim} view {run_dir} --web)")
     return lines
 
 

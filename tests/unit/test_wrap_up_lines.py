@@ -52,3 +52,22 @@ def test_no_doc_hint_or_script_tells_anyone_to_run_rerun_on_a_file():
     assert BARE_RERUN.search("recording: x.rrd (open with: .venv/bin/rerun {rrd})")
     assert BARE_RERUN.search("(open it where there is a display: rerun FILE)")
     assert BARE_RERUN.search("    .venv/bin/rerun runs/<scenario>-<timestamp>/recording.rrd")
+
+
+def test_the_watch_command_works_from_the_folder_the_run_was_started_in(tmp_path, monkeypatch):
+    """The command the closing lines give runs from the current folder, wherever that is: from the
+    repository `.venv/bin/auvsim`, from elsewhere a path to the same program (a new user ran from
+    a scratch folder, where `.venv/bin/auvsim` named nothing)."""
+    import os
+    import shlex
+    import sys
+    from pathlib import Path
+
+    _touch(tmp_path, "recording.rrd")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    watch = closing_lines(tmp_path)[-1]
+    command = shlex.split(watch.split("(watch it: ", 1)[1].split(" view ", 1)[0])[0]
+    program = Path(command) if os.path.isabs(command) else elsewhere / command
+    assert program.resolve() == (Path(sys.executable).parent / "auvsim").resolve(), watch
