@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 from conftest import REPO, auvsim_command, wait_for
+from process_table import cmdline, descendants, live_processes, now_ticks
 
 BASE = REPO / "scenarios" / "cs3_buoyancy_0.yaml"  # case study 3: a depth step, lockstep at 100 Hz
 SWEEP_TIMEOUT_S = 180.0
@@ -97,57 +98,6 @@ def test_a_run_past_its_wall_time_limit_is_a_row_with_its_reason_and_the_others_
     assert long["status"] == "failed" and "wall-time limit" in long["reason"], long
 
 
-def _descendants(root: int) -> dict[int, tuple[str, int, str]]:
-    """{pid: (start time, process group, network namespace)} of every process under `root`."""
-    children: dict[int, list[int]] = {}
-    info = {}
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            netns = os.readlink(d / "ns" / "net")
-        except OSError:
-            continue
-        pid = int(d.name)
-        children.setdefault(int(stat[1]), []).append(pid)
-        info[pid] = (stat[19], int(stat[2]), netns)
-    out, todo = {}, [root]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            out[child] = info[child]
-            todo.append(child)
-    return out
-
-
-def _cmdline(pid: int) -> list[str]:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
-    except OSError:
-        return []
-
-
-def _now_ticks() -> int:
-    """The time since boot in the unit of /proc/<pid>/stat's start time (clock ticks)."""
-    return int(float(Path("/proc/uptime").read_text().split()[0]) * os.sysconf("SC_CLK_TCK"))
-
-
-def _alive() -> list[tuple[int, str, int, str]]:
-    """(pid, start time, process group, network namespace) of every live (not zombie) process."""
-    out = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            netns = os.readlink(d / "ns" / "net")
-        except OSError:
-            continue
-        if stat[0] != "Z":
-            out.append((int(d.name), stat[19], int(stat[2]), netns))
-    return out
-
-
 def test_ctrl_c_cancels_the_sweep_leaves_no_process_and_keeps_the_table(tmp_path):
     path = _sweep_file(tmp_path, {"grid": {"duration_s": [1800], "seed": [1, 2, 3, 4]}})
     runs = tmp_path / "runs"
@@ -157,11 +107,11 @@ def test_ctrl_c_cancels_the_sweep_leaves_no_process_and_keeps_the_table(tmp_path
         wait_for(lambda: len([p for p in runs.glob("*/*/logs/plant.log")
                               if "plant: progress t = " in p.read_text(errors="replace")]) == 2,
                  90.0, "two runs' progress", proc)
-        seen = _descendants(proc.pid)
-        snapshot = _now_ticks() + 1
+        seen = descendants(proc.pid, live_processes())
+        snapshot = now_ticks() + 1
         own_netns = os.readlink("/proc/self/ns/net")
-        namespaces = {ns for _, _, ns in seen.values() if ns != own_netns}
-        groups = {pgid for _, pgid, _ in seen.values()} - {os.getpgid(0)}
+        namespaces = {i.netns for i in seen.values() if i.netns != own_netns}
+        groups = {i.pgid for i in seen.values()} - {os.getpgid(0)}
         assert len(namespaces) == 2, seen  # each run its own network namespace
         # the two workers' sessions, and the logger, plant, references and autopilot of each run
         assert len(groups) >= 2 + 2 * 4, seen
@@ -182,10 +132,10 @@ def test_ctrl_c_cancels_the_sweep_leaves_no_process_and_keeps_the_table(tmp_path
     while True:
         # A process group id or a namespace's inode number is reused once free: a process that
         # started after the snapshot, while the sweep started no run, belongs to someone else.
-        alive = [a for a in _alive() if int(a[1]) <= snapshot]
-        left = [a for a in alive if a[0] in seen and seen[a[0]][0] == a[1]]
-        in_groups = [a for a in alive if a[2] in groups]
-        in_namespaces = [a for a in alive if a[3] in namespaces]
+        alive = {p: i for p, i in live_processes().items() if i.start <= snapshot}
+        left = [(p, i) for p, i in alive.items() if p in seen and seen[p].start == i.start]
+        in_groups = [(p, i) for p, i in alive.items() if i.pgid in groups]
+        in_namespaces = [(p, i) for p, i in alive.items() if i.netns in namespaces]
         if not (left or in_groups or in_namespaces) or time.monotonic() > deadline:
             break
         time.sleep(0.1)
@@ -215,7 +165,7 @@ def test_ray_local_mode_gives_the_process_pools_table(small_sweeps, tmp_path):
     session = f"_{proc.pid}"
     deadline = time.monotonic() + 10.0
     while True:
-        left = [a for a in _alive() if any(session in part and "session_" in part for part in _cmdline(a[0]))]
+        left = [p for p in live_processes() if any(session in part and "session_" in part for part in cmdline(p))]
         if not left or time.monotonic() > deadline:
             break
         time.sleep(0.2)

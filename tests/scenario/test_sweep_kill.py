@@ -13,37 +13,10 @@ from pathlib import Path
 import yaml
 
 from conftest import REPO, auvsim_command, wait_for
+from process_table import descendants, live_processes
 
 BASE = REPO / "scenarios" / "cs3_buoyancy_0.yaml"  # lockstep at 100 Hz
 LEFT_WAIT_S = 10.0  # the kernel's signals to the run's processes take a moment to be acted on
-
-
-def _procs() -> dict[int, tuple[int, str, int, str]]:
-    """{pid: (parent pid, start time, process group, network namespace)} of every live process."""
-    out = {}
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            netns = os.readlink(d / "ns" / "net")
-        except OSError:
-            continue
-        if stat[0] != "Z":
-            out[int(d.name)] = (int(stat[1]), stat[19], int(stat[2]), netns)
-    return out
-
-
-def _under(root: int, procs: dict) -> dict[int, tuple]:
-    children: dict[int, list[int]] = {}
-    for pid, (ppid, *_rest) in procs.items():
-        children.setdefault(ppid, []).append(pid)
-    out, todo = {}, [root]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            out[child] = procs[child]
-            todo.append(child)
-    return out
 
 
 def test_kill_9_of_a_running_runs_launcher_in_a_sweep_worker_leaves_nothing_of_the_run(tmp_path):
@@ -57,20 +30,20 @@ def test_kill_9_of_a_running_runs_launcher_in_a_sweep_worker_leaves_nothing_of_t
                              for p in runs.glob("*/*/logs/plant.log")), 90.0, "the first run's progress", proc)
         (pid_file,) = runs.glob("*/.control/0.pid")
         launcher = int(pid_file.read_text().split()[0])  # the worker, which runs the run's launcher
-        procs = _procs()
-        run = _under(launcher, procs)
+        procs = live_processes()
+        run = descendants(launcher, procs)
         own_netns = os.readlink("/proc/self/ns/net")
-        namespaces = {ns for *_rest, ns in run.values() if ns != own_netns}
-        groups = {pgid for _, _, pgid, _ in run.values()} - {procs[launcher][2], os.getpgid(0)}
+        namespaces = {i.netns for i in run.values() if i.netns != own_netns}
+        groups = {i.pgid for i in run.values()} - {procs[launcher].pgid, os.getpgid(0)}
         assert len(namespaces) == 1, run  # the run's network namespace
         assert len(run) >= 5, run  # at least its agent, logger, plant, references and autopilot
         os.kill(launcher, signal.SIGKILL)
         deadline = time.monotonic() + LEFT_WAIT_S
         while True:
-            now = _procs()  # a pid, group or namespace inode reused by a process started since is not ours
-            left = [p for p, info in run.items() if p in now and now[p][1] == info[1]]
-            in_groups = [p for p, info in now.items() if info[2] in groups and p not in run]
-            in_namespaces = [p for p, info in now.items() if info[3] in namespaces]
+            now = live_processes()  # a pid, group or namespace inode reused by a process started since is not ours
+            left = [p for p, info in run.items() if p in now and now[p].start == info.start]
+            in_groups = [p for p, info in now.items() if info.pgid in groups and p not in run]
+            in_namespaces = [p for p, info in now.items() if info.netns in namespaces]
             if not (left or in_groups or in_namespaces) or time.monotonic() > deadline:
                 break
             time.sleep(0.1)
