@@ -4,6 +4,8 @@ and sweep folders (what `auvsim compare` and a sweep that asks for figures call)
 from __future__ import annotations
 
 import math
+import re
+import textwrap
 from pathlib import Path
 from typing import Iterable, Optional, Sequence
 
@@ -12,10 +14,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from auvsim.compare.metrics import check_metric, display_unit, metric_value  # noqa: E402
-from auvsim.compare.runs import (CompareError, Run, case_labels, format_value, label, load_runs,  # noqa: E402
-                                 param_title, resolve_param, value, variants, varying)
+from auvsim.compare.runs import (CompareError, Run, case_labels, did_you_mean, format_value, label, load_runs,  # noqa: E402
+                                 param_title, resolve_param, unit_of, value, variants, varying)
 from auvsim.compare.signals import compact_names, known_signals, read_signal  # noqa: E402
 from auvsim.plots import style  # noqa: E402
 
@@ -24,6 +27,11 @@ from auvsim.plots import style  # noqa: E402
 VARIANT_COLOURS = (style.BLUE, style.VERMILLION, style.GREEN, style.ORANGE, style.PURPLE, style.SKY_BLUE,
                    style.BLACK, style.GREY)
 BAND_PERCENTILES = (5.0, 95.0)
+# More parameters than this that differ make a label too long to read: the variants are then named
+# by their scenario (and the title says what differs).
+MAX_LABEL_PARAMS = 3
+DEPTH_SIGNALS = ("position_ned_m.down", "nav.position_ned_m.down")
+_REFERENCE_DEPTH = re.compile(r"^references\.\d+\.pose_ned_m\.2$")
 
 
 def _numeric(v) -> bool:
@@ -50,11 +58,42 @@ def _colours(n: int) -> list:
     return [plt.get_cmap("viridis")(x) for x in np.linspace(0.0, 0.9, n)]
 
 
-def _labels(groups: list[tuple[tuple, list[Run]]], params: list[str], labels: Optional[dict]) -> list[str]:
+def by_scenario(runs: list[Run], params: list[str]) -> bool:
+    """Whether the variants are named by their scenario rather than by what differs: when more than
+    MAX_LABEL_PARAMS parameters differ, or when the runs come from different scenario files (not
+    the variants of one sweep)."""
+    one_sweep = len({r.sweep for r in runs}) == 1 and runs[0].sweep is not None
+    return len(params) > MAX_LABEL_PARAMS or (not one_sweep and len({r.name for r in runs}) > 1)
+
+
+def _stamp(run: Run) -> str:
+    """What the run folder's name adds to the scenario's name (the launcher's time stamp)."""
+    folder = run.path.name
+    rest = folder[len(run.name):].lstrip("-_") if folder.startswith(run.name) else folder
+    return rest or folder
+
+
+def scenario_labels(groups: list[tuple[tuple, list[Run]]]) -> list[str]:
+    """Each variant's scenario name, with its run folder's stamp where two variants share the name."""
+    names = [members[0].name for _, members in groups]
+    return [f"{n} ({_stamp(members[0])})" if names.count(n) > 1 else n for n, (_, members) in zip(names, groups)]
+
+
+def what_differs(params: list[str], shown: int = 5) -> str:
+    """`differ in duration, seabed depth, ... and 9 more`: the parameters by their titles."""
+    titles = list(dict.fromkeys(param_title(p)[0] for p in params))
+    more = len(titles) - shown
+    text = ", ".join(titles[:shown]) + (f" and {more} more" if more > 0 else "")
+    return f"{len(params)} parameters differ: {text}" if len(params) > 1 else f"what differs: {text}"
+
+
+def _labels(groups: list[tuple[tuple, list[Run]]], params: list[str], labels: Optional[dict],
+            named: bool = False) -> list[str]:
     out = []
-    for _key, members in groups:
+    names = scenario_labels(groups) if named else [None] * len(groups)
+    for (_key, members), name in zip(groups, names):
         given = [labels[str(r.path)] for r in members if labels and str(r.path) in labels]
-        text = given[0] if given else label(members[0], params)
+        text = given[0] if given else (name or label(members[0], params))
         if len(members) > 1:
             text = f"{text} ({len(members)} replicates)"
         out.append(text)
@@ -70,7 +109,22 @@ def _params(runs: list[Run], label_by: Optional[Sequence[str]]) -> list[str]:
 def check_signal(runs: list[Run], name: str) -> None:
     known = known_signals(runs[0])
     if name not in known:
-        raise CompareError(f"unknown signal '{name}'; known signals: {compact_names(list(known))}")
+        raise CompareError(f"unknown signal '{name}'{did_you_mean(name, list(known))}; "
+                           f"known signals: {compact_names(list(known))}")
+
+
+def shared_target_depth_m(runs: list[Run]) -> Optional[float]:
+    """The depth every run's references hold (`references.N.pose_ned_m.2`), when they hold one and
+    the same; None otherwise."""
+    depths = {v for r in runs for k, v in r.inputs.items() if _REFERENCE_DEPTH.match(k) and _numeric(v)}
+    per_run = [{v for k, v in r.inputs.items() if _REFERENCE_DEPTH.match(k)} for r in runs]
+    return float(depths.pop()) if len(depths) == 1 and all(per_run) else None
+
+
+def outside_legend(ax) -> None:
+    """The legend beside the axes, right of the data (constrained layout makes room for it)."""
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8)
 
 
 def plot_signal(runs: list[Run], name: str, ax, label_by: Optional[Sequence[str]] = None,
@@ -79,10 +133,11 @@ def plot_signal(runs: list[Run], name: str, ax, label_by: Optional[Sequence[str]
     colour), labelled by what differs between the variants."""
     check_signal(runs, name)
     params = _params(runs, label_by)
-    if not label_by:  # a sweep's named cases are labelled by their names (labels given win)
+    named = not label_by and by_scenario(runs, params)
+    if not label_by and not named:  # a sweep's named cases are labelled by their names (labels given win)
         labels = case_labels(runs, params) | (labels or {})
     groups = _ordered(runs, params)
-    for (_, members), colour, text in zip(groups, _colours(len(groups)), _labels(groups, params, labels)):
+    for (_, members), colour, text in zip(groups, _colours(len(groups)), _labels(groups, params, labels, named)):
         for i, r in enumerate(members):
             sig = known_signals(r).get(name)
             if sig is None:
@@ -92,8 +147,13 @@ def plot_signal(runs: list[Run], name: str, ax, label_by: Optional[Sequence[str]
                     label=text if i == 0 else None)
     ax.set_ylabel(known_signals(runs[0])[name].label)
     ax.set_xlabel("simulation time [s]")
+    if name in DEPTH_SIGNALS:  # depth grows downwards, as the vehicle sees it
+        target = shared_target_depth_m(runs)
+        if target is not None:
+            ax.axhline(target, color=style.GREY, ls="--", lw=1.0, label=f"target depth {target:g} m")
+        ax.invert_yaxis()
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    outside_legend(ax)
 
 
 def plot_metric(runs: list[Run], metric: str, against: str, ax, label_by: Optional[Sequence[str]] = None) -> None:
@@ -144,19 +204,43 @@ def plot_metric(runs: list[Run], metric: str, against: str, ax, label_by: Option
         ax.set_xticks(range(len(categories)), categories)
     ax.set_xlabel(f"{title} [{unit}]" if unit else title)
     m_unit = display_unit(runs[0], metric)
-    ax.set_ylabel(f"{metric} [{m_unit}]" if m_unit else metric)
+    ax.set_ylabel(f"{metric_words(metric)} [{m_unit}]" if m_unit else metric_words(metric))
     ax.grid(True, alpha=0.3)
-    if ax.get_legend_handles_labels()[1]:
-        ax.legend(loc="best", fontsize=8)
+    outside_legend(ax)
+
+
+def metric_words(name: str) -> str:
+    """A metric's dotted name in words, its unit suffixes left for the axis' unit:
+    `average_power_W.total` -> `average power total`."""
+    words = [w for part in name.split(".") for w in unit_of(part)[0].split("_") if w]
+    return " ".join(words) or name
 
 
 def _file_name(text: str) -> str:  # noqa: D401
     return "".join(c if c.isalnum() or c in "._-" else "_" for c in text)
 
 
-def _title(runs: list[Run]) -> str:
-    sweeps = list(dict.fromkeys(r.sweep.name for r in runs if r.sweep is not None))
-    return ", ".join(sweeps) if sweeps else ", ".join(dict.fromkeys(r.name for r in runs))
+def _sweep_description(sweep: Path) -> Optional[str]:
+    """The `description` of the sweep file the sweep folder keeps (sweep.yaml), if it has one."""
+    try:
+        data = yaml.safe_load((sweep / "sweep.yaml").read_text())
+    except (OSError, yaml.YAMLError):
+        return None
+    text = data.get("description") if isinstance(data, dict) else None
+    return text.strip() if isinstance(text, str) and text.strip() else None
+
+
+def _title(runs: list[Run], label_by: Optional[Sequence[str]] = None) -> str:
+    """The sweeps' descriptions (else the sweep's folder) or the scenarios' names; and, when the
+    variants are named by their scenario, what differs between them."""
+    sweeps = list(dict.fromkeys(r.sweep for r in runs if r.sweep is not None))
+    heads = [_sweep_description(s) or s.name for s in sweeps]
+    loose = list(dict.fromkeys(r.name for r in runs if r.sweep is None))
+    head = ", ".join(heads + loose)
+    params = _params(runs, label_by)
+    if not label_by and by_scenario(runs, params) and params:
+        head = f"{head}\n{what_differs(params)}"
+    return "\n".join(textwrap.fill(line, 100) for line in head.split("\n"))
 
 
 def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: Sequence[str] = (),
@@ -196,7 +280,7 @@ def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: S
             check_metric(runs, m)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    heading = title if title is not None else _title(runs)
+    heading = title if title is not None else _title(runs, label_by)
     against_name = resolve_param(runs, against).rsplit(".", 1)[-1] if metrics else ""  # a group's: its key
     jobs = [("signal", s) for s in signals] + [("metric", m) for m in metrics]
     written: list[Path] = []
@@ -204,7 +288,7 @@ def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: S
         n = len(jobs)
         cols = 1 if n == 1 else 2
         rows = math.ceil(n / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 3.6 * rows), squeeze=False)
+        fig, axes = plt.subplots(rows, cols, figsize=(7.5 * cols, 3.6 * rows), squeeze=False, layout="constrained")
         for ax, (kind, name) in zip(axes.flat, jobs):
             if kind == "signal":
                 plot_signal(runs, name, ax, label_by, labels)
@@ -213,13 +297,12 @@ def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: S
         for ax in list(axes.flat)[n:]:
             ax.set_visible(False)
         fig.suptitle(heading)
-        fig.tight_layout()
         path = out / (panels if panels.endswith(".png") else panels + ".png")
         fig.savefig(path, dpi=dpi)
         plt.close(fig)
         return [path]
     for kind, name in jobs:
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
         if kind == "signal":
             plot_signal(runs, name, ax, label_by, labels)
             path = out / f"{_file_name(name)}.png"
@@ -227,7 +310,6 @@ def make_figures(run_dirs: Iterable[Path | str], out_dir: Path | str, signals: S
             plot_metric(runs, name, against, ax, label_by)
             path = out / f"{_file_name(name)}-vs-{_file_name(against_name)}.png"
         ax.set_title(heading, fontsize=10)
-        fig.tight_layout()
         fig.savefig(path, dpi=dpi)
         plt.close(fig)
         written.append(path)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from auvsim.compare.runs import CompareError, Run, flatten, unit_of
+from auvsim.compare.runs import CompareError, Run, did_you_mean, flatten, unit_of
 
 # Sections that describe how the run was carried out, not what the vehicle did: left out of the
 # names a wrong --metric lists (they can still be plotted).
@@ -55,7 +55,8 @@ def check_metric(runs: list[Run], name: str) -> None:
     if name not in known:
         shown = [k for k in known if k.split(".")[0] not in BOOKKEEPING]
         from auvsim.compare.signals import compact_names
-        raise CompareError(f"unknown metric '{name}'; the numbers these runs' metrics.json hold: {compact_names(shown)}")
+        raise CompareError(f"unknown metric '{name}'{did_you_mean(name, known)}; the numbers these runs' "
+                           f"metrics.json hold: {compact_names(shown)}")
 
 
 def metric_value(run: Run, name: str) -> Optional[float]:

@@ -15,6 +15,7 @@ their seed are replicates of one variant.
 """
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
@@ -40,6 +41,16 @@ AXIS_NAMES = {"ned": ("north", "east", "down"), "body": ("x", "y", "z"), "rpy": 
 class CompareError(ValueError):
     """A folder, a signal, a metric or a parameter the comparison cannot take; the message names
     it and what was expected."""
+
+
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """` (did you mean 'energy_J.total'?)` for a name close to a known one, letter case aside
+    (the one that differs only in case, else difflib's closest on the lower-cased names); '' when
+    none is close."""
+    by_lower = {k.lower(): k for k in known}
+    close = [name.lower()] if name.lower() in by_lower else \
+        difflib.get_close_matches(name.lower(), list(by_lower), n=3, cutoff=0.75)
+    return f" (did you mean {' or '.join(repr(by_lower[c]) for c in close)}?)" if close else ""
 
 
 def unit_of(key: str) -> tuple[str, str]:

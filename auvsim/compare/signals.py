@@ -27,7 +27,7 @@ from typing import Callable
 import numpy as np
 
 from auvbus.contract import VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION, VALID_VELOCITY
-from auvsim.compare.runs import CompareError, Run
+from auvsim.compare.runs import CompareError, Run, did_you_mean
 
 Series = tuple[np.ndarray, np.ndarray]  # (time [s], values)
 
@@ -144,7 +144,8 @@ def known_signals(run: Run) -> dict[str, Signal]:
         for name, fieldname, axes, scale, unit, title, bits in _MOTION:
             for i, axis in enumerate(axes):
                 full = f"{prefix}{name}.{axis}"
-                out[full] = Signal(full, f"{who} {title.format(axis=axis)} [{unit}]", channel,
+                text = "depth (NED down)" if full.endswith("position_ned_m.down") else title.format(axis=axis)
+                out[full] = Signal(full, f"{who} {text} [{unit}]", channel,
                                    _motion_reader(channel, fieldname, i, scale, bits[i]))
     thrusters = _thruster_names(run)
     for name, fieldname, unit, title in (("thrust_n", "thrust", "N", "thrust"),
@@ -199,5 +200,5 @@ def signal(run: Run, name: str) -> Series:
     unknown name."""
     known = known_signals(run)
     if name not in known:
-        raise CompareError(f"unknown signal '{name}'; known signals of {run.path}: {compact_names(list(known))}")
+        raise CompareError(f"unknown signal '{name}'{did_you_mean(name, list(known))}; known signals of {run.path}: {compact_names(list(known))}")
     return read_signal(run, known[name])

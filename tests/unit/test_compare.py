@@ -279,6 +279,111 @@ def test_a_metric_against_a_parameter_draws_the_replicates_mean_and_band(tmp_pat
         ys = band.get_paths()[0].vertices[:, 1]
         assert min(ys) == pytest.approx(1.1) and max(ys) == pytest.approx(7.8)
         assert {round(y, 6) for y in ys} >= {1.1, 2.9, 4.2, 7.8}
-        assert ax.get_xlabel() == "net buoyancy [N]" and ax.get_ylabel() == "average_power_W.total [W]"
+        assert ax.get_xlabel() == "net buoyancy [N]" and ax.get_ylabel() == "average power total [W]"
     finally:
         plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- what a new user reads
+
+def _depth_events(depth_m: float) -> list:
+    out = []
+    for t in (0.0, 1.0, 2.0):
+        m = state(t, 0.0, 0.0)
+        m.position_ned = [0.0, 0.0, depth_m * t / 2.0]
+        out.append(("AUV_STATE", m))
+    return out
+
+
+def _other_scenario(depth_m: float = 2.0) -> dict:
+    """A run of another scenario file: five inputs differ from resolved()'s (duration, seabed depth,
+    the sway gain, the buoyancy and the reference's depth)."""
+    data = resolved(buoyancy_n=5.0, kp=0.9, name="open_loop_sway")
+    data["scenario"]["duration_s"] = 360.0
+    data["scenario"]["environment"] = {"seabed_depth_m": 20.0}
+    data["scenario"]["references"][0]["pose_ned_m"] = [0.0, 1.0, depth_m]
+    return data
+
+
+def test_runs_of_different_scenarios_are_named_by_scenario_with_the_legend_beside_the_data(tmp_path):
+    """More than three parameters differ: each curve is its scenario's name (two runs of one
+    scenario told apart by their folder's stamp), the title says what differs, the legend lies
+    right of the axes and matplotlib warns of nothing."""
+    import warnings
+    import matplotlib.pyplot as plt
+    from auvsim.compare.figures import plot_signal, _title
+    folders = [write_run(tmp_path / "open_loop_sway-20260101-120000", _other_scenario(), events=_depth_events(2.0)),
+               write_run(tmp_path / "cs-20260101-130000", resolved(), events=_depth_events(2.0)),
+               write_run(tmp_path / "cs-20260102-090000", resolved(kp=0.5), events=_depth_events(2.0))]
+    runs = load_runs(folders)
+    assert len(varying(runs)) > 3
+    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+    try:
+        plot_signal(runs, "position_ned_m.east", ax)
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+            "open_loop_sway", "cs (20260101-130000)", "cs (20260102-090000)"]
+        title = _title(runs)
+        assert title.startswith("open_loop_sway, cs\n") and "parameters differ: duration" in title
+        ax.set_title(title)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            fig.savefig(tmp_path / "f.png")
+        legend_box = ax.get_legend().get_window_extent()
+        assert legend_box.x0 >= ax.get_window_extent().x1  # beside the data, not over it
+        assert legend_box.x1 <= fig.bbox.x1 + 1.0            # and inside the picture
+    finally:
+        plt.close(fig)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (path,) = make_figures(folders, tmp_path / "fig", signals=["position_ned_m.east"])
+    assert path.is_file()
+
+
+def test_a_sweeps_title_is_its_description(tmp_path):
+    sweep = tmp_path / "cs3-20260101-120000"
+    for b in (0.0, 10.0):
+        write_run(sweep / f"b{b:g}", resolved(buoyancy_n=b), events=_depth_events(2.0))
+    (sweep / "sweep.yaml").write_text("description: Case study 3, net buoyancy 0 and 10 N\nbase: x.yaml\n")
+    from auvsim.compare.figures import _title
+    runs = load_runs([sweep])
+    assert _title(runs) == "Case study 3, net buoyancy 0 and 10 N"
+    assert label(runs[1], varying(runs)) == "net buoyancy 10 N"  # one sweep's variants keep their parameter
+
+
+def test_depth_grows_downwards_with_the_shared_target(tmp_path):
+    """Both runs hold the reference depth 2 m (references.0.pose_ned_m.2 of resolved()): the depth
+    axis is inverted and a line marks 2 m; runs of different targets get no line."""
+    import matplotlib.pyplot as plt
+    from auvsim.compare.figures import plot_signal
+    same = load_runs([write_run(tmp_path / f"b{b:g}", resolved(buoyancy_n=b), events=_depth_events(2.0))
+                      for b in (0.0, 10.0)])
+    fig, ax = plt.subplots()
+    try:
+        plot_signal(same, "position_ned_m.down", ax)
+        assert ax.yaxis_inverted() and ax.get_ylabel() == "true depth (NED down) [m]"
+        target = [line for line in ax.lines if line.get_label() == "target depth 2 m"]
+        assert len(target) == 1 and list(target[0].get_ydata()) == [2.0, 2.0]
+    finally:
+        plt.close(fig)
+    apart = load_runs([write_run(tmp_path / "d2", resolved(), events=_depth_events(2.0)),
+                       write_run(tmp_path / "d5", _other_scenario(depth_m=5.0), events=_depth_events(5.0))])
+    fig, ax = plt.subplots()
+    try:
+        plot_signal(apart, "position_ned_m.down", ax)
+        assert ax.yaxis_inverted()
+        assert not [line for line in ax.lines if line.get_label().startswith("target depth")]
+    finally:
+        plt.close(fig)
+
+
+def test_a_name_in_the_wrong_letter_case_gets_a_did_you_mean(tmp_path):
+    """energy_j.total is the signal's spelling, energy_J.total the metric's (docs/metrics.md)."""
+    folders = _two_variants(tmp_path)
+    with pytest.raises(CompareError, match=r"unknown metric 'average_power_w.total' \(did you mean "
+                                           r"'average_power_W.total'\?\); the numbers"):
+        make_figures(folders, tmp_path / "fig", metrics=["average_power_w.total"])
+    with pytest.raises(CompareError, match=r"unknown signal 'Position_NED_m.east' \(did you mean "
+                                           r"'position_ned_m.east'\?\); known signals"):
+        make_figures(folders, tmp_path / "fig", signals=["Position_NED_m.east"])
+    with pytest.raises(CompareError, match=r"unknown signal 'depth'; known signals"):  # nothing close: no guess
+        make_figures(folders, tmp_path / "fig", signals=["depth"])
