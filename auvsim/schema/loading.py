@@ -223,7 +223,8 @@ def _load_resolved(chain: ScenarioChain) -> ResolvedScenario:
     over = (path, scenario.vehicle.overrides)
     try:
         vehicle = Vehicle.model_validate(vraw, context={
-            "water_density_kg_m3": scenario.environment.water_density_kg_m3})
+            "water_density_kg_m3": scenario.environment.water_density_kg_m3,
+            "gravity_m_s2": scenario.environment.gravity_m_s2})
         thrusters = vehicle.resolved_thrusters()
     except ValidationError as e:
         raise ScenarioError(_format(vehicle_path, e, model=Vehicle, overrides=over)) from None

@@ -6,11 +6,12 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional
 
-from pydantic import (Field, NonNegativeFloat, PositiveFloat, ValidationError, ValidationInfo, field_validator,
-                      model_validator)
+from pydantic import (Field, NonNegativeFloat, PositiveFloat, PrivateAttr, ValidationError, ValidationInfo,
+                      field_validator, model_validator)
 
 from auvsim.hull import cylinder_volume_m3, hull_volume_m3
 from auvsim.schema.base import FieldError, Strict, Vec3, _PathError
+from auvsim.schema.environment import Environment
 
 
 class Hull(Strict):
@@ -188,6 +189,8 @@ class Thruster(Strict):
 
 
 MASS_BAND = (0.1, 2.0)  # mass_kg within (x ellipsoid's water, x cylinder's water): see Vehicle._check_mass
+# A vehicle file alone is checked under the scenario's default gravity (environment.gravity_m_s2).
+STANDARD_GRAVITY_M_S2 = Environment.model_fields["gravity_m_s2"].default
 THRUSTER_MARGIN_M = 0.5  # how far outside the hull (brackets, a stern propeller) a thruster may sit
 
 
@@ -202,7 +205,10 @@ class Vehicle(Strict):
                     "cylinder's (thesis table 5.3: 63 kg for the tested Gavia)")
     inertia_kgm2: Inertia = Field(description="principal moments of inertia about the CG in body axes [kg m^2]")
     centre_of_buoyancy_body_m: Vec3 = Field(description="CB relative to CG, body FRD [m] (negative z: above)")
-    net_buoyancy_n: float = Field(description="B - W when fully submerged [N]; > 0 floats")
+    net_buoyancy_n: float = Field(
+        description="B - W when fully submerged [N]; > 0 floats. Between -m g (B = 0) and rho g pi/4 L D^2 - m g "
+                    "(B at most the water of the cylinder L x D around the hull), in the scenario's water and "
+                    "gravity (a vehicle file alone: fresh water, 9.81 m/s^2)")
     added_mass: AddedMass = Field(description="added-mass model (thesis sec. 2.4)")
     damping: Damping = Field(description="linear and quadratic damping per DOF (thesis eq. 2.22, sec. 3.4.4)")
     thruster_models: dict[str, ThrusterFields] = Field(
@@ -212,9 +218,19 @@ class Vehicle(Strict):
         description="thruster sites by name: position, direction, and a model or fields of their own (a site's "
                     "field wins over its model's); at least one")
 
+    # The validation context the vehicle was checked with (the scenario's water and gravity).
+    _checked_in: Optional[dict] = PrivateAttr(None)
+
     @model_validator(mode="after")
     def _consistent(self, info: ValidationInfo) -> "Vehicle":
-        self._check_mass((info.context or {}).get("water_density_kg_m3"))
+        # A model that holds a vehicle (ResolvedScenario) runs this validator again, without the
+        # context: the vehicle is checked again in the water it was first checked in, not in fresh water.
+        context = info.context if info.context is not None else self._checked_in
+        if context is not None:
+            self._checked_in = dict(context)
+        context = context or {}
+        self._check_mass(context.get("water_density_kg_m3"))
+        self._check_net_buoyancy(context.get("water_density_kg_m3"), context.get("gravity_m_s2"))
         for name, site in self.thrusters.items():
             if site.model is not None and site.model not in self.thruster_models:
                 raise FieldError(f"thrusters.{name}.model", f"'{site.model}' is not in thruster_models; expected one "
@@ -261,6 +277,36 @@ class Vehicle(Strict):
                                         f"as a cylinder (rho pi/4 L D^2) at rho = {rho:g} kg/m^3 ({where}); "
                                         f"expected {low:.3g} to {high:.3g} kg (a tenth of the ellipsoid's to twice "
                                         f"the cylinder's): is a hull size in cm or the mass in g?")
+
+    def _check_net_buoyancy(self, rho: Optional[float], g: Optional[float]) -> None:
+        """The plant's buoyancy fully submerged is B = W + net_buoyancy_n, and a buoyancy is rho g V
+        with V the water the hull displaces: V >= 0 gives B - W >= -m g, and a hull L x D
+        displaces at most its circumscribed cylinder's water, so B - W <= rho g pi/4 L D^2 - m g.
+        (Not the ellipsoid's pi/6 L D^2 that the plant's wet fraction and added mass take: real
+        hulls are fuller; the shipped Gavia, 63 kg on 2.3 x 0.2 m, is neutral with 1.3 times the
+        ellipsoid's water.) In the scenario's water and gravity, or for a vehicle file alone in
+        fresh water and standard gravity, as _check_mass."""
+        alone = rho is None
+        rho = 1000.0 if rho is None else rho
+        g = STANDARD_GRAVITY_M_S2 if g is None else g
+        L, D = self.hull.length_m, self.hull.diameter_m
+        weight_n = self.mass_kg * g
+        volume_m3 = cylinder_volume_m3(L, D)
+        low, high = -weight_n, rho * g * volume_m3 - weight_n
+        slack_n = 1e-9 * rho * g * volume_m3  # a bound typed as computed elsewhere, rounded otherwise
+        if low - slack_n <= self.net_buoyancy_n <= high + slack_n:
+            return
+        where = ("a vehicle file alone is checked in fresh water and standard gravity" if alone else
+                 "the scenario's environment.water_density_kg_m3 and gravity_m_s2")
+        what = ("less than -m g: the buoyancy B = W + net_buoyancy_n would be negative, and the buoyancy of "
+                "displaced water, rho g V, never is" if self.net_buoyancy_n < low else
+                "more than the hull can give: the buoyancy B = W + net_buoyancy_n would be more than that of the "
+                "cylinder L x D around the hull, which holds any hull of that size")
+        raise FieldError("net_buoyancy_n",
+                         f"{self.net_buoyancy_n:g} N is {what}; expected {low:.4g} to {high:.4g} N: from -m g "
+                         f"(B = 0; mass_kg {self.mass_kg:g} kg, g = {g:g} m/s^2) to rho g pi/4 L D^2 - m g (hull "
+                         f"{L:g} x {D:g} m: {volume_m3:.4g} m^3, {rho * g * volume_m3:.4g} N of buoyancy at rho = "
+                         f"{rho:g} kg/m^3) ({where})")
 
     def resolved_thrusters(self) -> list[Thruster]:
         out = []
