@@ -43,6 +43,8 @@ class Validation:
     measured: object = None
     predicted_identified: object = None
     predicted_start: object = None
+    noise_std: Optional[float] = None   # the velocity sensor's noise floor in the log's run [unit], None: not known
+    velocity_source: str = "measured"   # "measured" (DVL, gyro) or "differentiated" (from positions, heading)
 
 
 @dataclass
@@ -76,6 +78,24 @@ def parse_delays(items: list[str]) -> dict[str, float]:
             raise IdentifyError(f"--delay {item!r}: expected a delay of 0 s or more")
         out[name] = v
     return out
+
+
+def sensor_noise_std(run_folder, dof: str) -> Optional[float]:
+    """The noise floor of the sensor that measures the DOF's velocity in the run: its noise std and
+    its quantizer's step q (a uniform error of std q / sqrt(12)) added in quadrature, from the
+    resolved scenario's sensors.velocity (m/s) or sensors.angular_velocity (deg/s, returned in
+    rad/s); None when the log has no run folder."""
+    resolved = resolved_run(run_folder)
+    if resolved is None:
+        return None
+    sensors = (resolved.get("scenario") or {}).get("sensors") or {}
+    if dof == "yaw":
+        s = sensors.get("angular_velocity") or {}
+        std, step = (math.radians(float(s.get(k) or 0.0)) for k in ("noise_std_deg_s", "resolution_deg_s"))
+    else:
+        s = sensors.get("velocity") or {}
+        std, step = (float(s.get(k) or 0.0) for k in ("noise_std_m_s", "resolution_m_s"))
+    return math.hypot(std, step / math.sqrt(12.0))
 
 
 def _delays(run_folder, override: dict[str, float]) -> NavDelays:
@@ -147,7 +167,9 @@ def identify(log_args: list[str], vehicle_path: Optional[str] = None, validate_a
             rms_i, pred_i = prediction_error([s], d, identified, fit_vehicle)
             rms_s, pred_s = prediction_error([s], d, start, vehicle)
             result.validations.append(Validation(str(lf.path), d, rms_i, rms_s, "rad/s" if d == "yaw" else "m/s",
-                                                 s.t_s, s.nu[:, DOF_INDEX[d]], pred_i[0], pred_s[0]))
+                                                 s.t_s, s.nu[:, DOF_INDEX[d]], pred_i[0], pred_s[0],
+                                                 noise_std=sensor_noise_std(lf.run_folder, d),
+                                                 velocity_source=s.velocity_source.get(d, "measured")))
     result.wall_s = time.perf_counter() - t0
     return result
 
@@ -196,32 +218,76 @@ def _status(e) -> str:
     return "identified" if e.identified else "not identified"
 
 
+# The report's table: effective values are those of the equation of motion (docs/identify.md); the
+# vehicle file's quadratic damping is the effective one over the DOF's tuner.
+TABLE_HEAD = (f"  {'parameter':16s} {'effective':>11s} {'+- 95 %':>9s} {'in the vehicle file':>22s} "
+              f"{'start (EOM)':>12s} {'start vehicle':>13s}  {'unit':9s} status")
+
+
+def _row(name: str, value: float, ci: float, in_file: str, start: float, vehicle: float, unit: str,
+         status: str) -> str:
+    ci_text = "-" if not math.isfinite(ci) else f"{ci:.3g}"
+    return (f"  {name:16s} {value:11.5g} {ci_text:>9s} {in_file:>22s} {start:12.5g} {vehicle:13.5g}  "
+            f"{unit or '-':9s} {status}")
+
+
+def in_vehicle_file(name: str, value: float, ci: float, tuner: float) -> str:
+    """What the vehicle file (and the overlay) holds for an effective value: the quadratic damping
+    over the DOF's tuner, the linear damping and the net buoyancy as they are; '-' for the inertia
+    (the file gives the mass and the added mass)."""
+    if name == "inertia" or name == LAG:
+        return "-"
+    scale = tuner if name == "quadratic" and tuner > 0 else 1.0
+    ci_text = "" if not math.isfinite(ci) else f" +- {ci / scale:.2g}"
+    return f"{value / scale:.6g}{ci_text}"
+
+
+def noise_verdict(val: Validation) -> str:
+    """Whether the identified model's prediction error is within the sensor's noise: its RMS against
+    the noise floor of the sensor the velocity came from (a perfect model's RMS against measured
+    velocities is that floor; up to 10 % above it counts as within, room for the small model error
+    of an estimate inside its interval)."""
+    if val.velocity_source != "measured":
+        return "velocity differentiated from positions: the sensor's noise std does not bound it"
+    if val.noise_std is None:
+        return "the sensor's noise is not known (no run folder beside the log)"
+    if val.noise_std <= 0.0:
+        return "noiseless sensor: all of it is model error"
+    ratio = val.rms_identified / val.noise_std
+    where = "within the noise" if ratio <= 1.0 + 0.1 else f"{ratio:.2g} times the noise"
+    return f"{where} (the sensor's noise floor {val.noise_std:.3g} {val.unit})"
+
+
 def report_text(r: IdentifyResult) -> str:
     v = r.vehicle
     lines = [f"auvsim identify: {len(r.logs)} log(s), starting vehicle {v.name} ({r.vehicle_source})"]
     for src, exc in r.excitation.items():
         lines.append(f"  {src}: excitation " + ", ".join(f"{d} {exc[d]:.2f}" for d in FITTED_DOFS))
     for d, f in r.fits.items():
+        i = DOF_INDEX[d]
+        tuner = v.tuner[i]
         lines.append("")
         lines.append(f"{d}: {len(f.sources)} log(s) (velocity {', '.join(sorted(set(f.velocity_sources)))}), "
                      f"{f.n_samples} samples, RMS residual {f.rms_residual:.4g} "
                      f"{'rad/s' if d == 'yaw' else 'm/s'}; condition of the scaled Jacobian {f.condition:.3g}, "
                      f"singular values {', '.join(f'{x:.3g}' for x in f.singular_values)}")
-        lines.append(f"  {'parameter':16s} {'estimate':>11s} {'+- 95 %':>9s} {'start (EOM)':>12s} {'vehicle':>11s}  "
-                     f"status")
+        lines.append(f"  effective, start (EOM), start vehicle: values in the equation of motion; in the vehicle "
+                     f"file: what the overlay writes (quadratic = effective / tuner {tuner:g})")
+        lines.append(TABLE_HEAD)
         true = v.true_parameters(d)
         for g in r.lags:
             if g.note == f"from the {d} trajectory (no measured thrust)":
                 true[LAG] = g.vehicle["time_constant_s"]
         for name, e in f.estimates.items():
-            ci = "-" if not math.isfinite(e.ci95) else f"{e.ci95:.3g}"
-            lines.append(f"  {name:16s} {e.value:11.5g} {ci:>9s} {e.start:12.5g} {true.get(name, math.nan):11.5g}  "
-                         f"{_status(e)} "
-                         f"[{e.unit}]")
+            lines.append(_row(name, e.value, e.ci95, in_vehicle_file(name, e.value, e.ci95, tuner), e.start,
+                              true.get(name, math.nan), e.unit, _status(e)))
         inertia = f.estimates["inertia"]
-        lines.append(f"  {'added mass':16s} {inertia.value - v.rigid_inertia(d):11.5g} {inertia.ci95:9.3g} "
-                     f"{inertia.start - v.rigid_inertia(d):12.5g} {v.added_mass[DOF_INDEX[d]]:11.5g}  "
-                     f"{'identified' if added_mass_resolved(inertia, v.rigid_inertia(d)) else 'not resolved (interval wider than a tenth of it)'}")
+        rigid = v.rigid_inertia(d)
+        resolved_ = added_mass_resolved(inertia, rigid)
+        lines.append(_row("added mass", inertia.value - rigid, inertia.ci95,
+                          f"{inertia.value - rigid:.6g} +- {inertia.ci95:.2g}" if resolved_ else "-",
+                          inertia.start - rigid, v.added_mass[i], inertia.unit,
+                          "identified" if resolved_ else "not resolved (interval wider than a tenth of it)"))
         for a, b, c in f.not_separated:
             lines.append(f"  not separated: {a} and {b} (correlation {c:+.4f}, beyond +-{CORRELATION_LIMIT})")
         for name, e in f.estimates.items():
@@ -241,8 +307,8 @@ def report_text(r: IdentifyResult) -> str:
         lines.append("")
         lines.append("validation on logs not fitted: RMS prediction error, identified vs starting vehicle")
         for val in r.validations:
-            lines.append(f"  {val.dof} {val.source}: identified {val.rms_identified:.4g}, starting vehicle "
-                         f"{val.rms_start:.4g} {val.unit}")
+            lines.append(f"  {val.dof} {val.source}: identified {val.rms_identified:.4g} {val.unit}, starting "
+                         f"vehicle {val.rms_start:.4g} {val.unit}; {noise_verdict(val)}")
     lines.append(f"wall time {r.wall_s:.2f} s")
     return "\n".join(lines)
 
@@ -262,7 +328,8 @@ def report_json(r: IdentifyResult) -> dict:
                   "ci95": g.ci95, "vehicle": g.vehicle, "rms_n": g.rms_n} for g in r.lags],
         "notes": r.notes, "overlay": r.overlay,
         "validation": [{"log": v.source, "dof": v.dof, "rms_identified": v.rms_identified, "rms_start": v.rms_start,
-                        "unit": v.unit} for v in r.validations],
+                        "unit": v.unit, "sensor_noise_std": v.noise_std, "velocity_source": v.velocity_source}
+                       for v in r.validations],
         "wall_s": r.wall_s,
     }
 
