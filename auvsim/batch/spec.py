@@ -9,9 +9,11 @@ expected before anything starts; auvsim.batch.runner validates every variant as 
 """
 from __future__ import annotations
 
+import difflib
 import itertools
 import json
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +30,7 @@ DottedPath = Annotated[str, Field(pattern=DOTTED_PATTERN)]
 Scalar = Union[bool, int, float, str]
 MAX_VARIANTS = 100_000  # a sweep file of more runs than this is a typing error (1000 runs of 60 s take ~15 min)
 CASE_NAME_MAX = 80  # a case's name is a label (the table, the figures' legends), not a paragraph
+SHIPPED_SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"  # what a mistyped base: is matched to
 
 
 def _case_value_problem(value) -> Optional[str]:
@@ -336,10 +339,10 @@ def set_path(data: dict, dotted: str, value) -> None:
     _set(data, dotted, value)
 
 
-def expand(base: dict, spec: SweepFile) -> list[Variant]:
+def expand(base: dict, spec: SweepFile, name: str) -> list[Variant]:
     """The variants of `spec` over the scenario mapping `base`, cases outermost, then the grid (its
-    first axis outermost), then samples, then replicates; each named <base name>-<index> and
-    described by its values."""
+    first axis outermost), then samples, then replicates; each named <name>-<index> (`name`: the
+    sweep's, sweep_name) and described by its values."""
     axes = [(p, v if isinstance(v, list) else v.values()) for p, v in spec.grid.items()]
     grid_points = [dict(zip([p for p, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
     samples = spec.samples.points() if spec.samples else [{}]
@@ -350,7 +353,6 @@ def expand(base: dict, spec: SweepFile) -> list[Variant]:
     if total > MAX_VARIANTS:
         raise ValueError(f"the sweep makes {total} runs; expected at most {MAX_VARIANTS}")
     width = max(2, len(str(total - 1)))
-    name = base.get("name", "sweep")
     out = []
     for p, (case, values) in enumerate(points):
         for r in reps:
@@ -390,6 +392,38 @@ class SweepPlan:
         return cased + list(self.spec.grid) + (list(self.spec.samples.ranges) if self.spec.samples else [])
 
 
+def sweep_name(path: Path) -> str:
+    """The name a sweep file gives its variants (`<name>-<i>`): its stem, made a run's name
+    (letters, digits, '_', '.', '-': any other run of characters one '_')."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", path.stem) or "sweep"
+
+
+def from_here(path: Path) -> str:
+    """A path as the user can find it: relative to the current folder when it is under it,
+    absolute otherwise; `..` taken out either way."""
+    absolute = Path(os.path.abspath(path))
+    try:
+        return str(absolute.relative_to(Path.cwd()))
+    except ValueError:
+        return str(absolute)
+
+
+def _missing_base(path: Path, value: str, base_path: Path) -> str:
+    """The error for a base: that is no file: where it was looked for, the shipped scenarios
+    nearest its name (as base: would name them from this sweep file), what was expected."""
+    names = sorted(p.stem for p in SHIPPED_SCENARIOS_DIR.glob("*.yaml"))
+    close = difflib.get_close_matches(Path(value).stem, names, n=3, cutoff=0.6)
+    folder = os.path.abspath(path.parent)
+
+    def named(stem: str) -> str:  # relative to the sweep file where the two share more than the root
+        target = str(SHIPPED_SCENARIOS_DIR / f"{stem}.yaml")
+        return target if os.path.commonpath([target, folder]) == os.sep else os.path.relpath(target, folder)
+    mean = ("; did you mean " + " or ".join(f"base: {named(n)}" for n in close) + "?") if close else ""
+    return (f"{path}: field 'base': {value!r} is not a file (looked for {from_here(base_path)}){mean}; expected a "
+            f"scenario file, relative to the sweep file's folder (the shipped ones are in "
+            f"{from_here(SHIPPED_SCENARIOS_DIR)}/)")
+
+
 def read_sweep(path: Union[str, Path]) -> SweepPlan:
     """The sweep file at `path`, validated and expanded (its variants not yet validated as scenarios:
     auvsim.batch.runner does that with the launcher's checks); ScenarioError naming the file, the field
@@ -402,14 +436,13 @@ def read_sweep(path: Union[str, Path]) -> SweepPlan:
         raise ScenarioError(_format(path, e, model=SweepFile)) from None
     base_path = (path.parent / spec.base)
     if not base_path.is_file():
-        raise ScenarioError(f"{path}: field 'base': {spec.base!r} is not a file (looked for {base_path}); expected "
-                            f"a scenario file, relative to the sweep file")
+        raise ScenarioError(_missing_base(path, spec.base, base_path))
     try:
         base = standalone_mapping(base_path)
     except ScenarioError as e:
         raise ScenarioError(f"{path}: field 'base': the scenario is invalid:\n{e}") from None
     try:
-        variants = expand(base, spec)
+        variants = expand(base, spec, sweep_name(path))
     except ValueError as e:
         raise ScenarioError(f"{path}: {e}") from None
     return SweepPlan(path, spec, base_path, variants)

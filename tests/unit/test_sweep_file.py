@@ -66,6 +66,22 @@ def test_a_missing_base_is_named_with_where_it_was_looked_for(tmp_path):
     assert "field 'base'" in message and str(tmp_path / "nowhere.yaml") in message, message
 
 
+def test_a_mistyped_base_is_named_resolved_from_here_with_the_nearest_shipped_scenarios(tmp_path, monkeypatch):
+    """The path the sweep looked for, relative to the current folder (not the sweep file's
+    unresolved `../`), and the shipped scenarios nearest the name, as base: would give them."""
+    sweeps = tmp_path / "sweeps"
+    sweeps.mkdir()
+    path = sweeps / "s.yaml"
+    path.write_text("base: ../scenarios/cs3_buoyancy_O.yaml\ngrid: {seed: [1]}\n")  # a letter O for the zero
+    monkeypatch.chdir(tmp_path)
+    message = _error(Path("sweeps/s.yaml"))
+    assert "(looked for scenarios/cs3_buoyancy_O.yaml)" in message, message
+    # the nearest first, as base: would name it from the sweep file's folder
+    assert "did you mean base: " in message, message
+    first = message.split("did you mean base: ", 1)[1].split(" ", 1)[0].rstrip("?;")
+    assert (sweeps / first).resolve() == REPO / "scenarios" / "cs3_buoyancy_0.yaml", message
+
+
 def test_the_file_limits_of_scenarios_hold_for_sweep_files(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text("base: a.yaml\nbase: b.yaml\n")
@@ -103,7 +119,7 @@ def test_grid_samples_and_replicates_make_every_combination_in_order(tmp_path):
         assert v.data["vehicle"]["overrides"]["net_buoyancy_n"] == v.values["vehicle.overrides.net_buoyancy_n"]
         assert v.data["autopilot"]["dofs"]["heave"]["kp"] == v.values["autopilot.dofs.heave.kp"]
         assert v.data["seed"] == v.seed == replicate_seed(9, v.replicate)
-        assert v.data["name"] == f"cs3_buoyancy_0-{v.index:02d}"
+        assert v.data["name"] == f"s-{v.index:02d}"  # after the sweep file (s.yaml), not its base
         assert Path(v.data["vehicle"]["file"]).is_absolute()
     # Latin hypercube: each of the 3 points in its own third of [10, 20]
     kps = sorted({v.values["autopilot.dofs.heave.kp"] for v in plan.variants})
@@ -396,3 +412,13 @@ def test_compare_labels_a_sweeps_cases_by_their_names_and_what_does_not_go_with_
     # a run folder given alone has no case
     (single,) = load_runs([sweep / "run-0"])
     assert single.case is None and case_labels([single], []) == {}
+
+
+def test_variants_are_named_after_the_sweep_file(tmp_path):
+    plan = read_sweep(REPO / "sweeps" / "cs3_buoyancy.yaml")
+    # the file's grid is net buoyancy 0, 10, 20, 30 N: the 30 N run is the sweep's variant 3
+    assert [v.data["name"] for v in plan.variants] == [f"cs3_buoyancy-{i:02d}" for i in range(4)]
+    assert plan.variants[3].values == {"vehicle.overrides.net_buoyancy_n": 30.0}
+    # a stem a run's name cannot carry (a space) is made one: letters, digits, '_', '.', '-'
+    odd = read_sweep(_write(tmp_path, {"grid": {"seed": [1, 2]}}, "buoyancy sweep (2).yaml"))
+    assert [v.data["name"] for v in odd.variants] == ["buoyancy_sweep_2_-00", "buoyancy_sweep_2_-01"]
