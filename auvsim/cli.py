@@ -7,13 +7,19 @@ import sys
 from pathlib import Path
 
 from auvsim.schema import (ScenarioError, describe_run, estimate_run, free_bytes_at, is_vehicle_file, json_schema,
-                           load_scenario, load_vehicle, run_size_problem)
+                           load_scenario, load_vehicle, read_yaml, run_size_problem)
 
 
 def _cmd_validate(args) -> int:
+    from auvsim.batch.spec import is_sweep_mapping  # the rule `auvsim sweep FILE` goes by
     bad = 0
     for path in args.files:
         try:
+            if is_sweep_mapping(read_yaml(Path(path))):
+                from auvsim.batch.cli import BatchOptions, validate_sweep_file
+                print(validate_sweep_file(Path(path), BatchOptions(runs_dir=Path(args.runs_dir), jobs=args.jobs,
+                                                                   long_run=args.long_run, quiet=True)))
+                continue
             if is_vehicle_file(path):
                 vehicle, thrusters = load_vehicle(path)
                 print(f"{path}: ok (vehicle file: {vehicle.name}, {len(thrusters)} "
@@ -282,10 +288,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-plots", action="store_true", help="draw no PNG")
     p.set_defaults(func=_cmd_identify)
 
-    p = sub.add_parser("validate", help="check scenario or vehicle files without running anything",
-                       description="Validate each FILE: a scenario with its vehicle file and overrides, or a vehicle "
-                                   "file alone (recognised by its top-level keys). Exit 0 all ok, 2 bad input.")
+    p = sub.add_parser("validate", help="check scenario, sweep or vehicle files without running anything",
+                       description="Validate each FILE: a scenario with its vehicle file and overrides; a sweep file "
+                                   "(recognised as auvsim sweep recognises one: a base: key, or sweep keys and no "
+                                   "scenario's) as auvsim sweep checks it before its first run: the file, every "
+                                   "variant as a scenario and as the launcher would take it, the size of the runs "
+                                   "(docs/sweeps.md); or a vehicle file alone (recognised by its top-level keys). "
+                                   "Nothing is run and no folder made. Exit 0 all ok, 2 bad input.")
     p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--runs-dir", default="runs",
+                   help="a sweep file: where its folder would go, for the size check (default: %(default)s)")
+    p.add_argument("-j", "--jobs", type=int, default=None,
+                   help="a sweep file: the runs at a time of the size check (default: the CPUs this process may use)")
+    p.add_argument("--long-run", action="store_true",
+                   help="a sweep file: allow variants beyond the cap, as auvsim sweep --long-run")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("schema", help="print the JSON Schema of scenario files, or of vehicle files (for editors)")

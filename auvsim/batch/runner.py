@@ -107,6 +107,26 @@ class Progress:
             print(file=sys.stderr)
 
 
+def check_plan(plan: SweepPlan, options: BatchOptions, keep: Keep) -> list[tuple[Variant, ResolvedScenario]]:
+    """What a sweep checks before it starts anything (`auvsim validate` checks a sweep file so too):
+    the options, every variant as a scenario and as the launcher would take it (check_all), and the
+    size of every run and of them all where the sweep's folder goes (size_problem); ScenarioError
+    at the first problem. Starts nothing and makes no folder."""
+    jobs = options.jobs if options.jobs is not None else default_jobs()
+    timeout_s = options.timeout_s if options.timeout_s is not None else plan.spec.timeout_s
+    if options.engine not in ("pool", "ray"):
+        raise ScenarioError(f"auvsim sweep: --engine {options.engine}: expected pool or ray")
+    if jobs < 1:
+        raise ScenarioError(f"auvsim sweep: -j {jobs}: expected at least 1")
+    if not timeout_s > 0:
+        raise ScenarioError(f"auvsim sweep: --timeout-s {timeout_s:g}: expected a wall-time limit above 0 s")
+    checked = check_all(plan.variants, str(plan.path), options.runs_dir, options.quiet)
+    problem = size_problem(checked, options.runs_dir, options.long_run, keep, jobs, str(plan.path))
+    if problem:
+        raise ScenarioError(f"auvsim sweep: {problem}")
+    return checked
+
+
 def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Optional[list[Criterion]] = None,
              keep: Optional[Keep] = None) -> int:
     """Runs a sweep; exit status 0 every run ok (and passed, with criteria), 1 some did not or the
@@ -115,18 +135,8 @@ def run_plan(plan: SweepPlan, options: BatchOptions, stem: str, criteria: Option
     keep = keep or plan.spec.keep_options()
     jobs = options.jobs if options.jobs is not None else default_jobs()
     timeout_s = options.timeout_s if options.timeout_s is not None else plan.spec.timeout_s
-    name = str(plan.path)
     try:
-        if options.engine not in ("pool", "ray"):
-            raise ScenarioError(f"auvsim sweep: --engine {options.engine}: expected pool or ray")
-        if jobs < 1:
-            raise ScenarioError(f"auvsim sweep: -j {jobs}: expected at least 1")
-        if not timeout_s > 0:
-            raise ScenarioError(f"auvsim sweep: --timeout-s {timeout_s:g}: expected a wall-time limit above 0 s")
-        checked = check_all(plan.variants, name, options.runs_dir, options.quiet)
-        problem = size_problem(checked, options.runs_dir, options.long_run, keep, jobs, name)
-        if problem:
-            raise ScenarioError(f"auvsim sweep: {problem}")
+        checked = check_plan(plan, options, keep)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         print("auvsim: nothing was started", file=sys.stderr)

@@ -22,7 +22,8 @@ from typing import Annotated, Literal, Optional, Union
 import numpy as np
 from pydantic import Field, PositiveInt, ValidationError, field_validator, model_validator
 
-from auvsim.schema import INT64_MAX, FieldError, ScenarioError, Strict, read_yaml, standalone_mapping
+from auvsim.schema import (EXTENDS_KEY, INT64_MAX, FieldError, Scenario, ScenarioError, Strict, read_yaml,
+                           standalone_mapping)
 from auvsim.schema.messages import _format
 
 DOTTED_PATTERN = r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$"  # a scenario field by its dotted path, list entries by index
@@ -390,6 +391,26 @@ class SweepPlan:
         cases = getattr(self.spec, "cases", None) or []
         cased = [CASE_COLUMN] + list(dict.fromkeys(p for c in cases for p in c.values)) if cases else []
         return cased + list(self.spec.grid) + (list(self.spec.samples.ranges) if self.spec.samples else [])
+
+
+SCENARIO_KEYS = ("name", "vehicle", EXTENDS_KEY)  # a scenario has these (a variant its extends:), a sweep file none
+
+
+def sweep_only_keys() -> set[str]:
+    """The top-level keys a sweep file may have and a scenario may not (base, grid, cases, ...)."""
+    return set(SweepFile.model_fields) - set(Scenario.model_fields)
+
+
+def is_sweep_mapping(raw) -> bool:
+    """Whether a file's top-level mapping is a sweep file's, not a scenario's or a vehicle file's:
+    it names a `base:`, or it has none of a scenario's name, vehicle and extends and some key only
+    sweep files have (a sweep file whose base: is misspelt is still one). `auvsim sweep FILE` and
+    `auvsim validate FILE` both go by this rule."""
+    if not isinstance(raw, dict):
+        return False
+    if "base" in raw:
+        return True
+    return not any(k in raw for k in SCENARIO_KEYS) and bool(set(raw) & sweep_only_keys())
 
 
 def sweep_name(path: Path) -> str:

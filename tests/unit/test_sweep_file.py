@@ -414,6 +414,62 @@ def test_compare_labels_a_sweeps_cases_by_their_names_and_what_does_not_go_with_
     assert single.case is None and case_labels([single], []) == {}
 
 
+# ----------------------------------------------------------------------------- auvsim validate, the names
+
+def _cli(*args) -> tuple[int, str, str]:
+    """`auvsim ARGS` in this process (the unit lane's guard fails the test if it starts anything)."""
+    import contextlib
+    import io
+    from auvsim.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_sweep_files_scenarios_and_vehicles_are_told_apart_by_one_rule():
+    from auvsim.batch.spec import is_sweep_mapping
+    from auvsim.schema import read_yaml
+    sweeps, scenarios = sorted((REPO / "sweeps").glob("*.yaml")), sorted((REPO / "scenarios").glob("*.yaml"))
+    assert sweeps and scenarios
+    assert all(is_sweep_mapping(read_yaml(p)) for p in sweeps)
+    assert not any(is_sweep_mapping(read_yaml(p)) for p in scenarios + sorted((REPO / "vehicles").glob("*.yaml")))
+    # a broken sweep file is still one: base: misspelt, or a scenario key in it
+    assert is_sweep_mapping({"bsae": "x.yaml", "grid": {"seed": [1]}})
+    assert is_sweep_mapping({"base": "x.yaml", "name": "x"})
+    assert not is_sweep_mapping({"name": "x", "duration_s": 1.0, "timeout_s": 3})  # a scenario with a typo
+
+
+def test_validate_checks_a_good_sweep_file_whole_and_says_how_many_variants(tmp_path):
+    runs = tmp_path / "runs"
+    # sweeps/cs3_buoyancy.yaml's grid: net buoyancy 0, 10, 20 and 30 N, four variants
+    code, out, err = _cli("validate", REPO / "sweeps" / "cs3_buoyancy.yaml", "--runs-dir", runs)
+    assert code == 0, err
+    assert "sweeps/cs3_buoyancy.yaml: ok (sweep file: 4 variants of" in out and "field" not in err, (out, err)
+    assert not runs.exists()
+
+
+@pytest.mark.parametrize("body, expected", [
+    ({"grid": {"seed": [1]}, "gird": {}}, "field 'gird': unknown key"),
+    ({"grid": {"autopilot.dofs.heave.kp": [60, "sixty"]}}, "(variant 1: autopilot.dofs.heave.kp=sixty) is invalid"),
+    # 25 h simulated: beyond the day a run may take without --long-run
+    ({"grid": {"duration_s": [90000.0]}}, "without --long-run"),
+])
+def test_validate_refuses_a_bad_sweep_file_as_the_sweep_would(tmp_path, body, expected):
+    runs = tmp_path / "runs"
+    path = _write(tmp_path, body)
+    code, out, err = _cli("validate", path, "--runs-dir", runs)
+    assert code == 2 and expected in err and f"{path}: ok" not in out, (out, err)
+    assert "field 'name': missing" not in err and "Traceback" not in err, err  # not read as a scenario
+    assert not runs.exists()
+
+
+def test_validate_long_run_lets_a_long_sweep_through_as_the_sweep_would(tmp_path):
+    path = _write(tmp_path, {"grid": {"duration_s": [90000.0]}})
+    code, out, err = _cli("validate", path, "--runs-dir", tmp_path / "runs", "--long-run")
+    assert code == 0 and f"{path}: ok (sweep file: 1 variant of" in out, (out, err)
+
+
 def test_variants_are_named_after_the_sweep_file(tmp_path):
     plan = read_sweep(REPO / "sweeps" / "cs3_buoyancy.yaml")
     # the file's grid is net buoyancy 0, 10, 20, 30 N: the 30 N run is the sweep's variant 3
