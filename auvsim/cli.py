@@ -304,7 +304,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="a sweep file: allow variants beyond the cap, as auvsim sweep --long-run")
     p.set_defaults(func=_cmd_validate)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of scenario files, or of vehicle files (for editors)")
+    p = sub.add_parser("schema", help="print the JSON Schema of scenario files, or of vehicle files (for editors)",
+                       description="Print the JSON Schema of scenario files (a file with extends: need not repeat "
+                                   "what its base gives), with --vehicle that of vehicle files, or with --markdown the "
+                                   "reference of both as Markdown (docs/scenario.md is made so); for an editor's "
+                                   "completion and checks as you type. auvsim validate checks a file as a run "
+                                   "would. Exit 0.")
     p.add_argument("-o", "--output", help="write to this file instead of stdout")
     p.add_argument("--vehicle", action="store_true", help="the schema of vehicle files (vehicles/*.yaml)")
     p.add_argument("--markdown", action="store_true", help="the reference of scenario and vehicle files as Markdown "

@@ -478,3 +478,17 @@ def test_variants_are_named_after_the_sweep_file(tmp_path):
     # a stem a run's name cannot carry (a space) is made one: letters, digits, '_', '.', '-'
     odd = read_sweep(_write(tmp_path, {"grid": {"seed": [1, 2]}}, "buoyancy sweep (2).yaml"))
     assert [v.data["name"] for v in odd.variants] == ["buoyancy_sweep_2_-00", "buoyancy_sweep_2_-01"]
+
+
+def test_every_subcommand_says_what_it_does_in_its_help(capsys):
+    """`auvsim CMD --help` of each subcommand has a description beyond its usage and options."""
+    from auvsim.cli import main
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    commands = capsys.readouterr().out.split("{", 1)[1].split("}", 1)[0].split(",")
+    assert "schema" in commands and "validate" in commands, commands
+    for command in commands:
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        usage, rest = capsys.readouterr().out.split("\n\n", 1)
+        assert not rest.lstrip().startswith(("positional arguments:", "options:")), (command, rest[:200])
