@@ -29,9 +29,12 @@ MISSION_END_GRACE_S = 10.0  # wall time a plant gets to end by itself after the 
 # (plant_mujoco/src/node/plant_node.cpp, PlantNode::run; exit status kExitParticipantTimeout).
 PLANT_ACK_TIMEOUT_STATUS = 3
 
-PLANT_DIVERGED_STATUS = 5  # kExitDiverged: MuJoCo found NaN/Inf in the accelerations
+# kExitDiverged: MuJoCo found NaN, Inf or a huge value in the positions, velocities or accelerations
+# and reset its state; the plant's last line says which, when and at which DOF
+# (plant_mujoco/src/hull/hull_sim.cpp, HullSim::step).
+PLANT_DIVERGED_STATUS = 5
 
-_DIVERGED_RE = re.compile(r"plant_mujoco: (?P<what>the simulation diverged[^\n]*)")
+_UNSTABLE_RE = re.compile(r"the simulation became unstable at t = (?P<t>\S+) s \((?P<what>MuJoCo: [^\n]*?)\);")
 
 _ACK_TIMEOUT_RE = re.compile(r"lockstep participant\(s\)\s+(?P<who>.+?)\s+did not answer tick\s+(?P<tick>\d+)"
                              r"\s+within\s+(?P<secs>[0-9.eE+-]+)\s*s")
@@ -39,7 +42,9 @@ _ACK_TIMEOUT_RE = re.compile(r"lockstep participant\(s\)\s+(?P<who>.+?)\s+did no
 def plant_exit_reason(status: int, log_text: str) -> tuple[str, list[str]]:
     """The reason of a run whose plant ended with a non-zero status, and the participants it
     names: for an ack timeout (status 3) the one(s) that did not answer and the tick, read from
-    the last such line of the plant's log, so the culprit is named rather than the plant."""
+    the last such line of the plant's log, so the culprit is named rather than the plant; for an
+    unstable simulation (status 5) MuJoCo's warning, the simulated time and the DOF, from the
+    plant's last line."""
     if status == PLANT_ACK_TIMEOUT_STATUS:
         matches = list(_ACK_TIMEOUT_RE.finditer(log_text))
         if matches:
@@ -54,9 +59,13 @@ def plant_exit_reason(status: int, log_text: str) -> tuple[str, list[str]]:
         return (f"a lockstep participant did not answer a tick in time: the plant stopped the run "
                 f"(exit {status}; its log does not say which participant)"), []
     if status == PLANT_DIVERGED_STATUS:
-        found = list(_DIVERGED_RE.finditer(log_text))
-        what = found[-1].group("what") if found else "the simulation diverged"
-        return f"{what} (the plant stopped: exit {status})", []
+        found = list(_UNSTABLE_RE.finditer(log_text))
+        if not found:
+            return (f"the plant's simulation became unstable: the plant stopped (exit {status}; its log does not "
+                    f"say where; see logs/plant.log)"), []
+        m = found[-1]
+        return (f"the plant's simulation became unstable at t = {m.group('t')} s ({m.group('what')}): the plant "
+                f"stopped (exit {status}; see logs/plant.log)"), []
     return f"plant {ended_text(status)}", []
 
 # A participant gives up when it has heard no SIM_CLOCK for this long (auvbus.participant,

@@ -267,8 +267,8 @@ TEST(HullSim, SurfaceDampingLeavesASubmergedHullUnchangedToTheBit) {
   EXPECT_EQ(0, std::memcmp(with.data(), without.data(), with.size() * sizeof(mjtNum)));
 }
 
-// A step in which MuJoCo finds a huge acceleration (here 1e300 N of thrust: beyond its 1e10
-// limit) resets MuJoCo's state; the step says so instead of going on from the reset state.
+// A step in which MuJoCo finds a huge acceleration (here 1e300 N of thrust: beyond its mjMAXVAL,
+// 1e10) resets MuJoCo's state; the step says so instead of going on from the reset state.
 TEST(HullSim, DivergedStepThrows) {
   PlantConfig c = gaviaConfig();
   c.vehicle.thrusters[0].forward_max_n = 1e300;
@@ -276,7 +276,82 @@ TEST(HullSim, DivergedStepThrows) {
   HullSim sim(c);
   sim.step();  // a quiet step first
   sim.setThrusterCommands({1.0});
-  EXPECT_THROW(sim.step(), SimulationDiverged);
+  try {
+    sim.step();
+    FAIL() << "the step with 1e300 N of thrust did not throw";
+  } catch (const SimulationDiverged& e) {
+    EXPECT_EQ(e.warning(), mjWARN_BADQACC);
+    EXPECT_EQ(e.dof(), 1);  // the thrust is along body y, the hull level at heading 0: world east, qvel[1]
+    EXPECT_NEAR(e.time_s(), 0.005, 1e-12);  // the second step starts after one timestep
+    EXPECT_NE(std::string(e.what()).find("unstable at t = 0.005 s (MuJoCo: Nan, Inf or huge value in QACC at "
+                                         "DOF 1, the hull's east velocity)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// The warnings MuJoCo finds at the start of a step: a velocity beyond mjMAXVAL (1e10) in heave
+// and a NaN in a position. Each is named, with its DOF and the time, and the HullSim refuses
+// every later step without stepping the model MuJoCo reset (its time stays that of the warning).
+TEST(HullSim, BadVelocityAndPositionStopTheSimulation) {
+  struct Case {
+    int warning;
+    int index;
+    const char* text;
+  };
+  for (const Case& k : {Case{mjWARN_BADQVEL, 2, "(MuJoCo: Nan, Inf or huge value in QVEL at DOF 2, the hull's down "
+                                                "velocity)"},
+                        Case{mjWARN_BADQPOS, 0, "(MuJoCo: Nan, Inf or huge value in QPOS at DOF 0, the hull's north "
+                                                "position)"}}) {
+    HullSim sim(gaviaConfig());
+    for (int i = 0; i < 4; ++i) sim.step();  // 0.02 s of a quiet hull
+    if (k.warning == mjWARN_BADQVEL) {
+      sim.data()->qvel[k.index] = 2e10;
+    } else {
+      sim.data()->qpos[k.index] = std::nan("");
+    }
+    int thrown = 0;
+    for (int i = 0; i < 3; ++i) {
+      try {
+        sim.step();
+      } catch (const SimulationDiverged& e) {
+        ++thrown;
+        EXPECT_EQ(e.warning(), k.warning);
+        EXPECT_EQ(e.dof(), k.index);
+        EXPECT_NEAR(e.time_s(), 0.02, 1e-12);
+        EXPECT_NE(std::string(e.what()).find(std::string("unstable at t = 0.02 s ") + k.text), std::string::npos)
+            << e.what();
+      }
+      EXPECT_NEAR(sim.time(), 0.02, 1e-12);  // the time of the warning, not the reset model's
+      EXPECT_EQ(sim.data()->warning[k.warning].number, 1);  // MuJoCo stepped (and warned) only once
+    }
+    EXPECT_EQ(thrown, 3);
+  }
+}
+
+// A user's -1e9 N of net buoyancy, here on a hull with quadratic heave damping Z_w|w| = 276 kg/m
+// through the Euler integrator (the force of a step from its starting velocity). The closed form,
+// with m + Z_w' = 63 + 59.6 kg: the first step gains w1 = 1e9 / 122.6 * 0.005 = 4.08e4 m/s down;
+// the second's acceleration, (1e9 - 276 w1^2) / 122.6 = -3.7e9 m/s^2, is still below mjMAXVAL
+// (1e10) and leaves w2 = -1.86e7 m/s; the third's, 276 w2^2 / 122.6 = 7.8e14 m/s^2, is not:
+// MuJoCo's BADQACC in heave (qvel[2], world down) at t = 0.01 s, where the plant now stops.
+TEST(HullSim, HugeNegativeBuoyancyStopsWhereTheDampingOverflows) {
+  PlantConfig c = gaviaConfig();
+  c.vehicle.net_buoyancy_n = -1e9;
+  c.vehicle.damping.quadratic << 0.0, 0.0, 276.0, 0.0, 0.0, 0.0;
+  c.vehicle.damping.tuner.setOnes();
+  c.integrator = "Euler";
+  HullSim sim(c);
+  int steps = 0;
+  try {
+    for (; steps < 100; ++steps) sim.step();
+    FAIL() << "100 steps of -1e9 N net buoyancy did not go unstable";
+  } catch (const SimulationDiverged& e) {
+    EXPECT_EQ(steps, 2) << e.what();
+    EXPECT_EQ(e.warning(), mjWARN_BADQACC) << e.what();
+    EXPECT_EQ(e.dof(), 2) << e.what();
+    EXPECT_NEAR(e.time_s(), 0.01, 1e-12) << e.what();
+  }
 }
 
 }  // namespace

@@ -206,11 +206,18 @@ def test_the_plant_ack_timeout_line_is_parsed():
     assert plant_exit_reason(3, "garbled")[0].startswith("a lockstep participant did not answer")
     assert plant_exit_reason(2, "") == ("plant exited with status 2", [])
     assert plant_exit_reason(-11, "") == ("plant was killed by SIGSEGV", [])
-    diverged = ("plant_mujoco: the simulation diverged in the step from t = 2.5 s: MuJoCo found NaN, Inf or a "
-                "huge value in the accelerations (mjWARN_BADQACC) and reset the state; look for ...\n")
-    assert plant_exit_reason(5, diverged) == (
-        "the simulation diverged in the step from t = 2.5 s: MuJoCo found NaN, Inf or a huge value in the "
-        "accelerations (mjWARN_BADQACC) and reset the state; look for ... (the plant stopped: exit 5)", [])
+    # The plant's last line when MuJoCo found a bad state (plant_mujoco/src/hull/hull_sim.cpp, HullSim::step)
+    unstable = ("plant: progress t = 0.005 s\n"
+                "plant_mujoco: MuJoCo warning: Nan, Inf or huge value in QVEL at DOF 2. The simulation is unstable. "
+                "Time = 0.0050.\n"
+                "plant: the simulation became unstable at t = 0.005 s (MuJoCo: Nan, Inf or huge value in QVEL at DOF "
+                "2, the hull's down velocity); MuJoCo reset the state, so the plant stopped: look for ...\n")
+    assert plant_exit_reason(5, unstable) == (
+        "the plant's simulation became unstable at t = 0.005 s (MuJoCo: Nan, Inf or huge value in QVEL at DOF 2, "
+        "the hull's down velocity): the plant stopped (exit 5; see logs/plant.log)", [])
+    assert plant_exit_reason(5, "garbled") == (
+        "the plant's simulation became unstable: the plant stopped (exit 5; its log does not say where; see "
+        "logs/plant.log)", [])
 
 
 # ----------------------------------------------------------------------------- refused before the start
@@ -327,16 +334,22 @@ def test_metrics_record_which_success_criteria_were_checked(tmp_path):
 
 
 def test_a_diverged_simulation_fails_the_run_and_says_why(runner):
-    """A thrust of 1e300 N (beyond MuJoCo's 1e10 limit on accelerations): MuJoCo resets its state;
-    the plant stops instead of going on from there, and the run fails with the plant's words."""
+    """A thrust of 1e300 N (beyond MuJoCo's 1e10 limit on accelerations; validation sets no upper
+    bound on a thruster's curve): MuJoCo resets its state in the first step; the plant stops
+    there, exit 5, and the run fails with the plant's words: which warning, when, which DOF (the
+    fore sway thruster pushes along body y, the hull level at heading 0: world east, qvel[1])."""
     spec = scenario("diverges", 2.0, commands={"sway_fore": 1.0})
     spec["vehicle"]["overrides"]["thruster_models"]["seabotix_btd150"].update(
         forward_max_n=1e300, backward_max_n=1e300, rated_thrust_n=1e300)
     run = runner.run_file(runner.write(spec))
     assert run.returncode == 1 and run.run_dir is not None, run.stderr
     assert run.metrics["status"] == "failed"
-    assert run.metrics["reason"].startswith("the simulation diverged in the step from t = 0 s: MuJoCo found NaN")
-    assert run.metrics["reason"].endswith("(the plant stopped: exit 5)")
+    assert run.metrics["reason"] == ("the plant's simulation became unstable at t = 0 s (MuJoCo: Nan, Inf or huge "
+                                     "value in QACC at DOF 1, the hull's east velocity): the plant stopped (exit 5; "
+                                     "see logs/plant.log)"), run.metrics["reason"]
+    log = (run.run_dir / "logs" / "plant.log").read_text().splitlines()
+    assert log[-1].startswith("plant: the simulation became unstable at t = 0 s (MuJoCo: "), log[-3:]
+    assert not any("progress" in line or "done at" in line for line in log), log  # no step after the reset
 
 
 def test_a_sweep_that_cannot_run_every_variant_runs_none(runner, tmp_path):

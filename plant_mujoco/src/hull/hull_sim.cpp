@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iomanip>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -133,18 +134,50 @@ void HullSim::setThrusterCommands(const std::vector<double>& commands) {
   for (std::size_t i = 0; i < thrusters_.size(); ++i) thrusters_[i].setCommand(commands[i]);
 }
 
+namespace {
+// What MuJoCo's index in qpos (BADQPOS) or qvel (BADQVEL, BADQACC) is on the hull's free joint:
+// its linear coordinates are the world's (NED), its angular velocity the body's (FRD).
+std::string freeJointCoordinate(int warning, int index) {
+  static const char* const qpos[] = {"north position", "east position", "depth", "quaternion w", "quaternion x",
+                                     "quaternion y", "quaternion z"};
+  static const char* const qvel[] = {"north velocity", "east velocity", "down velocity", "roll rate p",
+                                     "pitch rate q", "yaw rate r"};
+  const bool position = warning == mjWARN_BADQPOS;
+  if (index < 0 || index >= (position ? 7 : 6)) return "";
+  return position ? qpos[index] : qvel[index];
+}
+
+// MuJoCo's own text of a warning, its first sentence ("Nan, Inf or huge value in QVEL at DOF 2").
+std::string warningSentence(int warning, int info) {
+  std::string text = mju_warningText(warning, info);
+  const std::size_t end = text.find('.');
+  return end == std::string::npos ? text : text.substr(0, end);
+}
+}  // namespace
+
 void HullSim::step() {
+  if (diverged_) throw *diverged_;  // never a step of the state MuJoCo reset
   for (auto& t : thrusters_) t.step(model_->opt.timestep);
   const double t_s = data_->time;
   current_.beginStep(t_s, model_->opt.timestep);  // the Gauss-Markov part's value at the step's end
-  const int bad_before = data_->warning[mjWARN_BADQACC].number;
+  // MuJoCo checks the positions and velocities at the start of mj_step and the accelerations after
+  // mj_forward; on a bad value it resets the data (its warning counts too), then counts that
+  // warning once more: a count that changed is the warning of this step.
+  static constexpr int kChecked[] = {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC};
+  int before[3];
+  for (int i = 0; i < 3; ++i) before[i] = data_->warning[kChecked[i]].number;
   mj_step(model_.get(), data_.get());
-  if (data_->warning[mjWARN_BADQACC].number != bad_before) {
+  for (int i = 0; i < 3; ++i) {
+    const mjWarningStat& w = data_->warning[kChecked[i]];
+    if (w.number == before[i]) continue;
+    const std::string where = freeJointCoordinate(kChecked[i], w.lastinfo);
     std::ostringstream text;
-    text << "the simulation diverged in the step from t = " << t_s
-         << " s: MuJoCo found NaN, Inf or a huge value in the accelerations (mjWARN_BADQACC) and reset the "
-            "state; look for a hull at the surface or the seabed, an extreme thrust or a vehicle file's units";
-    throw SimulationDiverged(text.str());
+    text << std::setprecision(10) << "the simulation became unstable at t = " << t_s << " s (MuJoCo: "
+         << warningSentence(kChecked[i], w.lastinfo) << (where.empty() ? "" : ", the hull's " + where)
+         << "); MuJoCo reset the state, so the plant stopped: look for an extreme force (thrust, buoyancy), "
+            "a long physics step or a vehicle file's units";
+    diverged_ = std::make_unique<SimulationDiverged>(text.str(), kChecked[i], w.lastinfo, t_s);
+    throw *diverged_;
   }
   sampleSensors();
 }

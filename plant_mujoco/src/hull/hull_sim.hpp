@@ -49,11 +49,23 @@ using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
 // rejects the text or the model is not one free body (the model is freed either way).
 MjModelPtr loadHullModel(const std::string& mjcf);
 
-// The physics produced NaN, Inf or a huge acceleration: MuJoCo then resets the state, so the
-// run cannot go on as if nothing happened.
+// MuJoCo found NaN, Inf or a huge value (beyond mjMAXVAL) in the positions, velocities or
+// accelerations in a step (its warning mjWARN_BADQPOS, mjWARN_BADQVEL or mjWARN_BADQACC): it then
+// resets the state to the model's initial one and goes on, so the run cannot go on as if nothing
+// happened. what() is the plant's one-line account: which warning, at which simulated time, at
+// which DOF.
 class SimulationDiverged : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  SimulationDiverged(const std::string& text, int warning, int dof, double time_s)
+      : std::runtime_error(text), warning_(warning), dof_(dof), time_s_(time_s) {}
+  int warning() const { return warning_; }  // mjWARN_BADQPOS, mjWARN_BADQVEL or mjWARN_BADQACC
+  int dof() const { return dof_; }          // MuJoCo's index: of qpos for BADQPOS, of qvel otherwise
+  double time_s() const { return time_s_; } // the simulated time at the start of the step [s]
+
+ private:
+  int warning_;
+  int dof_;
+  double time_s_;
 };
 
 class HullSim {
@@ -66,10 +78,14 @@ class HullSim {
 
   // Normalized commands, one per thruster in vehicle order (clamped to [-1, 1]).
   void setThrusterCommands(const std::vector<double>& commands);
-  // One physics step: thruster lags, MuJoCo step, sensor sampling.
+  // One physics step: thruster lags, MuJoCo step, sensor sampling. Throws SimulationDiverged when
+  // MuJoCo found the state bad in it (and reset it), and again at every later call, without
+  // stepping the reset model.
   void step();
 
-  double time() const { return data_->time; }
+  // The simulated time [s]; once the simulation became unstable, the time of the step in which it
+  // did (MuJoCo's data then hold the reset model's).
+  double time() const { return diverged_ ? diverged_->time_s() : data_->time; }
   const std::string& mjcf() const { return mjcf_; }
   const PlantConfig& config() const { return cfg_; }
   const mjModel* model() const { return model_.get(); }
@@ -121,6 +137,7 @@ class HullSim {
   std::unique_ptr<const mjData, PassiveUnregister> passive_registration_;
   std::vector<Thruster> thrusters_;
   double buoyancy_full_n_ = 0.0;
+  std::unique_ptr<SimulationDiverged> diverged_;  // set by the step in which MuJoCo reset the state
   std::vector<mjtNum> qm_after_add_;     // guard against adding M_A twice to one mass matrix
   std::mt19937_64 rng_;
   WaterCurrent current_;  // its own generator, seeded from cfg.seed (core/current.hpp)

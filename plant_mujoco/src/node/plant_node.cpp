@@ -519,7 +519,17 @@ int PlantNode::run() {
     }
     if (final_tick) break;
     applyCommandsAndWatchdog();
-    for (int i = 0; i < steps_per_tick_; ++i) sim_.step();
+    try {
+      for (int i = 0; i < steps_per_tick_; ++i) sim_.step();
+    } catch (const SimulationDiverged& e) {
+      // MuJoCo reset the state: the run ends here, its reason the last line of the log (the
+      // progress lines queued before it), the participants told by a fault heartbeat.
+      keep_awake_.reset();
+      side_->stop();
+      std::cerr << "plant: " << e.what() << "\n";
+      publishHeartbeat(auv::heartbeat_t::STATE_FAULT, e.what());
+      return kExitDiverged;
+    }
     if (!cfg_.clock.lockstep) {
       pacer_.tickWorkDone(wallSeconds());
       pacer_.waitForTick(sim_.time(), pacing_host_);
