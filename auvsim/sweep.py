@@ -17,6 +17,7 @@ import csv
 import itertools
 import json
 import math
+import re
 import tempfile
 from pathlib import Path
 from typing import Callable, Optional
@@ -163,7 +164,29 @@ def _unique_dir(parent: Path, name: str) -> Path:
             continue
 
 
-REASON_WIDTH = 70  # the printed table cuts a failed run's reason here (sweep.csv has it in full)
+REASON_WIDTH = 100  # the printed table cuts a failed run's reason here (sweep.csv and sweep.json have it in full)
+
+# A reason's closing pointer to a run's log, "(see logs/plant.log)" or "(exit 5; see logs/plant.log)":
+# the part of it a cut keeps, from "see".
+_LOG_POINTER_RE = re.compile(r"\(?(?:[^()]*; )?(?P<see>see logs/[^\s()]+)\)$")
+
+
+def short_reason(text: str, width: int = REASON_WIDTH) -> str:
+    """A failed run's reason in at most `width` characters for the printed table: whole if it
+    fits; else its start, "...", and its end, which says where to look: "(see logs/NAME.log)"
+    when the reason ends so, otherwise the last third of the width (the start cut at a word)."""
+    if len(text) <= width:
+        return text
+    pointer = _LOG_POINTER_RE.search(text)
+    if pointer:
+        tail = f"({pointer.group('see')})"
+    else:
+        tail = text[-(width // 3):]
+        tail = tail[tail.find(" ") + 1:] if " " in tail[:-1] else tail
+    room = width - len(tail) - len(" ... ")
+    head = text[:room + 1]
+    head = head[:head.rfind(" ")] if " " in head else head[:room]
+    return f"{head.rstrip(' ,;:(')} ... {tail}"
 
 
 def _display(value: float, unit: str) -> tuple[float, str]:
@@ -227,7 +250,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
 
 def table(rows: list[dict]) -> str:
     """The printed table: sweep.csv's columns but the run folder, aligned; the reason only for a
-    run that did not end ok (cut at REASON_WIDTH), and only if some run did not."""
+    run that did not end ok (cut to REASON_WIDTH by short_reason), and only if some run did not."""
     shown = [c for c in columns(rows) if c not in ("run_dir", "log")]
     if all(r.get("status") == "ok" for r in rows):
         shown = [c for c in shown if c != "reason"]
@@ -236,7 +259,7 @@ def table(rows: list[dict]) -> str:
         v = r.get(c)
         if c == "reason":
             v = "-" if r.get("status") == "ok" else str(v or "")
-            return v if len(v) <= REASON_WIDTH else v[:REASON_WIDTH - 3] + "..."
+            return short_reason(v)
         return "-" if v is None else str(v)
 
     lines = [shown] + [[cell(r, c) for c in shown] for r in rows]

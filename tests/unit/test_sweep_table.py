@@ -2,9 +2,11 @@
 numeric header (yaw in deg), the mission columns only for a mission, the reason of a failed run
 (cut in the printed table, whole in the CSV)."""
 import csv
+import json
 import math
 
-from auvsim.sweep import REASON_WIDTH, row, table, write_csv
+from auvsim.batch.results import write_rows
+from auvsim.sweep import REASON_WIDTH, row, short_reason, table, write_csv
 
 # shaped like a real poi_survey_known metrics.json: POI 2 failed, so the run failed
 FAILED_REASON = ("mission done, but 1 of 3 POIs failed (2): 2 of 3 POIs mapped; failed POIs [2]; POI 2: lane leg 4 "
@@ -94,7 +96,7 @@ def test_the_printed_mission_table_and_sweep_csv_share_headers_and_show_a_failed
     assert _cells(failed)[:13] == ["sway_between_lanes", "failed", "41.3", "23104.57", "21.205", "1.941", "0.1856",
                                    "0.0588", "3.8778", "0.569", "0.053", "1089.6", "2"]
     shown_reason = failed[lines[0].index("reason"):]
-    assert shown_reason == FAILED_REASON[:REASON_WIDTH - 3] + "..."  # cut in the printed table
+    assert shown_reason == short_reason(FAILED_REASON) and len(shown_reason) <= REASON_WIDTH  # cut in the table
     # aligned: every column starts where its header does
     for name in ("coverage_min_frac", "failed_pois", "reason"):
         assert failed[lines[0].index(name) - 2:lines[0].index(name)] == "  "
@@ -122,3 +124,41 @@ def test_the_printed_step_table_has_no_mission_columns_and_no_reason_when_every_
     header = (tmp_path / "sweep.csv").read_text().splitlines()[0].split(",")
     assert header == _cells(lines[0]) + ["reason", "run_dir"]
     assert not any(h in header for h in ("coverage_min_frac", "cross_track_rms_m", "mission_end_s", "failed_pois"))
+
+
+# A plant that became unstable (auvsim.launcher.supervision.plant_exit_reason) and one that ended early
+# (the wrap-up's judge): the pointer to the log is at the end.
+UNSTABLE = ("the plant's simulation became unstable at t = 0.005 s (MuJoCo: Nan, Inf or huge value in QVEL at DOF "
+            "2, the hull's down velocity): the plant stopped (exit 5; see logs/plant.log)")
+ENDED = "the plant ended at t = 0 s, before duration_s = 60 s (see logs/plant.log)"
+
+
+def test_a_cut_reason_keeps_its_pointer_to_the_log():
+    """The table once showed `... before duration_s = 60 s (see logs/plan...`: the log's name lost."""
+    for reason, width in ((UNSTABLE, REASON_WIDTH), (ENDED, 70)):
+        shown = short_reason(reason, width)
+        assert len(shown) <= width, shown
+        assert shown.endswith("(see logs/plant.log)") and "..." in shown, shown
+        assert shown.startswith(reason[:20]), shown
+    assert short_reason(UNSTABLE).startswith("the plant's simulation became unstable at t = 0.005 s (MuJoCo: "), \
+        short_reason(UNSTABLE)  # the time, and MuJoCo's words begin
+
+
+def test_a_cut_reason_without_a_log_keeps_its_start_and_its_end():
+    shown = short_reason(FAILED_REASON)
+    assert len(shown) <= REASON_WIDTH and "..." in shown, shown
+    head, tail = shown.split("...")
+    assert FAILED_REASON.startswith(head.rstrip()) and FAILED_REASON.endswith(tail.lstrip()), shown
+    assert len(head) >= 30 and len(tail) >= 15, shown  # both ends say something
+    assert short_reason("short") == "short"
+    assert short_reason("x" * REASON_WIDTH) == "x" * REASON_WIDTH
+
+
+def test_the_whole_reason_is_in_sweep_csv_and_sweep_json(tmp_path):
+    metrics = {**STEP, "status": "failed", "reason": UNSTABLE}
+    rows = [row({"seed": 1}, metrics) | {"run_dir": "runs/a-00"}]
+    assert table(rows).splitlines()[1].endswith("(see logs/plant.log)")
+    write_rows(rows, tmp_path / "sweep.csv", tmp_path / "sweep.json")
+    assert json.loads((tmp_path / "sweep.json").read_text())[0]["reason"] == UNSTABLE
+    with open(tmp_path / "sweep.csv", newline="") as f:
+        assert next(csv.DictReader(f))["reason"] == UNSTABLE
