@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -311,3 +312,49 @@ def plan_view(msgs: dict, mission=None, outcome: Optional[dict] = None) -> PlanV
             view.reference_ne_m = np.stack([ref[1], ref[2]], axis=1)
         view.hold_points_ne_m, view.reference_lines = reference_targets(msgs.get("AUV_REFERENCE", []))
     return view
+
+
+# ----------------------------------------------------------------------------- labels
+
+def target_label(target: TargetMark, detection: Optional[DetectionMark]) -> str:
+    """A hidden target's label, by the POI it became when it was found (the POI ids of the
+    rectangles and of metrics.json), its own id after it (`POI 1 (target T2)`); a target not
+    found is named by its id alone."""
+    if target.found is False:
+        return f"target T{target.target_id}: MISSED"
+    poi = detection.poi_id if detection is not None else target.poi_id
+    text = f"POI {poi} (target T{target.target_id})" if poi is not None else f"target T{target.target_id}"
+    if detection is not None:
+        text += f"\nfound at {detection.time_s:.0f} s"
+        if detection.error_m is not None:
+            text += f"\nreported {detection.error_m:.2f} m off"
+    return text
+
+
+def label_side(point_ne_m, track_ne_m: np.ndarray, box_width_m: float, box_height_m: float,
+               gap_m: float, east_limits_m: Optional[tuple[float, float]] = None) -> str:
+    """'left' or 'right' of the point: the side where a label box of that size (`gap_m` from the
+    point, centred on it north-south) stays inside `east_limits_m` (the map's) and covers fewer
+    points of the track; 'left' on a tie."""
+    track = np.asarray(track_ne_m, dtype=float).reshape(-1, 2)
+    track = track[np.isfinite(track).all(axis=1)]
+    n0, e0 = float(point_ne_m[0]), float(point_ne_m[1])
+    rows = track[np.abs(track[:, 0] - n0) <= 0.5 * box_height_m]
+    de = rows[:, 1] - e0
+    left = int(np.count_nonzero((de <= -gap_m) & (de >= -gap_m - box_width_m)))
+    right = int(np.count_nonzero((de >= gap_m) & (de <= gap_m + box_width_m)))
+    if east_limits_m is not None:
+        fits_left = e0 - gap_m - box_width_m >= east_limits_m[0]
+        fits_right = e0 + gap_m + box_width_m <= east_limits_m[1]
+        if fits_left != fits_right:
+            return "left" if fits_left else "right"
+    return "right" if right < left else "left"
+
+
+_FRACTION_AFTER_COVERAGE = re.compile(r"(coverage\D{0,40}?)\b((?:0|1)(?:\.\d+)?)\b(?!\s*%)")
+
+
+def coverage_in_percent(text: str) -> str:
+    """The planner's reason with a coverage written as a fraction (`min coverage (by navigation)
+    0.998`) written in percent as the plan view writes it (`99.8 %`)."""
+    return _FRACTION_AFTER_COVERAGE.sub(lambda m: f"{m.group(1)}{100.0 * float(m.group(2)):.1f} %", text)

@@ -19,8 +19,10 @@ from matplotlib.patches import Patch, Polygon  # noqa: E402
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar  # noqa: E402
 
 from auvsim.plots import style  # noqa: E402
-from auvsim.plots.plan_data import (PlanView, cell_corners_ne, phase_pieces, phases_on_map, plan_view,  # noqa: E402
-                                    scale_bar_m, worth_drawing)
+from auvsim.plots.plan_data import (PlanView, cell_corners_ne, coverage_in_percent, label_side,  # noqa: E402
+                                    phase_pieces, phases_on_map, plan_view, scale_bar_m, target_label,
+                                    worth_drawing)
+from auvsim.plots.series import on_track  # noqa: E402
 
 AXES_MAX_IN = 8.5  # the longer side of the map [in]
 AXES_MIN_IN = 4.0  # the shorter side, at least
@@ -28,6 +30,7 @@ LEGEND_IN = 3.6  # the legend's column to the right of the map
 MARGIN_IN = (0.9, 0.6, 0.5, 0.75)  # left, bottom, gap before the legend, top
 DPI = 100
 TRACK_LW = 1.8
+TARGET_FONT_PT = 7.5
 _COVERAGE_CMAP = ListedColormap([style.UNSEEN_CELL, style.SEEN_CELL])
 
 
@@ -164,8 +167,14 @@ def draw_plan_view(msgs: dict, out_png: Path, title: str, run_dir: Optional[Path
                               label="hold pose asked for"))
 
     if len(view.nav_ne_m):
+        # where the navigation lies on the true track (perfect sensors, or a delay along straight
+        # legs) the true track's line hides it: drawn under it all the same (over it, it would mute
+        # the phase colours), the legend says where it is
+        line_m = TRACK_LW * _metres_per_point(ax)
+        hidden = len(view.truth_ne_m) > 0 and on_track(view.truth_ne_m, view.nav_ne_m, 0.5 * line_m)
         ax.plot(*_en(view.nav_ne_m), "-", color=style.MEASURED, lw=0.8, zorder=3)
-        handles.append(Line2D([], [], color=style.MEASURED, lw=0.8, label="navigation track (AUV_NAV)"))
+        handles.append(Line2D([], [], color=style.MEASURED, lw=0.8, label="navigation track (AUV_NAV)" + (
+            "\n(on the true track, under it)" if hidden else "")))
     if len(view.truth_ne_m):
         if view.mission:
             for phase, piece in phase_pieces(view.truth_ne_m, view.truth_phase):
@@ -211,7 +220,7 @@ def mission_outcome_text(outcome: Optional[dict], width: int = 44) -> str:
         return ""
     import textwrap
     head = f"mission {outcome.get('phase', '?')} at t = {float(outcome.get('time_s', 0.0)):.0f} s"
-    reason = str(outcome.get("reason", "")).strip()
+    reason = coverage_in_percent(str(outcome.get("reason", "")).strip())  # percent, as the map writes it
     return head + ("\n" + textwrap.fill(reason, width) if reason else "")
 
 
@@ -271,18 +280,18 @@ def _targets(ax, view: PlanView, handles: list) -> None:
         if t.found is False:
             ax.plot(e, n, "X", ms=12, mfc=style.TARGET_MISSED, mec="white", mew=1.0, zorder=8)
             kinds.add("missed")
-            text, colour = f"T{t.target_id}: MISSED", style.TARGET_MISSED
+            colour = style.TARGET_MISSED
         else:
             ax.plot(e, n, "*", ms=15, mfc=style.TARGET_FOUND if t.found else "white", mec=style.TARGET_FOUND,
                     mew=1.0, zorder=8)
             kinds.add("found" if t.found else "unknown")
-            text, colour = f"T{t.target_id}", style.BLACK
-            if d is not None:
-                text += f": POI {d.poi_id}, found at {d.time_s:.0f} s"
-                if d.error_m is not None:
-                    text += f",\nreported {d.error_m:.2f} m off"
-        ax.annotate(text, (e, n), xytext=(-8, 0), textcoords="offset points", ha="right", va="center",
-                    fontsize=7.5, color=colour, zorder=10,
+            colour = style.BLACK
+        text = target_label(t, d)
+        width_m, height_m, gap_m = _text_box_m(ax, text, TARGET_FONT_PT, LABEL_GAP_PT)
+        right = label_side(t.north_east_m, view.track_ne_m, width_m, height_m, gap_m,
+                           east_limits_m=tuple(ax.get_xlim())) == "right"
+        ax.annotate(text, (e, n), xytext=(LABEL_GAP_PT if right else -LABEL_GAP_PT, 0), textcoords="offset points",
+                    ha="left" if right else "right", va="center", fontsize=TARGET_FONT_PT, color=colour, zorder=10,
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
     for d in view.detections:
         e, n = d.north_east_m[1], d.north_east_m[0]
@@ -307,6 +316,26 @@ def _targets(ax, view: PlanView, handles: list) -> None:
     if view.detections:
         handles.append(Line2D([], [], marker="P", ls="-", ms=7, color=style.DETECTION, mfc=style.DETECTION,
                               mec="white", label="detection: reported position (line to its target)"))
+
+
+LABEL_GAP_PT = 8.0  # from a target to its label
+
+
+def _text_box_m(ax, text: str, fontsize_pt: float, gap_pt: float) -> tuple[float, float, float]:
+    """(width, height, gap) of a label box in metres of the map: about 0.55 em a character and
+    1.25 em a line."""
+    lines = text.split("\n")
+    width_pt = max(len(line) for line in lines) * 0.55 * fontsize_pt
+    height_pt = len(lines) * 1.25 * fontsize_pt
+    m_per_pt = _metres_per_point(ax)
+    return width_pt * m_per_pt, height_pt * m_per_pt, gap_pt * m_per_pt
+
+
+def _metres_per_point(ax) -> float:
+    """Metres of the map in a typographic point (1/72 in), at the axes' scale (equal axes)."""
+    px_per_pt = ax.figure.dpi / 72.0
+    (x0, _), (x1, _) = ax.transData.inverted().transform([(0.0, 0.0), (px_per_pt, px_per_pt)])
+    return abs(x1 - x0)
 
 
 def _decorate(ax, fig, title: str, view: PlanView) -> None:

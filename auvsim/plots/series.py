@@ -107,6 +107,47 @@ def coinciding(curves: dict[str, np.ndarray], tolerance: float) -> dict[str, str
     return out
 
 
+def on_truth(t_s: np.ndarray, truth: np.ndarray, tn_s: np.ndarray, measured: np.ndarray, tolerance: float) -> bool:
+    """Whether the measured curve lies on the truth within `tolerance` wherever it has a value
+    (the truth interpolated at its times): perfect sensors without delay, whose curve the truth
+    would hide. False without a measured value inside the truth's time span."""
+    t_s, truth = np.asarray(t_s, dtype=float), np.asarray(truth, dtype=float)
+    tn_s, measured = np.asarray(tn_s, dtype=float), np.asarray(measured, dtype=float)
+    if t_s.size < 2 or tn_s.size == 0:
+        return False
+    ok = np.isfinite(measured) & (tn_s >= t_s[0]) & (tn_s <= t_s[-1])
+    good = np.isfinite(truth)
+    if not ok.any() or good.sum() < 2:
+        return False
+    return bool(np.all(np.abs(np.interp(tn_s[ok], t_s[good], truth[good]) - measured[ok]) <= tolerance))
+
+
+def on_track(track_ne: np.ndarray, other_ne: np.ndarray, tolerance_m: float) -> bool:
+    """Whether every finite point of `other_ne` lies within `tolerance_m` of the track's polyline
+    (its segments between consecutive finite points): a navigation track the true track's line
+    would hide."""
+    track = np.asarray(track_ne, dtype=float).reshape(-1, 2)
+    other = np.asarray(other_ne, dtype=float).reshape(-1, 2)
+    track = track[np.isfinite(track).all(axis=1)]
+    other = other[np.isfinite(other).all(axis=1)]
+    if not len(track) or not len(other):
+        return False
+    if len(track) == 1:
+        return bool(np.all(np.hypot(*(other - track[0]).T) <= tolerance_m))
+    from scipy.spatial import cKDTree
+    _, nearest = cKDTree(track).query(other)
+    best = np.full(len(other), np.inf)
+    for first in (nearest - 1, nearest):  # the segments on either side of the nearest vertex
+        first = np.clip(first, 0, len(track) - 2)
+        a, b = track[first], track[first + 1]
+        ab = b - a
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        u = np.where(length2 > 0, np.einsum("ij,ij->i", other - a, ab) / np.where(length2 > 0, length2, 1.0), 0.0)
+        foot = a + np.clip(u, 0.0, 1.0)[:, None] * ab
+        best = np.minimum(best, np.hypot(*(other - foot).T))
+    return bool(np.all(best <= tolerance_m))
+
+
 def status_reference_ned(status: list):
     """(time, north, east) of the autopilot's horizontal reference while surge or sway was
     enabled: its surge/sway references are on the level axes of the heading it measured (the

@@ -42,7 +42,7 @@ OTHER_THRUSTER_COLOURS = (YELLOW, GREY, BLACK, BLUE, ORANGE)  # thrusters whose 
 # mission phases: track colours (the bands in time series are these, faint)
 PHASE_COLOURS = {
     Phase.IDLE: "#cccccc",
-    Phase.DIVE: SKY_BLUE,
+    Phase.DIVE: YELLOW,  # not SKY_BLUE: its faint band beside SURVEY's was another light blue
     Phase.SURVEY: BLUE,
     Phase.TRANSIT: "#666666",
     Phase.MAPPING: GREEN,
@@ -50,7 +50,9 @@ PHASE_COLOURS = {
     Phase.DONE: BLACK,
     Phase.FAILED: VERMILLION,
 }
-PHASE_BAND_ALPHA = 0.12
+# The bands' opacity over white: at 0.2 every two flown phases' bands differ by a CIE76 distance of
+# 8 or more (at 0.12, DIVE and SURVEY in two blues differed by 3, about one just-noticeable step).
+PHASE_BAND_ALPHA = 0.2
 PLANNED = "#bbbbbb"  # the final plan's polyline, dotted
 
 # the plan view
@@ -60,7 +62,7 @@ SURVEY_AREA = BLUE
 TARGET_FOUND = BLACK
 TARGET_MISSED = VERMILLION
 DETECTION = PURPLE
-START = YELLOW  # a yellow dot edged black: no track, cell or target has its colour
+START = YELLOW  # a yellow dot edged black: no cell or target has its colour (the DIVE track, which leaves it, does)
 END = BLACK     # a black square edged white
 
 _DOF_WORDS = (("surge", ("surge", "stern", "prop", "main")), ("sway", ("sway", "lateral")),

@@ -23,7 +23,7 @@ from matplotlib.patches import Patch  # noqa: E402
 from auvbus.contract import (VALID_ANGULAR_VELOCITY, VALID_ATTITUDE, VALID_DEPTH, VALID_POSITION,  # noqa: E402
                              VALID_VELOCITY)
 from auvsim.plots import style  # noqa: E402
-from auvsim.plots.series import (beside, coinciding, floor_for, honest_limits, phase_runs,  # noqa: E402
+from auvsim.plots.series import (beside, coinciding, floor_for, honest_limits, on_truth, phase_runs,  # noqa: E402
                                  status_reference_ned, unwrapped_deg, visible_phases)
 
 TIME_LABEL = "t [s]"
@@ -107,7 +107,8 @@ def _phase_bands(axes, runs) -> list:
     for t0, t1, phase in runs:
         for ax in axes:
             ax.axvspan(t0, t1, color=style.phase_colour(phase), alpha=style.PHASE_BAND_ALPHA, lw=0, zorder=0)
-    return [Patch(color=style.phase_colour(p), alpha=0.35, label=style.phase_name(p)) for p in visible_phases(runs)]
+    return [Patch(fc=style.phase_colour(p), alpha=style.PHASE_BAND_ALPHA, ec="none", label=style.phase_name(p))
+            for p in visible_phases(runs)]  # the key shows the band as drawn
 
 
 def draw_summary(msgs: dict, out_png: Path, title: str, resolutions: dict[str, float]) -> bool:
@@ -169,7 +170,11 @@ def summary_figure(msgs: dict, title: str, resolutions: dict[str, float]):
         if nav:
             values = np.array([measured(n) if n.valid & bit else np.nan for n in nav], dtype=float)
             values = beside(t, truth, tn, values) if angle else values
-            ax.plot(tn, values, label="measured", color=style.MEASURED, lw=1.0, zorder=2)
+            hidden = bool(states) and on_truth(t, truth, tn, values, floors[key] / 10.0)
+            # thinner, over the truth, which would hide it where they are a line's width apart; on it
+            # (perfect sensors) dashed, and said so
+            ax.plot(tn, values, "--" if hidden else "-", label="measured (= truth)" if hidden else "measured",
+                    color=style.MEASURED, lw=1.3 if hidden else 0.9, zorder=3.5)
             curves.append(values)
         if ref is not None:
             r = beside(t, truth, ref[0], ref[1]) if angle else ref[1]

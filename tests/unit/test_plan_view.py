@@ -248,3 +248,51 @@ def test_the_missions_end_is_told_under_the_legend():
                                  "reason": "dive: leg timed out after 90 s"})
     assert text == "mission FAILED at t = 412 s\ndive: leg timed out after 90 s"
     assert mission_outcome_text(None) == ""  # the mission did not end: nothing claimed
+
+
+def test_a_found_target_is_labelled_by_the_poi_it_became():
+    """The demo's T2 became POI 1 (its rectangle's and metrics.json's id): the label leads with the
+    POI; a missed target has no POI and keeps its own id."""
+    found = pd.TargetMark(2, (38.0, -3.0), True, 1)
+    det = pd.DetectionMark(1, 117.2, (38.0, -3.0), 2, 0.004)
+    assert pd.target_label(found, det) == "POI 1 (target T2)\nfound at 117 s\nreported 0.00 m off"
+    assert pd.target_label(found, None) == "POI 1 (target T2)"
+    assert pd.target_label(pd.TargetMark(0, (0.0, 0.0), False, None), None) == "target T0: MISSED"
+    assert pd.target_label(pd.TargetMark(0, (0.0, 0.0), None, None), None) == "target T0"
+
+
+def test_a_targets_label_goes_to_the_side_the_track_leaves_free():
+    """A leg 1-3 m east of the target: the label goes west (left); the same leg west of it: east."""
+    north = np.linspace(-5.0, 5.0, 101)
+    east_leg = np.column_stack([north, np.full_like(north, 2.0)])
+    west_leg = np.column_stack([north, np.full_like(north, -2.0)])
+    assert pd.label_side((0.0, 0.0), east_leg, box_width_m=3.0, box_height_m=1.0, gap_m=0.5) == "left"
+    assert pd.label_side((0.0, 0.0), west_leg, box_width_m=3.0, box_height_m=1.0, gap_m=0.5) == "right"
+    # a leg through the target itself, inside the gap, takes neither side: left, as before
+    through = np.column_stack([north, np.zeros_like(north)])
+    assert pd.label_side((0.0, 0.0), through, 3.0, 1.0, 0.5) == "left"
+    # near the map's west edge the label goes east even over the leg: it stays on the map
+    assert pd.label_side((0.0, 0.0), east_leg, 3.0, 1.0, 0.5, east_limits_m=(-2.0, 10.0)) == "right"
+
+
+def test_coverage_reads_in_percent_in_the_missions_end_too():
+    """The planner writes `min coverage (by navigation) 0.998` (mission_planner's reason, 3
+    decimals); the map writes 99.8 %: the text under the legend says it the map's way."""
+    from auvsim.plots.plan_view import mission_outcome_text
+    text = mission_outcome_text({"phase": "DONE", "time_s": 1090.0,
+                                 "reason": "3 of 3 POIs mapped, min coverage (by navigation) 0.998"})
+    assert "min coverage (by navigation) 99.8 %" in text.replace("\n", " ") and "0.998" not in text
+    assert pd.coverage_in_percent("coverage 1.000 of POI 2") == "coverage 100.0 % of POI 2"
+    assert pd.coverage_in_percent("coverage 99.8 % seen") == "coverage 99.8 % seen"  # already percent
+
+
+def test_a_navigation_track_on_the_true_track_is_found():
+    from auvsim.plots.series import on_track
+    """Within the tolerance of the polyline, not only of its vertices: points half-way between
+    vertices 1 m apart, 4 mm off the line, are 0.5 m from the nearest vertex yet on the track."""
+    track = np.column_stack([np.linspace(0.0, 10.0, 11), np.zeros(11)])
+    between = np.column_stack([np.arange(0.5, 10.0, 1.0), np.full(10, 0.004)])
+    assert on_track(track, between, 0.01)
+    assert not on_track(track, between + [0.0, 0.05], 0.01)
+    assert not on_track(track, [[11.0, 0.0]], 0.5)  # beyond the end of the track
+    assert not on_track(track, np.full((3, 2), np.nan), 0.01)

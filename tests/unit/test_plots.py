@@ -166,3 +166,74 @@ def test_the_summary_figure_draws_rounding_flat_and_labels_time_in_seconds():
 def test_energy_reads_as_people_write_it():
     from auvsim.plots.summary import energy_text
     assert energy_text(81.24) == "81.2 J" and energy_text(23051.2) == "23.1 kJ"
+
+
+def _lab(hex_colour: str, alpha: float = 1.0) -> tuple[float, float, float]:
+    """The colour drawn at `alpha` over white, sRGB -> CIE L*a*b* (D65), the standard formulas."""
+    rgb = [255.0 * (1.0 - alpha) + alpha * int(hex_colour[i:i + 2], 16) for i in (1, 3, 5)]
+
+    def lin(u: float) -> float:
+        u /= 255.0
+        return u / 12.92 if u <= 0.04045 else ((u + 0.055) / 1.055) ** 2.4
+    r, g, b = (lin(x) for x in rgb)
+    x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047
+    y = 0.2126 * r + 0.7152 * g + 0.0722 * b
+    z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883
+
+    def f(t: float) -> float:
+        return t ** (1 / 3) if t > (6 / 29) ** 3 else t / (3 * (6 / 29) ** 2) + 4 / 29
+    return 116 * f(y) - 16, 500 * (f(x) - f(y)), 200 * (f(y) - f(z))
+
+
+# CIE76: about 2.3 is one just-noticeable difference; 8 is several, told apart at a glance.
+DISTINCT_BAND_DELTA_E = 8.0
+
+
+def test_the_phase_bands_differ_pairwise_as_drawn():
+    """The flown phases' background bands, each its colour at PHASE_BAND_ALPHA over white, differ
+    pairwise by a CIE76 distance of 8 or more; the old DIVE (sky blue) and SURVEY (blue) bands at
+    0.12 differed by about 3."""
+    import itertools
+    flown = (Phase.DIVE, Phase.SURVEY, Phase.TRANSIT, Phase.MAPPING, Phase.END_ACTION)
+    for a, b in itertools.combinations(flown, 2):
+        d = math.dist(_lab(style.phase_colour(a), style.PHASE_BAND_ALPHA),
+                      _lab(style.phase_colour(b), style.PHASE_BAND_ALPHA))
+        assert d >= DISTINCT_BAND_DELTA_E, f"{a.name} and {b.name}: delta E {d:.1f}"
+    assert math.dist(_lab(style.SKY_BLUE, 0.12), _lab(style.BLUE, 0.12)) < 4.0  # the notion tells the old pair apart
+
+
+def _nav_of(states, north_offset_m: float = 0.0):
+    from auvbus.contract import VALID_POSITION, VALID_DEPTH, VALID_ATTITUDE
+    out = []
+    for s in states:
+        n = auv.nav_t()
+        n.utime = s.utime
+        n.valid = VALID_POSITION | VALID_DEPTH | VALID_ATTITUDE
+        n.position_ned = [s.position_ned[0] + north_offset_m, s.position_ned[1], s.position_ned[2]]
+        n.depth = s.position_ned[2]
+        n.rpy = list(s.rpy)
+        out.append(n)
+    return out
+
+
+@pytest.mark.parametrize("offset_m, label, line", [(0.0, "measured (= truth)", "--"), (0.5, "measured", "-")])
+def test_perfect_sensors_draw_the_measured_curve_over_the_truth_and_say_so(offset_m, label, line):
+    """An open-loop run with perfect sensors: the navigation equals the truth and the truth would
+    hide it; a navigation 0.5 m off (five times the 0.1 m floor) is drawn as it is."""
+    from auvsim.plots.series import on_truth
+    from auvsim.plots.summary import summary_figure
+    states = [_state(k * 50_000, 0.01 * k, 0.0, 0.0) for k in range(100)]
+    fig = summary_figure({"AUV_STATE": states, "AUV_NAV": _nav_of(states, offset_m)}, "mini", {"position": 0.1})
+    try:
+        north = fig.axes[0]
+        (measured,) = [c for c in north.get_lines() if c.get_label().startswith("measured")]
+        assert (measured.get_label(), measured.get_linestyle()) == (label, line)
+        (truth,) = [c for c in north.get_lines() if c.get_label() == "truth"]
+        assert measured.get_zorder() > truth.get_zorder()  # the truth's thicker line does not hide it
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+    t = np.linspace(0.0, 1.0, 11)
+    assert on_truth(t, t, t[::2] + 0.05, t[::2] + 0.05, 1e-9)       # on the line, between samples
+    assert not on_truth(t, t, t, t + 0.01, 0.005)
+    assert not on_truth(t, t, np.array([5.0]), np.array([5.0]), 1.0)  # nothing inside the truth's span
