@@ -80,11 +80,14 @@ def scenario_labels(groups: list[tuple[tuple, list[Run]]]) -> list[str]:
 
 
 def what_differs(params: list[str], shown: int = 5) -> str:
-    """`differ in duration, seabed depth, ... and 9 more`: the parameters by their titles."""
+    """`40 parameters differ, among them duration, seabed depth, ... (--list names them all)`: the
+    first parameters by their titles (sensors of one kind share a title: each is named once)."""
     titles = list(dict.fromkeys(param_title(p)[0] for p in params))
-    more = len(titles) - shown
-    text = ", ".join(titles[:shown]) + (f" and {more} more" if more > 0 else "")
-    return f"{len(params)} parameters differ: {text}" if len(params) > 1 else f"what differs: {text}"
+    if len(params) == 1:
+        return f"what differs: {titles[0]}"
+    if len(titles) <= shown:
+        return f"{len(params)} parameters differ: {', '.join(titles)}"
+    return f"{len(params)} parameters differ, among them {', '.join(titles[:shown])} (--list names them all)"
 
 
 def _labels(groups: list[tuple[tuple, list[Run]]], params: list[str], labels: Optional[dict],
@@ -236,7 +239,7 @@ def _title(runs: list[Run], label_by: Optional[Sequence[str]] = None) -> str:
     sweeps = list(dict.fromkeys(r.sweep for r in runs if r.sweep is not None))
     heads = [_sweep_description(s) or s.name for s in sweeps]
     loose = list(dict.fromkeys(r.name for r in runs if r.sweep is None))
-    head = ", ".join(heads + loose)
+    head = ", ".join(heads + ([" vs ".join(loose)] if loose else []))
     params = _params(runs, label_by)
     if not label_by and by_scenario(runs, params) and params:
         head = f"{head}\n{what_differs(params)}"

@@ -296,8 +296,8 @@ def _depth_events(depth_m: float) -> list:
 
 
 def _other_scenario(depth_m: float = 2.0) -> dict:
-    """A run of another scenario file: five inputs differ from resolved()'s (duration, seabed depth,
-    the sway gain, the buoyancy and the reference's depth)."""
+    """A run of another scenario file: four inputs differ from resolved()'s (duration, seabed depth,
+    the sway gain, the buoyancy), five with another reference depth."""
     data = resolved(buoyancy_n=5.0, kp=0.9, name="open_loop_sway")
     data["scenario"]["duration_s"] = 360.0
     data["scenario"]["environment"] = {"seabed_depth_m": 20.0}
@@ -323,7 +323,8 @@ def test_runs_of_different_scenarios_are_named_by_scenario_with_the_legend_besid
         assert [t.get_text() for t in ax.get_legend().get_texts()] == [
             "open_loop_sway", "cs (20260101-130000)", "cs (20260102-090000)"]
         title = _title(runs)
-        assert title.startswith("open_loop_sway, cs\n") and "parameters differ: duration" in title
+        # four parameters: the reference's depth is 2 m in all three runs
+        assert title == "open_loop_sway vs cs\n4 parameters differ: duration, sway kp, seabed depth, net buoyancy"
         ax.set_title(title)
         with warnings.catch_warnings():
             warnings.simplefilter("error")
