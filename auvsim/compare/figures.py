@@ -61,7 +61,9 @@ def _colours(n: int) -> list:
 def by_scenario(runs: list[Run], params: list[str]) -> bool:
     """Whether the variants are named by their scenario rather than by what differs: when more than
     MAX_LABEL_PARAMS parameters differ, or when the runs come from different scenario files (not
-    the variants of one sweep)."""
+    the variants of one sweep); never for the runs of a sweep's named cases (their names say it)."""
+    if all(r.case is not None for r in runs):
+        return False
     one_sweep = len({r.sweep for r in runs}) == 1 and runs[0].sweep is not None
     return len(params) > MAX_LABEL_PARAMS or (not one_sweep and len({r.name for r in runs}) > 1)
 

@@ -388,3 +388,17 @@ def test_a_name_in_the_wrong_letter_case_gets_a_did_you_mean(tmp_path):
         make_figures(folders, tmp_path / "fig", signals=["Position_NED_m.east"])
     with pytest.raises(CompareError, match=r"unknown signal 'depth'; known signals"):  # nothing close: no guess
         make_figures(folders, tmp_path / "fig", signals=["depth"])
+
+
+def test_a_sweeps_named_cases_keep_their_names_however_much_differs(tmp_path):
+    """Case study 1's cases set the thruster models and the gain; with the duration and the
+    buoyancy also differing (four parameters) each case is still named by its name."""
+    from auvsim.compare.figures import by_scenario
+    sweep = tmp_path / "cs1"
+    rows = []
+    for case, data in (("50 mm pair, P = 70", _other_scenario()), ("100 mm pair, P = 30", resolved())):
+        folder = write_run(sweep / case.replace(" ", "_").replace(",", ""), data)
+        rows.append({"run_dir": str(folder), "case": case})
+    (sweep / "sweep.json").write_text(json.dumps(rows))
+    runs = load_runs([sweep])
+    assert len(varying(runs)) > 3 and not by_scenario(runs, varying(runs))
