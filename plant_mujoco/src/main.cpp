@@ -52,7 +52,8 @@ accepted: an ack of its run id from a participant for the tick it waits on (an e
 else is ignored); a thruster command of its run id answering the current tick (lockstep), or in
 real time not newer than the current tick nor older than the last one accepted; the others are
 counted in AUV_THRUSTER_STATE commands_foreign
-exit status: 0 done, 2 bad config or arguments, 3 a lockstep participant did not answer, 4 bus error
+exit status: 0 done, 2 bad config or arguments, 3 a lockstep participant did not answer, 4 bus error,
+  5 the simulation became unstable (MuJoCo found a NaN, Inf or huge value: the last line of the log says which)
 )";
 
 std::vector<std::string> splitCommas(const std::string& s) {
