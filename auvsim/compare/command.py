@@ -27,7 +27,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--label-by", action="append", default=[], metavar="PARAM",
                    help="name the variants by these parameters only (default: all that differ)")
     p.add_argument("--panels", metavar="NAME", help="every figure as a panel of one picture, NAME.png")
-    p.add_argument("--title", help="the figures' title (default: the sweep's description, else its folder, or the scenarios' names)")
+    p.add_argument("--title", help="the figures' title (default: the sweep's description, else its folder, "
+                                   "or the scenarios' names)")
     p.add_argument("-o", "--out-dir", metavar="OUT_DIR",
                    help="where the PNGs go (default: figures/ in the one sweep folder given, else compare/)")
     p.add_argument("--list", action="store_true",

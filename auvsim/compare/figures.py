@@ -17,8 +17,8 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 from auvsim.compare.metrics import check_metric, display_unit, metric_value  # noqa: E402
-from auvsim.compare.runs import (CompareError, Run, case_labels, did_you_mean, format_value, label, load_runs,  # noqa: E402
-                                 param_title, resolve_param, unit_of, value, variants, varying)
+from auvsim.compare.runs import (CompareError, Run, case_labels, did_you_mean, format_value, label,  # noqa: E402
+                                 load_runs, param_title, resolve_param, unit_of, value, variants, varying)
 from auvsim.compare.signals import compact_names, known_signals, read_signal  # noqa: E402
 from auvsim.plots import style  # noqa: E402
 

@@ -200,5 +200,6 @@ def signal(run: Run, name: str) -> Series:
     unknown name."""
     known = known_signals(run)
     if name not in known:
-        raise CompareError(f"unknown signal '{name}'{did_you_mean(name, list(known))}; known signals of {run.path}: {compact_names(list(known))}")
+        raise CompareError(f"unknown signal '{name}'{did_you_mean(name, list(known))}; known signals of {run.path}: "
+                           f"{compact_names(list(known))}")
     return read_signal(run, known[name])

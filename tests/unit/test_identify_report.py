@@ -23,7 +23,8 @@ TUNER = 0.45
 
 def _vehicle() -> VehicleModel:
     return VehicleModel(name="synthetic", mass_kg=63.0, inertia_kgm2=(0.315, 28.5, 28.5),
-                        added_mass=(0.05, 59.6, 59.6, 0.0, 13.3, 13.3), linear_damping=(9.0, 12.0, 12.0, 1.0, 12.0, 12.0),
+                        added_mass=(0.05, 59.6, 59.6, 0.0, 13.3, 13.3),
+                        linear_damping=(9.0, 12.0, 12.0, 1.0, 12.0, 12.0),
                         quadratic_damping=(0.0, 123.9 * TUNER, 123.9 * TUNER, 0.0, 22.5, 22.5),
                         tuner=(0.0, TUNER, TUNER, 1.0, 1.5, 1.5), net_buoyancy_n=0.0, thrusters=(_thruster(),))
 
