@@ -242,6 +242,13 @@ def in_vehicle_file(name: str, value: float, ci: float, tuner: float) -> str:
     return f"{value / scale:.6g}{ci_text}"
 
 
+def _file_value(name: str, value: float, tuner: float) -> Optional[float]:
+    """The vehicle file's value of an effective estimate (None for the inertia and a lag)."""
+    if name in ("inertia", LAG):
+        return None
+    return value / tuner if name == "quadratic" and tuner > 0 else value
+
+
 def noise_verdict(val: Validation) -> str:
     """Whether the identified model's prediction error is within the sensor's noise: its RMS against
     the noise floor of the sensor the velocity came from (a perfect model's RMS against measured
@@ -317,7 +324,8 @@ def report_json(r: IdentifyResult) -> dict:
     return {
         "vehicle": r.vehicle.name, "vehicle_source": r.vehicle_source, "logs": r.logs, "excitation": r.excitation,
         "dofs": {d: {"estimates": {n: {"value": e.value, "ci95": e.ci95 if math.isfinite(e.ci95) else None,
-                                       "start": e.start, "unit": e.unit, "status": _status(e), "note": e.note}
+                                       "start": e.start, "unit": e.unit, "status": _status(e), "note": e.note,
+                                       "in_vehicle_file": _file_value(n, e.value, r.vehicle.tuner[DOF_INDEX[d]])}
                                    for n, e in f.estimates.items()},
                      "vehicle": r.vehicle.true_parameters(d), "rigid_inertia": r.vehicle.rigid_inertia(d),
                      "not_separated": [list(p) for p in f.not_separated], "condition": f.condition,

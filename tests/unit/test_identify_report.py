@@ -64,6 +64,10 @@ def test_the_report_gives_the_effective_value_and_the_vehicle_files_as_the_overl
     assert quadratic[5] == f"{0.491 / TUNER:.2g}" and "kg/m" in quadratic
     linear = _row(text, "linear").split()
     assert linear[1] == "12.107" and float(linear[3]) == pytest.approx(12.107) and "kg/s" in linear
+    from auvsim.identify.run import report_json
+    estimates = report_json(r)["dofs"]["sway"]["estimates"]
+    assert estimates["quadratic"]["in_vehicle_file"] == pytest.approx(55.641 / TUNER)
+    assert estimates["quadratic"]["value"] == 55.641 and estimates["inertia"]["in_vehicle_file"] is None
     added = _row(text, "added mass")
     assert " kg " in added and "59.5" in added  # 122.5 kg minus the rigid 63 kg
     for name in ("inertia", "linear", "quadratic", "added mass"):  # a unit on every row
