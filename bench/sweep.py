@@ -47,7 +47,7 @@ def _sweep(runs_dir: Path, runs: int, duration_s: float, jobs: int, engine: str)
     """(the sweep's wall time [s], its rows) for `runs` replicates of the scenario at `duration_s`."""
     spec = SweepFile.model_validate({"base": str(SCENARIO), "grid": {"duration_s": [duration_s]},
                                      "replicates": {"count": runs, "seed": 1}, "keep": "metrics"})
-    plan = SweepPlan(SCENARIO, spec, SCENARIO, expand(standalone_mapping(SCENARIO), spec))
+    plan = SweepPlan(SCENARIO, spec, SCENARIO, expand(standalone_mapping(SCENARIO), spec, "bench_sweep"))
     before = set(runs_dir.glob("*-sweep-*"))
     t0 = time.monotonic()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
