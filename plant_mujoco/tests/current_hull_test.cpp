@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "gavia_tested_hull.hpp"
 #include "hull/hull_sim.hpp"
 
 namespace auvsim {
@@ -18,26 +19,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Gavia as tested (thesis ch. 5): 63 kg, 2.3 m x 0.2 m, table added mass; neutral, CB at the CG,
-// linear damping only (thesis tables 5.3, 5.5: X_u 9 kg/s, Y_v = Z_w 12 kg/s; N_r 12 kg m^2/s).
+// The tested Gavia, neutral with the CB at the CG, linear damping only (thesis tables 5.3, 5.5:
+// X_u 9 kg/s, Y_v = Z_w 12 kg/s; N_r 12 kg m^2/s).
 PlantConfig neutralGavia() {
-  PlantConfig c;
-  VehicleParams& v = c.vehicle;
-  v.name = "test_hull";
-  v.length_m = 2.3;
-  v.diameter_m = 0.2;
-  v.mass_kg = 63.0;
-  v.inertia_kgm2 = Vec3(0.315, 28.5, 28.5);
-  v.r_cb_body_m = Vec3::Zero();
-  v.net_buoyancy_n = 0.0;
-  v.added_mass_method = "table";
-  v.added_mass << 0.05, 59.6, 59.6, 0.0, 13.3, 13.3;
-  v.damping.linear << 9.0, 12.0, 12.0, 0.0, 12.0, 12.0;
-  v.damping.quadratic.setZero();
-  v.damping.tuner.setZero();
-  c.initial.position_ned_m = Vec3(0, 0, 5);
-  c.timestep_s = 0.005;
-  c.integrator = "RK4";
+  PlantConfig c = gaviaTestedHull();
+  c.vehicle.damping.linear << 9.0, 12.0, 12.0, 0.0, 12.0, 12.0;
   return c;
 }
 

@@ -10,27 +10,16 @@
 #include <memory>
 #include <vector>
 
+#include "gavia_tested_hull.hpp"
 #include "hull/hull_sim.hpp"
 
 namespace auvsim {
 namespace {
 
-// Gavia as tested (thesis ch. 5): 63 kg, 2.3 m x 0.2 m, added mass table values.
+// The tested Gavia with one sway thruster of 20 N.
 PlantConfig gaviaConfig() {
-  PlantConfig c;
+  PlantConfig c = gaviaTestedHull();
   VehicleParams& v = c.vehicle;
-  v.name = "test_hull";
-  v.length_m = 2.3;
-  v.diameter_m = 0.2;
-  v.mass_kg = 63.0;
-  v.inertia_kgm2 = Vec3(0.315, 28.5, 28.5);
-  v.r_cb_body_m = Vec3::Zero();
-  v.net_buoyancy_n = 0.0;
-  v.added_mass_method = "table";
-  v.added_mass << 0.05, 59.6, 59.6, 0.0, 13.3, 13.3;
-  v.damping.linear.setZero();
-  v.damping.quadratic.setZero();
-  v.damping.tuner.setZero();
   ThrusterSpec sway;
   sway.name = "sway";
   sway.direction_body = Vec3::UnitY();
@@ -39,9 +28,6 @@ PlantConfig gaviaConfig() {
   sway.backward_max_n = 20.0;
   sway.rated_thrust_n = 20.0;
   v.thrusters = {sway};
-  c.initial.position_ned_m = Vec3(0, 0, 5);
-  c.timestep_s = 0.005;
-  c.integrator = "RK4";
   return c;
 }
 
